@@ -1,0 +1,146 @@
+use super::spec::EnsembleSpec;
+use crate::error::ConfigError;
+use std::path::{Path, PathBuf};
+use toml::{Table, Value};
+
+/// A resolved, validated ensemble spec.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub path: PathBuf,
+    /// The resolved configuration as TOML text (card merged, overrides applied).
+    pub resolved: String,
+    pub spec: EnsembleSpec,
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rfind('\n')
+        .map_or(before.len(), |p| before.len() - p - 1)
+        + 1;
+    (line, col)
+}
+
+fn read_table(path: &Path) -> Result<Table, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    text.parse::<Table>().map_err(|e| {
+        let (line, column) = e.span().map_or((0, 0), |s| line_col(&text, s.start));
+        ConfigError::Syntax {
+            file: path.to_path_buf(),
+            line,
+            column,
+            message: e.message().trim().replace('\n', " "),
+        }
+    })
+}
+
+/// Parse a `--set` value as a TOML value; bare words become strings.
+fn parse_value(raw: &str) -> Value {
+    let doc = format!("v = {raw}");
+    match doc.parse::<Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| Value::String(raw.to_string())),
+        Err(_) => Value::String(raw.to_string()),
+    }
+}
+
+fn apply_set(root: &mut Table, arg: &str) -> Result<(), ConfigError> {
+    let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::Set {
+        arg: arg.to_string(),
+        message: "expected KEY=VALUE, e.g. --set time.end=500".into(),
+    })?;
+    let parts: Vec<&str> = key.trim().split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(ConfigError::Set {
+            arg: arg.to_string(),
+            message: "empty key segment".into(),
+        });
+    }
+    let mut table = root;
+    for p in &parts[..parts.len() - 1] {
+        let entry = table
+            .entry(p.to_string())
+            .or_insert_with(|| Value::Table(Table::new()));
+        table = entry.as_table_mut().ok_or_else(|| ConfigError::Set {
+            arg: arg.to_string(),
+            message: format!("`{p}` is not a table"),
+        })?;
+    }
+    table.insert(parts[parts.len() - 1].to_string(), parse_value(raw.trim()));
+    Ok(())
+}
+
+/// Load, merge, override, deserialise and validate an ensemble spec.
+pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
+    let mut root = read_table(path)?;
+    // Model card: its keys fill in what the ensemble's [model] leaves unset.
+    let card = root
+        .get("model")
+        .and_then(|m| m.get("card"))
+        .and_then(|c| c.as_str())
+        .map(str::to_string);
+    if let Some(card) = card {
+        let card_path = path.parent().unwrap_or(Path::new(".")).join(&card);
+        let card_table = read_table(&card_path)?;
+        let model = root
+            .get_mut("model")
+            .and_then(Value::as_table_mut)
+            .expect("model table holds the card key");
+        for (k, v) in card_table {
+            model.entry(k).or_insert(v);
+        }
+    }
+    for s in sets {
+        apply_set(&mut root, s)?;
+    }
+    let value = Value::Table(root.clone());
+    let spec: EnsembleSpec = serde_path_to_error::deserialize(value).map_err(|e| {
+        let key = e.path().to_string();
+        ConfigError::Key {
+            file: path.to_path_buf(),
+            key,
+            message: e.into_inner().to_string().trim().replace('\n', " "),
+        }
+    })?;
+    super::validate::validate(&spec, path)?;
+    let resolved = toml::to_string(&root).expect("a parsed table serialises");
+    Ok(Loaded {
+        path: path.to_path_buf(),
+        resolved,
+        spec,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_values_parse_as_toml() {
+        assert_eq!(parse_value("500"), Value::Integer(500));
+        assert_eq!(parse_value("2.5e-3"), Value::Float(2.5e-3));
+        assert_eq!(
+            parse_value("[1, 2]"),
+            Value::Array(vec![Value::Integer(1), Value::Integer(2)])
+        );
+        assert_eq!(
+            parse_value("consistent"),
+            Value::String("consistent".into())
+        );
+        let mut t = Table::new();
+        apply_set(&mut t, "time.end=500").unwrap();
+        assert_eq!(t["time"]["end"], Value::Integer(500));
+        assert!(apply_set(&mut t, "novalue").is_err());
+    }
+
+    #[test]
+    fn line_and_column_are_one_based() {
+        assert_eq!(line_col("ab\ncd", 4), (2, 2));
+        assert_eq!(line_col("ab", 0), (1, 1));
+    }
+}

@@ -1,0 +1,269 @@
+//! The typed ensemble spec. Every table rejects unknown keys.
+
+use crate::sde::Scheme;
+use crate::sph::KernelKind;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleSpec {
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub scene: SceneSpec,
+    pub model: ModelSpec,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub integrator: IntegratorSpec,
+    #[serde(default)]
+    pub ensemble: EnsembleBlock,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SceneKind {
+    /// Start-up plane Poiseuille flow between walls at y = 0 and y = width (Fig. 1).
+    Poiseuille,
+    /// Homogeneous turbulence with k, eps and grad U held fixed.
+    FrozenOu,
+    /// Homogeneous shear `U = S y`.
+    HomogeneousShear,
+    /// Homogeneous shear with S = 0.
+    DecayingIsotropic,
+}
+
+impl SceneKind {
+    pub fn is_homogeneous(self) -> bool {
+        !matches!(self, SceneKind::Poiseuille)
+    }
+}
+
+/// `[scene]`: which flow, and its geometry and fluid. Keys a kind does not use are refused.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    pub kind: SceneKind,
+    // --- channel scenes ---
+    /// 2 or 3.
+    pub dimension: Option<usize>,
+    /// Fluid particles across the channel; the whole layout scales with it.
+    pub nx: Option<usize>,
+    /// Channel width `2e` (m).
+    pub width: Option<f64>,
+    /// Periodic length along x (m).
+    pub length: Option<f64>,
+    /// Periodic depth along z in 3-D (m).
+    pub depth: Option<f64>,
+    /// Body force along x (m/s^2).
+    pub body_force: Option<f64>,
+    /// Reference density `rho_0` (kg/m^3).
+    pub density: Option<f64>,
+    /// Kinematic viscosity (m^2/s).
+    pub viscosity: Option<f64>,
+    /// Numerical speed of sound `c_0` (m/s); default 10 x the steady centreline velocity.
+    pub sound_speed: Option<f64>,
+    /// Smoothing length over particle spacing.
+    pub h_over_dx: Option<f64>,
+    pub kernel: Option<KernelKind>,
+    /// `eta / h` in the viscous denominators `r^2 + eta^2` (Morris et al. use 0.1).
+    pub eta_over_h: Option<f64>,
+    // --- homogeneous scenes ---
+    /// Particles per member.
+    pub particles: Option<usize>,
+    /// Turbulent kinetic energy: frozen (frozen-ou) or initial (m^2/s^2).
+    pub k: Option<f64>,
+    /// Turbulence frequency `omega = eps / k` (1/s).
+    pub omega: Option<f64>,
+    /// Mean shear rate `S = dU/dy` (1/s).
+    pub shear_rate: Option<f64>,
+    /// Evolve eps by its model equation (Ceps1, Ceps2) instead of holding omega fixed.
+    pub epsilon_equation: Option<bool>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// No turbulence model: molecular viscosity only, no noise.
+    Laminar,
+    /// Simplified Langevin Model.
+    Slm,
+    /// LRR-IP through C1, C2 (eq. 12).
+    LrrIp,
+    /// A user-given constant G tensor.
+    UserG,
+    /// Boussinesq eddy viscosity: the zero-noise limit.
+    EddyViscosity,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViscousForm {
+    /// Eq. 2: `Pi_ab = -4(d+2) nu/(rho_a+rho_b) (u_ab . r_ab)/(r_ab^2 + eta^2)`.
+    #[default]
+    Monaghan,
+    /// Morris, Fox & Zhu (1997) eq. 8: `nu (rho_a+rho_b)/(rho_a rho_b) (r_ab . grad W)/(r_ab^2+eta^2) u_ab`.
+    Morris,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum C0Word {
+    /// Eq. 14: `C0 = (2/3)(C1 - 1 + C2 P/eps)`.
+    Consistent,
+}
+
+/// `model.c0`: a number or `"consistent"`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum C0Spec {
+    Value(f64),
+    Word(C0Word),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NuTSource {
+    /// `nu_T = C_mu k^2 / eps`.
+    #[default]
+    KEpsilon,
+    /// `nu_T = L_m^2 sqrt(2 S_ij S_ij)` (eq. 6).
+    MixingLength,
+}
+
+/// `[model]`: the turbulence-model card (constants and variant).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Path of the model card this table was filled from, relative to the ensemble file.
+    pub card: Option<String>,
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub variant: Variant,
+    /// SPH form of the viscous term.
+    #[serde(default)]
+    pub viscous_form: ViscousForm,
+    /// Morris wall extrapolation limit `beta_max` (Morris et al. 1997 use 1.5).
+    pub wall_beta_max: Option<f64>,
+    pub c0: Option<C0Spec>,
+    pub c1: Option<f64>,
+    pub c2: Option<f64>,
+    pub c_mu: Option<f64>,
+    /// User-given G tensor, in units of omega = eps/k (row-major 3 x 3).
+    pub g: Option<[[f64; 3]; 3]>,
+    pub nu_t: Option<NuTSource>,
+    /// Mixing length (m), for `nu_t = "mixing-length"` in homogeneous scenes.
+    pub mixing_length: Option<f64>,
+    pub ceps1: Option<f64>,
+    pub ceps2: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// End time (s).
+    pub end: f64,
+    /// Times at which the state is stored (s).
+    pub output_times: Option<Vec<f64>>,
+    /// Or: store every this many seconds.
+    pub output_every: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSpec {
+    #[serde(default = "default_scheme")]
+    pub scheme: Scheme,
+    /// Time step (s); default from the stability limits.
+    pub dt: Option<f64>,
+    /// Fraction of the stability limits used for the automatic step.
+    #[serde(default = "default_cfl")]
+    pub cfl: f64,
+}
+
+fn default_scheme() -> Scheme {
+    Scheme::Exponential
+}
+fn default_cfl() -> f64 {
+    0.25
+}
+
+impl Default for IntegratorSpec {
+    fn default() -> Self {
+        Self {
+            scheme: default_scheme(),
+            dt: None,
+            cfl: default_cfl(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleBlock {
+    #[serde(default = "one")]
+    pub members: usize,
+    #[serde(default)]
+    pub seed: u64,
+    /// How many members' particle data go into run.h5 (statistics use all members).
+    #[serde(default = "one")]
+    pub store_members: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+impl Default for EnsembleBlock {
+    fn default() -> Self {
+        Self {
+            members: 1,
+            seed: 0,
+            store_members: 1,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Write the PNG plots.
+    #[serde(default = "yes")]
+    pub plot: bool,
+    /// Store particle positions and velocities (statistics are always stored).
+    #[serde(default = "yes")]
+    pub particles: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self {
+            plot: true,
+            particles: true,
+        }
+    }
+}
+
+impl TimeSpec {
+    /// Output times, sorted, from `output_times` or `output_every`; always ends at `end`
+    /// only if listed.
+    pub fn outputs(&self) -> Vec<f64> {
+        if let Some(t) = &self.output_times {
+            let mut t = t.clone();
+            t.sort_by(|a, b| a.partial_cmp(b).expect("validated finite"));
+            t.dedup();
+            t
+        } else if let Some(every) = self.output_every {
+            let n = (self.end / every + 1e-9).floor() as usize;
+            (1..=n).map(|i| i as f64 * every).collect()
+        } else {
+            vec![self.end]
+        }
+    }
+}

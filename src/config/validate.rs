@@ -1,0 +1,206 @@
+//! Range checks: every message names the file, the key and the allowed range.
+
+use super::spec::*;
+use crate::error::ConfigError;
+use std::path::Path;
+
+struct Check<'a> {
+    file: &'a Path,
+}
+
+impl Check<'_> {
+    fn range(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> ConfigError {
+        ConfigError::Range {
+            file: self.file.to_path_buf(),
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
+    }
+    fn key(&self, key: &str, message: impl Into<String>) -> ConfigError {
+        ConfigError::Key {
+            file: self.file.to_path_buf(),
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+    fn positive(&self, key: &str, v: Option<f64>) -> Result<(), ConfigError> {
+        match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => Err(self.range(key, x, "> 0 (finite)")),
+            _ => Ok(()),
+        }
+    }
+    fn within(&self, key: &str, v: Option<f64>, lo: f64, hi: f64) -> Result<(), ConfigError> {
+        match v {
+            Some(x) if !(x.is_finite() && x >= lo && x <= hi) => {
+                Err(self.range(key, x, &format!("{lo} to {hi}")))
+            }
+            _ => Ok(()),
+        }
+    }
+    fn count(&self, key: &str, v: Option<usize>, lo: usize, hi: usize) -> Result<(), ConfigError> {
+        match v {
+            Some(x) if x < lo || x > hi => Err(self.range(key, x, &format!("{lo} to {hi}"))),
+            _ => Ok(()),
+        }
+    }
+    fn unused(&self, kind: &str, keys: &[(&str, bool)]) -> Result<(), ConfigError> {
+        for (k, given) in keys {
+            if *given {
+                return Err(self.key(
+                    &format!("scene.{k}"),
+                    format!("not used by scene kind `{kind}`"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
+    let c = Check { file };
+    let t = &spec.time;
+    c.positive("time.end", Some(t.end))?;
+    if t.output_times.is_some() && t.output_every.is_some() {
+        return Err(c.key(
+            "time.output_every",
+            "give either time.output_times or time.output_every, not both",
+        ));
+    }
+    if let Some(times) = &t.output_times {
+        if times.is_empty() {
+            return Err(c.key("time.output_times", "empty list"));
+        }
+        for &x in times {
+            if !(x.is_finite() && x > 0.0 && x <= t.end) {
+                return Err(c.range(
+                    "time.output_times",
+                    x,
+                    &format!("> 0 and <= time.end = {}", t.end),
+                ));
+            }
+        }
+    }
+    c.positive("time.output_every", t.output_every)?;
+    if let Some(e) = t.output_every {
+        if e > t.end {
+            return Err(c.range("time.output_every", e, &format!("<= time.end = {}", t.end)));
+        }
+        if t.end / e > 100_000.0 {
+            return Err(c.range("time.output_every", e, "at most 100000 outputs"));
+        }
+    }
+    c.positive("integrator.dt", spec.integrator.dt)?;
+    c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
+    let e = &spec.ensemble;
+    c.count("ensemble.members", Some(e.members), 1, 1_000_000)?;
+    c.count(
+        "ensemble.store_members",
+        Some(e.store_members),
+        0,
+        e.members,
+    )?;
+
+    let s = &spec.scene;
+    let m = &spec.model;
+    c.within("model.wall_beta_max", m.wall_beta_max, 1.0, 1e6)?;
+    match m.c0 {
+        Some(C0Spec::Value(x)) if !(x.is_finite() && x >= 0.0) => {
+            return Err(c.range("model.c0", x, "\"consistent\" or a number >= 0"))
+        }
+        _ => {}
+    }
+    c.positive("model.c1", m.c1)?;
+    c.within("model.c2", m.c2, 0.0, 1.0)?;
+    c.positive("model.c_mu", m.c_mu)?;
+    c.positive("model.mixing_length", m.mixing_length)?;
+    c.positive("model.ceps1", m.ceps1)?;
+    c.positive("model.ceps2", m.ceps2)?;
+
+    let channel_keys = [
+        ("dimension", s.dimension.is_some()),
+        ("nx", s.nx.is_some()),
+        ("width", s.width.is_some()),
+        ("length", s.length.is_some()),
+        ("depth", s.depth.is_some()),
+        ("body_force", s.body_force.is_some()),
+        ("density", s.density.is_some()),
+        ("viscosity", s.viscosity.is_some()),
+        ("sound_speed", s.sound_speed.is_some()),
+        ("h_over_dx", s.h_over_dx.is_some()),
+        ("kernel", s.kernel.is_some()),
+        ("eta_over_h", s.eta_over_h.is_some()),
+    ];
+    let homogeneous_keys = [
+        ("particles", s.particles.is_some()),
+        ("k", s.k.is_some()),
+        ("omega", s.omega.is_some()),
+        ("shear_rate", s.shear_rate.is_some()),
+        ("epsilon_equation", s.epsilon_equation.is_some()),
+    ];
+    match s.kind {
+        SceneKind::Poiseuille => {
+            c.unused("poiseuille", &homogeneous_keys)?;
+            c.count("scene.dimension", s.dimension, 2, 3)?;
+            c.count("scene.nx", s.nx, 4, 4000)?;
+            c.positive("scene.width", s.width)?;
+            c.positive("scene.length", s.length)?;
+            c.positive("scene.depth", s.depth)?;
+            c.positive("scene.density", s.density)?;
+            c.positive("scene.viscosity", s.viscosity)?;
+            c.positive("scene.sound_speed", s.sound_speed)?;
+            c.within("scene.h_over_dx", s.h_over_dx, 1.0, 3.0)?;
+            c.within("scene.eta_over_h", s.eta_over_h, 1e-6, 0.5)?;
+            if let Some(f) = s.body_force {
+                if !f.is_finite() {
+                    return Err(c.range("scene.body_force", f, "finite"));
+                }
+            }
+            if s.dimension == Some(2) && s.depth.is_some() {
+                return Err(c.key("scene.depth", "only used when scene.dimension = 3"));
+            }
+            if m.variant != Variant::Laminar {
+                return Err(c.range(
+                    "model.variant",
+                    format!("{:?}", m.variant),
+                    "\"laminar\" for scene kind `poiseuille`",
+                ));
+            }
+            if e.members != 1 {
+                return Err(c.range(
+                    "ensemble.members",
+                    e.members,
+                    "1 for a laminar scene (no noise: every member would be the same)",
+                ));
+            }
+        }
+        kind => {
+            c.unused("homogeneous", &channel_keys)?;
+            c.count("scene.particles", s.particles, 1, 100_000_000)?;
+            c.positive("scene.k", s.k)?;
+            c.positive("scene.omega", s.omega)?;
+            if let Some(x) = s.shear_rate {
+                if !x.is_finite() {
+                    return Err(c.range("scene.shear_rate", x, "finite"));
+                }
+                if kind == SceneKind::DecayingIsotropic && x != 0.0 {
+                    return Err(c.range("scene.shear_rate", x, "0 for decaying-isotropic"));
+                }
+            }
+            if m.variant == Variant::Laminar {
+                return Err(c.range(
+                    "model.variant",
+                    "laminar",
+                    "\"slm\", \"lrr-ip\", \"user-g\" or \"eddy-viscosity\" for a homogeneous scene",
+                ));
+            }
+            if m.variant == Variant::UserG && m.g.is_none() {
+                return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
+            }
+            if m.variant != Variant::UserG && m.g.is_some() {
+                return Err(c.key("model.g", "only used by variant \"user-g\""));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! The HDF5 run file: named datasets under groups, and string/number attributes at the root.
+
+use anyhow::{Context, Result};
+use hdf5::types::VarLenUnicode;
+use std::path::Path;
+
+pub enum Data {
+    F64(Vec<f64>),
+    U8(Vec<u8>),
+}
+
+/// One dataset: `path` like `/members/0/velocity`, C-order `shape`.
+pub struct Dataset {
+    pub path: String,
+    pub shape: Vec<usize>,
+    pub data: Data,
+}
+
+impl Dataset {
+    pub fn f64(path: impl Into<String>, shape: Vec<usize>, data: Vec<f64>) -> Self {
+        let d = Self {
+            path: path.into(),
+            shape,
+            data: Data::F64(data),
+        };
+        d.check();
+        d
+    }
+    pub fn u8(path: impl Into<String>, shape: Vec<usize>, data: Vec<u8>) -> Self {
+        let d = Self {
+            path: path.into(),
+            shape,
+            data: Data::U8(data),
+        };
+        d.check();
+        d
+    }
+    fn check(&self) {
+        let n: usize = self.shape.iter().product();
+        let len = match &self.data {
+            Data::F64(v) => v.len(),
+            Data::U8(v) => v.len(),
+        };
+        assert_eq!(
+            n, len,
+            "dataset {} shape {:?} holds {} values",
+            self.path, self.shape, len
+        );
+    }
+}
+
+/// Everything `run.h5` holds.
+#[derive(Default)]
+pub struct RunFile {
+    pub string_attrs: Vec<(String, String)>,
+    pub u64_attrs: Vec<(String, u64)>,
+    pub datasets: Vec<Dataset>,
+}
+
+impl RunFile {
+    pub fn push(&mut self, d: Dataset) {
+        self.datasets.push(d);
+    }
+
+    /// Write to `target` atomically.
+    pub fn write(&self, target: &Path) -> Result<()> {
+        super::atomic::write_atomic(target, |tmp| self.write_to(tmp))
+    }
+
+    fn write_to(&self, path: &Path) -> Result<()> {
+        let file =
+            hdf5::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        for (k, v) in &self.string_attrs {
+            let s: VarLenUnicode = v
+                .parse()
+                .map_err(|e| anyhow::anyhow!("attribute {k}: {e:?}"))?;
+            file.new_attr::<VarLenUnicode>()
+                .create(k.as_str())?
+                .write_scalar(&s)?;
+        }
+        for (k, v) in &self.u64_attrs {
+            file.new_attr::<u64>().create(k.as_str())?.write_scalar(v)?;
+        }
+        for d in &self.datasets {
+            let (groups, name) = d
+                .path
+                .trim_start_matches('/')
+                .rsplit_once('/')
+                .unwrap_or(("", &d.path));
+            let mut g = file.group("/")?;
+            for part in groups.split('/').filter(|p| !p.is_empty()) {
+                g = if g.link_exists(part) {
+                    g.group(part)?
+                } else {
+                    g.create_group(part)?
+                };
+            }
+            match &d.data {
+                Data::F64(v) => g
+                    .new_dataset::<f64>()
+                    .shape(d.shape.clone())
+                    .create(name)?
+                    .write_raw(v.as_slice())?,
+                Data::U8(v) => g
+                    .new_dataset::<u8>()
+                    .shape(d.shape.clone())
+                    .create(name)?
+                    .write_raw(v.as_slice())?,
+            }
+        }
+        file.close()?;
+        Ok(())
+    }
+}

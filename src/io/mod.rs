@@ -1,0 +1,8 @@
+//! Output: `run.h5` (docs/output.md), `summary.json`, plots. Every file is written to a
+//! temporary name beside its target and renamed, so a stopped run leaves no truncated file.
+
+pub mod atomic;
+pub mod h5;
+pub mod plot;
+
+pub use h5::{Data, Dataset, RunFile};

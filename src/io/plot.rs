@@ -1,0 +1,159 @@
+//! PNG line and marker plots (plotters, with an embedded DejaVu font: no system fonts).
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::Once;
+
+/// One curve: a line, markers, or a shaded band (`lower`/`upper` pairs in `band`).
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub markers: bool,
+    pub color: usize,
+    /// Optional confidence band: `(x, lo, hi)`.
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+impl Series {
+    pub fn line(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
+        Self {
+            name: name.into(),
+            points,
+            markers: false,
+            color,
+            band: Vec::new(),
+        }
+    }
+    pub fn markers(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
+        Self {
+            markers: true,
+            ..Self::line(name, points, color)
+        }
+    }
+}
+
+pub struct Figure<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub log_x: bool,
+}
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for s in series {
+        for &(x, y) in &s.points {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        for &(x, lo, hi) in &s.band {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(lo);
+            y1 = y1.max(hi);
+        }
+    }
+    if !(x1 > x0) {
+        x1 = x0 + 1.0;
+    }
+    if !(y1 > y0) {
+        y1 = y0 + 1.0;
+    }
+    let pad = 0.05 * (y1 - y0);
+    (x0, x1, y0 - pad, y1 + pad)
+}
+
+/// Draw `series` into a PNG at `path` (written atomically).
+pub fn plot(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
+    register_font();
+    super::atomic::write_atomic(path, |tmp| draw(tmp, fig, series))
+}
+
+fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
+    let (x0, x1, y0, y1) = bounds(series);
+    let root = BitMapBackend::new(path, (900, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    let mut b = ChartBuilder::on(&root);
+    b.caption(fig.title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(80);
+    macro_rules! finish {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(fig.x_label)
+                .y_desc(fig.y_label)
+                .label_style(("sans-serif", 15))
+                .draw()
+                .map_err(|e| anyhow!("{e:?}"))?;
+            for s in series {
+                let c = Palette99::pick(s.color).to_rgba();
+                if !s.band.is_empty() {
+                    let mut poly: Vec<(f64, f64)> =
+                        s.band.iter().map(|&(x, lo, _)| (x, lo)).collect();
+                    poly.extend(s.band.iter().rev().map(|&(x, _, hi)| (x, hi)));
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.2).filled())))
+                        .map_err(|e| anyhow!("{e:?}"))?;
+                }
+                if s.points.is_empty() {
+                    continue;
+                }
+                let anno = if s.markers {
+                    chart
+                        .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                        .map_err(|e| anyhow!("{e:?}"))?
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+                        .map_err(|e| anyhow!("{e:?}"))?
+                };
+                if !s.name.is_empty() {
+                    anno.label(s.name.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3))
+                    });
+                }
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| anyhow!("{e:?}"))?;
+        }};
+    }
+    if fig.log_x {
+        finish!(b
+            .build_cartesian_2d((x0.max(1e-300)..x1).log_scale(), y0..y1)
+            .map_err(|e| anyhow!("{e:?}"))?);
+    } else {
+        finish!(b
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| anyhow!("{e:?}"))?);
+    }
+    root.present().map_err(|e| anyhow!("{e:?}"))?;
+    Ok(())
+}

@@ -1,0 +1,109 @@
+//! The `langevin-sph` command line.
+
+use clap::{Parser, Subcommand};
+use langevin_sph::config;
+use langevin_sph::run::{self, RunOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "langevin-sph",
+    version,
+    about = "Stochastic-particle turbulence modelling in SPH"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct SpecArgs {
+    /// The ensemble spec (TOML).
+    ensemble: PathBuf,
+    /// Override a key of the spec, e.g. `--set time.end=500` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run an ensemble and write run.h5, summary.json and plots.
+    Run {
+        #[command(flatten)]
+        spec: SpecArgs,
+        /// Output directory (default: out/<ensemble name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a spec and print the resolved configuration.
+    Check {
+        #[command(flatten)]
+        spec: SpecArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn default_out(ensemble: &std::path::Path) -> PathBuf {
+    let stem = ensemble
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("out").join(stem)
+}
+
+fn real_main(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Check { spec } => {
+            let loaded = config::load(&spec.ensemble, &spec.set)?;
+            println!("# resolved configuration of {}", spec.ensemble.display());
+            println!("{}", loaded.resolved);
+            println!("# derived");
+            println!("{}", serde_json::to_string_pretty(&run::describe(&loaded))?);
+            Ok(())
+        }
+        Command::Run {
+            spec,
+            out,
+            threads,
+            quiet,
+        } => {
+            let loaded = config::load(&spec.ensemble, &spec.set)?;
+            if let Some(n) = threads {
+                if n == 0 {
+                    anyhow::bail!("--threads 0: allowed 1 or more");
+                }
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()?;
+            }
+            let out = out.unwrap_or_else(|| default_out(&spec.ensemble));
+            let summary = run::run(
+                &loaded,
+                &RunOptions {
+                    out: out.clone(),
+                    progress: !quiet,
+                },
+            )?;
+            eprintln!("wrote {}", out.display());
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,32 @@
+//! Running an ensemble spec: pick the scene's driver, write the outputs.
+
+pub mod channel;
+pub mod progress;
+
+use crate::config::Loaded;
+use anyhow::Result;
+use std::path::PathBuf;
+
+/// Command-line choices that are not part of the spec.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub progress: bool,
+}
+
+/// Run `loaded` and write `run.h5`, `summary.json` and plots into `opts.out`.
+/// Returns the summary.
+pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
+    match loaded.spec.scene.kind {
+        crate::config::SceneKind::Poiseuille => channel::run(loaded, opts),
+        _ => anyhow::bail!("homogeneous scenes are not implemented yet"),
+    }
+}
+
+/// Resolved derived quantities, for `check`.
+pub fn describe(loaded: &Loaded) -> serde_json::Value {
+    match loaded.spec.scene.kind {
+        crate::config::SceneKind::Poiseuille => channel::describe(loaded),
+        _ => serde_json::json!({}),
+    }
+}

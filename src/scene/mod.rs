@@ -1,0 +1,3 @@
+//! Scenes: the flows a run can set up, each with its own reference solution.
+
+pub mod poiseuille;

@@ -1,0 +1,221 @@
+//! The exact step of a linear SDE with frozen coefficients,
+//! `dy = (A y + c) dt + B dW` over `dt`:
+//! `y(dt) = E y + Phi c + eta`, `E = exp(A dt)`, `Phi = int_0^dt exp(A s) ds`,
+//! `eta ~ N(0, Sigma)`, `Sigma = int_0^dt exp(A s) B B^T exp(A^T s) ds`.
+//!
+//! All three are computed by scaling and squaring (Taylor series on `dt / 2^s`, then the
+//! doubling rules `E(2t) = E E`, `Phi(2t) = Phi + E Phi`, `Sigma(2t) = Sigma + E Sigma E^T`),
+//! which is accurate and overflow-free for any `dt`, stable or unstable `A`.
+
+/// Row-major dense `n x n` product `c = a b`.
+pub fn matmul(n: usize, a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut c = vec![0.0; n * n];
+    for i in 0..n {
+        for k in 0..n {
+            let aik = a[i * n + k];
+            if aik == 0.0 {
+                continue;
+            }
+            for j in 0..n {
+                c[i * n + j] += aik * b[k * n + j];
+            }
+        }
+    }
+    c
+}
+
+/// `a^T`.
+pub fn transpose(n: usize, a: &[f64]) -> Vec<f64> {
+    let mut t = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            t[j * n + i] = a[i * n + j];
+        }
+    }
+    t
+}
+
+fn identity(n: usize) -> Vec<f64> {
+    let mut e = vec![0.0; n * n];
+    for i in 0..n {
+        e[i * n + i] = 1.0;
+    }
+    e
+}
+
+fn max_abs_row_sum(n: usize, a: &[f64]) -> f64 {
+    (0..n)
+        .map(|i| (0..n).map(|j| a[i * n + j].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// Lower Cholesky factor of a symmetric positive semi-definite matrix; pivots that are
+/// zero to rounding give a zero column (a degenerate, not an invalid, covariance).
+pub fn cholesky_psd(n: usize, s: &[f64]) -> Vec<f64> {
+    let mut l = vec![0.0; n * n];
+    let scale = (0..n).map(|i| s[i * n + i].abs()).fold(0.0, f64::max);
+    let tiny = 1e-14 * scale;
+    for j in 0..n {
+        let mut d = s[j * n + j];
+        for k in 0..j {
+            d -= l[j * n + k] * l[j * n + k];
+        }
+        if d <= tiny {
+            continue;
+        }
+        let ljj = d.sqrt();
+        l[j * n + j] = ljj;
+        for i in j + 1..n {
+            let mut v = s[i * n + j];
+            for k in 0..j {
+                v -= l[i * n + k] * l[j * n + k];
+            }
+            l[i * n + j] = v / ljj;
+        }
+    }
+    l
+}
+
+/// `exp(A dt)`, `Phi` and the Cholesky factor of `Sigma` for one block.
+#[derive(Clone, Debug)]
+pub struct LinearStep {
+    pub k: usize,
+    /// `exp(A dt)`, row-major.
+    pub e: Vec<f64>,
+    /// `int_0^dt exp(A s) ds`, row-major.
+    pub phi: Vec<f64>,
+    /// Noise covariance accumulated over the step, row-major.
+    pub sigma: Vec<f64>,
+    /// Lower Cholesky factor of `sigma`.
+    pub chol: Vec<f64>,
+}
+
+impl LinearStep {
+    /// The step for `A` (`k x k`), noise covariance rate `Q = B B^T` and step `dt`.
+    pub fn new(k: usize, a: &[f64], q: &[f64], dt: f64) -> Self {
+        assert_eq!(a.len(), k * k);
+        assert_eq!(q.len(), k * k);
+        let norm = max_abs_row_sum(k, a) * dt;
+        let s = if norm > 0.25 {
+            (norm / 0.25).log2().ceil() as i32
+        } else {
+            0
+        };
+        let tau = dt / 2f64.powi(s);
+        let at: Vec<f64> = a.iter().map(|v| v * tau).collect();
+        let a_tr = transpose(k, a);
+        // Taylor series at tau: E = sum (A tau)^n / n!, Phi = tau sum (A tau)^n / (n+1)!,
+        // Sigma = sum_n tau^(n+1)/(n+1)! L^n(Q), L(X) = A X + X A^T.
+        let mut e = identity(k);
+        let mut phi: Vec<f64> = identity(k).iter().map(|v| v * tau).collect();
+        let mut sigma: Vec<f64> = q.iter().map(|v| v * tau).collect();
+        let mut term = identity(k);
+        let mut sterm = sigma.clone();
+        for n in 1..30 {
+            term = matmul(k, &term, &at).iter().map(|v| v / n as f64).collect();
+            for (p, t) in e.iter_mut().zip(&term) {
+                *p += t;
+            }
+            for (p, t) in phi.iter_mut().zip(&term) {
+                *p += t * tau / (n + 1) as f64;
+            }
+            let l1 = matmul(k, a, &sterm);
+            let l2 = matmul(k, &sterm, &a_tr);
+            sterm = l1
+                .iter()
+                .zip(&l2)
+                .map(|(x, y)| (x + y) * tau / (n + 1) as f64)
+                .collect();
+            for (p, t) in sigma.iter_mut().zip(&sterm) {
+                *p += t;
+            }
+            let small = term.iter().all(|v| v.abs() < 1e-18)
+                && sterm
+                    .iter()
+                    .zip(&sigma)
+                    .all(|(t, s)| t.abs() <= 1e-18 * s.abs().max(1e-300));
+            if small {
+                break;
+            }
+        }
+        for _ in 0..s {
+            let ephi = matmul(k, &e, &phi);
+            for (p, x) in phi.iter_mut().zip(&ephi) {
+                *p += x;
+            }
+            let es = matmul(k, &e, &sigma);
+            let ese = matmul(k, &es, &transpose(k, &e));
+            for (p, x) in sigma.iter_mut().zip(&ese) {
+                *p += x;
+            }
+            e = matmul(k, &e, &e);
+        }
+        // Symmetrise against rounding.
+        for i in 0..k {
+            for j in 0..i {
+                let m = 0.5 * (sigma[i * k + j] + sigma[j * k + i]);
+                sigma[i * k + j] = m;
+                sigma[j * k + i] = m;
+            }
+        }
+        let chol = cholesky_psd(k, &sigma);
+        Self {
+            k,
+            e,
+            phi,
+            sigma,
+            chol,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scalar_ou_is_exact_for_any_step() {
+        for &(a, dt) in &[
+            (-1.0, 0.01),
+            (-1.0, 1.0),
+            (-2.0, 10.0),
+            (-1.0, 50.0),
+            (0.5, 3.0),
+        ] {
+            let st = LinearStep::new(1, &[a], &[2.0], dt);
+            let e = (a * dt).exp();
+            assert!((st.e[0] - e).abs() <= 1e-14 * e.max(1.0), "{a} {dt}");
+            let phi = (e - 1.0) / a;
+            assert!((st.phi[0] - phi).abs() <= 1e-13 * phi.abs());
+            let sig = 2.0 * ((2.0 * a * dt).exp() - 1.0) / (2.0 * a);
+            assert!(
+                (st.sigma[0] - sig).abs() <= 1e-13 * sig.abs(),
+                "{} {}",
+                st.sigma[0],
+                sig
+            );
+        }
+    }
+
+    #[test]
+    fn nilpotent_shear_block_matches_closed_form() {
+        // A = [[-w, -S], [0, -w]]: exp(A t) = e^{-wt} [[1, -S t], [0, 1]].
+        let (w, s, dt) = (0.7, 2.0, 3.0);
+        let st = LinearStep::new(2, &[-w, -s, 0.0, -w], &[0.0; 4], dt);
+        let f = (-w * dt).exp();
+        let want = [f, -s * dt * f, 0.0, f];
+        for (g, w) in st.e.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-14, "{:?}", st.e);
+        }
+    }
+
+    #[test]
+    fn cholesky_reproduces_matrix() {
+        let s = [4.0, 2.0, 0.4, 2.0, 3.0, 0.5, 0.4, 0.5, 1.0];
+        let l = cholesky_psd(3, &s);
+        let llt = matmul(3, &l, &transpose(3, &l));
+        for (a, b) in llt.iter().zip(&s) {
+            assert!((a - b).abs() < 1e-14);
+        }
+    }
+}

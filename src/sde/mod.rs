@@ -1,0 +1,78 @@
+//! The generic SDE integrator: `dy = a(t, y) dt + b(t, y) dW`.
+//!
+//! A [`SdeSystem`] supplies the drift `a`, an optional additive diffusion `b` (diagonal:
+//! one independent Wiener increment per component) and, for the exponential scheme, the
+//! linear part of its drift. A [`Scheme`] advances it. Schemes know nothing of SPH or of
+//! turbulence closures; systems know nothing of schemes.
+
+pub mod linear;
+pub mod scheme;
+
+pub use linear::LinearStep;
+pub use scheme::{Integrator, Scheme};
+
+/// The linear part of a drift, `a(y) = A y_blk + c(y)`, with one `k x k` matrix `A`
+/// acting on every consecutive block of `k` components.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearPart {
+    /// Block size `k`.
+    pub k: usize,
+    /// `A`, row-major, `k * k`.
+    pub a: Vec<f64>,
+    /// `false` when the drift is exactly `A y` (no remainder to evaluate).
+    pub has_remainder: bool,
+}
+
+/// Why a step could not be taken; the run stops with this diagnostic.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepError {
+    /// What went wrong, naming the particle or quantity.
+    pub message: String,
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl StepError {
+    pub fn new(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+        }
+    }
+}
+
+/// A stochastic (or, without diffusion, ordinary) differential system.
+pub trait SdeSystem {
+    /// Number of state components.
+    fn dim(&self) -> usize;
+
+    /// Called once per stage, before `drift`, `diffusion` and `linear_part` are asked for
+    /// at `(t, y)`: the place to compute mean fields (k, P, C0) and to refuse a bad state.
+    fn prepare(&mut self, _t: f64, _y: &[f64]) -> Result<(), StepError> {
+        Ok(())
+    }
+
+    /// The drift `a(t, y)`, written into `a` (length `dim`).
+    fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]);
+
+    /// `false` makes the system an ODE: no random numbers are drawn at all.
+    fn has_diffusion(&self) -> bool {
+        false
+    }
+
+    /// Additive diagonal diffusion amplitudes `b_i` (length `dim`).
+    fn diffusion(&mut self, _t: f64, _y: &[f64], _b: &mut [f64]) {}
+
+    /// The linear part of the drift, used by the exponential scheme.
+    fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+        None
+    }
+
+    /// Called after each step with the new state (periodic wrap, blow-up checks).
+    fn after_step(&mut self, _t: f64, _y: &mut [f64]) -> Result<(), StepError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,223 @@
+//! Time-stepping schemes for [`SdeSystem`]s.
+
+use super::{LinearStep, SdeSystem, StepError};
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+/// A scheme, chosen per run (`integrator.scheme`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// `y += a dt + b dW`: weak order 1, strong order 1/2 (additive noise: 1).
+    EulerMaruyama,
+    /// Exact Ornstein–Uhlenbeck step of the linear part with frozen coefficients
+    /// (matrix exponential and exact noise covariance); stable for any `dt`. A system
+    /// without a linear part is advanced by Euler–Maruyama.
+    Exponential,
+    /// Predictor–corrector (Kloeden & Platen 15.5.4 for additive noise): weak order 2.
+    Weak2,
+}
+
+impl Scheme {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::EulerMaruyama => "euler-maruyama",
+            Scheme::Exponential => "exponential",
+            Scheme::Weak2 => "weak2",
+        }
+    }
+    /// Drift evaluations per step.
+    pub fn stages(self) -> usize {
+        match self {
+            Scheme::Weak2 => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// Advances a system with a scheme; owns the work buffers so that a step allocates nothing
+/// (the exponential scheme's `k x k` matrices aside).
+pub struct Integrator {
+    pub scheme: Scheme,
+    a0: Vec<f64>,
+    a1: Vec<f64>,
+    b0: Vec<f64>,
+    b1: Vec<f64>,
+    xi: Vec<f64>,
+    ybar: Vec<f64>,
+}
+
+impl Integrator {
+    pub fn new(scheme: Scheme, dim: usize) -> Self {
+        Self {
+            scheme,
+            a0: vec![0.0; dim],
+            a1: Vec::new(),
+            b0: Vec::new(),
+            b1: Vec::new(),
+            xi: Vec::new(),
+            ybar: Vec::new(),
+        }
+    }
+
+    /// One step from `t` to `t + dt`. `rng` may be `None` only for systems without diffusion.
+    pub fn step<S: SdeSystem, R: Rng + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        rng: Option<&mut R>,
+    ) -> Result<(), StepError> {
+        let n = y.len();
+        debug_assert_eq!(n, sys.dim());
+        let noisy = sys.has_diffusion();
+        if noisy {
+            self.b0.resize(n, 0.0);
+            self.xi.resize(n, 0.0);
+            let rng =
+                rng.ok_or_else(|| StepError::new("a system with diffusion needs a random stream"))?;
+            for x in self.xi.iter_mut() {
+                *x = rng.sample(StandardNormal);
+            }
+        }
+        sys.prepare(t, y)?;
+        match self.scheme {
+            Scheme::EulerMaruyama => self.euler_maruyama(sys, t, dt, y, noisy),
+            Scheme::Weak2 => self.weak2(sys, t, dt, y, noisy)?,
+            Scheme::Exponential => match sys.linear_part(t, y) {
+                Some(lin) => self.exponential(sys, t, dt, y, noisy, lin),
+                None => self.euler_maruyama(sys, t, dt, y, noisy),
+            },
+        }
+        sys.after_step(t + dt, y)
+    }
+
+    fn euler_maruyama<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        noisy: bool,
+    ) {
+        sys.drift(t, y, &mut self.a0);
+        if noisy {
+            sys.diffusion(t, y, &mut self.b0);
+            let sq = dt.sqrt();
+            for i in 0..y.len() {
+                y[i] += self.a0[i] * dt + self.b0[i] * sq * self.xi[i];
+            }
+        } else {
+            for (yi, ai) in y.iter_mut().zip(&self.a0) {
+                *yi += ai * dt;
+            }
+        }
+    }
+
+    fn weak2<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        noisy: bool,
+    ) -> Result<(), StepError> {
+        let n = y.len();
+        self.a1.resize(n, 0.0);
+        self.ybar.resize(n, 0.0);
+        sys.drift(t, y, &mut self.a0);
+        let sq = dt.sqrt();
+        if noisy {
+            self.b1.resize(n, 0.0);
+            sys.diffusion(t, y, &mut self.b0);
+            for i in 0..n {
+                self.ybar[i] = y[i] + self.a0[i] * dt + self.b0[i] * sq * self.xi[i];
+            }
+        } else {
+            for i in 0..n {
+                self.ybar[i] = y[i] + self.a0[i] * dt;
+            }
+        }
+        sys.prepare(t + dt, &self.ybar)?;
+        sys.drift(t + dt, &self.ybar, &mut self.a1);
+        if noisy {
+            sys.diffusion(t + dt, &self.ybar, &mut self.b1);
+            for i in 0..n {
+                // Trapezoidal noise intensity keeps weak order 2 for time-dependent b.
+                let b = (0.5 * (self.b0[i] * self.b0[i] + self.b1[i] * self.b1[i])).sqrt();
+                y[i] += 0.5 * (self.a0[i] + self.a1[i]) * dt + b * sq * self.xi[i];
+            }
+        } else {
+            for i in 0..n {
+                y[i] += 0.5 * (self.a0[i] + self.a1[i]) * dt;
+            }
+        }
+        Ok(())
+    }
+
+    fn exponential<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        noisy: bool,
+        lin: super::LinearPart,
+    ) {
+        let k = lin.k;
+        let n = y.len();
+        assert_eq!(
+            n % k,
+            0,
+            "state length must be a multiple of the linear block size"
+        );
+        if lin.has_remainder {
+            sys.drift(t, y, &mut self.a0);
+        }
+        if noisy {
+            sys.diffusion(t, y, &mut self.b0);
+        }
+        let mut q = vec![0.0; k * k];
+        let mut cached: Option<(Vec<f64>, LinearStep)> = None;
+        let mut yb = vec![0.0; k];
+        let mut c = vec![0.0; k];
+        for blk in 0..n / k {
+            let r = blk * k..(blk + 1) * k;
+            let bblk = if noisy { &self.b0[r.clone()] } else { &[][..] };
+            let fresh = match &cached {
+                Some((b, _)) => b.as_slice() != bblk,
+                None => true,
+            };
+            if fresh {
+                q.iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..bblk.len() {
+                    q[i * k + i] = bblk[i] * bblk[i];
+                }
+                cached = Some((bblk.to_vec(), LinearStep::new(k, &lin.a, &q, dt)));
+            }
+            let st = &cached.as_ref().expect("set above").1;
+            yb.copy_from_slice(&y[r.clone()]);
+            if lin.has_remainder {
+                for i in 0..k {
+                    let ay: f64 = (0..k).map(|j| lin.a[i * k + j] * yb[j]).sum();
+                    c[i] = self.a0[blk * k + i] - ay;
+                }
+            }
+            for i in 0..k {
+                let mut v = 0.0;
+                for j in 0..k {
+                    v += st.e[i * k + j] * yb[j];
+                    if lin.has_remainder {
+                        v += st.phi[i * k + j] * c[j];
+                    }
+                    if noisy {
+                        v += st.chol[i * k + j] * self.xi[blk * k + j];
+                    }
+                }
+                y[blk * k + i] = v;
+            }
+        }
+    }
+}

@@ -1,0 +1,227 @@
+//! Cell-linked lists (cells of side at least the kernel support), periodic directions by
+//! minimum image. Queries gather per particle in a fixed order, so parallel sums are the
+//! same bit for bit whatever the thread count.
+
+/// Geometry of the search: the box, which directions are periodic, the search radius.
+#[derive(Clone, Debug)]
+pub struct CellList<const D: usize> {
+    radius: f64,
+    /// `Some(L)` for a periodic direction of length `L` starting at `lo`.
+    period: [Option<f64>; D],
+    lo: [f64; D],
+    side: [f64; D],
+    ncell: [usize; D],
+    cell_start: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+impl<const D: usize> CellList<D> {
+    /// `lo` and `period` describe periodic directions (`period[i] = Some(L)`: positions are
+    /// taken modulo `L` from `lo[i]`); other directions adapt to the particles' extent.
+    pub fn new(radius: f64, lo: [f64; D], period: [Option<f64>; D]) -> Self {
+        Self {
+            radius,
+            period,
+            lo,
+            side: [radius; D],
+            ncell: [1; D],
+            cell_start: Vec::new(),
+            sorted: Vec::new(),
+        }
+    }
+
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Sort the particles into cells: O(N) counting sort.
+    pub fn build(&mut self, pos: &[[f64; D]]) {
+        for d in 0..D {
+            match self.period[d] {
+                Some(l) => {
+                    let n = ((l / self.radius).floor() as usize).max(1);
+                    self.ncell[d] = n;
+                    self.side[d] = l / n as f64;
+                }
+                None => {
+                    let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
+                    for p in pos {
+                        mn = mn.min(p[d]);
+                        mx = mx.max(p[d]);
+                    }
+                    if !mn.is_finite() {
+                        mn = 0.0;
+                        mx = 0.0;
+                    }
+                    self.lo[d] = mn;
+                    self.side[d] = self.radius;
+                    self.ncell[d] = ((mx - mn) / self.radius).floor() as usize + 1;
+                }
+            }
+        }
+        let total: usize = self.ncell.iter().product();
+        self.cell_start.clear();
+        self.cell_start.resize(total + 1, 0);
+        let cells: Vec<u32> = pos.iter().map(|p| self.cell_index(p) as u32).collect();
+        for &c in &cells {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..total {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        let mut fill = self.cell_start.clone();
+        self.sorted.clear();
+        self.sorted.resize(pos.len(), 0);
+        for (i, &c) in cells.iter().enumerate() {
+            let slot = &mut fill[c as usize];
+            self.sorted[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    fn cell_coords(&self, p: &[f64; D]) -> [usize; D] {
+        let mut c = [0usize; D];
+        for d in 0..D {
+            let x = p[d] - self.lo[d];
+            let x = match self.period[d] {
+                Some(l) => x.rem_euclid(l),
+                None => x,
+            };
+            c[d] = ((x / self.side[d]).floor().max(0.0) as usize).min(self.ncell[d] - 1);
+        }
+        c
+    }
+
+    fn cell_index(&self, p: &[f64; D]) -> usize {
+        let c = self.cell_coords(p);
+        let mut idx = 0;
+        for d in (0..D).rev() {
+            idx = idx * self.ncell[d] + c[d];
+        }
+        idx
+    }
+
+    /// Separation `r_a - r_b` by minimum image in the periodic directions.
+    #[inline]
+    pub fn separation(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
+        let mut r = [0.0; D];
+        for d in 0..D {
+            let mut x = a[d] - b[d];
+            if let Some(l) = self.period[d] {
+                x -= l * (x / l).round();
+            }
+            r[d] = x;
+        }
+        r
+    }
+
+    /// Call `f(b, r_ab, |r_ab|^2)` for every particle `b` (itself included) within the
+    /// radius of the point `p`, in a fixed order.
+    #[inline]
+    pub fn for_each_neighbour(
+        &self,
+        pos: &[[f64; D]],
+        p: &[f64; D],
+        mut f: impl FnMut(usize, [f64; D], f64),
+    ) {
+        let c = self.cell_coords(p);
+        let r2max = self.radius * self.radius;
+        let noff = 3usize.pow(D as u32);
+        'offsets: for o in 0..noff {
+            let mut code = o;
+            let mut idx = 0usize;
+            let mut cc = [0usize; D];
+            for d in 0..D {
+                let off = (code % 3) as isize - 1;
+                code /= 3;
+                let n = self.ncell[d] as isize;
+                let mut x = c[d] as isize + off;
+                if self.period[d].is_some() {
+                    if n < 3 && off != 0 && (n == 1 || off == 1) {
+                        // Too few cells to hold three distinct neighbours: skip duplicates.
+                        continue 'offsets;
+                    }
+                    x = x.rem_euclid(n);
+                } else if x < 0 || x >= n {
+                    continue 'offsets;
+                }
+                cc[d] = x as usize;
+            }
+            for d in (0..D).rev() {
+                idx = idx * self.ncell[d] + cc[d];
+            }
+            let (s, e) = (
+                self.cell_start[idx] as usize,
+                self.cell_start[idx + 1] as usize,
+            );
+            for &b in &self.sorted[s..e] {
+                let b = b as usize;
+                let r = self.separation(p, &pos[b]);
+                let r2: f64 = r.iter().map(|x| x * x).sum();
+                if r2 < r2max {
+                    f(b, r, r2);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn brute<const D: usize>(cl: &CellList<D>, pos: &[[f64; D]], a: usize) -> Vec<usize> {
+        let r2max = cl.radius() * cl.radius();
+        let mut v: Vec<usize> = (0..pos.len())
+            .filter(|&b| {
+                cl.separation(&pos[a], &pos[b])
+                    .iter()
+                    .map(|x| x * x)
+                    .sum::<f64>()
+                    < r2max
+            })
+            .collect();
+        v.sort();
+        v
+    }
+
+    fn check<const D: usize>(period: [Option<f64>; D], radius: f64, n: usize, seed: u64) {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let pos: Vec<[f64; D]> = (0..n)
+            .map(|_| {
+                let mut p = [0.0; D];
+                for d in 0..D {
+                    p[d] = rng.random_range(0.0..1.0) * period[d].unwrap_or(0.7);
+                }
+                p
+            })
+            .collect();
+        let mut cl = CellList::new(radius, [0.0; D], period);
+        cl.build(&pos);
+        for a in 0..n {
+            let mut got = Vec::new();
+            cl.for_each_neighbour(&pos, &pos[a], |b, _, _| got.push(b));
+            got.sort();
+            assert_eq!(got, brute(&cl, &pos, a), "particle {a}");
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_2d_periodic_x() {
+        check::<2>([Some(1.0), None], 0.13, 600, 1);
+    }
+
+    #[test]
+    fn matches_brute_force_3d_fully_periodic() {
+        check::<3>([Some(1.0), Some(0.8), Some(1.2)], 0.21, 800, 2);
+    }
+
+    #[test]
+    fn matches_brute_force_with_few_periodic_cells() {
+        // Two and one cells across the period: images must not be counted twice.
+        check::<2>([Some(1.0), Some(0.5)], 0.4, 300, 3);
+        check::<2>([Some(1.0), None], 0.6, 200, 4);
+    }
+}
