@@ -1,3 +1,5 @@
+// Index loops over small fixed-size vectors read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 //! # langevin-sph
 //!
 //! Stochastic-particle (Langevin) turbulence modelling in Smoothed Particle Hydrodynamics,

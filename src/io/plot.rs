@@ -73,10 +73,10 @@ fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
             y1 = y1.max(hi);
         }
     }
-    if !(x1 > x0) {
+    if x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
         x1 = x0 + 1.0;
     }
-    if !(y1 > y0) {
+    if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
         y1 = y0 + 1.0;
     }
     let pad = 0.05 * (y1 - y0);
@@ -138,6 +138,7 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
             }
             chart
                 .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))

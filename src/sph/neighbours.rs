@@ -13,6 +13,10 @@ pub struct CellList<const D: usize> {
     ncell: [usize; D],
     cell_start: Vec<u32>,
     sorted: Vec<u32>,
+    /// Positions in cell order, wrapped into the periodic box.
+    spos: Vec<[f64; D]>,
+    /// Every periodic direction has at least three cells: images by per-cell shifts.
+    fast_images: bool,
 }
 
 impl<const D: usize> CellList<D> {
@@ -27,7 +31,21 @@ impl<const D: usize> CellList<D> {
             ncell: [1; D],
             cell_start: Vec::new(),
             sorted: Vec::new(),
+            spos: Vec::new(),
+            fast_images: false,
         }
+    }
+
+    /// `p` wrapped into the periodic box.
+    #[inline]
+    fn wrap(&self, p: &[f64; D]) -> [f64; D] {
+        let mut q = *p;
+        for d in 0..D {
+            if let Some(l) = self.period[d] {
+                q[d] = self.lo[d] + (q[d] - self.lo[d]).rem_euclid(l);
+            }
+        }
+        q
     }
 
     pub fn radius(&self) -> f64 {
@@ -72,11 +90,15 @@ impl<const D: usize> CellList<D> {
         let mut fill = self.cell_start.clone();
         self.sorted.clear();
         self.sorted.resize(pos.len(), 0);
+        self.spos.clear();
+        self.spos.resize(pos.len(), [0.0; D]);
         for (i, &c) in cells.iter().enumerate() {
             let slot = &mut fill[c as usize];
             self.sorted[*slot as usize] = i as u32;
+            self.spos[*slot as usize] = self.wrap(&pos[i]);
             *slot += 1;
         }
+        self.fast_images = (0..D).all(|d| self.period[d].is_none() || self.ncell[d] >= 3);
     }
 
     fn cell_coords(&self, p: &[f64; D]) -> [usize; D] {
@@ -116,30 +138,34 @@ impl<const D: usize> CellList<D> {
     }
 
     /// Call `f(b, r_ab, |r_ab|^2)` for every particle `b` (itself included) within the
-    /// radius of the point `p`, in a fixed order.
+    /// radius of the point `p`, in a fixed order (the positions are those of the last
+    /// [`build`](Self::build)).
     #[inline]
-    pub fn for_each_neighbour(
-        &self,
-        pos: &[[f64; D]],
-        p: &[f64; D],
-        mut f: impl FnMut(usize, [f64; D], f64),
-    ) {
-        let c = self.cell_coords(p);
+    pub fn for_each_neighbour(&self, p: &[f64; D], mut f: impl FnMut(usize, [f64; D], f64)) {
+        let p = self.wrap(p);
+        let c = self.cell_coords(&p);
         let r2max = self.radius * self.radius;
         let noff = 3usize.pow(D as u32);
         'offsets: for o in 0..noff {
             let mut code = o;
             let mut idx = 0usize;
             let mut cc = [0usize; D];
+            // Where the images of this cell's particles stand, relative to p's box.
+            let mut shift = [0.0; D];
             for d in 0..D {
                 let off = (code % 3) as isize - 1;
                 code /= 3;
                 let n = self.ncell[d] as isize;
                 let mut x = c[d] as isize + off;
-                if self.period[d].is_some() {
+                if let Some(l) = self.period[d] {
                     if n < 3 && off != 0 && (n == 1 || off == 1) {
                         // Too few cells to hold three distinct neighbours: skip duplicates.
                         continue 'offsets;
+                    }
+                    if x < 0 {
+                        shift[d] = -l;
+                    } else if x >= n {
+                        shift[d] = l;
                     }
                     x = x.rem_euclid(n);
                 } else if x < 0 || x >= n {
@@ -154,12 +180,22 @@ impl<const D: usize> CellList<D> {
                 self.cell_start[idx] as usize,
                 self.cell_start[idx + 1] as usize,
             );
-            for &b in &self.sorted[s..e] {
-                let b = b as usize;
-                let r = self.separation(p, &pos[b]);
-                let r2: f64 = r.iter().map(|x| x * x).sum();
+            for k in s..e {
+                let q = &self.spos[k];
+                let mut r = [0.0; D];
+                if self.fast_images {
+                    for d in 0..D {
+                        r[d] = p[d] - (q[d] + shift[d]);
+                    }
+                } else {
+                    r = self.separation(&p, q);
+                }
+                let mut r2 = 0.0;
+                for d in 0..D {
+                    r2 += r[d] * r[d];
+                }
                 if r2 < r2max {
-                    f(b, r, r2);
+                    f(self.sorted[k] as usize, r, r2);
                 }
             }
         }
@@ -202,7 +238,7 @@ mod tests {
         cl.build(&pos);
         for a in 0..n {
             let mut got = Vec::new();
-            cl.for_each_neighbour(&pos, &pos[a], |b, _, _| got.push(b));
+            cl.for_each_neighbour(&pos[a], |b, _, _| got.push(b));
             got.sort();
             assert_eq!(got, brute(&cl, &pos, a), "particle {a}");
         }

@@ -28,6 +28,7 @@ pub fn pressure_pair(m_b: f64, pa_over_rho2: f64, pb_over_rho2: f64, f_ab: f64) 
 /// of `r_ab` in `-m_b Pi_ab grad_a W_ab`,
 /// `Pi_ab = -4(d+2) nu/(rho_a+rho_b) (u_ab . r_ab)/(r_ab^2 + eta^2)`.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn viscous_pair_monaghan<const D: usize>(
     m_b: f64,
     nu: f64,
@@ -70,7 +71,7 @@ pub fn kernel_average<const D: usize, const C: usize>(
         .into_par_iter()
         .map(|a| {
             let mut s = [0.0; C];
-            cells.for_each_neighbour(pos, &pos[a], |b, _, r2| {
+            cells.for_each_neighbour(&pos[a], |b, _, r2| {
                 let w = volume[b] * kernel.w(r2.sqrt());
                 for c in 0..C {
                     s[c] += w * f[b][c];
@@ -95,7 +96,7 @@ pub fn velocity_gradient<const D: usize, const C: usize>(
         .into_par_iter()
         .map(|a| {
             let mut g = [[0.0; D]; C];
-            cells.for_each_neighbour(pos, &pos[a], |b, r, r2| {
+            cells.for_each_neighbour(&pos[a], |b, r, r2| {
                 if b == a {
                     return;
                 }

@@ -130,7 +130,7 @@ impl<const D: usize> SphSystem<D> {
         let pa2 = self.pressure[a] / (ra * ra);
         let mut acc = p.body_force;
         let mut drho = 0.0;
-        self.cells.for_each_neighbour(pos, xa, |b, r, r2| {
+        self.cells.for_each_neighbour(xa, |b, r, r2| {
             if b == a {
                 return;
             }

@@ -1,0 +1,227 @@
+#![allow(clippy::needless_range_loop)]
+//! The command line: errors a user will make get one clear line, a non-zero exit and no
+//! output directory; a run that blows up says where and when and keeps the last good state.
+
+mod common;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_langevin-sph"))
+}
+
+fn ensemble() -> PathBuf {
+    common::repo().join("ensembles/poiseuille-laminar.toml")
+}
+
+/// Run with `args`, expect failure; return stderr. The output directory must not exist.
+fn fails(args: &[&str], out: &Path) -> String {
+    let o = bin()
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(!o.status.success(), "{args:?} succeeded");
+    assert!(!out.exists(), "{args:?} left {}", out.display());
+    String::from_utf8(o.stderr).unwrap()
+}
+
+#[test]
+fn bad_input_gets_a_clear_error_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let e = ensemble();
+    let e = e.to_str().unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["run", "no/such/file.toml"],
+            &["no/such/file.toml", "cannot read"],
+        ),
+        (
+            &["run", e, "--set", "scene.viscosity=-1e-6"],
+            &["scene.viscosity", "> 0"],
+        ),
+        (
+            &["run", e, "--set", "scene.viscosity=0"],
+            &["scene.viscosity", "> 0"],
+        ),
+        (
+            &["run", e, "--set", "scene.nx=0"],
+            &["scene.nx", "4 to 4000"],
+        ),
+        (
+            &["run", e, "--set", "scene.width=-0.1"],
+            &["scene.width", "> 0"],
+        ),
+        (&["run", e, "--set", "time.end=0"], &["time.end", "> 0"]),
+        (
+            &["run", e, "--set", "time.end=50"],
+            &["time.output_times", "<= time.end"],
+        ),
+        (
+            &["run", e, "--set", "scene.colour=3"],
+            &["scene", "unknown field `colour`"],
+        ),
+        (
+            &["run", e, "--set", "integrator.scheme=\"rk4\""],
+            &["integrator.scheme", "unknown variant"],
+        ),
+        (
+            &["run", e, "--set", "ensemble.members=4"],
+            &["ensemble.members", "1 for a laminar scene"],
+        ),
+        (
+            &["run", e, "--set", "scene.shear_rate=1"],
+            &["scene.shear_rate", "not used"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let err = fails(args, &out);
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: `{err}` lacks `{n}`");
+        }
+    }
+}
+
+#[test]
+fn bad_toml_names_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("bad.toml");
+    std::fs::write(&f, "[scene]\nkind = \"poiseuille\"\nnx = 40 40\n").unwrap();
+    let err = fails(&["run", f.to_str().unwrap()], &dir.path().join("out"));
+    assert!(err.contains("bad.toml:3:"), "{err}");
+    assert!(err.contains("invalid TOML"), "{err}");
+}
+
+#[test]
+fn check_prints_the_resolved_configuration() {
+    let o = bin()
+        .args(["check"])
+        .arg(ensemble())
+        .args(["--set", "time.end=500", "--set", "time.output_times=[500]"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(s.contains("end = 500"), "{s}");
+    assert!(s.contains("viscous_form = \"morris\""), "card merged: {s}");
+    assert!(s.contains("\"dt\""), "{s}");
+}
+
+#[test]
+fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
+    // Forward Euler with the Morris viscous term is unstable at the acoustic CFL 1
+    // (no bulk viscosity damps sound: dt must stay below 2 nu / c0^2).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = bin()
+        .arg("run")
+        .arg(ensemble())
+        .args([
+            "--set",
+            "integrator.scheme=\"euler-maruyama\"",
+            "--set",
+            "integrator.cfl=1.0",
+        ])
+        .args([
+            "--set",
+            "time.end=400",
+            "--set",
+            "time.output_times=[400]",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("run stopped at step") && err.contains("particle"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    let f = hdf5::File::open(out.join("run.h5")).unwrap();
+    let v = f
+        .dataset("last_good/velocity")
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap();
+    assert!(v.iter().all(|x| x.is_finite()));
+    // No temporary file is left behind.
+    for e in std::fs::read_dir(&out).unwrap() {
+        assert!(!e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with(".partial"));
+    }
+}
+
+#[test]
+fn output_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = bin()
+        .arg("run")
+        .arg(ensemble())
+        .args([
+            "--set",
+            "scene.nx=10",
+            "--set",
+            "time.end=200",
+            "--set",
+            "time.output_times=[100, 200]",
+            "--quiet",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let f = hdf5::File::open(out.join("run.h5")).unwrap();
+    let kind = f
+        .dataset("particles/kind")
+        .unwrap()
+        .read_raw::<u8>()
+        .unwrap();
+    let n = kind.len();
+    assert_eq!(kind.iter().filter(|k| **k == 0).count(), 100);
+    assert_eq!(
+        f.dataset("members/0/time")
+            .unwrap()
+            .read_raw::<f64>()
+            .unwrap(),
+        vec![100.0, 200.0]
+    );
+    assert_eq!(
+        f.dataset("members/0/position").unwrap().shape(),
+        vec![2, n, 2]
+    );
+    assert_eq!(
+        f.dataset("members/0/velocity").unwrap().shape(),
+        vec![2, n, 2]
+    );
+    let cfg: hdf5::types::VarLenUnicode = f.attr("config").unwrap().read_scalar().unwrap();
+    assert!(cfg.as_str().contains("kind = \"poiseuille\""));
+    assert_eq!(f.attr("seed").unwrap().read_scalar::<u64>().unwrap(), 0);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "particles",
+        "steps",
+        "wall_seconds",
+        "particle_steps_per_second",
+        "error_vs_morris_series",
+    ] {
+        assert!(!s[key].is_null(), "summary lacks {key}");
+    }
+    assert!(out.join("profiles.png").exists());
+}

@@ -1,0 +1,48 @@
+#![allow(dead_code)]
+//! Shared helpers for the integration tests.
+
+use langevin_sph::sde::{LinearPart, SdeSystem};
+use std::path::PathBuf;
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `dim` independent Ornstein–Uhlenbeck processes `dy = -y/T dt + b dW`.
+pub struct Ou {
+    pub t_relax: f64,
+    pub b: f64,
+    pub dim: usize,
+}
+
+impl SdeSystem for Ou {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+    fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        for (ai, yi) in a.iter_mut().zip(y) {
+            *ai = -yi / self.t_relax;
+        }
+    }
+    fn has_diffusion(&self) -> bool {
+        self.b != 0.0
+    }
+    fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
+        b.iter_mut().for_each(|x| *x = self.b);
+    }
+    fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+        Some(LinearPart {
+            k: 1,
+            a: vec![-1.0 / self.t_relax],
+            has_remainder: false,
+        })
+    }
+}
+
+/// Sample mean and variance.
+pub fn mean_var(y: &[f64]) -> (f64, f64) {
+    let n = y.len() as f64;
+    let m = y.iter().sum::<f64>() / n;
+    let v = y.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+    (m, v)
+}
