@@ -11,7 +11,9 @@
 //! - [`config`]: ensemble specs and model cards;
 //! - [`run`]: drivers that integrate a spec and write the outputs ([`io`]).
 
+pub mod closure;
 pub mod config;
+pub mod ensemble;
 pub mod error;
 pub mod io;
 pub mod run;

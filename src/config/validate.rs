@@ -194,6 +194,26 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     "\"slm\", \"lrr-ip\", \"user-g\" or \"eddy-viscosity\" for a homogeneous scene",
                 ));
             }
+            if m.variant == Variant::EddyViscosity && e.members != 1 {
+                return Err(c.range(
+                    "ensemble.members",
+                    e.members,
+                    "1 for the eddy-viscosity model (no noise)",
+                ));
+            }
+            if s.epsilon_equation == Some(true) {
+                return Err(c.key(
+                    "scene.epsilon_equation",
+                    "the eps model equation is not implemented yet; omega is held fixed",
+                ));
+            }
+            if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
+                return Err(c.range(
+                    "model.c0",
+                    "\"consistent\"",
+                    "a number for SLM (consistent for any C0)",
+                ));
+            }
             if m.variant == Variant::UserG && m.g.is_none() {
                 return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
             }

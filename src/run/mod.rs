@@ -1,6 +1,7 @@
 //! Running an ensemble spec: pick the scene's driver, write the outputs.
 
 pub mod channel;
+pub mod homogeneous;
 pub mod progress;
 
 use crate::config::Loaded;
@@ -19,7 +20,7 @@ pub struct RunOptions {
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     match loaded.spec.scene.kind {
         crate::config::SceneKind::Poiseuille => channel::run(loaded, opts),
-        _ => anyhow::bail!("homogeneous scenes are not implemented yet"),
+        _ => homogeneous::run(loaded, opts),
     }
 }
 
@@ -27,6 +28,6 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     match loaded.spec.scene.kind {
         crate::config::SceneKind::Poiseuille => channel::describe(loaded),
-        _ => serde_json::json!({}),
+        _ => homogeneous::describe(loaded),
     }
 }

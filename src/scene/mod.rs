@@ -1,3 +1,4 @@
 //! Scenes: the flows a run can set up, each with its own reference solution.
 
+pub mod homogeneous;
 pub mod poiseuille;

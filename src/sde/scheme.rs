@@ -87,7 +87,7 @@ impl Integrator {
             Scheme::EulerMaruyama => self.euler_maruyama(sys, t, dt, y, noisy),
             Scheme::Weak2 => self.weak2(sys, t, dt, y, noisy)?,
             Scheme::Exponential => match sys.linear_part(t, y) {
-                Some(lin) => self.exponential(sys, t, dt, y, noisy, lin),
+                Some(lin) => self.exponential(sys, t, dt, y, noisy, lin)?,
                 None => self.euler_maruyama(sys, t, dt, y, noisy),
             },
         }
@@ -157,6 +157,11 @@ impl Integrator {
         Ok(())
     }
 
+    /// Exact step of the linear part with frozen coefficients, then (when the
+    /// coefficients at the predicted state differ) the same step again with the
+    /// coefficients averaged over the step and the same noise: the predictor–corrector of
+    /// Code_Saturne's Lagrangian module, second order for slowly varying coefficients,
+    /// exact when they are frozen, stable for any `dt`.
     fn exponential<S: SdeSystem>(
         &mut self,
         sys: &mut S,
@@ -165,59 +170,134 @@ impl Integrator {
         y: &mut [f64],
         noisy: bool,
         lin: super::LinearPart,
-    ) {
-        let k = lin.k;
+    ) -> Result<(), StepError> {
         let n = y.len();
+        let k = lin.k;
         assert_eq!(
             n % k,
             0,
             "state length must be a multiple of the linear block size"
         );
+        self.ybar.resize(n, 0.0);
+        // Remainder c = a(y) - A y.
+        let mut c0 = Vec::new();
         if lin.has_remainder {
             sys.drift(t, y, &mut self.a0);
+            c0 = remainder(&lin.a, k, y, &self.a0);
         }
         if noisy {
             sys.diffusion(t, y, &mut self.b0);
         }
-        let mut q = vec![0.0; k * k];
-        let mut cached: Option<(Vec<f64>, LinearStep)> = None;
-        let mut yb = vec![0.0; k];
-        let mut c = vec![0.0; k];
-        for blk in 0..n / k {
-            let r = blk * k..(blk + 1) * k;
-            let bblk = if noisy { &self.b0[r.clone()] } else { &[][..] };
-            let fresh = match &cached {
-                Some((b, _)) => b.as_slice() != bblk,
-                None => true,
-            };
-            if fresh {
-                q.iter_mut().for_each(|v| *v = 0.0);
-                for i in 0..bblk.len() {
-                    q[i * k + i] = bblk[i] * bblk[i];
-                }
-                cached = Some((bblk.to_vec(), LinearStep::new(k, &lin.a, &q, dt)));
+        let c0r = lin.has_remainder.then_some(c0.as_slice());
+        apply_linear(
+            &lin.a,
+            k,
+            dt,
+            noisy.then_some(&self.b0[..]),
+            c0r,
+            &self.xi,
+            y,
+            &mut self.ybar,
+        );
+        sys.prepare(t + dt, &self.ybar)?;
+        let Some(lin1) = sys.linear_part(t + dt, &self.ybar) else {
+            y.copy_from_slice(&self.ybar);
+            return Ok(());
+        };
+        if noisy {
+            self.b1.resize(n, 0.0);
+            sys.diffusion(t + dt, &self.ybar, &mut self.b1);
+        }
+        let same = lin1.a == lin.a && !lin.has_remainder && (!noisy || self.b1 == self.b0);
+        if same {
+            y.copy_from_slice(&self.ybar);
+            return Ok(());
+        }
+        let a_avg: Vec<f64> = lin
+            .a
+            .iter()
+            .zip(&lin1.a)
+            .map(|(p, q)| 0.5 * (p + q))
+            .collect();
+        let mut c_avg = Vec::new();
+        if lin.has_remainder {
+            self.a1.resize(n, 0.0);
+            sys.drift(t + dt, &self.ybar, &mut self.a1);
+            let c1 = remainder(&lin1.a, k, &self.ybar, &self.a1);
+            c_avg = c0.iter().zip(&c1).map(|(p, q)| 0.5 * (p + q)).collect();
+        }
+        if noisy {
+            for (b0, b1) in self.b0.iter_mut().zip(&self.b1) {
+                *b0 = (0.5 * (*b0 * *b0 + b1 * b1)).sqrt();
             }
-            let st = &cached.as_ref().expect("set above").1;
-            yb.copy_from_slice(&y[r.clone()]);
-            if lin.has_remainder {
-                for i in 0..k {
-                    let ay: f64 = (0..k).map(|j| lin.a[i * k + j] * yb[j]).sum();
-                    c[i] = self.a0[blk * k + i] - ay;
+        }
+        let src = y.to_vec();
+        let car = lin.has_remainder.then_some(c_avg.as_slice());
+        apply_linear(
+            &a_avg,
+            k,
+            dt,
+            noisy.then_some(&self.b0[..]),
+            car,
+            &self.xi,
+            &src,
+            y,
+        );
+        Ok(())
+    }
+}
+
+/// `c = a - A y`, block by block.
+fn remainder(a: &[f64], k: usize, y: &[f64], drift: &[f64]) -> Vec<f64> {
+    let mut c = vec![0.0; y.len()];
+    for (blk, (yb, cb)) in y.chunks_exact(k).zip(c.chunks_exact_mut(k)).enumerate() {
+        for i in 0..k {
+            let ay: f64 = (0..k).map(|j| a[i * k + j] * yb[j]).sum();
+            cb[i] = drift[blk * k + i] - ay;
+        }
+    }
+    c
+}
+
+/// `out = E y + Phi c + L xi` block by block, `E`, `Phi`, `L` from [`LinearStep`], cached
+/// while consecutive blocks share their noise amplitudes.
+#[allow(clippy::too_many_arguments)]
+fn apply_linear(
+    a: &[f64],
+    k: usize,
+    dt: f64,
+    b: Option<&[f64]>,
+    c: Option<&[f64]>,
+    xi: &[f64],
+    y: &[f64],
+    out: &mut [f64],
+) {
+    let mut q = vec![0.0; k * k];
+    let mut cached: Option<(Vec<f64>, LinearStep)> = None;
+    for blk in 0..y.len() / k {
+        let r = blk * k..(blk + 1) * k;
+        let bblk = b.map_or(&[][..], |b| &b[r.clone()]);
+        if cached.as_ref().is_none_or(|(cb, _)| cb.as_slice() != bblk) {
+            q.iter_mut().for_each(|v| *v = 0.0);
+            for i in 0..bblk.len() {
+                q[i * k + i] = bblk[i] * bblk[i];
+            }
+            cached = Some((bblk.to_vec(), LinearStep::new(k, a, &q, dt)));
+        }
+        let st = &cached.as_ref().expect("set above").1;
+        let yb = &y[r.clone()];
+        for i in 0..k {
+            let mut v = 0.0;
+            for j in 0..k {
+                v += st.e[i * k + j] * yb[j];
+                if let Some(c) = c {
+                    v += st.phi[i * k + j] * c[blk * k + j];
+                }
+                if b.is_some() {
+                    v += st.chol[i * k + j] * xi[blk * k + j];
                 }
             }
-            for i in 0..k {
-                let mut v = 0.0;
-                for j in 0..k {
-                    v += st.e[i * k + j] * yb[j];
-                    if lin.has_remainder {
-                        v += st.phi[i * k + j] * c[j];
-                    }
-                    if noisy {
-                        v += st.chol[i * k + j] * self.xi[blk * k + j];
-                    }
-                }
-                y[blk * k + i] = v;
-            }
+            out[blk * k + i] = v;
         }
     }
 }

@@ -1,0 +1,652 @@
+//! The homogeneous driver: M seeded members of N particles in parallel (rayon), statistics
+//! across members with standard errors, against the exact moment equations.
+
+use super::RunOptions;
+use crate::closure::eddy::EddyViscosity;
+use crate::closure::moments::{self, langevin_rhs, lrr_ip_rhs};
+use crate::closure::{anisotropy, Closure, M3};
+use crate::config::{Loaded, Variant};
+use crate::ensemble::{mean_se, mean_se_m3, member_streams};
+use crate::error::RunFailure;
+use crate::io::plot::{plot, Figure, Series};
+use crate::io::{Dataset, RunFile};
+use crate::scene::homogeneous::{euler_amplification, Homogeneous, LangevinMember, MemberState};
+use crate::sde::{Integrator, Scheme, SdeSystem};
+use anyhow::{bail, Result};
+use rand::Rng;
+use rand::RngExt;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use serde_json::json;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// One member's record at the output times.
+pub struct MemberResult {
+    pub states: Vec<MemberState>,
+    pub velocities: Option<Vec<f64>>,
+    pub failure: Option<RunFailure>,
+}
+
+pub struct HomogeneousRun {
+    pub scene: Homogeneous,
+    pub closure: Closure,
+    pub times: Vec<f64>,
+    pub members: Vec<MemberResult>,
+    /// Exact moment equations of the Langevin model.
+    pub reference: Vec<M3>,
+    /// The LRR-IP transport equation (eq. 13).
+    pub lrr_ip: Vec<M3>,
+    pub steps: u64,
+    pub dt: f64,
+    pub wall_seconds: f64,
+}
+
+/// Ensemble statistics at the output times.
+pub struct Stats {
+    pub r: Vec<M3>,
+    pub r_se: Vec<M3>,
+    pub k: Vec<(f64, f64)>,
+    pub eps: Vec<(f64, f64)>,
+    pub production: Vec<(f64, f64)>,
+    pub c0: Vec<(f64, f64)>,
+}
+
+impl HomogeneousRun {
+    pub fn stats(&self) -> Stats {
+        let nt = self.times.len();
+        let col = |f: &dyn Fn(&MemberState) -> f64| -> Vec<(f64, f64)> {
+            (0..nt)
+                .map(|t| {
+                    mean_se(
+                        &self
+                            .members
+                            .iter()
+                            .map(|m| f(&m.states[t]))
+                            .collect::<Vec<_>>(),
+                    )
+                })
+                .collect()
+        };
+        let (r, r_se) = (0..nt)
+            .map(|t| {
+                mean_se_m3(
+                    &self
+                        .members
+                        .iter()
+                        .map(|m| m.states[t].r)
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .unzip();
+        Stats {
+            r,
+            r_se,
+            k: col(&|s| s.k),
+            eps: col(&|s| s.eps),
+            production: col(&|s| s.production),
+            c0: col(&|s| s.c0),
+        }
+    }
+
+    /// Largest `|mean - reference| / SE` over times and components.
+    pub fn max_deviation_in_se(&self, reference: &[M3]) -> f64 {
+        let s = self.stats();
+        let mut worst = 0.0f64;
+        for t in 0..self.times.len() {
+            for i in 0..3 {
+                for j in i..3 {
+                    let se = s.r_se[t][i][j];
+                    if se > 0.0 {
+                        worst = worst.max((s.r[t][i][j] - reference[t][i][j]).abs() / se);
+                    }
+                }
+            }
+        }
+        worst
+    }
+
+    /// Energy-budget residual `(dk/dt - (P - eps))/eps` on each output interval, mean and SE
+    /// across members (k differenced between outputs, P - eps by the trapezoidal rule).
+    pub fn energy_residual(&self) -> Vec<(f64, f64, f64)> {
+        let mut out = Vec::new();
+        let mut t0 = 0.0;
+        let init: Vec<MemberState> = self.members.iter().map(|m| m.states[0]).collect();
+        let _ = init;
+        for w in 0..self.times.len().saturating_sub(1) {
+            let (ta, tb) = (self.times[w], self.times[w + 1]);
+            let res: Vec<f64> = self
+                .members
+                .iter()
+                .map(|m| {
+                    let (a, b) = (&m.states[w], &m.states[w + 1]);
+                    let dk = (b.k - a.k) / (tb - ta);
+                    let pe = 0.5 * ((a.production - a.eps) + (b.production - b.eps));
+                    (dk - pe) / (0.5 * (a.eps + b.eps))
+                })
+                .collect();
+            let (m, se) = mean_se(&res);
+            out.push((0.5 * (ta + tb), m, se));
+            t0 = tb;
+        }
+        let _ = t0;
+        out
+    }
+}
+
+/// The default step: `cfl / max(omega, |S|)`.
+fn default_dt(loaded: &Loaded, sc: &Homogeneous) -> f64 {
+    loaded
+        .spec
+        .integrator
+        .dt
+        .unwrap_or(loaded.spec.integrator.cfl / sc.omega.max(sc.shear_rate.abs()))
+}
+
+pub fn describe(loaded: &Loaded) -> serde_json::Value {
+    let sc = Homogeneous::from_spec(&loaded.spec);
+    let dt = default_dt(loaded, &sc);
+    json!({"scene": sc, "dt": dt, "steps": (loaded.spec.time.end / dt).ceil(),
+           "omega_dt": sc.omega * dt, "shear_dt": sc.shear_rate * dt})
+}
+
+/// Refuse Euler–Maruyama up front where it diverges: `rho(I + A dt) >= 1`.
+fn check_stability(scheme: Scheme, member: &LangevinMember, c0: f64, dt: f64) -> Result<()> {
+    if scheme != Scheme::EulerMaruyama {
+        return Ok(());
+    }
+    let a = member.drift_matrix(c0);
+    let rho = euler_amplification(&a, dt);
+    if rho >= 1.0 {
+        // Largest stable step by bisection.
+        let (mut lo, mut hi) = (0.0, dt);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if euler_amplification(&a, mid) < 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        bail!(
+            "integrator.dt = {dt}: Euler–Maruyama diverges for this drift (spectral radius of I + A dt = {rho:.4} >= 1); \
+             allowed dt < {lo:.4e}, or integrator.scheme = \"exponential\" (stable for any dt)"
+        );
+    }
+    Ok(())
+}
+
+/// The stationary covariance of the frozen scene (Lyapunov equation) and its C0.
+pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
+    let mf = sc.mean_field();
+    let eps = sc.omega * sc.k;
+    let mut c0 = closure.c0(0.0);
+    for _ in 0..500 {
+        let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0);
+        let q = [
+            [c0 * eps, 0.0, 0.0],
+            [0.0, c0 * eps, 0.0],
+            [0.0, 0.0, c0 * eps],
+        ];
+        let r = moments::lyapunov(&a, &q)
+            .ok_or_else(|| anyhow::anyhow!("the frozen drift has no stationary state"))?;
+        let c_new = closure.c0(crate::closure::production(&r, &mf.grad_u) / eps);
+        if (c_new - c0).abs() < 1e-15 {
+            return Ok((r, c0));
+        }
+        c0 = c_new;
+    }
+    bail!("C0 fixed point did not converge")
+}
+
+fn stationary_c0(closure: &Closure, sc: &Homogeneous) -> Result<f64> {
+    let (_, c0) = stationary(closure, sc)?;
+    if c0 < 0.0 {
+        bail!("the stationary consistent C0 = {c0:.4} < 0 for this shear rate and omega");
+    }
+    Ok(c0)
+}
+
+/// Integrate every member (no output written).
+pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
+    let spec = &loaded.spec;
+    let sc = Homogeneous::from_spec(spec);
+    let mut closure = Closure::from_spec(&spec.model);
+    let times = spec.time.outputs();
+    if sc.frozen && closure.variant != Variant::EddyViscosity {
+        // Frozen means every coefficient: a consistent C0 is frozen at its stationary
+        // value, the fixed point of C0 -> R (Lyapunov) -> P/eps -> C0 (eq. 14).
+        let c0 = stationary_c0(&closure, &sc)?;
+        closure.c0 = crate::closure::C0Mode::Fixed(c0);
+    }
+    let dt = default_dt(loaded, &sc);
+    let mf = sc.mean_field();
+    if closure.variant == Variant::EddyViscosity {
+        return integrate_eddy(loaded, sc, closure, times, dt);
+    }
+    let probe = LangevinMember::new(closure.clone(), mf, sc.particles);
+    let r0 = {
+        let k = sc.k;
+        [
+            [2.0 / 3.0 * k, 0.0, 0.0],
+            [0.0, 2.0 / 3.0 * k, 0.0],
+            [0.0, 0.0, 2.0 / 3.0 * k],
+        ]
+    };
+    let c0_init = closure.c0(crate::closure::production(&r0, &mf.grad_u) / mf.k_eps(&r0).1);
+    check_stability(spec.integrator.scheme, &probe, c0_init, dt)?;
+    let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
+    let reference = moments::integrate(|r| langevin_rhs(&closure, &mf, r).0, r0, &times, ref_dt);
+    let lrr_ip = moments::integrate(
+        |r| lrr_ip_rhs(closure.c1, closure.c2, &mf, r),
+        r0,
+        &times,
+        ref_dt,
+    );
+    let steps_per_member = times
+        .iter()
+        .scan(0.0f64, |t, &tt| {
+            let n = ((tt - *t) / dt - 1e-9).ceil().max(0.0) as u64;
+            *t = tt;
+            Some(n)
+        })
+        .sum::<u64>();
+    let m = spec.ensemble.members;
+    let pb = super::progress::bar(m as u64, progress);
+    let done = AtomicU64::new(0);
+    let store = if spec.output.particles {
+        spec.ensemble.store_members
+    } else {
+        0
+    };
+    let start = Instant::now();
+    let members: Vec<MemberResult> = member_streams(spec.ensemble.seed, m)
+        .into_par_iter()
+        .enumerate()
+        .map(|(idx, mut rng)| {
+            let r = run_member(
+                &closure,
+                mf,
+                &sc,
+                spec.integrator.scheme,
+                dt,
+                &times,
+                idx,
+                idx < store,
+                &mut rng,
+            );
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if d % 8 == 0 {
+                pb.set_position(d);
+            }
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    Ok(HomogeneousRun {
+        scene: sc,
+        closure,
+        times,
+        members,
+        reference,
+        lrr_ip,
+        steps: steps_per_member,
+        dt,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_member<R: Rng>(
+    closure: &Closure,
+    mf: moments::MeanField,
+    sc: &Homogeneous,
+    scheme: Scheme,
+    dt: f64,
+    times: &[f64],
+    idx: usize,
+    store: bool,
+    rng: &mut R,
+) -> MemberResult {
+    let mut sys = LangevinMember::new(closure.clone(), mf, sc.particles);
+    let sd = (2.0 / 3.0 * sc.k).sqrt();
+    let mut y: Vec<f64> = (0..3 * sc.particles)
+        .map(|_| sd * rng.sample::<f64, _>(StandardNormal))
+        .collect();
+    let mut integ = Integrator::new(scheme, y.len());
+    let mut states = Vec::with_capacity(times.len());
+    let mut vel = store.then(Vec::new);
+    let (mut t, mut step) = (0.0f64, 0u64);
+    for &tt in times {
+        while tt - t > 1e-9 * dt {
+            let h = dt.min(tt - t);
+            if let Err(e) = integ.step(&mut sys, t, h, &mut y, Some(&mut *rng)) {
+                return MemberResult {
+                    states,
+                    velocities: vel,
+                    failure: Some(RunFailure {
+                        step: step + 1,
+                        time: t + h,
+                        member: idx,
+                        message: e.message,
+                    }),
+                };
+            }
+            t = if tt - (t + h) < 1e-9 * dt { tt } else { t + h };
+            step += 1;
+        }
+        let failure = sys.prepare(t, &y).err().map(|e| RunFailure {
+            step,
+            time: t,
+            member: idx,
+            message: e.message,
+        });
+        if failure.is_some() {
+            return MemberResult {
+                states,
+                velocities: vel,
+                failure,
+            };
+        }
+        states.push(sys.state);
+        if let Some(v) = vel.as_mut() {
+            v.extend_from_slice(&y);
+        }
+    }
+    MemberResult {
+        states,
+        velocities: vel,
+        failure: None,
+    }
+}
+
+/// The eddy-viscosity model: k alone, through the same integrator without diffusion.
+fn integrate_eddy(
+    loaded: &Loaded,
+    sc: Homogeneous,
+    closure: Closure,
+    times: Vec<f64>,
+    dt: f64,
+) -> Result<HomogeneousRun> {
+    let spec = &loaded.spec;
+    let mut ev = EddyViscosity {
+        c_mu: closure.c_mu,
+        nu_t: spec.model.nu_t.unwrap_or_default(),
+        mixing_length: spec.model.mixing_length.unwrap_or(0.1),
+        omega: sc.omega,
+        grad_u: sc.grad_u(),
+    };
+    let mut y = vec![sc.k];
+    let mut integ = Integrator::new(spec.integrator.scheme, 1);
+    let start = Instant::now();
+    let (mut t, mut steps) = (0.0f64, 0u64);
+    let mut states = Vec::new();
+    for &tt in &times {
+        while tt - t > 1e-9 * dt {
+            let h = dt.min(tt - t);
+            integ
+                .step(
+                    &mut ev,
+                    t,
+                    h,
+                    &mut y,
+                    None::<&mut rand_xoshiro::Xoshiro256PlusPlus>,
+                )
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            t = if tt - (t + h) < 1e-9 * dt { tt } else { t + h };
+            steps += 1;
+        }
+        let k = if sc.frozen { sc.k } else { y[0] };
+        let r = ev.reynolds_stress(k);
+        let s = ev.strain();
+        states.push(MemberState {
+            r,
+            k,
+            eps: sc.omega * k,
+            production: ev.nu_t(k) * s * s,
+            c0: 0.0,
+        });
+    }
+    // Reference: k(t) = k0 exp((C_mu S^2/omega - omega) t) for nu_T = C_mu k^2/eps.
+    let rate = closure.c_mu * sc.shear_rate * sc.shear_rate / sc.omega - sc.omega;
+    let reference = times
+        .iter()
+        .map(|&t| {
+            ev.reynolds_stress(if sc.frozen {
+                sc.k
+            } else {
+                sc.k * (rate * t).exp()
+            })
+        })
+        .collect();
+    Ok(HomogeneousRun {
+        lrr_ip: Vec::new(),
+        scene: sc,
+        closure,
+        members: vec![MemberResult {
+            states,
+            velocities: None,
+            failure: None,
+        }],
+        reference,
+        times,
+        steps,
+        dt,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn flat(v: &[M3]) -> Vec<f64> {
+    v.iter().flat_map(|m| m.iter().flatten().copied()).collect()
+}
+
+/// Run, then write `run.h5`, `summary.json` and `reynolds_stress.png`.
+pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
+    let r = integrate(loaded, opts.progress)?;
+    let failure = r.members.iter().find_map(|m| m.failure.clone());
+    if let Some(f) = &failure {
+        // Keep what every member completed: the output times all members reached.
+        let nt = r.members.iter().map(|m| m.states.len()).min().unwrap_or(0);
+        eprintln!("{f} (statistics are written for the {nt} output times all members reached)");
+    }
+    let nt = r.members.iter().map(|m| m.states.len()).min().unwrap_or(0);
+    let r = HomogeneousRun {
+        times: r.times[..nt].to_vec(),
+        reference: r.reference[..nt.min(r.reference.len())].to_vec(),
+        lrr_ip: r.lrr_ip[..nt.min(r.lrr_ip.len())].to_vec(),
+        members: r
+            .members
+            .into_iter()
+            .map(|mut m| {
+                m.states.truncate(nt);
+                m
+            })
+            .collect(),
+        ..r
+    };
+    let s = r.stats();
+    std::fs::create_dir_all(&opts.out)?;
+    let mut file = RunFile::default();
+    file.string_attrs
+        .push(("config".into(), loaded.resolved.clone()));
+    file.string_attrs
+        .push(("version".into(), env!("CARGO_PKG_VERSION").into()));
+    file.string_attrs
+        .push(("scene".into(), r.scene.kind.into()));
+    file.u64_attrs
+        .push(("seed".into(), loaded.spec.ensemble.seed));
+    let n = r.scene.particles;
+    file.push(Dataset::u8("/particles/kind", vec![n], vec![0; n]));
+    for (m, mem) in r.members.iter().enumerate() {
+        if let Some(v) = &mem.velocities {
+            let t = v.len() / (3 * n);
+            file.push(Dataset::f64(
+                format!("/members/{m}/time"),
+                vec![t],
+                r.times[..t].to_vec(),
+            ));
+            file.push(Dataset::f64(
+                format!("/members/{m}/velocity"),
+                vec![t, n, 3],
+                v.clone(),
+            ));
+        }
+    }
+    file.push(Dataset::f64("/stats/time", vec![nt], r.times.clone()));
+    file.push(Dataset::f64(
+        "/stats/reynolds_stress",
+        vec![nt, 3, 3],
+        flat(&s.r),
+    ));
+    file.push(Dataset::f64(
+        "/stats/reynolds_stress_stderr",
+        vec![nt, 3, 3],
+        flat(&s.r_se),
+    ));
+    for (name, v) in [
+        ("k", &s.k),
+        ("epsilon", &s.eps),
+        ("production", &s.production),
+        ("c0", &s.c0),
+    ] {
+        file.push(Dataset::f64(
+            format!("/stats/{name}"),
+            vec![nt],
+            v.iter().map(|x| x.0).collect(),
+        ));
+        file.push(Dataset::f64(
+            format!("/stats/{name}_stderr"),
+            vec![nt],
+            v.iter().map(|x| x.1).collect(),
+        ));
+    }
+    file.push(Dataset::f64(
+        "/reference/reynolds_stress",
+        vec![nt, 3, 3],
+        flat(&r.reference),
+    ));
+    if !r.lrr_ip.is_empty() {
+        file.push(Dataset::f64(
+            "/reference/lrr_ip_reynolds_stress",
+            vec![nt, 3, 3],
+            flat(&r.lrr_ip),
+        ));
+    }
+    file.write(&opts.out.join("run.h5"))?;
+    let summary = summarize(loaded, &r, &s, failure.as_ref());
+    crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
+    if loaded.spec.output.plot && nt > 1 {
+        plot_stresses(&r, &s, &opts.out.join("reynolds_stress.png"))?;
+    }
+    if let Some(f) = failure {
+        return Err(f.into());
+    }
+    Ok(summary)
+}
+
+fn summarize(
+    loaded: &Loaded,
+    r: &HomogeneousRun,
+    s: &Stats,
+    failure: Option<&RunFailure>,
+) -> serde_json::Value {
+    let nt = r.times.len();
+    let m = r.members.len();
+    let last = nt.saturating_sub(1);
+    let (rl, kl, el) = (
+        s.r.get(last).copied().unwrap_or_default(),
+        s.k.get(last).map_or(0.0, |x| x.0),
+        s.eps.get(last).map_or(0.0, |x| x.0),
+    );
+    let shear = r.scene.shear_rate;
+    let c_mu = r.closure.c_mu;
+    let nu_t = c_mu * kl * kl / el;
+    let rel = if nt > 0 {
+        let num: f64 = (0..3)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| (rl[i][j] - r.reference[last][i][j]).powi(2))
+            .sum();
+        let den: f64 = r.reference[last].iter().flatten().map(|v| v * v).sum();
+        (num / den).sqrt()
+    } else {
+        f64::NAN
+    };
+    let ps = (m * r.scene.particles) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12);
+    json!({
+        "status": if failure.is_some() { "failed" } else { "ok" },
+        "failure": failure.map(|f| f.to_string()),
+        "scene": r.scene.kind,
+        "variant": format!("{:?}", r.closure.variant),
+        "members": m,
+        "particles": r.scene.particles,
+        "steps": r.steps,
+        "dt": r.dt,
+        "omega_dt": r.scene.omega * r.dt,
+        "scheme": loaded.spec.integrator.scheme.name(),
+        "wall_seconds": r.wall_seconds,
+        "threads": rayon::current_num_threads(),
+        "particle_steps_per_second": ps,
+        "max_deviation_from_reference_in_se": if m > 1 { r.max_deviation_in_se(&r.reference) } else { f64::NAN },
+        "max_deviation_from_lrr_ip_in_se": if m > 1 && !r.lrr_ip.is_empty() { r.max_deviation_in_se(&r.lrr_ip) } else { f64::NAN },
+        "relative_error_at_end": rel,
+        "stationary_lyapunov": if r.scene.frozen { stationary(&r.closure, &r.scene).ok().map(|x| x.0) } else { None },
+        "final": {
+            "time": r.times.get(last),
+            "reynolds_stress": rl,
+            "reference": r.reference.get(last),
+            "k": kl,
+            "epsilon": el,
+            "anisotropy": if kl > 0.0 { Some(anisotropy(&rl)) } else { None },
+            "minus_uv": -rl[0][1],
+            "nu_t_S": nu_t * shear,
+            "effective_c_mu": if shear != 0.0 { -rl[0][1] * el / (kl * kl * shear) } else { f64::NAN },
+        },
+    })
+}
+
+fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
+    let comps = [
+        (0, 0, "<u'u'>"),
+        (1, 1, "<v'v'>"),
+        (2, 2, "<w'w'>"),
+        (0, 1, "<u'v'>"),
+    ];
+    let mut series = Vec::new();
+    for (c, &(i, j, name)) in comps.iter().enumerate() {
+        let mut sim = Series::line(
+            format!("{name} ensemble"),
+            r.times
+                .iter()
+                .zip(&s.r)
+                .map(|(&t, m)| (t, m[i][j]))
+                .collect(),
+            c,
+        );
+        sim.band = r
+            .times
+            .iter()
+            .zip(s.r.iter().zip(&s.r_se))
+            .map(|(&t, (m, e))| (t, m[i][j] - 3.0 * e[i][j], m[i][j] + 3.0 * e[i][j]))
+            .collect();
+        series.push(sim);
+        series.push(Series::markers(
+            format!("{name} moment equations"),
+            r.times
+                .iter()
+                .zip(&r.reference)
+                .map(|(&t, m)| (t, m[i][j]))
+                .collect(),
+            c,
+        ));
+    }
+    plot(
+        path,
+        &Figure {
+            title: "Reynolds stresses: ensemble mean (band: 3 standard errors) and exact moments",
+            x_label: "time t (s)",
+            y_label: "Reynolds stress (m^2/s^2)",
+            log_x: false,
+        },
+        &series,
+    )
+}

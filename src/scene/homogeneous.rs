@@ -1,0 +1,194 @@
+//! Homogeneous turbulence: particles carry only their fluctuation `u'` (3 components);
+//! no positions, no neighbour search, no SPH arrays (NOTES.md, issue 3).
+//! `du'_i = (G_ij - dU_i/dx_j) u'_j dt + sqrt(C0 eps) dW_i`.
+
+use crate::closure::moments::MeanField;
+use crate::closure::{production, Closure, M3};
+use crate::config::{EnsembleSpec, SceneKind};
+use crate::sde::{LinearPart, SdeSystem, StepError};
+
+/// Resolved parameters.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Homogeneous {
+    pub kind: &'static str,
+    pub particles: usize,
+    pub k: f64,
+    pub omega: f64,
+    pub shear_rate: f64,
+    pub frozen: bool,
+}
+
+impl Homogeneous {
+    pub fn from_spec(spec: &EnsembleSpec) -> Self {
+        let s = &spec.scene;
+        let (kind, default_s) = match s.kind {
+            SceneKind::FrozenOu => ("frozen-ou", 1.0),
+            SceneKind::HomogeneousShear => ("homogeneous-shear", 1.0),
+            _ => ("decaying-isotropic", 0.0),
+        };
+        Self {
+            kind,
+            particles: s.particles.unwrap_or(10_000),
+            k: s.k.unwrap_or(1.0),
+            omega: s.omega.unwrap_or(1.0),
+            shear_rate: s.shear_rate.unwrap_or(default_s),
+            frozen: s.kind == SceneKind::FrozenOu,
+        }
+    }
+
+    /// `dU/dy = S`: `grad_u[0][1] = S`.
+    pub fn grad_u(&self) -> M3 {
+        [[0.0, self.shear_rate, 0.0], [0.0; 3], [0.0; 3]]
+    }
+
+    pub fn mean_field(&self) -> MeanField {
+        MeanField {
+            omega: self.omega,
+            frozen_k: self.frozen.then_some(self.k),
+            grad_u: self.grad_u(),
+        }
+    }
+}
+
+/// The mean fields one member sees at a stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MemberState {
+    pub r: M3,
+    pub k: f64,
+    pub eps: f64,
+    pub production: f64,
+    pub c0: f64,
+}
+
+/// One ensemble member: N particles, mean fields from its own particles.
+pub struct LangevinMember {
+    pub closure: Closure,
+    pub mf: MeanField,
+    pub n: usize,
+    pub state: MemberState,
+    a: M3,
+}
+
+impl LangevinMember {
+    pub fn new(closure: Closure, mf: MeanField, n: usize) -> Self {
+        Self {
+            closure,
+            mf,
+            n,
+            state: MemberState::default(),
+            a: [[0.0; 3]; 3],
+        }
+    }
+
+    /// `<u'_i u'_j>` over this member's particles.
+    pub fn reynolds_stress(y: &[f64]) -> M3 {
+        let mut r = [[0.0; 3]; 3];
+        let n = (y.len() / 3) as f64;
+        for u in y.chunks_exact(3) {
+            for i in 0..3 {
+                for j in i..3 {
+                    r[i][j] += u[i] * u[j];
+                }
+            }
+        }
+        for i in 0..3 {
+            for j in i..3 {
+                r[i][j] /= n;
+                r[j][i] = r[i][j];
+            }
+        }
+        r
+    }
+
+    /// The constant drift matrix (G does not depend on the member's state for these
+    /// closures: omega is given), for up-front stability checks.
+    pub fn drift_matrix(&self, c0: f64) -> M3 {
+        self.closure
+            .drift_matrix(self.mf.omega, &self.mf.grad_u, c0)
+    }
+}
+
+impl SdeSystem for LangevinMember {
+    fn dim(&self) -> usize {
+        3 * self.n
+    }
+
+    fn prepare(&mut self, t: f64, y: &[f64]) -> Result<(), StepError> {
+        let r = Self::reynolds_stress(y);
+        let (k, eps) = self.mf.k_eps(&r);
+        let p = production(&r, &self.mf.grad_u);
+        let c0 = self.closure.c0(p / eps);
+        if !(c0 >= 0.0) {
+            return Err(StepError::new(format!(
+                "C0 = {c0:.4} < 0 at t = {t:.4e} (P/eps = {:.4}): the noise would be imaginary; \
+                 LRR-IP needs P/eps >= -(C1 - 1)/C2",
+                p / eps
+            )));
+        }
+        if !(k.is_finite() && k > 0.0) {
+            return Err(StepError::new(format!(
+                "k = {k} at t = {t:.4e}: the fluctuations blew up or vanished"
+            )));
+        }
+        self.state = MemberState {
+            r,
+            k,
+            eps,
+            production: p,
+            c0,
+        };
+        self.a = self.drift_matrix(c0);
+        Ok(())
+    }
+
+    fn drift(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        let a = &self.a;
+        for (u, o) in y.chunks_exact(3).zip(out.chunks_exact_mut(3)) {
+            for i in 0..3 {
+                o[i] = a[i][0] * u[0] + a[i][1] * u[1] + a[i][2] * u[2];
+            }
+        }
+    }
+
+    fn has_diffusion(&self) -> bool {
+        true
+    }
+
+    fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
+        let s = (self.state.c0 * self.state.eps).sqrt();
+        b.iter_mut().for_each(|x| *x = s);
+    }
+
+    fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+        Some(LinearPart {
+            k: 3,
+            a: self.a.iter().flatten().copied().collect(),
+            has_remainder: false,
+        })
+    }
+}
+
+/// Spectral radius of `I + A dt` (Euler–Maruyama's amplification), by repeated squaring.
+pub fn euler_amplification(a: &M3, dt: f64) -> f64 {
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = a[i][j] * dt + if i == j { 1.0 } else { 0.0 };
+        }
+    }
+    let mut log_scale = 0.0f64;
+    for _ in 0..16 {
+        m = crate::closure::mat_mul(&m, &m);
+        let nrm = m.iter().flatten().fold(0.0f64, |x, v| x.max(v.abs()));
+        if nrm == 0.0 {
+            return 0.0;
+        }
+        for row in m.iter_mut() {
+            for v in row.iter_mut() {
+                *v /= nrm;
+            }
+        }
+        log_scale = 2.0 * log_scale + nrm.ln();
+    }
+    (log_scale / 65536.0).exp()
+}
