@@ -42,6 +42,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a homogeneous ensemble with the consistent C0 (eq. 14) and with a fixed C0, and
+    /// show the energy-budget residual of each.
+    C0Check {
+        #[command(flatten)]
+        spec: SpecArgs,
+        /// The fixed C0 to compare with.
+        #[arg(long, default_value_t = 2.1)]
+        fixed_c0: f64,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Validate a spec and print the resolved configuration.
     Check {
         #[command(flatten)]
@@ -68,6 +81,18 @@ fn default_out(ensemble: &std::path::Path) -> PathBuf {
     PathBuf::from("out").join(stem)
 }
 
+fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            anyhow::bail!("--threads 0: allowed 1 or more");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()?;
+    }
+    Ok(())
+}
+
 fn real_main(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { spec } => {
@@ -76,6 +101,26 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             println!("{}", loaded.resolved);
             println!("# derived");
             println!("{}", serde_json::to_string_pretty(&run::describe(&loaded))?);
+            Ok(())
+        }
+        Command::C0Check {
+            spec,
+            fixed_c0,
+            out,
+            threads,
+        } => {
+            set_threads(threads)?;
+            let out = out.unwrap_or_else(|| default_out(&spec.ensemble).with_extension("c0-check"));
+            run::c0check::run(
+                &spec.ensemble,
+                &spec.set,
+                fixed_c0,
+                &RunOptions {
+                    out: out.clone(),
+                    progress: true,
+                },
+            )?;
+            eprintln!("wrote {}", out.display());
             Ok(())
         }
         Command::Run {

@@ -185,7 +185,7 @@ mod tests {
         let a: f64 = (1.0 - c2) / c1;
         let vv = 2.0 / 3.0 * (1.0 - a);
         let uu = 2.0 / 3.0 + 4.0 / 3.0 * a;
-        let uv: f64 = -(a * vv as f64).sqrt();
+        let uv: f64 = -(a * vv).sqrt();
         // P/eps = -uv/k * S/omega = 1 => S/omega = 1/|uv/k|.
         let s_over_w = 1.0 / uv.abs();
         let mf = MeanField {

@@ -143,7 +143,7 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
                 t + dt
             };
             steps += 1;
-            if steps % 64 == 0 {
+            if steps.is_multiple_of(64) {
                 pb.set_position(steps);
                 pb.set_message(format!("t = {t:.1} s"));
             }

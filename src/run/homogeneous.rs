@@ -276,7 +276,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
                 &mut rng,
             );
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if d % 8 == 0 {
+            if d.is_multiple_of(8) {
                 pb.set_position(d);
             }
             r

@@ -1,5 +1,6 @@
 //! Running an ensemble spec: pick the scene's driver, write the outputs.
 
+pub mod c0check;
 pub mod channel;
 pub mod homogeneous;
 pub mod progress;

@@ -118,7 +118,7 @@ impl SdeSystem for LangevinMember {
         let (k, eps) = self.mf.k_eps(&r);
         let p = production(&r, &self.mf.grad_u);
         let c0 = self.closure.c0(p / eps);
-        if !(c0 >= 0.0) {
+        if c0.is_nan() || c0 < 0.0 {
             return Err(StepError::new(format!(
                 "C0 = {c0:.4} < 0 at t = {t:.4e} (P/eps = {:.4}): the noise would be imaginary; \
                  LRR-IP needs P/eps >= -(C1 - 1)/C2",

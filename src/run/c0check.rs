@@ -1,0 +1,101 @@
+//! `langevin-sph c0-check`: the same ensemble with the consistent C0 (eq. 14) and with a
+//! fixed C0. Only the consistent one closes the energy budget `dk/dt = P - eps`, and only
+//! it reproduces the LRR-IP transport equation (eq. 13).
+
+use super::homogeneous::{integrate, HomogeneousRun};
+use super::RunOptions;
+use crate::config::{self, Loaded};
+use crate::io::plot::{plot, Figure, Series};
+use anyhow::Result;
+use serde_json::json;
+use std::path::Path;
+
+fn residual_json(r: &HomogeneousRun) -> serde_json::Value {
+    let res = r.energy_residual();
+    let worst = res
+        .iter()
+        .map(|(_, m, se)| (m / se).abs())
+        .fold(0.0, f64::max);
+    let mean = res.iter().map(|x| x.1).sum::<f64>() / res.len() as f64;
+    json!({
+        "residual": res.iter().map(|(t, m, se)| json!({"time": t, "mean": m, "stderr": se})).collect::<Vec<_>>(),
+        "mean_residual": mean,
+        "max_abs_residual_in_se": worst,
+        "max_deviation_from_lrr_ip_in_se": r.max_deviation_in_se(&r.lrr_ip),
+        "max_deviation_from_langevin_moments_in_se": r.max_deviation_in_se(&r.reference),
+    })
+}
+
+pub fn run(
+    path: &Path,
+    sets: &[String],
+    fixed_c0: f64,
+    opts: &RunOptions,
+) -> Result<serde_json::Value> {
+    let with = |c0: &str| -> Result<Loaded> {
+        let mut s = sets.to_vec();
+        s.push(format!("model.c0={c0}"));
+        Ok(config::load(path, &s)?)
+    };
+    let consistent = integrate(&with("\"consistent\"")?, opts.progress)?;
+    let fixed = integrate(&with(&fixed_c0.to_string())?, opts.progress)?;
+    let out = json!({
+        "consistent": residual_json(&consistent),
+        "fixed": residual_json(&fixed),
+        "fixed_c0": fixed_c0,
+        "members": consistent.members.len(),
+        "particles": consistent.scene.particles,
+    });
+    println!("energy-budget residual (dk/dt - (P - eps))/eps, ensemble mean +- standard error");
+    println!(
+        "{:>8} {:>22} {:>22}",
+        "t",
+        "C0 consistent (eq. 14)",
+        format!("C0 = {fixed_c0}")
+    );
+    let (a, b) = (consistent.energy_residual(), fixed.energy_residual());
+    for (x, y) in a.iter().zip(&b) {
+        println!(
+            "{:>8.3} {:>12.4} +- {:<7.4} {:>12.4} +- {:<7.4}",
+            x.0, x.1, x.2, y.1, y.2
+        );
+    }
+    for (name, r) in [("consistent", &consistent), ("fixed", &fixed)] {
+        println!(
+            "{name:>10}: Reynolds stresses vs LRR-IP eq. 13: max {:.2} standard errors",
+            r.max_deviation_in_se(&r.lrr_ip)
+        );
+    }
+    std::fs::create_dir_all(&opts.out)?;
+    crate::io::atomic::write_json(&opts.out.join("c0-check.json"), &out)?;
+    let series = |name: String, res: &[(f64, f64, f64)], c: usize| {
+        let mut s = Series::line(name, res.iter().map(|x| (x.0, x.1)).collect(), c);
+        s.band = res
+            .iter()
+            .map(|x| (x.0, x.1 - 3.0 * x.2, x.1 + 3.0 * x.2))
+            .collect();
+        s
+    };
+    plot(
+        &opts.out.join("c0-check.png"),
+        &Figure {
+            title: "Energy budget: only the consistent C0 closes dk/dt = P - eps (bands: 3 SE)",
+            x_label: "time t (s)",
+            y_label: "(dk/dt - (P - eps)) / eps",
+            log_x: false,
+        },
+        &[
+            series("C0 consistent (eq. 14)".into(), &a, 0),
+            series(format!("C0 = {fixed_c0}"), &b, 1),
+            Series::line(
+                "zero",
+                vec![
+                    (a.first().map_or(0.0, |x| x.0), 0.0),
+                    (a.last().map_or(1.0, |x| x.0), 0.0),
+                ],
+                5,
+            ),
+        ],
+    )?;
+    Ok(out)
+}

@@ -1,0 +1,227 @@
+//! Homogeneous Langevin ensembles against the exact moment equations (NOTES.md) and the
+//! Lyapunov solution. Bounds are in standard errors estimated across members: 3 SE for a
+//! handful of comparisons, 4 SE for the maximum over all outputs and components (about
+//! 200 comparisons: P(|z| > 4) * 200 ~ 1 %).
+
+mod common;
+use langevin_sph::config;
+use langevin_sph::run::homogeneous::{integrate, stationary, HomogeneousRun};
+
+fn run(file: &str, sets: &[&str]) -> anyhow::Result<HomogeneousRun> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let loaded = config::load(&common::repo().join("ensembles").join(file), &sets)?;
+    integrate(&loaded, false)
+}
+
+fn z_final(r: &HomogeneousRun, reference: &[[f64; 3]; 3]) -> f64 {
+    let s = r.stats();
+    let (m, se) = (s.r.last().unwrap(), s.r_se.last().unwrap());
+    let mut worst = 0.0f64;
+    for i in 0..3 {
+        for j in i..3 {
+            worst = worst.max((m[i][j] - reference[i][j]).abs() / se[i][j]);
+        }
+    }
+    worst
+}
+
+#[test]
+fn homogeneous_shear_lrr_ip_consistent_follows_the_moment_equations() {
+    let r = run(
+        "homogeneous-shear.toml",
+        &["ensemble.members=32", "scene.particles=4000"],
+    )
+    .unwrap();
+    let worst = r.max_deviation_in_se(&r.reference);
+    eprintln!("max deviation {worst:.2} SE over {} outputs", r.times.len());
+    assert!(worst < 4.0, "{worst}");
+    assert!(z_final(&r, r.reference.last().unwrap()) < 3.0);
+    // Consistent C0: the moments are those of LRR-IP (eq. 13) and the budget closes.
+    assert!(r.max_deviation_in_se(&r.lrr_ip) < 4.0);
+    let res = r.energy_residual();
+    let late: Vec<_> = res.iter().filter(|x| x.0 > 5.0).collect();
+    for (t, m, se) in &late {
+        assert!((m / se).abs() < 4.0, "t = {t}: residual {m} +- {se}");
+    }
+}
+
+#[test]
+fn fixed_c0_leaves_an_energy_residual_of_the_predicted_size() {
+    // With C0 fixed, trace of the moment equations: (dk/dt - (P - eps))/eps
+    //   = 3/2 C0 + 1 - C1 - C2 P/eps  (= 2.35 - 0.6 P/eps for C0 = 2.1).
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            "ensemble.members=32",
+            "scene.particles=4000",
+            "model.c0=2.1",
+        ],
+    )
+    .unwrap();
+    let s = r.stats();
+    for (w, (t, m, se)) in r.energy_residual().iter().enumerate() {
+        let pe = 0.5 * (s.production[w].0 / s.eps[w].0 + s.production[w + 1].0 / s.eps[w + 1].0);
+        let theory = 1.5 * 2.1 + 1.0 - 1.8 - 0.6 * pe;
+        assert!(m / se > 50.0, "t = {t}: {m} +- {se} not clearly non-zero");
+        assert!(
+            (m - theory).abs() < 0.03 * theory,
+            "t = {t}: {m} vs {theory}"
+        );
+    }
+}
+
+#[test]
+fn frozen_ou_exponential_at_omega_dt_5_reaches_the_lyapunov_covariance() {
+    let r = run("frozen-ou.toml", &[]).unwrap();
+    assert!((r.scene.omega * r.dt - 5.0).abs() < 1e-12);
+    let (lyap, _) = stationary(&r.closure, &r.scene).unwrap();
+    let z = z_final(&r, &lyap);
+    eprintln!("frozen-ou, omega dt = 5: {z:.2} SE from the Lyapunov solution");
+    assert!(z < 3.0, "{z}");
+}
+
+#[test]
+fn euler_maruyama_bias_matches_the_discrete_lyapunov_equation() {
+    // EM on du = A u dt + b dW has stationary R = M R M^T + b^2 dt I, M = I + A dt:
+    // R = sum_n M^n (b^2 dt) M^nT, a bias of order dt/(2T) against A R + R A^T + b^2 I = 0.
+    let r = run(
+        "frozen-ou.toml",
+        &[
+            "integrator.scheme=\"euler-maruyama\"",
+            "integrator.dt=0.1",
+            "time.end=30",
+            "time.output_every=30",
+        ],
+    )
+    .unwrap();
+    let (lyap, c0) = stationary(&r.closure, &r.scene).unwrap();
+    let a = r.closure.drift_matrix(r.scene.omega, &r.scene.grad_u(), c0);
+    let dt = r.dt;
+    let q = c0 * r.scene.omega * r.scene.k * dt;
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = a[i][j] * dt + if i == j { 1.0 } else { 0.0 };
+        }
+    }
+    let mut em = [[0.0; 3]; 3];
+    let mut p = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..5000 {
+        for i in 0..3 {
+            for j in 0..3 {
+                em[i][j] += q * (0..3).map(|k| p[i][k] * p[j][k]).sum::<f64>();
+            }
+        }
+        let mut np = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                np[i][j] = (0..3).map(|k| m[i][k] * p[k][j]).sum();
+            }
+        }
+        p = np;
+    }
+    let z_em = z_final(&r, &em);
+    let z_exact = z_final(&r, &lyap);
+    eprintln!("EM at omega dt = 0.1: {z_em:.2} SE from discrete theory, {z_exact:.1} SE from the exact covariance");
+    assert!(z_em < 3.0, "{z_em}");
+    assert!(z_exact > 10.0, "{z_exact}");
+}
+
+#[test]
+fn euler_maruyama_beyond_its_limit_is_refused_up_front() {
+    let e = run(
+        "frozen-ou.toml",
+        &["integrator.scheme=\"euler-maruyama\"", "integrator.dt=5"],
+    )
+    .err()
+    .unwrap();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("Euler–Maruyama diverges") && msg.contains("allowed dt <"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn exponential_scheme_is_stable_at_omega_dt_10() {
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            "ensemble.members=8",
+            "scene.particles=2000",
+            "integrator.dt=10",
+            "scene.omega=1.0",
+            "time.end=40",
+            "time.output_every=10",
+        ],
+    )
+    .unwrap();
+    assert!(r.members.iter().all(|m| m.failure.is_none()));
+    let s = r.stats();
+    assert!(s.k.iter().all(|k| k.0.is_finite() && k.0 > 0.0));
+}
+
+#[test]
+fn same_bits_for_one_and_two_threads_and_for_a_member_among_others() {
+    let go = |threads: usize, members: &str| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            run(
+                "homogeneous-shear.toml",
+                &[members, "scene.particles=500", "time.end=2"],
+            )
+            .unwrap()
+        })
+    };
+    let bits = |r: &HomogeneousRun, m: usize| -> Vec<u64> {
+        r.members[m]
+            .states
+            .iter()
+            .flat_map(|s| {
+                s.r.iter()
+                    .flatten()
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let (a, b) = (go(1, "ensemble.members=6"), go(2, "ensemble.members=6"));
+    for m in 0..6 {
+        assert_eq!(bits(&a, m), bits(&b, m));
+    }
+    let s1 = a.stats();
+    let s2 = b.stats();
+    assert_eq!(format!("{:?}", s1.r), format!("{:?}", s2.r));
+    let c = go(2, "ensemble.members=3");
+    assert_eq!(bits(&a, 2), bits(&c, 2));
+}
+
+#[test]
+fn eddy_viscosity_is_the_zero_noise_limit_with_boussinesq_stresses() {
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            "model.card=\"../models/eddy-viscosity.toml\"",
+            "model.variant=\"eddy-viscosity\"",
+            "ensemble.members=1",
+            "model.c0=0.0",
+            "model.c1=1.8",
+            "model.c2=0.6",
+        ],
+    );
+    let r = r.unwrap();
+    let s = r.stats();
+    for (t, (m, rf)) in r.times.iter().zip(s.r.iter().zip(&r.reference)) {
+        // exponential scheme: exact for the linear k equation
+        assert!(
+            (m[0][0] - rf[0][0]).abs() < 1e-9 * rf[0][0].abs(),
+            "t = {t}"
+        );
+        let k = 0.5 * (m[0][0] + m[1][1] + m[2][2]);
+        let nu_t = 0.09 * k / r.scene.omega;
+        assert!((-m[0][1] - nu_t * r.scene.shear_rate).abs() < 1e-12 * k);
+    }
+}
