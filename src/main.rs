@@ -130,14 +130,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             quiet,
         } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
-            if let Some(n) = threads {
-                if n == 0 {
-                    anyhow::bail!("--threads 0: allowed 1 or more");
-                }
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build_global()?;
-            }
+            set_threads(threads)?;
             let out = out.unwrap_or_else(|| default_out(&spec.ensemble));
             let summary = run::run(
                 &loaded,

@@ -110,9 +110,6 @@ impl HomogeneousRun {
     /// across members (k differenced between outputs, P - eps by the trapezoidal rule).
     pub fn energy_residual(&self) -> Vec<(f64, f64, f64)> {
         let mut out = Vec::new();
-        let mut t0 = 0.0;
-        let init: Vec<MemberState> = self.members.iter().map(|m| m.states[0]).collect();
-        let _ = init;
         for w in 0..self.times.len().saturating_sub(1) {
             let (ta, tb) = (self.times[w], self.times[w + 1]);
             let res: Vec<f64> = self
@@ -127,9 +124,7 @@ impl HomogeneousRun {
                 .collect();
             let (m, se) = mean_se(&res);
             out.push((0.5 * (ta + tb), m, se));
-            t0 = tb;
         }
-        let _ = t0;
         out
     }
 }
