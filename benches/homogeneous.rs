@@ -50,18 +50,14 @@ fn main() {
             let loaded = config::load(&path, &sets).unwrap();
             let r = integrate(&loaded, false).unwrap();
             let ps = (members * n) as f64 * r.steps as f64 / r.wall_seconds;
-            let dev = r.max_deviation_in_se(&r.reference);
             let s = r.stats();
-            let (m, rf) = (s.r.last().unwrap(), r.reference.last().unwrap());
-            let num: f64 = (0..3)
-                .flat_map(|i| (0..3).map(move |j| (i, j)))
-                .map(|(i, j)| (m[i][j] - rf[i][j]).powi(2))
-                .sum();
-            let den: f64 = rf.iter().flatten().map(|v| v * v).sum();
+            let dev = s.max_deviation_in_se(&r.reference);
+            let last = r.times.len() - 1;
             println!(
-                "{scheme},{dt},{dt},{ps:.3e},{:.2},{dev:.2},{:.4},{:.2}",
+                "{scheme},{dt},{},{ps:.3e},{:.2},{dev:.2},{:.4},{:.2}",
+                r.scene.shear_rate * dt,
                 ps / floor,
-                (num / den).sqrt(),
+                s.relative_error(last, &r.reference[last]),
                 r.wall_seconds
             );
         }

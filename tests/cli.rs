@@ -28,61 +28,62 @@ fn fails(args: &[&str], out: &Path) -> String {
     String::from_utf8(o.stderr).unwrap()
 }
 
+/// `run` the default ensemble with `--set` overrides and `extra` flags into `out`.
+fn run_default(sets: &[&str], extra: &[&str], out: &Path) -> std::process::Output {
+    let mut c = bin();
+    c.arg("run").arg(ensemble());
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c.args(extra)
+        .arg("--quiet")
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn read_summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Check a one-line error containing every needle.
+fn one_line_error(err: &str, what: &str, needles: &[&str]) {
+    assert_eq!(err.trim().lines().count(), 1, "{what}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{what}: `{err}` lacks `{n}`");
+    }
+}
+
 #[test]
 fn bad_input_gets_a_clear_error_and_no_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let e = ensemble();
-    let e = e.to_str().unwrap();
-    let cases: &[(&[&str], &[&str])] = &[
+    let err = fails(&["run", "no/such/file.toml"], &out);
+    one_line_error(&err, "missing file", &["no/such/file.toml", "cannot read"]);
+    let cases: &[(&str, &[&str])] = &[
+        ("scene.viscosity=-1e-6", &["scene.viscosity", "> 0"]),
+        ("scene.viscosity=0", &["scene.viscosity", "> 0"]),
+        ("scene.nx=0", &["scene.nx", "4 to 4000"]),
+        ("scene.width=-0.1", &["scene.width", "> 0"]),
+        ("time.end=0", &["time.end", "> 0"]),
+        ("time.end=50", &["time.output_times", "<= time.end"]),
+        ("scene.colour=3", &["scene", "unknown field `colour`"]),
         (
-            &["run", "no/such/file.toml"],
-            &["no/such/file.toml", "cannot read"],
-        ),
-        (
-            &["run", e, "--set", "scene.viscosity=-1e-6"],
-            &["scene.viscosity", "> 0"],
-        ),
-        (
-            &["run", e, "--set", "scene.viscosity=0"],
-            &["scene.viscosity", "> 0"],
-        ),
-        (
-            &["run", e, "--set", "scene.nx=0"],
-            &["scene.nx", "4 to 4000"],
-        ),
-        (
-            &["run", e, "--set", "scene.width=-0.1"],
-            &["scene.width", "> 0"],
-        ),
-        (&["run", e, "--set", "time.end=0"], &["time.end", "> 0"]),
-        (
-            &["run", e, "--set", "time.end=50"],
-            &["time.output_times", "<= time.end"],
-        ),
-        (
-            &["run", e, "--set", "scene.colour=3"],
-            &["scene", "unknown field `colour`"],
-        ),
-        (
-            &["run", e, "--set", "integrator.scheme=\"rk4\""],
+            "integrator.scheme=\"rk4\"",
             &["integrator.scheme", "unknown variant"],
         ),
         (
-            &["run", e, "--set", "ensemble.members=4"],
+            "ensemble.members=4",
             &["ensemble.members", "1 for a laminar scene"],
         ),
-        (
-            &["run", e, "--set", "scene.shear_rate=1"],
-            &["scene.shear_rate", "not used"],
-        ),
+        ("scene.shear_rate=1", &["scene.shear_rate", "not used"]),
     ];
-    for (args, needles) in cases {
-        let err = fails(args, &out);
-        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
-        for n in *needles {
-            assert!(err.contains(n), "{args:?}: `{err}` lacks `{n}`");
-        }
+    for (set, needles) in cases {
+        let o = run_default(&[set], &[], &out);
+        assert!(!o.status.success(), "{set} succeeded");
+        assert!(!out.exists(), "{set} left {}", out.display());
+        one_line_error(&String::from_utf8(o.stderr).unwrap(), set, needles);
     }
 }
 
@@ -117,35 +118,23 @@ fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
     // (no bulk viscosity damps sound: dt must stay below 2 nu / c0^2).
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = bin()
-        .arg("run")
-        .arg(ensemble())
-        .args([
-            "--set",
+    let o = run_default(
+        &[
             "integrator.scheme=\"euler-maruyama\"",
-            "--set",
             "integrator.cfl=1.0",
-        ])
-        .args([
-            "--set",
             "time.end=400",
-            "--set",
             "time.output_times=[400]",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &[],
+        &out,
+    );
     assert!(!o.status.success());
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(
         err.contains("run stopped at step") && err.contains("particle"),
         "{err}"
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["status"], "failed");
+    assert_eq!(read_summary(&out)["status"], "failed");
     let f = hdf5::File::open(out.join("run.h5")).unwrap();
     let v = f
         .dataset("last_good/velocity")
@@ -167,24 +156,15 @@ fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
 fn output_contract() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = bin()
-        .arg("run")
-        .arg(ensemble())
-        .args([
-            "--set",
+    let o = run_default(
+        &[
             "scene.nx=10",
-            "--set",
             "time.end=200",
-            "--set",
             "time.output_times=[100, 200]",
-            "--quiet",
-            "--threads",
-            "1",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &["--threads", "1"],
+        &out,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let f = hdf5::File::open(out.join("run.h5")).unwrap();
     let kind = f
@@ -212,8 +192,7 @@ fn output_contract() {
     let cfg: hdf5::types::VarLenUnicode = f.attr("config").unwrap().read_scalar().unwrap();
     assert!(cfg.as_str().contains("kind = \"poiseuille\""));
     assert_eq!(f.attr("seed").unwrap().read_scalar::<u64>().unwrap(), 0);
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = read_summary(&out);
     for key in [
         "particles",
         "steps",

@@ -32,12 +32,13 @@ fn homogeneous_shear_lrr_ip_consistent_follows_the_moment_equations() {
         &["ensemble.members=32", "scene.particles=4000"],
     )
     .unwrap();
-    let worst = r.max_deviation_in_se(&r.reference);
+    let stats = r.stats();
+    let worst = stats.max_deviation_in_se(&r.reference);
     eprintln!("max deviation {worst:.2} SE over {} outputs", r.times.len());
     assert!(worst < 4.0, "{worst}");
     assert!(z_final(&r, r.reference.last().unwrap()) < 3.0);
     // Consistent C0: the moments are those of LRR-IP (eq. 13) and the budget closes.
-    assert!(r.max_deviation_in_se(&r.lrr_ip) < 4.0);
+    assert!(stats.max_deviation_in_se(&r.lrr_ip) < 4.0);
     let res = r.energy_residual();
     let late: Vec<_> = res.iter().filter(|x| x.0 > 5.0).collect();
     for (t, m, se) in &late {
@@ -203,13 +204,10 @@ fn same_bits_for_one_and_two_threads_and_for_a_member_among_others() {
 fn eddy_viscosity_is_the_zero_noise_limit_with_boussinesq_stresses() {
     let r = run(
         "homogeneous-shear.toml",
+        // `--set model.card` chooses the card: the variant comes from it.
         &[
             "model.card=\"../models/eddy-viscosity.toml\"",
-            "model.variant=\"eddy-viscosity\"",
             "ensemble.members=1",
-            "model.c0=0.0",
-            "model.c1=1.8",
-            "model.c2=0.6",
         ],
     );
     let r = r.unwrap();

@@ -85,6 +85,8 @@ fn three_dimensional_channel_runs_from_the_same_source() {
         false,
     );
     assert!(r.failure.is_none());
-    // nx = 12 in 3-D: same discretisation as 2-D at nx = 12; early-time error ~ 0.3 %.
+    // Measured at t = 200 s, nx = 12: 0.347 % in 3-D, 0.362 % in 2-D (`run ... --set
+    // scene.dimension=3 --set scene.nx=12 --set time.end=200`). A wrong 3-D kernel
+    // normalisation or viscous factor would be off by tens of percent.
     assert!(r.errors[0].rel_l2 < 0.01, "{:?}", r.errors);
 }

@@ -123,7 +123,7 @@ pub fn lyapunov(a: &M3, q: &M3) -> Option<M3> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closure::{C0Mode, I3};
+    use crate::closure::C0Mode;
     use crate::config::Variant;
 
     fn lrr(c0: C0Mode) -> Closure {
@@ -172,16 +172,17 @@ mod tests {
         let p = production(&r, &mf.grad_u);
         let dk = 0.5 * (d[0][0] + d[1][1] + d[2][2]);
         assert!((dk - (p - mf.omega * k)).abs() > 0.01);
-        let _ = I3;
+        // exactly (3/2 C0 + 1 - C1) eps - C2 P
+        let eps = mf.omega * k;
+        let want = (1.5 * 2.1 + 1.0 - 1.8) * eps - 0.6 * p;
+        assert!((dk - (p - eps) - want).abs() < 1e-14);
     }
 
     #[test]
     fn lrr_ip_equilibrium_matches_the_closed_form() {
-        // P = eps in simple shear: S k / eps such that P/eps = 1 at the fixed point.
-        // Integrate eq. 13 with frozen omega chosen for equilibrium and check NOTES.md.
+        // The closed form of NOTES.md (P = eps in simple shear, S/omega chosen so that
+        // P/eps = 1) is a fixed point of eq. 13.
         let (c1, c2) = (1.8, 0.6);
-        let uv_k: f64 = -0.339_f64; // from the closed form
-        let _ = uv_k;
         let a: f64 = (1.0 - c2) / c1;
         let vv = 2.0 / 3.0 * (1.0 - a);
         let uu = 2.0 / 3.0 + 4.0 / 3.0 * a;

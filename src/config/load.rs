@@ -78,7 +78,12 @@ fn apply_set(root: &mut Table, arg: &str) -> Result<(), ConfigError> {
 /// Load, merge, override, deserialise and validate an ensemble spec.
 pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
     let mut root = read_table(path)?;
-    // Model card: its keys fill in what the ensemble's [model] leaves unset.
+    // Overrides first, so that `--set model.card=...` chooses the card and every
+    // `--set model.*` key wins over the card's.
+    for s in sets {
+        apply_set(&mut root, s)?;
+    }
+    // Model card: its keys fill in what the ensemble's [model] and the overrides leave unset.
     let card = root
         .get("model")
         .and_then(|m| m.get("card"))
@@ -94,9 +99,6 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
         for (k, v) in card_table {
             model.entry(k).or_insert(v);
         }
-    }
-    for s in sets {
-        apply_set(&mut root, s)?;
     }
     let value = Value::Table(root.clone());
     let spec: EnsembleSpec = serde_path_to_error::deserialize(value).map_err(|e| {

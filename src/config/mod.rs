@@ -1,9 +1,10 @@
 //! Ensemble specs (`ensembles/*.toml`) and model cards (`models/*.toml`).
 //!
-//! Loading order: the ensemble file; the model card it names (`model.card`, a path
-//! relative to the ensemble file), whose keys the ensemble's own `[model]` keys override;
-//! then `--set KEY=VALUE` overrides; then typed deserialisation (unknown keys rejected)
-//! and range checks. The resolved TOML text is stored with every run.
+//! Loading order: the ensemble file; then `--set KEY=VALUE` overrides; then the model
+//! card named by `model.card` (a path relative to the ensemble file), whose keys fill in
+//! what the ensemble's `[model]` and the overrides leave unset; then typed
+//! deserialisation (unknown keys rejected) and range checks. The resolved TOML text is
+//! stored with every run.
 
 mod load;
 mod spec;

@@ -58,6 +58,19 @@ pub struct RunFile {
 }
 
 impl RunFile {
+    /// A run file with the root attributes of the output contract (docs/output.md).
+    pub fn new(config: &str, scene: &str, seed: u64) -> Self {
+        Self {
+            string_attrs: vec![
+                ("config".into(), config.into()),
+                ("version".into(), env!("CARGO_PKG_VERSION").into()),
+                ("scene".into(), scene.into()),
+            ],
+            u64_attrs: vec![("seed".into(), seed)],
+            datasets: Vec::new(),
+        }
+    }
+
     pub fn push(&mut self, d: Dataset) {
         self.datasets.push(d);
     }

@@ -10,8 +10,8 @@ use anyhow::Result;
 use serde_json::json;
 use std::path::Path;
 
-fn residual_json(r: &HomogeneousRun) -> serde_json::Value {
-    let res = r.energy_residual();
+fn residual_json(r: &HomogeneousRun, res: &[(f64, f64, f64)]) -> serde_json::Value {
+    let stats = r.stats();
     let worst = res
         .iter()
         .map(|(_, m, se)| (m / se).abs())
@@ -21,8 +21,8 @@ fn residual_json(r: &HomogeneousRun) -> serde_json::Value {
         "residual": res.iter().map(|(t, m, se)| json!({"time": t, "mean": m, "stderr": se})).collect::<Vec<_>>(),
         "mean_residual": mean,
         "max_abs_residual_in_se": worst,
-        "max_deviation_from_lrr_ip_in_se": r.max_deviation_in_se(&r.lrr_ip),
-        "max_deviation_from_langevin_moments_in_se": r.max_deviation_in_se(&r.reference),
+        "max_deviation_from_lrr_ip_in_se": stats.max_deviation_in_se(&r.lrr_ip),
+        "max_deviation_from_langevin_moments_in_se": stats.max_deviation_in_se(&r.reference),
     })
 }
 
@@ -39,9 +39,10 @@ pub fn run(
     };
     let consistent = integrate(&with("\"consistent\"")?, opts.progress)?;
     let fixed = integrate(&with(&fixed_c0.to_string())?, opts.progress)?;
+    let (a, b) = (consistent.energy_residual(), fixed.energy_residual());
     let out = json!({
-        "consistent": residual_json(&consistent),
-        "fixed": residual_json(&fixed),
+        "consistent": residual_json(&consistent, &a),
+        "fixed": residual_json(&fixed, &b),
         "fixed_c0": fixed_c0,
         "members": consistent.members.len(),
         "particles": consistent.scene.particles,
@@ -53,17 +54,18 @@ pub fn run(
         "C0 consistent (eq. 14)",
         format!("C0 = {fixed_c0}")
     );
-    let (a, b) = (consistent.energy_residual(), fixed.energy_residual());
     for (x, y) in a.iter().zip(&b) {
         println!(
             "{:>8.3} {:>12.4} +- {:<7.4} {:>12.4} +- {:<7.4}",
             x.0, x.1, x.2, y.1, y.2
         );
     }
-    for (name, r) in [("consistent", &consistent), ("fixed", &fixed)] {
+    for name in ["consistent", "fixed"] {
         println!(
             "{name:>10}: Reynolds stresses vs LRR-IP eq. 13: max {:.2} standard errors",
-            r.max_deviation_in_se(&r.lrr_ip)
+            out[name]["max_deviation_from_lrr_ip_in_se"]
+                .as_f64()
+                .unwrap_or(f64::NAN)
         );
     }
     std::fs::create_dir_all(&opts.out)?;

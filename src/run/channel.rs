@@ -6,7 +6,7 @@ use crate::error::RunFailure;
 use crate::io::plot::{plot, Figure, Series};
 use crate::io::{Dataset, RunFile};
 use crate::scene::poiseuille::Poiseuille;
-use crate::sde::{Integrator, SdeSystem};
+use crate::sde::{march, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -120,33 +120,27 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
     let (mut t, mut steps) = (0.0f64, 0u64);
     let mut failure = None;
     let start = Instant::now();
-    'outer: for &t_out in &outputs {
-        while t_out - t > 1e-9 * dt_max {
-            let dt = dt_max.min(t_out - t);
+    for &t_out in &outputs {
+        let marched = march(&mut t, t_out, dt_max, |t, dt| {
             last_good.copy_from_slice(&y);
-            if let Err(e) = integ.step(&mut sys, t, dt, &mut y, None::<&mut Xoshiro256PlusPlus>) {
-                failure = Some((
-                    RunFailure {
-                        step: steps + 1,
-                        time: t + dt,
-                        member: 0,
-                        message: e.message,
-                    },
-                    last_good.clone(),
-                    t,
-                ));
-                break 'outer;
-            }
-            t = if t_out - (t + dt) < 1e-9 * dt_max {
-                t_out
-            } else {
-                t + dt
-            };
+            integ
+                .step(&mut sys, t, dt, &mut y, None::<&mut Xoshiro256PlusPlus>)
+                .map_err(|e| RunFailure {
+                    step: steps + 1,
+                    time: t + dt,
+                    member: 0,
+                    message: e.message,
+                })?;
             steps += 1;
             if steps.is_multiple_of(64) {
                 pb.set_position(steps);
-                pb.set_message(format!("t = {t:.1} s"));
+                pb.set_message(format!("t = {:.1} s", t + dt));
             }
+            Ok(())
+        });
+        if let Err(f) = marched {
+            failure = Some((f, last_good.clone(), t));
+            break;
         }
         let (pos, vel, _) = sys.unpack(&y);
         frames.time.push(t);
@@ -176,15 +170,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     let n = r.kind.len();
     let t_count = r.frames.time.len();
     std::fs::create_dir_all(&opts.out)?;
-    let mut file = RunFile::default();
-    file.string_attrs
-        .push(("config".into(), loaded.resolved.clone()));
-    file.string_attrs
-        .push(("version".into(), env!("CARGO_PKG_VERSION").into()));
-    file.string_attrs
-        .push(("scene".into(), "poiseuille".into()));
-    file.u64_attrs
-        .push(("seed".into(), loaded.spec.ensemble.seed));
+    let mut file = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
     file.push(Dataset::u8("/particles/kind", vec![n], r.kind.clone()));
     if loaded.spec.output.particles && loaded.spec.ensemble.store_members > 0 {
         file.push(Dataset::f64(

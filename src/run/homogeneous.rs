@@ -10,8 +10,9 @@ use crate::ensemble::{mean_se, mean_se_m3, member_streams};
 use crate::error::RunFailure;
 use crate::io::plot::{plot, Figure, Series};
 use crate::io::{Dataset, RunFile};
-use crate::scene::homogeneous::{euler_amplification, Homogeneous, LangevinMember, MemberState};
-use crate::sde::{Integrator, Scheme, SdeSystem};
+use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
+use crate::sde::linear::euler_spectral_radius;
+use crate::sde::{march, Integrator, Scheme, SdeSystem};
 use anyhow::{bail, Result};
 use rand::Rng;
 use rand::RngExt;
@@ -25,6 +26,8 @@ use std::time::Instant;
 pub struct MemberResult {
     pub states: Vec<MemberState>,
     pub velocities: Option<Vec<f64>>,
+    /// Steps taken (the same for every member that did not fail).
+    pub steps: u64,
     pub failure: Option<RunFailure>,
 }
 
@@ -50,6 +53,36 @@ pub struct Stats {
     pub eps: Vec<(f64, f64)>,
     pub production: Vec<(f64, f64)>,
     pub c0: Vec<(f64, f64)>,
+}
+
+impl Stats {
+    /// Largest `|mean - reference| / SE` over times and components.
+    pub fn max_deviation_in_se(&self, reference: &[M3]) -> f64 {
+        let mut worst = 0.0f64;
+        for (t, rf) in reference.iter().enumerate().take(self.r.len()) {
+            for i in 0..3 {
+                for j in i..3 {
+                    let se = self.r_se[t][i][j];
+                    if se > 0.0 {
+                        worst = worst.max((self.r[t][i][j] - rf[i][j]).abs() / se);
+                    }
+                }
+            }
+        }
+        worst
+    }
+
+    /// `||R - R_ref|| / ||R_ref||` (Frobenius) at output `t`.
+    pub fn relative_error(&self, t: usize, reference: &M3) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..3 {
+            for j in 0..3 {
+                num += (self.r[t][i][j] - reference[i][j]).powi(2);
+                den += reference[i][j].powi(2);
+            }
+        }
+        (num / den).sqrt()
+    }
 }
 
 impl HomogeneousRun {
@@ -87,23 +120,6 @@ impl HomogeneousRun {
             production: col(&|s| s.production),
             c0: col(&|s| s.c0),
         }
-    }
-
-    /// Largest `|mean - reference| / SE` over times and components.
-    pub fn max_deviation_in_se(&self, reference: &[M3]) -> f64 {
-        let s = self.stats();
-        let mut worst = 0.0f64;
-        for t in 0..self.times.len() {
-            for i in 0..3 {
-                for j in i..3 {
-                    let se = s.r_se[t][i][j];
-                    if se > 0.0 {
-                        worst = worst.max((s.r[t][i][j] - reference[t][i][j]).abs() / se);
-                    }
-                }
-            }
-        }
-        worst
     }
 
     /// Energy-budget residual `(dk/dt - (P - eps))/eps` on each output interval, mean and SE
@@ -146,18 +162,18 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
 }
 
 /// Refuse Euler–Maruyama up front where it diverges: `rho(I + A dt) >= 1`.
-fn check_stability(scheme: Scheme, member: &LangevinMember, c0: f64, dt: f64) -> Result<()> {
+fn check_stability(scheme: Scheme, a: &M3, dt: f64) -> Result<()> {
     if scheme != Scheme::EulerMaruyama {
         return Ok(());
     }
-    let a = member.drift_matrix(c0);
-    let rho = euler_amplification(&a, dt);
+    let a: Vec<f64> = a.iter().flatten().copied().collect();
+    let rho = euler_spectral_radius(3, &a, dt);
     if rho >= 1.0 {
         // Largest stable step by bisection.
         let (mut lo, mut hi) = (0.0, dt);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if euler_amplification(&a, mid) < 1.0 {
+            if euler_spectral_radius(3, &a, mid) < 1.0 {
                 lo = mid;
             } else {
                 hi = mid;
@@ -219,7 +235,6 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     if closure.variant == Variant::EddyViscosity {
         return integrate_eddy(loaded, sc, closure, times, dt);
     }
-    let probe = LangevinMember::new(closure.clone(), mf, sc.particles);
     let r0 = {
         let k = sc.k;
         [
@@ -229,7 +244,11 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         ]
     };
     let c0_init = closure.c0(crate::closure::production(&r0, &mf.grad_u) / mf.k_eps(&r0).1);
-    check_stability(spec.integrator.scheme, &probe, c0_init, dt)?;
+    check_stability(
+        spec.integrator.scheme,
+        &closure.drift_matrix(mf.omega, &mf.grad_u, c0_init),
+        dt,
+    )?;
     let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
     let reference = moments::integrate(|r| langevin_rhs(&closure, &mf, r).0, r0, &times, ref_dt);
     let lrr_ip = moments::integrate(
@@ -238,14 +257,6 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         &times,
         ref_dt,
     );
-    let steps_per_member = times
-        .iter()
-        .scan(0.0f64, |t, &tt| {
-            let n = ((tt - *t) / dt - 1e-9).ceil().max(0.0) as u64;
-            *t = tt;
-            Some(n)
-        })
-        .sum::<u64>();
     let m = spec.ensemble.members;
     let pb = super::progress::bar(m as u64, progress);
     let done = AtomicU64::new(0);
@@ -278,6 +289,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         })
         .collect();
     pb.finish_and_clear();
+    let steps = members.iter().map(|m| m.steps).max().unwrap_or(0);
     Ok(HomogeneousRun {
         scene: sc,
         closure,
@@ -285,7 +297,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         members,
         reference,
         lrr_ip,
-        steps: steps_per_member,
+        steps,
         dt,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
@@ -313,22 +325,24 @@ fn run_member<R: Rng>(
     let mut vel = store.then(Vec::new);
     let (mut t, mut step) = (0.0f64, 0u64);
     for &tt in times {
-        while tt - t > 1e-9 * dt {
-            let h = dt.min(tt - t);
-            if let Err(e) = integ.step(&mut sys, t, h, &mut y, Some(&mut *rng)) {
-                return MemberResult {
-                    states,
-                    velocities: vel,
-                    failure: Some(RunFailure {
-                        step: step + 1,
-                        time: t + h,
-                        member: idx,
-                        message: e.message,
-                    }),
-                };
-            }
-            t = if tt - (t + h) < 1e-9 * dt { tt } else { t + h };
+        let marched = march(&mut t, tt, dt, |t, h| {
             step += 1;
+            integ
+                .step(&mut sys, t, h, &mut y, Some(&mut *rng))
+                .map_err(|e| RunFailure {
+                    step,
+                    time: t + h,
+                    member: idx,
+                    message: e.message,
+                })
+        });
+        if let Err(f) = marched {
+            return MemberResult {
+                states,
+                velocities: vel,
+                steps: step - 1,
+                failure: Some(f),
+            };
         }
         let failure = sys.prepare(t, &y).err().map(|e| RunFailure {
             step,
@@ -340,6 +354,7 @@ fn run_member<R: Rng>(
             return MemberResult {
                 states,
                 velocities: vel,
+                steps: step,
                 failure,
             };
         }
@@ -351,6 +366,7 @@ fn run_member<R: Rng>(
     MemberResult {
         states,
         velocities: vel,
+        steps: step,
         failure: None,
     }
 }
@@ -377,20 +393,16 @@ fn integrate_eddy(
     let (mut t, mut steps) = (0.0f64, 0u64);
     let mut states = Vec::new();
     for &tt in &times {
-        while tt - t > 1e-9 * dt {
-            let h = dt.min(tt - t);
-            integ
-                .step(
-                    &mut ev,
-                    t,
-                    h,
-                    &mut y,
-                    None::<&mut rand_xoshiro::Xoshiro256PlusPlus>,
-                )
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            t = if tt - (t + h) < 1e-9 * dt { tt } else { t + h };
-            steps += 1;
-        }
+        steps += march(&mut t, tt, dt, |t, h| {
+            integ.step(
+                &mut ev,
+                t,
+                h,
+                &mut y,
+                None::<&mut rand_xoshiro::Xoshiro256PlusPlus>,
+            )
+        })
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
         let k = if sc.frozen { sc.k } else { y[0] };
         let r = ev.reynolds_stress(k);
         let s = ev.strain();
@@ -421,6 +433,7 @@ fn integrate_eddy(
         members: vec![MemberResult {
             states,
             velocities: None,
+            steps,
             failure: None,
         }],
         reference,
@@ -439,12 +452,11 @@ fn flat(v: &[M3]) -> Vec<f64> {
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     let r = integrate(loaded, opts.progress)?;
     let failure = r.members.iter().find_map(|m| m.failure.clone());
+    // Keep what every member completed: the output times all members reached.
+    let nt = r.members.iter().map(|m| m.states.len()).min().unwrap_or(0);
     if let Some(f) = &failure {
-        // Keep what every member completed: the output times all members reached.
-        let nt = r.members.iter().map(|m| m.states.len()).min().unwrap_or(0);
         eprintln!("{f} (statistics are written for the {nt} output times all members reached)");
     }
-    let nt = r.members.iter().map(|m| m.states.len()).min().unwrap_or(0);
     let r = HomogeneousRun {
         times: r.times[..nt].to_vec(),
         reference: r.reference[..nt.min(r.reference.len())].to_vec(),
@@ -461,15 +473,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     };
     let s = r.stats();
     std::fs::create_dir_all(&opts.out)?;
-    let mut file = RunFile::default();
-    file.string_attrs
-        .push(("config".into(), loaded.resolved.clone()));
-    file.string_attrs
-        .push(("version".into(), env!("CARGO_PKG_VERSION").into()));
-    file.string_attrs
-        .push(("scene".into(), r.scene.kind.into()));
-    file.u64_attrs
-        .push(("seed".into(), loaded.spec.ensemble.seed));
+    let mut file = RunFile::new(&loaded.resolved, r.scene.kind, loaded.spec.ensemble.seed);
     let n = r.scene.particles;
     file.push(Dataset::u8("/particles/kind", vec![n], vec![0; n]));
     for (m, mem) in r.members.iter().enumerate() {
@@ -557,12 +561,7 @@ fn summarize(
     let c_mu = r.closure.c_mu;
     let nu_t = c_mu * kl * kl / el;
     let rel = if nt > 0 {
-        let num: f64 = (0..3)
-            .flat_map(|i| (0..3).map(move |j| (i, j)))
-            .map(|(i, j)| (rl[i][j] - r.reference[last][i][j]).powi(2))
-            .sum();
-        let den: f64 = r.reference[last].iter().flatten().map(|v| v * v).sum();
-        (num / den).sqrt()
+        s.relative_error(last, &r.reference[last])
     } else {
         f64::NAN
     };
@@ -581,8 +580,8 @@ fn summarize(
         "wall_seconds": r.wall_seconds,
         "threads": rayon::current_num_threads(),
         "particle_steps_per_second": ps,
-        "max_deviation_from_reference_in_se": if m > 1 { r.max_deviation_in_se(&r.reference) } else { f64::NAN },
-        "max_deviation_from_lrr_ip_in_se": if m > 1 && !r.lrr_ip.is_empty() { r.max_deviation_in_se(&r.lrr_ip) } else { f64::NAN },
+        "max_deviation_from_reference_in_se": if m > 1 { s.max_deviation_in_se(&r.reference) } else { f64::NAN },
+        "max_deviation_from_lrr_ip_in_se": if m > 1 && !r.lrr_ip.is_empty() { s.max_deviation_in_se(&r.lrr_ip) } else { f64::NAN },
         "relative_error_at_end": rel,
         "stationary_lyapunov": if r.scene.frozen { stationary(&r.closure, &r.scene).ok().map(|x| x.0) } else { None },
         "final": {
@@ -606,17 +605,12 @@ fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Resul
         (2, 2, "<w'w'>"),
         (0, 1, "<u'v'>"),
     ];
+    let component = |v: &[M3], i: usize, j: usize| -> Vec<(f64, f64)> {
+        r.times.iter().zip(v).map(|(&t, m)| (t, m[i][j])).collect()
+    };
     let mut series = Vec::new();
     for (c, &(i, j, name)) in comps.iter().enumerate() {
-        let mut sim = Series::line(
-            format!("{name} ensemble"),
-            r.times
-                .iter()
-                .zip(&s.r)
-                .map(|(&t, m)| (t, m[i][j]))
-                .collect(),
-            c,
-        );
+        let mut sim = Series::line(format!("{name} ensemble"), component(&s.r, i, j), c);
         sim.band = r
             .times
             .iter()
@@ -626,11 +620,7 @@ fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Resul
         series.push(sim);
         series.push(Series::markers(
             format!("{name} moment equations"),
-            r.times
-                .iter()
-                .zip(&r.reference)
-                .map(|(&t, m)| (t, m[i][j]))
-                .collect(),
+            component(&r.reference, i, j),
             c,
         ));
     }

@@ -99,13 +99,6 @@ impl LangevinMember {
         }
         r
     }
-
-    /// The constant drift matrix (G does not depend on the member's state for these
-    /// closures: omega is given), for up-front stability checks.
-    pub fn drift_matrix(&self, c0: f64) -> M3 {
-        self.closure
-            .drift_matrix(self.mf.omega, &self.mf.grad_u, c0)
-    }
 }
 
 impl SdeSystem for LangevinMember {
@@ -137,7 +130,9 @@ impl SdeSystem for LangevinMember {
             production: p,
             c0,
         };
-        self.a = self.drift_matrix(c0);
+        self.a = self
+            .closure
+            .drift_matrix(self.mf.omega, &self.mf.grad_u, c0);
         Ok(())
     }
 
@@ -166,29 +161,4 @@ impl SdeSystem for LangevinMember {
             has_remainder: false,
         })
     }
-}
-
-/// Spectral radius of `I + A dt` (Euler–Maruyama's amplification), by repeated squaring.
-pub fn euler_amplification(a: &M3, dt: f64) -> f64 {
-    let mut m = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            m[i][j] = a[i][j] * dt + if i == j { 1.0 } else { 0.0 };
-        }
-    }
-    let mut log_scale = 0.0f64;
-    for _ in 0..16 {
-        m = crate::closure::mat_mul(&m, &m);
-        let nrm = m.iter().flatten().fold(0.0f64, |x, v| x.max(v.abs()));
-        if nrm == 0.0 {
-            return 0.0;
-        }
-        for row in m.iter_mut() {
-            for v in row.iter_mut() {
-                *v /= nrm;
-            }
-        }
-        log_scale = 2.0 * log_scale + nrm.ln();
-    }
-    (log_scale / 65536.0).exp()
 }

@@ -76,6 +76,27 @@ pub fn cholesky_psd(n: usize, s: &[f64]) -> Vec<f64> {
     l
 }
 
+/// Spectral radius of Euler's amplification matrix `I + A dt` (`n x n`, row-major), from
+/// `||(I + A dt)^(2^16)||^(2^-16)` by normalised repeated squaring. Euler–Maruyama on
+/// `dy = A y dt + b dW` diverges when it is `>= 1`.
+pub fn euler_spectral_radius(n: usize, a: &[f64], dt: f64) -> f64 {
+    let mut m: Vec<f64> = a.iter().map(|v| v * dt).collect();
+    for i in 0..n {
+        m[i * n + i] += 1.0;
+    }
+    let mut log_scale = 0.0f64;
+    for _ in 0..16 {
+        m = matmul(n, &m, &m);
+        let nrm = m.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+        if nrm == 0.0 {
+            return 0.0;
+        }
+        m.iter_mut().for_each(|v| *v /= nrm);
+        log_scale = 2.0 * log_scale + nrm.ln();
+    }
+    (log_scale / 65536.0).exp()
+}
+
 /// `exp(A dt)`, `Phi` and the Cholesky factor of `Sigma` for one block.
 #[derive(Clone, Debug)]
 pub struct LinearStep {
@@ -207,6 +228,16 @@ mod tests {
         for (g, w) in st.e.iter().zip(&want) {
             assert!((g - w).abs() < 1e-14, "{:?}", st.e);
         }
+    }
+
+    #[test]
+    fn euler_spectral_radius_of_known_matrices() {
+        // Scalar: |1 - dt/T|.
+        assert!((euler_spectral_radius(1, &[-1.0], 2.5) - 1.5).abs() < 1e-9);
+        assert!((euler_spectral_radius(1, &[-1.0], 0.5) - 0.5).abs() < 1e-9);
+        // A Jordan block keeps its eigenvalue: the polynomial growth washes out.
+        let r = euler_spectral_radius(2, &[-1.0, 5.0, 0.0, -1.0], 0.5);
+        assert!((r - 0.5).abs() < 1e-3, "{r}");
     }
 
     #[test]

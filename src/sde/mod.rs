@@ -6,9 +6,11 @@
 //! turbulence closures; systems know nothing of schemes.
 
 pub mod linear;
+pub mod march;
 pub mod scheme;
 
 pub use linear::LinearStep;
+pub use march::march;
 pub use scheme::{Integrator, Scheme};
 
 /// The linear part of a drift, `a(y) = A y_blk + c(y)`, with one `k x k` matrix `A`

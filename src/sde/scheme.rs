@@ -231,7 +231,7 @@ impl Integrator {
                 *b0 = (0.5 * (*b0 * *b0 + b1 * b1)).sqrt();
             }
         }
-        let src = y.to_vec();
+        // The predicted state is no longer needed: the corrector is written over it.
         let car = lin.has_remainder.then_some(c_avg.as_slice());
         apply_linear(
             &a_avg,
@@ -240,9 +240,10 @@ impl Integrator {
             noisy.then_some(&self.b0[..]),
             car,
             &self.xi,
-            &src,
             y,
+            &mut self.ybar,
         );
+        y.copy_from_slice(&self.ybar);
         Ok(())
     }
 }

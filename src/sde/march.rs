@@ -1,0 +1,52 @@
+//! Marching to output times: steps of at most `dt`, the last one before an output time
+//! shortened so that the output time is hit exactly.
+
+/// Advance `*t` to `t_out` by calls `step(t, h)` with `h <= dt`; returns the steps taken.
+/// On an error `*t` stays at the start of the failed step.
+pub fn march<E>(
+    t: &mut f64,
+    t_out: f64,
+    dt: f64,
+    mut step: impl FnMut(f64, f64) -> Result<(), E>,
+) -> Result<u64, E> {
+    let mut n = 0;
+    while t_out - *t > 1e-9 * dt {
+        let h = dt.min(t_out - *t);
+        step(*t, h)?;
+        *t = if t_out - (*t + h) < 1e-9 * dt {
+            t_out
+        } else {
+            *t + h
+        };
+        n += 1;
+    }
+    Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::march;
+
+    #[test]
+    fn lands_exactly_on_output_times() {
+        let mut t = 0.0;
+        let mut hs = Vec::new();
+        let n = march::<()>(&mut t, 1.0, 0.3, |_, h| {
+            hs.push(h);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!((n, t), (4, 1.0));
+        assert!((hs[3] - 0.1).abs() < 1e-15);
+        // Already there: no step.
+        assert_eq!(march::<()>(&mut t, 1.0, 0.3, |_, _| Ok(())).unwrap(), 0);
+        // An error leaves t at the start of the failed step.
+        let r = march(
+            &mut t,
+            2.0,
+            0.3,
+            |s, _| if s > 1.5 { Err(s) } else { Ok(()) },
+        );
+        assert!(r.is_err() && (t - 1.6).abs() < 1e-12);
+    }
+}
