@@ -223,3 +223,88 @@ fn eddy_viscosity_is_the_zero_noise_limit_with_boussinesq_stresses() {
         assert!((-m[0][1] - nu_t * r.scene.shear_rate).abs() < 1e-12 * k);
     }
 }
+
+/// Hides the shared noise of a member, so that the exponential scheme takes its general
+/// path (per-component diffusion arrays) instead of the fused block path.
+struct General(langevin_sph::scene::homogeneous::LangevinMember);
+
+impl langevin_sph::sde::SdeSystem for General {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn prepare(&mut self, t: f64, y: &[f64]) -> Result<(), langevin_sph::sde::StepError> {
+        self.0.prepare(t, y)
+    }
+    fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
+        self.0.drift(t, y, a)
+    }
+    fn has_diffusion(&self) -> bool {
+        true
+    }
+    fn diffusion(&mut self, t: f64, y: &[f64], b: &mut [f64]) {
+        self.0.diffusion(t, y, b)
+    }
+    fn linear_part(&mut self, t: f64, y: &[f64]) -> Option<langevin_sph::sde::LinearPart> {
+        self.0.linear_part(t, y).map(|mut l| {
+            l.shared_noise = None;
+            l
+        })
+    }
+}
+
+#[test]
+fn fused_block_path_equals_the_general_exponential_step() {
+    use langevin_sph::closure::moments::MeanField;
+    use langevin_sph::closure::{C0Mode, Closure};
+    use langevin_sph::config::Variant;
+    use langevin_sph::scene::homogeneous::LangevinMember;
+    use langevin_sph::sde::{Integrator, Scheme, SdeSystem};
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    let closure = Closure {
+        variant: Variant::LrrIp,
+        c0: C0Mode::Consistent,
+        c1: 1.8,
+        c2: 0.6,
+        c_mu: 0.09,
+        g_user: None,
+    };
+    // Strong shear at a large step: the corrector (averaged A and noise) is active.
+    let mf = MeanField {
+        omega: 0.3,
+        frozen_k: None,
+        grad_u: [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]],
+    };
+    let n = 1000;
+    let y0: Vec<f64> = (0..3 * n)
+        .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0)
+        .collect();
+    fn go(sys: &mut impl SdeSystem, y0: &[f64]) -> Vec<f64> {
+        let mut y = y0.to_vec();
+        let mut integ = Integrator::new(Scheme::Exponential, y.len());
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+        for s in 0..20 {
+            integ
+                .step(sys, s as f64 * 0.5, 0.5, &mut y, Some(&mut rng))
+                .unwrap();
+        }
+        y
+    }
+    let mut fused = LangevinMember::new(closure.clone(), mf, n);
+    let mut general = General(LangevinMember::new(closure, mf, n));
+    let a = go(&mut fused, &y0);
+    let b = go(&mut general, &y0);
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .iter()
+        .zip(&b)
+        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+    // Same normals, same matrices: the paths differ by summation order only.
+    assert!(
+        diff <= 1e-12 * scale,
+        "max difference {diff} (scale {scale})"
+    );
+    assert!(
+        fused.state.k > 0.0 && (fused.state.k - general.0.state.k).abs() <= 1e-12 * fused.state.k
+    );
+}

@@ -20,7 +20,12 @@ fn variance(
     n: usize,
     seed: u64,
 ) -> f64 {
-    let mut sys = Ou { t_relax, b, dim: n };
+    let mut sys = Ou {
+        t_relax,
+        b,
+        dim: n,
+        shared: false,
+    };
     let mut y = vec![0.0; n];
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut integ = Integrator::new(scheme, n);
@@ -60,6 +65,7 @@ fn euler_maruyama_diverges_beyond_two_relaxation_times() {
         t_relax: 1.0,
         b: 0.0,
         dim: 1,
+        shared: false,
     };
     let mut y = vec![1.0];
     let mut integ = Integrator::new(Scheme::EulerMaruyama, 1);

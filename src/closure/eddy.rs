@@ -66,6 +66,7 @@ impl SdeSystem for EddyViscosity {
                     k: 1,
                     a: vec![self.c_mu * s * s / self.omega - self.omega],
                     has_remainder: false,
+                    shared_noise: None,
                 })
             }
             NuTSource::MixingLength => None,

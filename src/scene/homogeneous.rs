@@ -84,7 +84,8 @@ impl LangevinMember {
     pub fn reynolds_stress(y: &[f64]) -> M3 {
         let mut r = [[0.0; 3]; 3];
         let n = (y.len() / 3) as f64;
-        for u in y.chunks_exact(3) {
+        let (us, _) = y.as_chunks::<3>();
+        for u in us {
             for i in 0..3 {
                 for j in i..3 {
                     r[i][j] += u[i] * u[j];
@@ -137,11 +138,11 @@ impl SdeSystem for LangevinMember {
     }
 
     fn drift(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
-        let a = &self.a;
-        for (u, o) in y.chunks_exact(3).zip(out.chunks_exact_mut(3)) {
-            for i in 0..3 {
-                o[i] = a[i][0] * u[0] + a[i][1] * u[1] + a[i][2] * u[2];
-            }
+        let a = self.a;
+        let (ys, _) = y.as_chunks::<3>();
+        let (os, _) = out.as_chunks_mut::<3>();
+        for (u, o) in ys.iter().zip(os.iter_mut()) {
+            *o = std::array::from_fn(|i| a[i][0] * u[0] + a[i][1] * u[1] + a[i][2] * u[2]);
         }
     }
 
@@ -155,10 +156,12 @@ impl SdeSystem for LangevinMember {
     }
 
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+        let s = (self.state.c0 * self.state.eps).sqrt();
         Some(LinearPart {
             k: 3,
             a: self.a.iter().flatten().copied().collect(),
             has_remainder: false,
+            shared_noise: Some(vec![s; 3]),
         })
     }
 }

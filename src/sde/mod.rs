@@ -23,6 +23,12 @@ pub struct LinearPart {
     pub a: Vec<f64>,
     /// `false` when the drift is exactly `A y` (no remainder to evaluate).
     pub has_remainder: bool,
+    /// The diagonal diffusion amplitudes of one block (`k` values) when every block has
+    /// the same ones, as in an ensemble of particles sharing their mean fields. With no
+    /// remainder this selects the fused block path of the exponential scheme, which never
+    /// calls `diffusion`. The structure (`k`, `has_remainder`, `shared_noise` present or
+    /// not) must be the same at every stage.
+    pub shared_noise: Option<Vec<f64>>,
 }
 
 /// Why a step could not be taken; the run stops with this diagnostic.

@@ -13,6 +13,8 @@ pub struct Ou {
     pub t_relax: f64,
     pub b: f64,
     pub dim: usize,
+    /// Declare the noise shared by all components (the exponential scheme's block path).
+    pub shared: bool,
 }
 
 impl SdeSystem for Ou {
@@ -35,6 +37,7 @@ impl SdeSystem for Ou {
             k: 1,
             a: vec![-1.0 / self.t_relax],
             has_remainder: false,
+            shared_noise: self.shared.then(|| vec![self.b]),
         })
     }
 }
