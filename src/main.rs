@@ -55,6 +55,29 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Speed against error: run a homogeneous ensemble for every scheme x dt x particles x
+    /// members and write sweep.csv and plots of the error against wall time.
+    Sweep {
+        #[command(flatten)]
+        spec: SpecArgs,
+        /// Schemes, comma-separated (default: all three).
+        #[arg(long, value_delimiter = ',')]
+        schemes: Vec<langevin_sph::sde::Scheme>,
+        /// Time steps, comma-separated (default: 8, 4, 2, 1, 1/2 x the file's dt).
+        #[arg(long = "dt", value_delimiter = ',')]
+        dts: Vec<f64>,
+        /// Particles per member, comma-separated (default: N/4, N).
+        #[arg(long, value_delimiter = ',')]
+        particles: Vec<usize>,
+        /// Members, comma-separated (default: M/4, M).
+        #[arg(long, value_delimiter = ',')]
+        members: Vec<usize>,
+        /// Output directory (default: out/<ensemble name>.sweep).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Validate a spec and print the resolved configuration.
     Check {
         #[command(flatten)]
@@ -120,6 +143,34 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                     progress: true,
                 },
             )?;
+            eprintln!("wrote {}", out.display());
+            Ok(())
+        }
+        Command::Sweep {
+            spec,
+            schemes,
+            dts,
+            particles,
+            members,
+            out,
+            threads,
+        } => {
+            set_threads(threads)?;
+            if let Some(dt) = dts.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
+                anyhow::bail!("--dt {dt}: allowed > 0");
+            }
+            let out = out.unwrap_or_else(|| default_out(&spec.ensemble).with_extension("sweep"));
+            let axes = run::sweep::Axes {
+                schemes,
+                dts,
+                particles,
+                members,
+            };
+            let opts = RunOptions {
+                out: out.clone(),
+                progress: false,
+            };
+            run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts)?;
             eprintln!("wrote {}", out.display());
             Ok(())
         }

@@ -204,3 +204,49 @@ fn output_contract() {
     }
     assert!(out.join("profiles.png").exists());
 }
+
+#[test]
+fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let o = bin()
+        .arg("sweep")
+        .arg(common::repo().join("ensembles/frozen-ou.toml"))
+        .args(["--schemes", "exponential,euler-maruyama"])
+        .args(["--dt", "5,0.5", "--particles", "300", "--members", "4,8"])
+        .args(["--set", "time.end=10"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("scheme,dt,omega_dt"));
+    assert_eq!(lines.len(), 1 + 2 * 2 * 2, "{csv}");
+    let status = |scheme: &str, dt: &str| -> Vec<&str> {
+        lines[1..]
+            .iter()
+            .filter(|l| l.starts_with(&format!("{scheme},{dt},")))
+            .map(|l| l.split(',').nth(6).unwrap())
+            .collect()
+    };
+    // Euler–Maruyama at omega dt = 5 is refused before it runs; every other run is ok.
+    assert_eq!(status("euler-maruyama", "5"), ["refused", "refused"]);
+    assert_eq!(status("euler-maruyama", "0.5"), ["ok", "ok"]);
+    assert_eq!(status("exponential", "5"), ["ok", "ok"]);
+    for png in ["sweep-relative-error.png", "sweep-standard-errors.png"] {
+        assert!(std::fs::metadata(out.join(png)).unwrap().len() > 1000);
+    }
+    // The channel has no sweep: a clear error, no output.
+    let out2 = dir.path().join("none");
+    let o = bin()
+        .arg("sweep")
+        .arg(ensemble())
+        .arg("--out")
+        .arg(&out2)
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && !out2.exists());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("homogeneous scene"));
+}

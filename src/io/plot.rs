@@ -39,6 +39,7 @@ pub struct Figure<'a> {
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub log_x: bool,
+    pub log_y: bool,
 }
 
 fn register_font() {
@@ -81,6 +82,21 @@ fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
     }
     let pad = 0.05 * (y1 - y0);
     (x0, x1, y0 - pad, y1 + pad)
+}
+
+fn positive_y_range(series: &[Series]) -> Option<(f64, f64)> {
+    let ys = series.iter().flat_map(|s| {
+        s.points
+            .iter()
+            .map(|p| p.1)
+            .chain(s.band.iter().flat_map(|b| [b.1, b.2]))
+    });
+    let (lo, hi) = ys
+        .filter(|y| *y > 0.0 && y.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), y| {
+            (lo.min(y), hi.max(y))
+        });
+    (hi > 0.0).then(|| (lo / 1.3, if hi > lo { hi * 1.3 } else { lo * 10.0 }))
 }
 
 /// Draw `series` into a PNG at `path` (written atomically).
@@ -146,14 +162,22 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                 .map_err(|e| anyhow!("{e:?}"))?;
         }};
     }
-    if fig.log_x {
-        finish!(b
-            .build_cartesian_2d((x0.max(1e-300)..x1).log_scale(), y0..y1)
-            .map_err(|e| anyhow!("{e:?}"))?);
-    } else {
-        finish!(b
+    // Log axes span the positive values, the y axis padded by a factor.
+    let lx0 = x0.max(1e-300);
+    let (ly0, ly1) = positive_y_range(series).unwrap_or((1e-3, 1.0));
+    match (fig.log_x, fig.log_y) {
+        (false, false) => finish!(b
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| anyhow!("{e:?}"))?);
+            .map_err(|e| anyhow!("{e:?}"))?),
+        (true, false) => finish!(b
+            .build_cartesian_2d((lx0..x1).log_scale(), y0..y1)
+            .map_err(|e| anyhow!("{e:?}"))?),
+        (false, true) => finish!(b
+            .build_cartesian_2d(x0..x1, (ly0..ly1).log_scale())
+            .map_err(|e| anyhow!("{e:?}"))?),
+        (true, true) => finish!(b
+            .build_cartesian_2d((lx0..x1).log_scale(), (ly0..ly1).log_scale())
+            .map_err(|e| anyhow!("{e:?}"))?),
     }
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())

@@ -85,6 +85,7 @@ pub fn run(
             x_label: "time t (s)",
             y_label: "(dk/dt - (P - eps)) / eps",
             log_x: false,
+            log_y: false,
         },
         &[
             series("C0 consistent (eq. 14)".into(), &a, 0),

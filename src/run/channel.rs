@@ -285,6 +285,7 @@ fn plot_profiles(r: &ChannelRun, path: &std::path::Path) -> Result<()> {
             x_label: "velocity u_x (mm/s)",
             y_label: "height y (mm)",
             log_x: false,
+            log_y: false,
         },
         &series,
     )

@@ -631,6 +631,7 @@ fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Resul
             x_label: "time t (s)",
             y_label: "Reynolds stress (m^2/s^2)",
             log_x: false,
+            log_y: false,
         },
         &series,
     )

@@ -27,12 +27,24 @@ impl Scheme {
             Scheme::Weak2 => "weak2",
         }
     }
+    pub const ALL: [Scheme; 3] = [Scheme::EulerMaruyama, Scheme::Exponential, Scheme::Weak2];
+
     /// Drift evaluations per step.
     pub fn stages(self) -> usize {
         match self {
             Scheme::Weak2 => 2,
             _ => 1,
         }
+    }
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Scheme::ALL
+            .into_iter()
+            .find(|x| x.name() == s)
+            .ok_or_else(|| format!("`{s}`: allowed euler-maruyama, exponential, weak2"))
     }
 }
 
