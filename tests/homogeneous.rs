@@ -81,51 +81,131 @@ fn frozen_ou_exponential_at_omega_dt_5_reaches_the_lyapunov_covariance() {
     assert!(z < 3.0, "{z}");
 }
 
-#[test]
-fn euler_maruyama_bias_matches_the_discrete_lyapunov_equation() {
-    // EM on du = A u dt + b dW has stationary R = M R M^T + b^2 dt I, M = I + A dt:
-    // R = sum_n M^n (b^2 dt) M^nT, a bias of order dt/(2T) against A R + R A^T + b^2 I = 0.
-    let r = run(
-        "frozen-ou.toml",
-        &[
-            "integrator.scheme=\"euler-maruyama\"",
-            "integrator.dt=0.1",
-            "time.end=30",
-            "time.output_every=30",
-        ],
-    )
-    .unwrap();
-    let (lyap, c0) = stationary(&r.closure, &r.scene).unwrap();
-    let a = r.closure.drift_matrix(r.scene.omega, &r.scene.grad_u(), c0);
-    let dt = r.dt;
-    let q = c0 * r.scene.omega * r.scene.k * dt;
-    let mut m = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            m[i][j] = a[i][j] * dt + if i == j { 1.0 } else { 0.0 };
-        }
-    }
-    let mut em = [[0.0; 3]; 3];
-    let mut p = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+type M3 = [[f64; 3]; 3];
+
+fn mul(a: &M3, b: &M3) -> M3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+fn add(a: &M3, b: &M3, fb: f64) -> M3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| a[i][j] + fb * b[i][j]))
+}
+
+const I3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// Stationary covariance of the recursion `u+ = M u + N sqrt(q) xi`:
+/// `R = sum_n M^n (q N N^T) M^nT` (the discrete Lyapunov equation `R = M R M^T + q N N^T`).
+fn discrete_stationary(m: &M3, n: &M3, q: f64) -> M3 {
+    let mut r = [[0.0; 3]; 3];
+    let mut p = *n;
     for _ in 0..5000 {
         for i in 0..3 {
             for j in 0..3 {
-                em[i][j] += q * (0..3).map(|k| p[i][k] * p[j][k]).sum::<f64>();
+                r[i][j] += q * (0..3).map(|k| p[i][k] * p[j][k]).sum::<f64>();
             }
         }
-        let mut np = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                np[i][j] = (0..3).map(|k| m[i][k] * p[k][j]).sum();
-            }
-        }
-        p = np;
+        p = mul(m, &p);
     }
-    let z_em = z_final(&r, &em);
-    let z_exact = z_final(&r, &lyap);
-    eprintln!("EM at omega dt = 0.1: {z_em:.2} SE from discrete theory, {z_exact:.1} SE from the exact covariance");
-    assert!(z_em < 3.0, "{z_em}");
-    assert!(z_exact > 10.0, "{z_exact}");
+    r
+}
+
+#[test]
+fn scheme_bias_on_frozen_ou_matches_the_discrete_lyapunov_equation() {
+    // On du = A u dt + b dW each scheme is a linear recursion u+ = M u + N b sqrt(dt) xi:
+    //   Euler–Maruyama  M = I + A dt,               N = I
+    //   weak2 (Heun)    M = I + A dt + (A dt)^2/2,  N = I + A dt/2
+    // whose stationary covariance has a bias of order dt (EM) or dt^2 (weak2) against the
+    // exact A R + R A^T + b^2 I = 0. The ensemble must match its own scheme's prediction
+    // and be clearly away from the exact one: the measured weak orders 1 and 2 at steady state.
+    for (scheme, dt) in [("euler-maruyama", 0.1), ("weak2", 0.5)] {
+        let r = run(
+            "frozen-ou.toml",
+            &[
+                &format!("integrator.scheme=\"{scheme}\""),
+                &format!("integrator.dt={dt}"),
+                "time.end=30",
+                "time.output_every=30",
+            ],
+        )
+        .unwrap();
+        let (lyap, c0) = stationary(&r.closure, &r.scene).unwrap();
+        let a = r.closure.drift_matrix(r.scene.omega, &r.scene.grad_u(), c0);
+        let adt = add(&[[0.0; 3]; 3], &a, r.dt);
+        let (m, n) = if scheme == "weak2" {
+            (
+                add(&add(&I3, &adt, 1.0), &mul(&adt, &adt), 0.5),
+                add(&I3, &adt, 0.5),
+            )
+        } else {
+            (add(&I3, &adt, 1.0), I3)
+        };
+        let q = c0 * r.scene.omega * r.scene.k * r.dt;
+        let z_scheme = z_final(&r, &discrete_stationary(&m, &n, q));
+        let z_exact = z_final(&r, &lyap);
+        eprintln!(
+            "{scheme} at omega dt = {}: {z_scheme:.2} SE from its discrete theory, {z_exact:.1} SE from the exact covariance",
+            r.scene.omega * r.dt
+        );
+        assert!(z_scheme < 3.0, "{scheme}: {z_scheme}");
+        assert!(z_exact > 10.0, "{scheme}: {z_exact}");
+    }
+}
+
+#[test]
+fn weak_orders_on_homogeneous_shear() {
+    // LRR-IP, consistent C0, 10^7 particles (100 x 10^5), S t = 8: relative error of R at
+    // the end against the exact moment equations, halving dt. The statistical part of the
+    // error is ||SE||/||R|| ~ 0.001, so only steps whose bias is well above it resolve an
+    // order: a pair is judged when its order is known to +- 0.25 (one SE); 0.15 of slack
+    // for the pre-asymptotic range plus 3 SE.
+    for (scheme, dts, want) in [
+        ("euler-maruyama", [1.0, 0.5, 0.25], 1.0),
+        ("exponential", [2.0, 1.0, 0.5], 2.0),
+        ("weak2", [2.0, 1.0, 0.5], 2.0),
+    ] {
+        let errors: Vec<(f64, f64)> = dts
+            .iter()
+            .map(|dt| {
+                let r = run(
+                    "homogeneous-shear.toml",
+                    &[
+                        &format!("integrator.scheme=\"{scheme}\""),
+                        &format!("integrator.dt={dt}"),
+                        "ensemble.members=100",
+                        "scene.particles=100000",
+                        "time.end=8",
+                        "time.output_every=8",
+                    ],
+                )
+                .unwrap();
+                let s = r.stats();
+                let last = r.times.len() - 1;
+                let norm = |x: &M3| x.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+                (
+                    s.relative_error(last, &r.reference[last]),
+                    norm(&s.r_se[last]) / norm(&r.reference[last]),
+                )
+            })
+            .collect();
+        let orders: Vec<(f64, f64)> = errors
+            .windows(2)
+            .map(|w| {
+                let p = (w[0].0 / w[1].0).log2();
+                let s = ((w[0].1 / w[0].0).powi(2) + (w[1].1 / w[1].0).powi(2)).sqrt()
+                    / std::f64::consts::LN_2;
+                (p, s)
+            })
+            .collect();
+        eprintln!("{scheme}: dt {dts:?}, errors (rel, stat) {errors:?}, orders {orders:?}");
+        let judged: Vec<_> = orders.iter().filter(|o| o.1 < 0.25).collect();
+        assert!(!judged.is_empty(), "{scheme}: no pair resolves an order");
+        for (p, s) in judged {
+            assert!(
+                (p - want).abs() < 0.15 + 3.0 * s,
+                "{scheme}: order {p} +- {s}, want {want}"
+            );
+        }
+    }
 }
 
 #[test]
