@@ -77,6 +77,9 @@ enum Command {
         out: Option<PathBuf>,
         #[arg(long)]
         threads: Option<usize>,
+        /// Do not print each row as it completes.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Validate a spec and print the resolved configuration.
     Check {
@@ -154,6 +157,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             members,
             out,
             threads,
+            quiet,
         } => {
             set_threads(threads)?;
             if let Some(dt) = dts.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
@@ -168,7 +172,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             };
             let opts = RunOptions {
                 out: out.clone(),
-                progress: false,
+                progress: !quiet,
             };
             run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts)?;
             eprintln!("wrote {}", out.display());

@@ -85,6 +85,24 @@ fn bad_input_gets_a_clear_error_and_no_output() {
         assert!(!out.exists(), "{set} left {}", out.display());
         one_line_error(&String::from_utf8(o.stderr).unwrap(), set, needles);
     }
+    // Homogeneous keys where they cannot apply.
+    let frozen = common::repo().join("ensembles/frozen-ou.toml");
+    let frozen = frozen.to_str().unwrap();
+    let err = fails(
+        &["run", frozen, "--set", "scene.epsilon_equation=true"],
+        &out,
+    );
+    one_line_error(
+        &err,
+        "eps equation on frozen-ou",
+        &[
+            "frozen-ou.toml",
+            "scene.epsilon_equation",
+            "false for frozen-ou",
+        ],
+    );
+    let err = fails(&["sweep", frozen, "--members", "1"], &out);
+    one_line_error(&err, "sweep with one member", &["--members 1", "2 or more"]);
 }
 
 #[test]

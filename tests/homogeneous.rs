@@ -354,6 +354,7 @@ fn fused_block_path_equals_the_general_exponential_step() {
         omega: 0.3,
         frozen_k: None,
         grad_u: [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]],
+        eps_equation: None,
     };
     let n = 1000;
     let y0: Vec<f64> = (0..3 * n)
@@ -387,4 +388,113 @@ fn fused_block_path_equals_the_general_exponential_step() {
     assert!(
         fused.state.k > 0.0 && (fused.state.k - general.0.state.k).abs() <= 1e-12 * fused.state.k
     );
+}
+
+/// Decaying isotropic turbulence with the eps equation has a closed form (P = 0):
+/// `omega = omega0 / (1 + (Ceps2 - 1) omega0 t)`, `k = k0 (1 + (Ceps2 - 1) omega0 t)^(-1/(Ceps2 - 1))`.
+fn decay_closed_form(t: f64) -> (f64, f64) {
+    let (k0, w0, c2) = (1.0, 1.0, 1.92);
+    let x = 1.0 + (c2 - 1.0) * w0 * t;
+    let k = k0 * x.powf(-1.0 / (c2 - 1.0));
+    (k, k * w0 / x)
+}
+
+#[test]
+fn eps_equation_decaying_isotropic_matches_the_closed_form() {
+    let r = run(
+        "decaying-isotropic.toml",
+        &[
+            "scene.epsilon_equation=true",
+            "ensemble.members=32",
+            "scene.particles=4000",
+        ],
+    )
+    .unwrap();
+    let s = r.stats();
+    let mut worst = (0.0f64, 0.0f64);
+    for (w, &t) in r.times.iter().enumerate() {
+        let (k, eps) = decay_closed_form(t);
+        // The reference (RK4 of the moment and eps equations) is the closed form.
+        assert!((r.reference_eps[w] - eps).abs() < 1e-8 * eps, "t = {t}");
+        worst.0 = worst.0.max((s.k[w].0 - k).abs() / s.k[w].1);
+        worst.1 = worst.1.max((s.eps[w].0 - eps).abs() / s.eps[w].1);
+    }
+    eprintln!(
+        "decay with the eps equation: k within {:.2} SE, eps within {:.2} SE of the closed form over {} outputs",
+        worst.0,
+        worst.1,
+        r.times.len()
+    );
+    assert!(worst.0 < 4.0 && worst.1 < 4.0, "{worst:?}");
+    // and it is not the fixed-omega decay k0 exp(-omega0 t), 0.0067 at t = 5 (0.156 here)
+    let (k5, se5) = *s.k.last().unwrap();
+    assert!((k5 - (-5.0f64).exp()).abs() > 20.0 * se5, "{k5} +- {se5}");
+}
+
+#[test]
+fn eps_equation_homogeneous_shear_follows_the_moments_to_the_k_eps_equilibrium() {
+    // The eps equation is stationary in omega when P/eps = (Ceps2 - 1)/(Ceps1 - 1) = 2.09.
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            "scene.epsilon_equation=true",
+            "ensemble.members=32",
+            "scene.particles=4000",
+            "time.end=60",
+            "time.output_every=2",
+        ],
+    )
+    .unwrap();
+    let s = r.stats();
+    let dev = s.max_deviation_in_se(&r.reference);
+    let dev_eps = s.eps_deviation_in_se(&r.reference_eps);
+    let last = r.times.len() - 1;
+    let rf = r.reference[last];
+    let p_eps_ref = -rf[0][1] * r.scene.shear_rate / r.reference_eps[last];
+    let p_eps = s.production[last].0 / s.eps[last].0;
+    eprintln!(
+        "shear with the eps equation: R within {dev:.2} SE, eps within {dev_eps:.2} SE; \
+         P/eps at S t = 60: {p_eps:.4} (ensemble), {p_eps_ref:.4} (moments), 2.0909 (theory)"
+    );
+    assert!(dev < 4.0 && dev_eps < 4.0, "{dev} {dev_eps}");
+    assert!((p_eps_ref - 0.92 / 0.44).abs() < 0.01 * 2.09, "{p_eps_ref}");
+    assert!((p_eps - 0.92 / 0.44).abs() < 0.02 * 2.09, "{p_eps}");
+}
+
+#[test]
+fn k_eps_model_is_the_zero_noise_limit_with_its_own_equilibrium() {
+    // k-eps in homogeneous shear: P/eps -> (Ceps2 - 1)/(Ceps1 - 1) and, from
+    // P = C_mu k^2 S^2 / eps, S k/eps -> sqrt(2.0909/0.09) = 4.820.
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            "model.card=\"../models/eddy-viscosity.toml\"",
+            "ensemble.members=1",
+            "scene.epsilon_equation=true",
+            "integrator.scheme=\"weak2\"",
+            "integrator.dt=0.01",
+            "time.end=80",
+            "time.output_every=2",
+        ],
+    )
+    .unwrap();
+    let s = r.stats();
+    // weak2 (Heun) at S dt = 0.01 against RK4 at 0.01/omega: second order, ~1e-4 relative.
+    for (w, t) in r.times.iter().enumerate() {
+        let (k, kr) = (
+            s.k[w].0,
+            0.5 * (0..3).map(|i| r.reference[w][i][i]).sum::<f64>(),
+        );
+        assert!((k - kr).abs() < 1e-3 * kr, "t = {t}: k {k} vs {kr}");
+        assert!((s.eps[w].0 - r.reference_eps[w]).abs() < 1e-3 * r.reference_eps[w]);
+    }
+    let last = r.times.len() - 1;
+    let (k, eps) = (s.k[last].0, s.eps[last].0);
+    let ske = r.scene.shear_rate * k / eps;
+    let want = (0.92f64 / 0.44 / 0.09).sqrt();
+    eprintln!(
+        "k-eps at S t = 80: S k/eps = {ske:.4} (theory {want:.4}), P/eps = {:.4}",
+        s.production[last].0 / eps
+    );
+    assert!((ske - want).abs() < 0.01 * want, "{ske}");
 }

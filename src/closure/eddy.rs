@@ -1,6 +1,8 @@
 //! The eddy-viscosity (Boussinesq) model as the zero-noise limit: its state is k alone,
-//! evolved by `dk/dt = nu_T S^2 - eps` through the same integrator with no diffusion;
-//! the Reynolds stress is `-nu_T (grad U + grad U^T) + (2/3) k I`.
+//! evolved by `dk/dt = nu_T S^2 - eps` through the same integrator with no diffusion
+//! (with the eps equation, the state is `(k, eps)`: the standard k-eps model,
+//! `deps/dt = (eps/k)(Ceps1 nu_T S^2 - Ceps2 eps)`); the Reynolds stress is
+//! `-nu_T (grad U + grad U^T) + (2/3) k I`.
 
 use super::M3;
 use crate::config::NuTSource;
@@ -13,6 +15,8 @@ pub struct EddyViscosity {
     pub mixing_length: f64,
     pub omega: f64,
     pub grad_u: M3,
+    /// `(Ceps1, Ceps2)`: eps is a state variable with its model equation.
+    pub eps_equation: Option<(f64, f64)>,
 }
 
 impl EddyViscosity {
@@ -28,16 +32,25 @@ impl EddyViscosity {
         (2.0 * ss).sqrt()
     }
 
-    pub fn nu_t(&self, k: f64) -> f64 {
+    /// eps of state `y`: its own component, or `omega k`.
+    pub fn eps(&self, y: &[f64]) -> f64 {
+        if self.eps_equation.is_some() {
+            y[1]
+        } else {
+            self.omega * y[0]
+        }
+    }
+
+    pub fn nu_t(&self, k: f64, eps: f64) -> f64 {
         match self.nu_t {
-            NuTSource::KEpsilon => self.c_mu * k / self.omega,
+            NuTSource::KEpsilon => self.c_mu * k * k / eps,
             NuTSource::MixingLength => self.mixing_length * self.mixing_length * self.strain(),
         }
     }
 
-    /// Boussinesq Reynolds stress at k.
-    pub fn reynolds_stress(&self, k: f64) -> M3 {
-        let nt = self.nu_t(k);
+    /// Boussinesq Reynolds stress at k and eps.
+    pub fn reynolds_stress(&self, k: f64, eps: f64) -> M3 {
+        let nt = self.nu_t(k, eps);
         let mut r = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
@@ -51,16 +64,26 @@ impl EddyViscosity {
 
 impl SdeSystem for EddyViscosity {
     fn dim(&self) -> usize {
-        1
+        if self.eps_equation.is_some() {
+            2
+        } else {
+            1
+        }
     }
     fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
-        let k = y[0];
+        let (k, eps) = (y[0], self.eps(y));
         let s = self.strain();
-        a[0] = self.nu_t(k) * s * s - self.omega * k;
+        let p = self.nu_t(k, eps) * s * s;
+        a[0] = p - eps;
+        if let Some((c1, c2)) = self.eps_equation {
+            a[1] = eps / k * (c1 * p - c2 * eps);
+        }
     }
+    /// With omega fixed and `nu_T = C_mu k^2/eps` the k equation is linear:
+    /// `dk/dt = (C_mu S^2/omega - omega) k`. The k-eps pair is not.
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
-        match self.nu_t {
-            NuTSource::KEpsilon => {
+        match (self.nu_t, self.eps_equation) {
+            (NuTSource::KEpsilon, None) => {
                 let s = self.strain();
                 Some(LinearPart {
                     k: 1,
@@ -69,7 +92,7 @@ impl SdeSystem for EddyViscosity {
                     shared_noise: None,
                 })
             }
-            NuTSource::MixingLength => None,
+            _ => None,
         }
     }
 }

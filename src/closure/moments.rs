@@ -9,26 +9,37 @@ use faer::Mat;
 /// How the mean fields follow the stresses.
 #[derive(Clone, Copy, Debug)]
 pub struct MeanField {
-    /// `omega = eps / k`.
+    /// `omega = eps / k`: fixed, or the initial value with the eps equation.
     pub omega: f64,
     /// `Some(k)`: k (and eps = omega k) frozen; `None`: k = tr R / 2.
     pub frozen_k: Option<f64>,
     pub grad_u: M3,
+    /// `Some((Ceps1, Ceps2))`: eps follows its model equation
+    /// `deps/dt = (eps/k)(Ceps1 P - Ceps2 eps)` instead of `eps = omega k`.
+    pub eps_equation: Option<(f64, f64)>,
 }
 
 impl MeanField {
+    /// k from the stresses and eps with omega held fixed.
     pub fn k_eps(&self, r: &M3) -> (f64, f64) {
         let k = self.frozen_k.unwrap_or(0.5 * (r[0][0] + r[1][1] + r[2][2]));
         (k, self.omega * k)
     }
+
+    /// The decay rate `lambda` of `deps/dt = -lambda eps`: `(Ceps2 eps - Ceps1 P)/k`
+    /// (0 without the eps equation).
+    pub fn eps_decay_rate(&self, k: f64, eps: f64, p: f64) -> f64 {
+        self.eps_equation
+            .map_or(0.0, |(c1, c2)| (c2 * eps - c1 * p) / k)
+    }
 }
 
-/// `dR/dt` of the Langevin model, and the C0 it used.
-pub fn langevin_rhs(cl: &Closure, mf: &MeanField, r: &M3) -> (M3, f64) {
-    let (_, eps) = mf.k_eps(r);
+/// `dR/dt` of the Langevin model at dissipation `eps` (`omega = eps/k`), and the C0 it used.
+pub fn langevin_rhs_at(cl: &Closure, mf: &MeanField, r: &M3, eps: f64) -> (M3, f64) {
+    let (k, _) = mf.k_eps(r);
     let p = production(r, &mf.grad_u);
     let c0 = cl.c0(p / eps);
-    let a = cl.drift_matrix(mf.omega, &mf.grad_u, c0);
+    let a = cl.drift_matrix(eps / k, &mf.grad_u, c0);
     let ar = mat_mul(&a, r);
     let mut d = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -39,10 +50,16 @@ pub fn langevin_rhs(cl: &Closure, mf: &MeanField, r: &M3) -> (M3, f64) {
     (d, c0)
 }
 
-/// The LRR-IP transport equation (eq. 13):
+/// `dR/dt` of the Langevin model with omega fixed, and the C0 it used.
+pub fn langevin_rhs(cl: &Closure, mf: &MeanField, r: &M3) -> (M3, f64) {
+    langevin_rhs_at(cl, mf, r, mf.k_eps(r).1)
+}
+
+/// The LRR-IP transport equation (eq. 13) at dissipation `eps`:
 /// `dR/dt = -C1 omega (R - 2/3 k I) - C2 (P_ij - 2/3 P I) + P_ij - 2/3 eps I`.
-pub fn lrr_ip_rhs(c1: f64, c2: f64, mf: &MeanField, r: &M3) -> M3 {
-    let (k, eps) = mf.k_eps(r);
+pub fn lrr_ip_rhs_at(c1: f64, c2: f64, mf: &MeanField, r: &M3, eps: f64) -> M3 {
+    let (k, _) = mf.k_eps(r);
+    let omega = eps / k;
     let rg = mat_mul(r, &transpose(&mf.grad_u));
     let p = production(r, &mf.grad_u);
     let mut d = [[0.0; 3]; 3];
@@ -50,7 +67,7 @@ pub fn lrr_ip_rhs(c1: f64, c2: f64, mf: &MeanField, r: &M3) -> M3 {
         for j in 0..3 {
             let pij = -(rg[i][j] + rg[j][i]);
             let del = if i == j { 1.0 } else { 0.0 };
-            d[i][j] = -c1 * mf.omega * (r[i][j] - 2.0 / 3.0 * k * del)
+            d[i][j] = -c1 * omega * (r[i][j] - 2.0 / 3.0 * k * del)
                 - c2 * (pij - 2.0 / 3.0 * p * del)
                 + pij
                 - 2.0 / 3.0 * eps * del;
@@ -59,36 +76,77 @@ pub fn lrr_ip_rhs(c1: f64, c2: f64, mf: &MeanField, r: &M3) -> M3 {
     d
 }
 
-/// Classical RK4 of `dR/dt = f(R)` from `r0` over `[0, t]`, sampled at `times`.
-pub fn integrate(f: impl Fn(&M3) -> M3, r0: M3, times: &[f64], dt_max: f64) -> Vec<M3> {
-    let mut out = Vec::with_capacity(times.len());
-    let (mut r, mut t) = (r0, 0.0f64);
-    let axpy = |a: &M3, s: f64, b: &M3| {
+/// Eq. 13 with omega fixed.
+pub fn lrr_ip_rhs(c1: f64, c2: f64, mf: &MeanField, r: &M3) -> M3 {
+    lrr_ip_rhs_at(c1, c2, mf, r, mf.k_eps(r).1)
+}
+
+/// The mean-field state of a homogeneous scene: the stresses and eps.
+pub type Moments = (M3, f64);
+
+/// Moments `(R, eps)` at `times` from `(r0, omega k0)`: `dR/dt = stress_rhs(R, eps)`, and
+/// eps from its model equation or `omega k`. Classical RK4 on the pair.
+pub fn integrate_moments(
+    mf: &MeanField,
+    stress_rhs: impl Fn(&M3, f64) -> M3,
+    r0: M3,
+    times: &[f64],
+    dt_max: f64,
+) -> Vec<Moments> {
+    let eps_of = |r: &M3, e: f64| {
+        if mf.eps_equation.is_some() {
+            e
+        } else {
+            mf.k_eps(r).1
+        }
+    };
+    let f = |y: &Moments| -> Moments {
+        let eps = eps_of(&y.0, y.1);
+        let (k, _) = mf.k_eps(&y.0);
+        let p = production(&y.0, &mf.grad_u);
+        (stress_rhs(&y.0, eps), -mf.eps_decay_rate(k, eps, p) * eps)
+    };
+    let axpy = |a: &Moments, s: f64, b: &Moments| -> Moments {
         let mut c = *a;
         for i in 0..3 {
             for j in 0..3 {
-                c[i][j] += s * b[i][j];
+                c.0[i][j] += s * b.0[i][j];
             }
         }
+        c.1 += s * b.1;
         c
     };
+    let mut out = Vec::with_capacity(times.len());
+    let mut y: Moments = (r0, mf.k_eps(&r0).1);
+    let mut t = 0.0f64;
     for &tt in times {
         while tt - t > 1e-12 * tt.max(1.0) {
             let h = dt_max.min(tt - t);
-            let k1 = f(&r);
-            let k2 = f(&axpy(&r, 0.5 * h, &k1));
-            let k3 = f(&axpy(&r, 0.5 * h, &k2));
-            let k4 = f(&axpy(&r, h, &k3));
-            for i in 0..3 {
-                for j in 0..3 {
-                    r[i][j] += h / 6.0 * (k1[i][j] + 2.0 * k2[i][j] + 2.0 * k3[i][j] + k4[i][j]);
-                }
-            }
+            let k1 = f(&y);
+            let k2 = f(&axpy(&y, 0.5 * h, &k1));
+            let k3 = f(&axpy(&y, 0.5 * h, &k2));
+            let k4 = f(&axpy(&y, h, &k3));
+            let sum = axpy(&axpy(&axpy(&k1, 2.0, &k2), 2.0, &k3), 1.0, &k4);
+            y = axpy(&y, h / 6.0, &sum);
             t += h;
         }
-        out.push(r);
+        out.push((y.0, eps_of(&y.0, y.1)));
     }
     out
+}
+
+/// Classical RK4 of `dR/dt = f(R)` (omega fixed) from `r0`, sampled at `times`.
+pub fn integrate(f: impl Fn(&M3) -> M3, r0: M3, times: &[f64], dt_max: f64) -> Vec<M3> {
+    let mf = MeanField {
+        omega: 0.0,
+        frozen_k: None,
+        grad_u: [[0.0; 3]; 3],
+        eps_equation: None,
+    };
+    integrate_moments(&mf, |r, _| f(r), r0, times, dt_max)
+        .into_iter()
+        .map(|m| m.0)
+        .collect()
 }
 
 /// Stationary covariance: `A R + R A^T + Q = 0`, as the 9 x 9 system
@@ -157,6 +215,7 @@ mod tests {
             omega: 0.3,
             frozen_k: None,
             grad_u: [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]],
+            eps_equation: None,
         };
         let r = [[0.9, -0.3, 0.0], [-0.3, 0.5, 0.0], [0.0, 0.0, 0.55]];
         let (d, _) = langevin_rhs(&lrr(C0Mode::Consistent), &mf, &r);
@@ -193,6 +252,7 @@ mod tests {
             omega: 1.0,
             frozen_k: Some(1.0),
             grad_u: [[0.0, s_over_w, 0.0], [0.0; 3], [0.0; 3]],
+            eps_equation: None,
         };
         let r = [[uu, uv, 0.0], [uv, vv, 0.0], [0.0, 0.0, vv]];
         let d = lrr_ip_rhs(c1, c2, &mf, &r);

@@ -202,10 +202,20 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 ));
             }
             if s.epsilon_equation == Some(true) {
-                return Err(c.key(
-                    "scene.epsilon_equation",
-                    "the eps model equation is not implemented yet; omega is held fixed",
-                ));
+                if kind == SceneKind::FrozenOu {
+                    return Err(c.range(
+                        "scene.epsilon_equation",
+                        "true",
+                        "false for frozen-ou (k and eps are held fixed)",
+                    ));
+                }
+                if m.variant == Variant::EddyViscosity && m.nu_t == Some(NuTSource::MixingLength) {
+                    return Err(c.range(
+                        "scene.epsilon_equation",
+                        "true",
+                        "false with model.nu_t = \"mixing-length\" (eps would not enter nu_T)",
+                    ));
+                }
             }
             if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
                 return Err(c.range(

@@ -3,7 +3,7 @@
 
 use super::RunOptions;
 use crate::closure::eddy::EddyViscosity;
-use crate::closure::moments::{self, langevin_rhs, lrr_ip_rhs};
+use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
 use crate::closure::{anisotropy, Closure, M3};
 use crate::config::{Loaded, Variant};
 use crate::ensemble::{mean_se, mean_se_m3, member_streams};
@@ -38,6 +38,8 @@ pub struct HomogeneousRun {
     pub members: Vec<MemberResult>,
     /// Exact moment equations of the Langevin model.
     pub reference: Vec<M3>,
+    /// eps of the exact moment equations (with its model equation, or omega k).
+    pub reference_eps: Vec<f64>,
     /// The LRR-IP transport equation (eq. 13).
     pub lrr_ip: Vec<M3>,
     pub steps: u64,
@@ -70,6 +72,16 @@ impl Stats {
             }
         }
         worst
+    }
+
+    /// Largest `|mean eps - reference| / SE` over the outputs.
+    pub fn eps_deviation_in_se(&self, reference: &[f64]) -> f64 {
+        self.eps
+            .iter()
+            .zip(reference)
+            .filter(|((_, se), _)| *se > 0.0)
+            .map(|((m, se), r)| (m - r).abs() / se)
+            .fold(0.0, f64::max)
     }
 
     /// `||R - R_ref|| / ||R_ref||` (Frobenius) at output `t`.
@@ -250,13 +262,24 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         dt,
     )?;
     let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
-    let reference = moments::integrate(|r| langevin_rhs(&closure, &mf, r).0, r0, &times, ref_dt);
-    let lrr_ip = moments::integrate(
-        |r| lrr_ip_rhs(closure.c1, closure.c2, &mf, r),
+    let exact = moments::integrate_moments(
+        &mf,
+        |r, eps| langevin_rhs_at(&closure, &mf, r, eps).0,
         r0,
         &times,
         ref_dt,
     );
+    let (reference, reference_eps) = exact.into_iter().unzip();
+    let lrr_ip = moments::integrate_moments(
+        &mf,
+        |r, eps| lrr_ip_rhs_at(closure.c1, closure.c2, &mf, r, eps),
+        r0,
+        &times,
+        ref_dt,
+    )
+    .into_iter()
+    .map(|m| m.0)
+    .collect();
     let m = spec.ensemble.members;
     let pb = super::progress::bar(m as u64, progress);
     let done = AtomicU64::new(0);
@@ -296,6 +319,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         times,
         members,
         reference,
+        reference_eps,
         lrr_ip,
         steps,
         dt,
@@ -386,12 +410,29 @@ fn integrate_eddy(
         mixing_length: spec.model.mixing_length.unwrap_or(0.1),
         omega: sc.omega,
         grad_u: sc.grad_u(),
+        eps_equation: sc.epsilon_equation,
     };
-    let mut y = vec![sc.k];
-    let mut integ = Integrator::new(spec.integrator.scheme, 1);
+    let mut y = vec![sc.k, sc.omega * sc.k];
+    y.truncate(ev.dim());
+    let mut integ = Integrator::new(spec.integrator.scheme, y.len());
     let start = Instant::now();
     let (mut t, mut steps) = (0.0f64, 0u64);
     let mut states = Vec::new();
+    let s = ev.strain();
+    let state = |ev: &EddyViscosity, y: &[f64]| {
+        let (k, eps) = if sc.frozen {
+            (sc.k, sc.omega * sc.k)
+        } else {
+            (y[0], ev.eps(y))
+        };
+        MemberState {
+            r: ev.reynolds_stress(k, eps),
+            k,
+            eps,
+            production: ev.nu_t(k, eps) * s * s,
+            c0: 0.0,
+        }
+    };
     for &tt in &times {
         steps += march(&mut t, tt, dt, |t, h| {
             integ.step(
@@ -403,29 +444,41 @@ fn integrate_eddy(
             )
         })
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let k = if sc.frozen { sc.k } else { y[0] };
-        let r = ev.reynolds_stress(k);
-        let s = ev.strain();
-        states.push(MemberState {
-            r,
-            k,
-            eps: sc.omega * k,
-            production: ev.nu_t(k) * s * s,
-            c0: 0.0,
-        });
+        states.push(state(&ev, &y));
     }
-    // Reference: k(t) = k0 exp((C_mu S^2/omega - omega) t) for nu_T = C_mu k^2/eps.
+    // Reference: with omega fixed and nu_T = C_mu k^2/eps, k(t) = k0 exp((C_mu S^2/omega -
+    // omega) t); with the eps equation, RK4 of the k-eps pair at 1/100 of the time scale.
     let rate = closure.c_mu * sc.shear_rate * sc.shear_rate / sc.omega - sc.omega;
-    let reference = times
-        .iter()
-        .map(|&t| {
-            ev.reynolds_stress(if sc.frozen {
-                sc.k
-            } else {
-                sc.k * (rate * t).exp()
+    let (reference, reference_eps) = if sc.epsilon_equation.is_some() && !sc.frozen {
+        let mut ev = ev.clone();
+        let mut yr = vec![sc.k, sc.omega * sc.k];
+        let mut tr = 0.0;
+        let h = 0.01 / sc.omega.max(sc.shear_rate.abs());
+        times
+            .iter()
+            .map(|&tt| {
+                march::<()>(&mut tr, tt, h, |_, h| {
+                    rk4(&mut ev, &mut yr, h);
+                    Ok(())
+                })
+                .expect("infallible");
+                let st = state(&ev, &yr);
+                (st.r, st.eps)
             })
-        })
-        .collect();
+            .unzip()
+    } else {
+        times
+            .iter()
+            .map(|&t| {
+                let k = if sc.frozen {
+                    sc.k
+                } else {
+                    sc.k * (rate * t).exp()
+                };
+                (ev.reynolds_stress(k, sc.omega * k), sc.omega * k)
+            })
+            .unzip()
+    };
     Ok(HomogeneousRun {
         lrr_ip: Vec::new(),
         scene: sc,
@@ -437,11 +490,31 @@ fn integrate_eddy(
             failure: None,
         }],
         reference,
+        reference_eps,
         times,
         steps,
         dt,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// One classical RK4 step of an ODE system.
+fn rk4(sys: &mut impl SdeSystem, y: &mut [f64], h: f64) {
+    let n = y.len();
+    let mut k = vec![vec![0.0; n]; 4];
+    let mut yt = y.to_vec();
+    for stage in 0..4 {
+        if stage > 0 {
+            let c = if stage == 3 { 1.0 } else { 0.5 };
+            for i in 0..n {
+                yt[i] = y[i] + c * h * k[stage - 1][i];
+            }
+        }
+        sys.drift(0.0, &yt, &mut k[stage]);
+    }
+    for i in 0..n {
+        y[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+    }
 }
 
 fn flat(v: &[M3]) -> Vec<f64> {
@@ -460,6 +533,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     let r = HomogeneousRun {
         times: r.times[..nt].to_vec(),
         reference: r.reference[..nt.min(r.reference.len())].to_vec(),
+        reference_eps: r.reference_eps[..nt.min(r.reference_eps.len())].to_vec(),
         lrr_ip: r.lrr_ip[..nt.min(r.lrr_ip.len())].to_vec(),
         members: r
             .members
@@ -524,6 +598,11 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         vec![nt, 3, 3],
         flat(&r.reference),
     ));
+    file.push(Dataset::f64(
+        "/reference/epsilon",
+        vec![nt],
+        r.reference_eps.clone(),
+    ));
     if !r.lrr_ip.is_empty() {
         file.push(Dataset::f64(
             "/reference/lrr_ip_reynolds_stress",
@@ -583,6 +662,8 @@ fn summarize(
         "max_deviation_from_reference_in_se": if m > 1 { s.max_deviation_in_se(&r.reference) } else { f64::NAN },
         "max_deviation_from_lrr_ip_in_se": if m > 1 && !r.lrr_ip.is_empty() { s.max_deviation_in_se(&r.lrr_ip) } else { f64::NAN },
         "relative_error_at_end": rel,
+        "epsilon_equation": r.scene.epsilon_equation.map(|(c1, c2)| json!({"ceps1": c1, "ceps2": c2})),
+        "max_deviation_of_epsilon_in_se": if m > 1 { s.eps_deviation_in_se(&r.reference_eps) } else { f64::NAN },
         "stationary_lyapunov": if r.scene.frozen { stationary(&r.closure, &r.scene).ok().map(|x| x.0) } else { None },
         "final": {
             "time": r.times.get(last),

@@ -115,7 +115,9 @@ pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Resu
         .with_context(|| format!("creating {}", opts.out.display()))?;
     let every = config::load(path, sets)?.spec.time.output_every;
     let mut rows = Vec::new();
-    eprintln!("{HEADER}");
+    if opts.progress {
+        eprintln!("{HEADER}");
+    }
     for &scheme in &axes.schemes {
         for &n in &axes.particles {
             for &m in &axes.members {
@@ -134,7 +136,9 @@ pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Resu
                         s.push(format!("time.output_every={}", k * dt));
                     }
                     let row = one(path, &s, scheme, dt, n, m)?;
-                    eprintln!("{}", row.csv());
+                    if opts.progress {
+                        eprintln!("{}", row.csv());
+                    }
                     rows.push(row);
                 }
             }

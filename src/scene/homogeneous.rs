@@ -16,6 +16,8 @@ pub struct Homogeneous {
     pub omega: f64,
     pub shear_rate: f64,
     pub frozen: bool,
+    /// `(Ceps1, Ceps2)` when eps follows its model equation.
+    pub epsilon_equation: Option<(f64, f64)>,
 }
 
 impl Homogeneous {
@@ -33,6 +35,12 @@ impl Homogeneous {
             omega: s.omega.unwrap_or(1.0),
             shear_rate: s.shear_rate.unwrap_or(default_s),
             frozen: s.kind == SceneKind::FrozenOu,
+            epsilon_equation: (s.epsilon_equation == Some(true)).then(|| {
+                (
+                    spec.model.ceps1.unwrap_or(1.44),
+                    spec.model.ceps2.unwrap_or(1.92),
+                )
+            }),
         }
     }
 
@@ -46,6 +54,7 @@ impl Homogeneous {
             omega: self.omega,
             frozen_k: self.frozen.then_some(self.k),
             grad_u: self.grad_u(),
+            eps_equation: self.epsilon_equation,
         }
     }
 }
@@ -67,6 +76,24 @@ pub struct LangevinMember {
     pub n: usize,
     pub state: MemberState,
     a: M3,
+    eps: EpsState,
+}
+
+/// The member's eps under its model equation `deps/dt = -lambda eps`,
+/// `lambda = (Ceps2 eps - Ceps1 P)/k`, advanced in step with the particles: the step's
+/// first stage (at `t_n`) freezes `lambda_0`; a second stage at `t_n + h` sees the
+/// predicted `eps_n exp(-lambda_0 h)` and gives `lambda_1`; the step ends with
+/// `eps_n exp(-(lambda_0 + lambda_1) h / 2)` (or `lambda_0` alone for one-stage schemes).
+/// Exact for a frozen rate, second order otherwise, positive and stable for any step.
+#[derive(Clone, Copy, Debug)]
+struct EpsState {
+    /// eps at `t_n` (NaN until the first stage sets it to `omega k`).
+    eps: f64,
+    t_n: f64,
+    lambda0: f64,
+    lambda1: Option<f64>,
+    /// The next `prepare` is a step's first stage.
+    committed: bool,
 }
 
 impl LangevinMember {
@@ -77,6 +104,35 @@ impl LangevinMember {
             n,
             state: MemberState::default(),
             a: [[0.0; 3]; 3],
+            eps: EpsState {
+                eps: f64::NAN,
+                t_n: 0.0,
+                lambda0: 0.0,
+                lambda1: None,
+                committed: true,
+            },
+        }
+    }
+
+    /// eps at stage time `t` from `k` and `P` (and, with the eps equation, its state).
+    fn stage_eps(&mut self, t: f64, k: f64, p: f64) -> f64 {
+        if self.mf.eps_equation.is_none() {
+            return self.mf.omega * k;
+        }
+        let e = &mut self.eps;
+        if e.eps.is_nan() {
+            e.eps = self.mf.omega * k;
+        }
+        if e.committed {
+            e.committed = false;
+            e.t_n = t;
+            e.lambda1 = None;
+            e.lambda0 = self.mf.eps_decay_rate(k, e.eps, p);
+            e.eps
+        } else {
+            let eps = e.eps * (-e.lambda0 * (t - e.t_n)).exp();
+            e.lambda1 = Some(self.mf.eps_decay_rate(k, eps, p));
+            eps
         }
     }
 
@@ -109,8 +165,9 @@ impl SdeSystem for LangevinMember {
 
     fn prepare(&mut self, t: f64, y: &[f64]) -> Result<(), StepError> {
         let r = Self::reynolds_stress(y);
-        let (k, eps) = self.mf.k_eps(&r);
+        let (k, _) = self.mf.k_eps(&r);
         let p = production(&r, &self.mf.grad_u);
+        let eps = self.stage_eps(t, k, p);
         let c0 = self.closure.c0(p / eps);
         if c0.is_nan() || c0 < 0.0 {
             return Err(StepError::new(format!(
@@ -124,6 +181,11 @@ impl SdeSystem for LangevinMember {
                 "k = {k} at t = {t:.4e}: the fluctuations blew up or vanished"
             )));
         }
+        if !(eps.is_finite() && eps > 0.0) {
+            return Err(StepError::new(format!(
+                "eps = {eps} at t = {t:.4e}: the eps equation blew up or vanished"
+            )));
+        }
         self.state = MemberState {
             r,
             k,
@@ -131,9 +193,7 @@ impl SdeSystem for LangevinMember {
             production: p,
             c0,
         };
-        self.a = self
-            .closure
-            .drift_matrix(self.mf.omega, &self.mf.grad_u, c0);
+        self.a = self.closure.drift_matrix(eps / k, &self.mf.grad_u, c0);
         Ok(())
     }
 
@@ -153,6 +213,16 @@ impl SdeSystem for LangevinMember {
     fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
         let s = (self.state.c0 * self.state.eps).sqrt();
         b.iter_mut().for_each(|x| *x = s);
+    }
+
+    fn after_step(&mut self, t: f64, _y: &mut [f64]) -> Result<(), StepError> {
+        if self.mf.eps_equation.is_some() {
+            let e = &mut self.eps;
+            let lambda = e.lambda1.map_or(e.lambda0, |l1| 0.5 * (e.lambda0 + l1));
+            e.eps *= (-lambda * (t - e.t_n)).exp();
+            e.committed = true;
+        }
+        Ok(())
     }
 
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
