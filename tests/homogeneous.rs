@@ -324,6 +324,9 @@ impl langevin_sph::sde::SdeSystem for General {
     fn diffusion(&mut self, t: f64, y: &[f64], b: &mut [f64]) {
         self.0.diffusion(t, y, b)
     }
+    fn after_step(&mut self, t: f64, y: &mut [f64]) -> Result<(), langevin_sph::sde::StepError> {
+        self.0.after_step(t, y)
+    }
     fn linear_part(&mut self, t: f64, y: &[f64]) -> Option<langevin_sph::sde::LinearPart> {
         self.0.linear_part(t, y).map(|mut l| {
             l.shared_noise = None;
@@ -333,7 +336,7 @@ impl langevin_sph::sde::SdeSystem for General {
 }
 
 #[test]
-fn fused_block_path_equals_the_general_exponential_step() {
+fn fused_block_path_equals_the_general_path_for_every_scheme() {
     use langevin_sph::closure::moments::MeanField;
     use langevin_sph::closure::{C0Mode, Closure};
     use langevin_sph::config::Variant;
@@ -349,45 +352,49 @@ fn fused_block_path_equals_the_general_exponential_step() {
         c_mu: 0.09,
         g_user: None,
     };
-    // Strong shear at a large step: the corrector (averaged A and noise) is active.
-    let mf = MeanField {
-        omega: 0.3,
-        frozen_k: None,
-        grad_u: [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]],
-        eps_equation: None,
-    };
     let n = 1000;
     let y0: Vec<f64> = (0..3 * n)
         .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0)
         .collect();
-    fn go(sys: &mut impl SdeSystem, y0: &[f64]) -> Vec<f64> {
+    fn go(scheme: Scheme, sys: &mut impl SdeSystem, y0: &[f64]) -> Vec<f64> {
         let mut y = y0.to_vec();
-        let mut integ = Integrator::new(Scheme::Exponential, y.len());
+        let mut integ = Integrator::new(scheme, y.len());
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         for s in 0..20 {
             integ
-                .step(sys, s as f64 * 0.5, 0.5, &mut y, Some(&mut rng))
+                .step(sys, s as f64 * 0.25, 0.25, &mut y, Some(&mut rng))
                 .unwrap();
         }
         y
     }
-    let mut fused = LangevinMember::new(closure.clone(), mf, n);
-    let mut general = General(LangevinMember::new(closure, mf, n));
-    let a = go(&mut fused, &y0);
-    let b = go(&mut general, &y0);
-    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let diff = a
-        .iter()
-        .zip(&b)
-        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-    // Same normals, same matrices: the paths differ by summation order only.
-    assert!(
-        diff <= 1e-12 * scale,
-        "max difference {diff} (scale {scale})"
-    );
-    assert!(
-        fused.state.k > 0.0 && (fused.state.k - general.0.state.k).abs() <= 1e-12 * fused.state.k
-    );
+    // Strong shear at a large step: the second stage (averaged A and noise) matters; with
+    // and without the eps equation (whose state advances with the stages).
+    for eps_equation in [None, Some((1.44, 1.92))] {
+        let mf = MeanField {
+            omega: 0.3,
+            frozen_k: None,
+            grad_u: [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]],
+            eps_equation,
+        };
+        for scheme in Scheme::ALL {
+            let mut fused = LangevinMember::new(closure.clone(), mf, n);
+            let mut general = General(LangevinMember::new(closure.clone(), mf, n));
+            let a = go(scheme, &mut fused, &y0);
+            let b = go(scheme, &mut general, &y0);
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let diff = a
+                .iter()
+                .zip(&b)
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            // Same normals, same matrices: the paths differ by summation order only.
+            assert!(
+                diff <= 1e-12 * scale,
+                "{scheme:?}, {eps_equation:?}: max difference {diff} (scale {scale})"
+            );
+            let (e1, e2) = (fused.state.eps, general.0.state.eps);
+            assert!(e1 > 0.0 && (e1 - e2).abs() <= 1e-12 * e1, "{e1} {e2}");
+        }
+    }
 }
 
 /// Decaying isotropic turbulence with the eps equation has a closed form (P = 0):

@@ -5,6 +5,7 @@
 //! linear part of its drift. A [`Scheme`] advances it. Schemes know nothing of SPH or of
 //! turbulence closures; systems know nothing of schemes.
 
+mod blocks;
 pub mod linear;
 pub mod march;
 pub mod scheme;

@@ -1,6 +1,6 @@
 //! Time-stepping schemes for [`SdeSystem`]s.
 
-use super::{LinearStep, SdeSystem, StepError};
+use super::{blocks, LinearStep, SdeSystem, StepError};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -91,12 +91,13 @@ impl Integrator {
             ));
         }
         sys.prepare(t, y)?;
-        let lin = match self.scheme {
-            Scheme::Exponential => sys.linear_part(t, y),
-            _ => None,
-        };
-        if let Some(lin) = lin.as_ref().filter(|l| block_path(l, noisy)) {
-            self.exponential_blocks(sys, t, dt, y, noisy, lin, rng)?;
+        let lin = sys.linear_part(t, y);
+        if let Some(lin) = lin.as_ref().filter(|l| blocks::eligible(l, noisy)) {
+            let buf = blocks::Buffers {
+                xi: &mut self.xi,
+                ybar: &mut self.ybar,
+            };
+            blocks::step(self.scheme, sys, t, dt, y, noisy, lin, rng, buf)?;
             return sys.after_step(t + dt, y);
         }
         if let Some(rng) = rng.filter(|_| noisy) {
@@ -112,59 +113,6 @@ impl Integrator {
             _ => self.euler_maruyama(sys, t, dt, y, noisy),
         }
         sys.after_step(t + dt, y)
-    }
-
-    /// The exponential scheme on a system whose blocks share `A` and their noise (see
-    /// [`super::LinearPart::shared_noise`]): one [`LinearStep`] per stage, one fused pass
-    /// that draws the normals and applies it, and a second, in place, for the corrector.
-    #[allow(clippy::too_many_arguments)]
-    fn exponential_blocks<S: SdeSystem, R: Rng + ?Sized>(
-        &mut self,
-        sys: &mut S,
-        t: f64,
-        dt: f64,
-        y: &mut [f64],
-        noisy: bool,
-        lin: &super::LinearPart,
-        rng: Option<&mut R>,
-    ) -> Result<(), StepError> {
-        let (n, k) = (y.len(), lin.k);
-        assert_eq!(
-            n % k,
-            0,
-            "state length must be a multiple of the linear block size"
-        );
-        let b0 = noisy.then(|| lin.shared_noise.clone()).flatten();
-        let st0 = LinearStep::new(k, &lin.a, &diagonal_rate(k, b0.as_deref()), dt);
-        self.ybar.resize(n, 0.0);
-        self.xi.resize(if noisy { n } else { 0 }, 0.0);
-        let chol0 = noisy.then_some(&st0.chol[..]);
-        block_predictor(k, &st0.e, chol0, rng, &mut self.xi, y, &mut self.ybar);
-        sys.prepare(t + dt, &self.ybar)?;
-        let lin1 = sys
-            .linear_part(t + dt, &self.ybar)
-            .filter(|l| l.k == k && block_path(l, noisy))
-            .ok_or_else(|| StepError::new("the linear part changed its structure within a step"))?;
-        let b1 = noisy.then_some(lin1.shared_noise).flatten();
-        if lin1.a == lin.a && b1 == b0 {
-            y.copy_from_slice(&self.ybar);
-            return Ok(());
-        }
-        let a_avg: Vec<f64> = lin
-            .a
-            .iter()
-            .zip(&lin1.a)
-            .map(|(p, q)| 0.5 * (p + q))
-            .collect();
-        let b_avg: Option<Vec<f64>> = b0.zip(b1).map(|(b0, b1)| {
-            b0.iter()
-                .zip(&b1)
-                .map(|(p, q)| (0.5 * (p * p + q * q)).sqrt())
-                .collect()
-        });
-        let st1 = LinearStep::new(k, &a_avg, &diagonal_rate(k, b_avg.as_deref()), dt);
-        block_corrector(k, &st1.e, noisy.then_some(&st1.chol[..]), &self.xi, y);
-        Ok(())
     }
 
     fn euler_maruyama<S: SdeSystem>(
@@ -326,152 +274,6 @@ impl Integrator {
         );
         y.copy_from_slice(&self.ybar);
         Ok(())
-    }
-}
-
-/// Whether the exponential scheme can take its fused block path.
-fn block_path(lin: &super::LinearPart, noisy: bool) -> bool {
-    !lin.has_remainder && (!noisy || lin.shared_noise.is_some())
-}
-
-/// `Q = diag(b^2)`, `k x k` (zero without noise).
-fn diagonal_rate(k: usize, b: Option<&[f64]>) -> Vec<f64> {
-    let mut q = vec![0.0; k * k];
-    if let Some(b) = b {
-        for i in 0..k {
-            q[i * k + i] = b[i] * b[i];
-        }
-    }
-    q
-}
-
-/// `k x k` row-major slice as a fixed-size matrix.
-fn fixed<const K: usize>(m: &[f64]) -> [[f64; K]; K] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[i * K + j]))
-}
-
-/// `out = E y + L xi` block by block, drawing `xi` as it goes (when `l` is given); fixed
-/// block size so that the block products unroll.
-fn predictor_fixed<const K: usize, R: Rng + ?Sized>(
-    e: &[f64],
-    l: Option<&[f64]>,
-    rng: Option<&mut R>,
-    xi: &mut [f64],
-    y: &[f64],
-    out: &mut [f64],
-) {
-    let e = fixed::<K>(e);
-    let (yb, _) = y.as_chunks::<K>();
-    let (ob, _) = out.as_chunks_mut::<K>();
-    match (l, rng) {
-        (Some(l), Some(rng)) => {
-            let l = fixed::<K>(l);
-            let (xb, _) = xi.as_chunks_mut::<K>();
-            for ((u, o), x) in yb.iter().zip(ob.iter_mut()).zip(xb.iter_mut()) {
-                for xj in x.iter_mut() {
-                    *xj = rng.sample(StandardNormal);
-                }
-                for i in 0..K {
-                    let mut v = 0.0;
-                    for j in 0..K {
-                        v += e[i][j] * u[j] + l[i][j] * x[j];
-                    }
-                    o[i] = v;
-                }
-            }
-        }
-        _ => {
-            for (u, o) in yb.iter().zip(ob.iter_mut()) {
-                for i in 0..K {
-                    o[i] = (0..K).map(|j| e[i][j] * u[j]).sum();
-                }
-            }
-        }
-    }
-}
-
-/// `y = E y + L xi` in place with the predictor's `xi` (fixed block size).
-fn corrector_fixed<const K: usize>(e: &[f64], l: Option<&[f64]>, xi: &[f64], y: &mut [f64]) {
-    let e = fixed::<K>(e);
-    let (yb, _) = y.as_chunks_mut::<K>();
-    match l {
-        Some(l) => {
-            let l = fixed::<K>(l);
-            let (xb, _) = xi.as_chunks::<K>();
-            for (u, x) in yb.iter_mut().zip(xb) {
-                let v: [f64; K] =
-                    std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j] + l[i][j] * x[j]).sum());
-                *u = v;
-            }
-        }
-        None => {
-            for u in yb.iter_mut() {
-                let v: [f64; K] = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j]).sum());
-                *u = v;
-            }
-        }
-    }
-}
-
-/// The same for any block size, through copies.
-fn blocks_dynamic<R: Rng + ?Sized>(
-    k: usize,
-    e: &[f64],
-    l: Option<&[f64]>,
-    mut rng: Option<&mut R>,
-    xi: &mut [f64],
-    y: &[f64],
-    out: &mut [f64],
-) {
-    for (blk, (yb, ob)) in y.chunks_exact(k).zip(out.chunks_exact_mut(k)).enumerate() {
-        let xb = &mut xi[if l.is_some() {
-            blk * k..(blk + 1) * k
-        } else {
-            0..0
-        }];
-        if let Some(rng) = rng.as_deref_mut() {
-            for x in xb.iter_mut() {
-                *x = rng.sample(StandardNormal);
-            }
-        }
-        for i in 0..k {
-            let mut v: f64 = (0..k).map(|j| e[i * k + j] * yb[j]).sum();
-            if let Some(l) = l {
-                v += (0..k).map(|j| l[i * k + j] * xb[j]).sum::<f64>();
-            }
-            ob[i] = v;
-        }
-    }
-}
-
-fn block_predictor<R: Rng + ?Sized>(
-    k: usize,
-    e: &[f64],
-    l: Option<&[f64]>,
-    rng: Option<&mut R>,
-    xi: &mut [f64],
-    y: &[f64],
-    out: &mut [f64],
-) {
-    match k {
-        1 => predictor_fixed::<1, R>(e, l, rng, xi, y, out),
-        2 => predictor_fixed::<2, R>(e, l, rng, xi, y, out),
-        3 => predictor_fixed::<3, R>(e, l, rng, xi, y, out),
-        _ => blocks_dynamic(k, e, l, rng, xi, y, out),
-    }
-}
-
-fn block_corrector(k: usize, e: &[f64], l: Option<&[f64]>, xi: &[f64], y: &mut [f64]) {
-    match k {
-        1 => corrector_fixed::<1>(e, l, xi, y),
-        2 => corrector_fixed::<2>(e, l, xi, y),
-        3 => corrector_fixed::<3>(e, l, xi, y),
-        _ => {
-            let src = y.to_vec();
-            let mut xi = xi.to_vec();
-            let no_rng: Option<&mut rand_xoshiro::Xoshiro256PlusPlus> = None;
-            blocks_dynamic(k, e, l, no_rng, &mut xi, &src, y);
-        }
     }
 }
 

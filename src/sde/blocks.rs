@@ -1,0 +1,302 @@
+//! The block path of every scheme: a system whose drift is one `k x k` matrix `A` acting
+//! on every block of `k` components, with the same diagonal noise for every block
+//! ([`LinearPart::shared_noise`]), as an ensemble member's particles sharing their mean
+//! fields. Each stage is then one small matrix set-up and one fused pass over the state
+//! that draws the normals and applies it: the same schemes as the general path
+//! (`scheme.rs`), in fewer passes over memory.
+
+use super::{LinearPart, LinearStep, Scheme, SdeSystem, StepError};
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+
+/// Whether a linear part qualifies: no remainder, and the noise (if any) shared.
+pub(super) fn eligible(lin: &LinearPart, noisy: bool) -> bool {
+    !lin.has_remainder && (!noisy || lin.shared_noise.is_some())
+}
+
+/// The integrator's work buffers the block path uses.
+pub(super) struct Buffers<'a> {
+    pub xi: &'a mut Vec<f64>,
+    pub ybar: &'a mut Vec<f64>,
+}
+
+/// One step of `scheme` from the linear part `lin` at `(t, y)` (already prepared).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
+    scheme: Scheme,
+    sys: &mut S,
+    t: f64,
+    dt: f64,
+    y: &mut [f64],
+    noisy: bool,
+    lin: &LinearPart,
+    rng: Option<&mut R>,
+    buf: Buffers,
+) -> Result<(), StepError> {
+    let (n, k) = (y.len(), lin.k);
+    assert_eq!(
+        n % k,
+        0,
+        "state length must be a multiple of the linear block size"
+    );
+    buf.ybar.resize(n, 0.0);
+    buf.xi.resize(if noisy { n } else { 0 }, 0.0);
+    let b0 = noisy.then(|| lin.shared_noise.clone()).flatten();
+    let sq = dt.sqrt();
+    // First stage: ybar = E0 y + L0 xi, drawing xi.
+    let (e0, l0) = match scheme {
+        Scheme::Exponential => {
+            let st = LinearStep::new(k, &lin.a, &diagonal_rate(k, b0.as_deref()), dt);
+            (st.e, st.chol)
+        }
+        // Euler–Maruyama and the weak2 predictor: E0 = I + A dt, L0 = diag(b) sqrt(dt).
+        _ => (identity_plus(k, &lin.a, dt), diagonal(k, b0.as_deref(), sq)),
+    };
+    predict(k, &e0, noisy.then_some(&l0[..]), rng, buf.xi, y, buf.ybar);
+    if scheme == Scheme::EulerMaruyama {
+        y.copy_from_slice(buf.ybar);
+        return Ok(());
+    }
+    sys.prepare(t + dt, buf.ybar)?;
+    let lin1 = sys
+        .linear_part(t + dt, buf.ybar)
+        .filter(|l| l.k == k && eligible(l, noisy))
+        .ok_or_else(|| StepError::new("the linear part changed its structure within a step"))?;
+    let b1 = noisy.then_some(lin1.shared_noise).flatten();
+    // Trapezoidal noise intensity, as in the general path.
+    let b_avg: Option<Vec<f64>> = b0.as_ref().zip(b1.as_ref()).map(|(b0, b1)| {
+        b0.iter()
+            .zip(b1)
+            .map(|(p, q)| (0.5 * (p * p + q * q)).sqrt())
+            .collect()
+    });
+    match scheme {
+        Scheme::Exponential => {
+            if lin1.a == lin.a && b1 == b0 {
+                y.copy_from_slice(buf.ybar);
+                return Ok(());
+            }
+            // Corrector: the exact step with A and the noise averaged over the step.
+            let a_avg: Vec<f64> = lin
+                .a
+                .iter()
+                .zip(&lin1.a)
+                .map(|(p, q)| 0.5 * (p + q))
+                .collect();
+            let st = LinearStep::new(k, &a_avg, &diagonal_rate(k, b_avg.as_deref()), dt);
+            let l = noisy.then_some(&st.chol[..]);
+            update(k, &st.e, None, l, buf.ybar, buf.xi, y);
+        }
+        _ => {
+            // Heun: y + (A0 y + A1 ybar) dt/2 + b_avg sqrt(dt) xi.
+            let e = identity_plus(k, &lin.a, 0.5 * dt);
+            let q: Vec<f64> = lin1.a.iter().map(|v| 0.5 * dt * v).collect();
+            let l = diagonal(k, b_avg.as_deref(), sq);
+            update(
+                k,
+                &e,
+                Some(&q),
+                noisy.then_some(&l[..]),
+                buf.ybar,
+                buf.xi,
+                y,
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `Q = diag(b^2)`, `k x k` (zero without noise).
+fn diagonal_rate(k: usize, b: Option<&[f64]>) -> Vec<f64> {
+    let sq: Option<Vec<f64>> = b.map(|b| b.iter().map(|x| x * x).collect());
+    diagonal(k, sq.as_deref(), 1.0)
+}
+
+/// `diag(b) s`, `k x k` (zero without `b`).
+fn diagonal(k: usize, b: Option<&[f64]>, s: f64) -> Vec<f64> {
+    let mut m = vec![0.0; k * k];
+    if let Some(b) = b {
+        for i in 0..k {
+            m[i * k + i] = b[i] * s;
+        }
+    }
+    m
+}
+
+/// `I + A s`.
+fn identity_plus(k: usize, a: &[f64], s: f64) -> Vec<f64> {
+    let mut m: Vec<f64> = a.iter().map(|v| v * s).collect();
+    for i in 0..k {
+        m[i * k + i] += 1.0;
+    }
+    m
+}
+
+/// `k x k` row-major slice as a fixed-size matrix.
+fn fixed<const K: usize>(m: &[f64]) -> [[f64; K]; K] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[i * K + j]))
+}
+
+/// `out = E y + L xi` block by block, drawing `xi` as it goes (when `l` is given).
+fn predict<R: Rng + ?Sized>(
+    k: usize,
+    e: &[f64],
+    l: Option<&[f64]>,
+    rng: Option<&mut R>,
+    xi: &mut [f64],
+    y: &[f64],
+    out: &mut [f64],
+) {
+    match k {
+        1 => predict_fixed::<1, R>(e, l, rng, xi, y, out),
+        2 => predict_fixed::<2, R>(e, l, rng, xi, y, out),
+        3 => predict_fixed::<3, R>(e, l, rng, xi, y, out),
+        _ => predict_dynamic(k, e, l, rng, xi, y, out),
+    }
+}
+
+/// `y = E y + Q z + L xi` in place, block by block.
+fn update(
+    k: usize,
+    e: &[f64],
+    q: Option<&[f64]>,
+    l: Option<&[f64]>,
+    z: &[f64],
+    xi: &[f64],
+    y: &mut [f64],
+) {
+    match k {
+        1 => update_fixed::<1>(e, q, l, z, xi, y),
+        2 => update_fixed::<2>(e, q, l, z, xi, y),
+        3 => update_fixed::<3>(e, q, l, z, xi, y),
+        _ => update_dynamic(k, e, q, l, z, xi, y),
+    }
+}
+
+/// Fixed block size, so that the block products unroll.
+fn predict_fixed<const K: usize, R: Rng + ?Sized>(
+    e: &[f64],
+    l: Option<&[f64]>,
+    rng: Option<&mut R>,
+    xi: &mut [f64],
+    y: &[f64],
+    out: &mut [f64],
+) {
+    let e = fixed::<K>(e);
+    let (yb, _) = y.as_chunks::<K>();
+    let (ob, _) = out.as_chunks_mut::<K>();
+    match (l, rng) {
+        (Some(l), Some(rng)) => {
+            let l = fixed::<K>(l);
+            let (xb, _) = xi.as_chunks_mut::<K>();
+            for ((u, o), x) in yb.iter().zip(ob.iter_mut()).zip(xb.iter_mut()) {
+                for xj in x.iter_mut() {
+                    *xj = rng.sample(StandardNormal);
+                }
+                *o = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j] + l[i][j] * x[j]).sum());
+            }
+        }
+        _ => {
+            for (u, o) in yb.iter().zip(ob.iter_mut()) {
+                *o = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j]).sum());
+            }
+        }
+    }
+}
+
+fn update_fixed<const K: usize>(
+    e: &[f64],
+    q: Option<&[f64]>,
+    l: Option<&[f64]>,
+    z: &[f64],
+    xi: &[f64],
+    y: &mut [f64],
+) {
+    let e = fixed::<K>(e);
+    let (yb, _) = y.as_chunks_mut::<K>();
+    let (zb, _) = z.as_chunks::<K>();
+    let (xb, _) = xi.as_chunks::<K>();
+    match (q.map(fixed::<K>), l.map(fixed::<K>)) {
+        (Some(q), Some(l)) => {
+            for ((u, z), x) in yb.iter_mut().zip(zb).zip(xb) {
+                *u = std::array::from_fn(|i| {
+                    (0..K)
+                        .map(|j| e[i][j] * u[j] + q[i][j] * z[j] + l[i][j] * x[j])
+                        .sum()
+                });
+            }
+        }
+        (Some(q), None) => {
+            for (u, z) in yb.iter_mut().zip(zb) {
+                *u = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j] + q[i][j] * z[j]).sum());
+            }
+        }
+        (None, Some(l)) => {
+            for (u, x) in yb.iter_mut().zip(xb) {
+                *u = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j] + l[i][j] * x[j]).sum());
+            }
+        }
+        (None, None) => {
+            for u in yb.iter_mut() {
+                *u = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j]).sum());
+            }
+        }
+    }
+}
+
+/// Any block size (no unrolling).
+fn predict_dynamic<R: Rng + ?Sized>(
+    k: usize,
+    e: &[f64],
+    l: Option<&[f64]>,
+    mut rng: Option<&mut R>,
+    xi: &mut [f64],
+    y: &[f64],
+    out: &mut [f64],
+) {
+    for (blk, (yb, ob)) in y.chunks_exact(k).zip(out.chunks_exact_mut(k)).enumerate() {
+        let xb = &mut xi[if l.is_some() {
+            blk * k..(blk + 1) * k
+        } else {
+            0..0
+        }];
+        if let (Some(rng), Some(_)) = (rng.as_deref_mut(), l) {
+            for x in xb.iter_mut() {
+                *x = rng.sample(StandardNormal);
+            }
+        }
+        for i in 0..k {
+            let mut v: f64 = (0..k).map(|j| e[i * k + j] * yb[j]).sum();
+            if let Some(l) = l {
+                v += (0..k).map(|j| l[i * k + j] * xb[j]).sum::<f64>();
+            }
+            ob[i] = v;
+        }
+    }
+}
+
+fn update_dynamic(
+    k: usize,
+    e: &[f64],
+    q: Option<&[f64]>,
+    l: Option<&[f64]>,
+    z: &[f64],
+    xi: &[f64],
+    y: &mut [f64],
+) {
+    let mut v = vec![0.0; k];
+    for (blk, yb) in y.chunks_exact_mut(k).enumerate() {
+        let r = blk * k..(blk + 1) * k;
+        for i in 0..k {
+            let mut s: f64 = (0..k).map(|j| e[i * k + j] * yb[j]).sum();
+            if let Some(q) = q {
+                s += (0..k).map(|j| q[i * k + j] * z[r.clone()][j]).sum::<f64>();
+            }
+            if let Some(l) = l {
+                s += (0..k).map(|j| l[i * k + j] * xi[r.clone()][j]).sum::<f64>();
+            }
+            v[i] = s;
+        }
+        yb.copy_from_slice(&v);
+    }
+}
