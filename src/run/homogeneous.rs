@@ -74,14 +74,15 @@ impl Stats {
         worst
     }
 
-    /// Largest `|mean eps - reference| / SE` over the outputs.
+    /// Largest `|mean eps - reference| / SE` over the outputs (NaN where eps has no
+    /// spread: frozen, or omega fixed with a frozen k).
     pub fn eps_deviation_in_se(&self, reference: &[f64]) -> f64 {
         self.eps
             .iter()
             .zip(reference)
             .filter(|((_, se), _)| *se > 0.0)
             .map(|((m, se), r)| (m - r).abs() / se)
-            .fold(0.0, f64::max)
+            .fold(f64::NAN, f64::max)
     }
 
     /// `||R - R_ref|| / ||R_ref||` (Frobenius) at output `t`.
