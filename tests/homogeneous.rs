@@ -278,6 +278,16 @@ fn same_bits_for_one_and_two_threads_and_for_a_member_among_others() {
     assert_eq!(format!("{:?}", s1.r), format!("{:?}", s2.r));
     let c = go(2, "ensemble.members=3");
     assert_eq!(bits(&a, 2), bits(&c, 2));
+    // Member 999 run alone (`ensemble.first_member`) and among 1000.
+    let small = |sets: &[&str]| {
+        let mut s = vec!["scene.particles=20", "time.end=1"];
+        s.extend_from_slice(sets);
+        run("homogeneous-shear.toml", &s).unwrap()
+    };
+    let many = small(&["ensemble.members=1000"]);
+    let alone = small(&["ensemble.members=1", "ensemble.first_member=999"]);
+    assert_eq!(bits(&many, 999), bits(&alone, 0));
+    assert_ne!(bits(&many, 998), bits(&alone, 0));
 }
 
 #[test]
@@ -504,4 +514,65 @@ fn k_eps_model_is_the_zero_noise_limit_with_its_own_equilibrium() {
         s.production[last].0 / eps
     );
     assert!((ske - want).abs() < 0.01 * want, "{ske}");
+}
+
+#[test]
+fn lrr_ip_local_equilibrium_has_the_closed_form_stresses_and_c_mu_0_115() {
+    // NOTES.md: in simple shear at P = eps, LRR-IP gives <v'v'>/k = <w'w'>/k =
+    // (2/3)(1 - (1 - C2)/C1), <u'u'>/k = 2/3 + (4/3)(1 - C2)/C1,
+    // (<u'v'>/k)^2 = ((1 - C2)/C1) <v'v'>/k. P = eps holds when -<u'v'>/k S/omega = 1: choose
+    // S/omega so, and the ensemble settles there with k stationary.
+    let (c1, c2, omega) = (1.8f64, 0.6, 0.3);
+    let a = (1.0 - c2) / c1;
+    let vv = 2.0 / 3.0 * (1.0 - a);
+    let uu = 2.0 / 3.0 + 4.0 / 3.0 * a;
+    let uv = -(a * vv).sqrt();
+    let s = omega / -uv;
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            &format!("scene.shear_rate={s}"),
+            "ensemble.members=32",
+            "scene.particles=4000",
+            "time.end=60",
+            "time.output_every=10",
+        ],
+    )
+    .unwrap();
+    let st = r.stats();
+    let last = r.times.len() - 1;
+    let (m, k) = (st.r[last], st.k[last].0);
+    let want = [[uu, 0.0, 0.0], [0.0, vv, 0.0], [0.0, 0.0, vv]];
+    let mut worst = 0.0f64;
+    for i in 0..3 {
+        for j in i..3 {
+            let w = if (i, j) == (0, 1) { uv } else { want[i][j] };
+            // R/k member by member: mean and standard error across members.
+            let ratios: Vec<f64> = r
+                .members
+                .iter()
+                .map(|mm| mm.states[last].r[i][j] / mm.states[last].k)
+                .collect();
+            let n = ratios.len() as f64;
+            let mean = ratios.iter().sum::<f64>() / n;
+            let var = ratios.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            worst = worst.max((mean - w).abs() / (var / n).sqrt());
+        }
+    }
+    let c_mu_eff = -m[0][1] * st.eps[last].0 / (k * k * s);
+    eprintln!(
+        "LRR-IP at P = eps (S/omega = {:.4}): R/k within {worst:.2} SE of the closed form \
+         ({uu:.3}, {vv:.3}, {vv:.3}, {uv:.3}); P/eps = {:.4}; effective C_mu = {c_mu_eff:.4} (closed form {:.4})",
+        s / omega,
+        st.production[last].0 / st.eps[last].0,
+        uv * uv
+    );
+    // Six comparisons at 3 SE; the mean over a member's 4000 particles has an O(1/N) bias
+    // (k from the same particles), far below the SE here.
+    assert!(worst < 3.0, "{worst}");
+    assert!((c_mu_eff - uv * uv).abs() < 0.02 * uv * uv, "{c_mu_eff}");
+    assert!(
+        (c_mu_eff - 0.09).abs() > 0.02,
+        "not the eddy-viscosity 0.09"
+    );
 }

@@ -207,6 +207,10 @@ pub struct EnsembleBlock {
     pub members: usize,
     #[serde(default)]
     pub seed: u64,
+    /// Index of the first member: a run holds members `first_member .. first_member +
+    /// members`, each with its own stream, so an ensemble can be split across runs.
+    #[serde(default)]
+    pub first_member: usize,
     /// How many members' particle data go into run.h5 (statistics use all members).
     #[serde(default = "one")]
     pub store_members: usize,
@@ -221,6 +225,7 @@ impl Default for EnsembleBlock {
         Self {
             members: 1,
             seed: 0,
+            first_member: 0,
             store_members: 1,
         }
     }

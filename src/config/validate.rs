@@ -94,6 +94,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
     let e = &spec.ensemble;
     c.count("ensemble.members", Some(e.members), 1, 1_000_000)?;
+    c.count("ensemble.first_member", Some(e.first_member), 0, 10_000_000)?;
     c.count(
         "ensemble.store_members",
         Some(e.store_members),

@@ -14,9 +14,9 @@ pub fn member_stream(seed: u64, m: usize) -> Xoshiro256PlusPlus {
     g
 }
 
-/// Streams of members `0..count`, in O(count) jumps.
-pub fn member_streams(seed: u64, count: usize) -> Vec<Xoshiro256PlusPlus> {
-    let mut g = Xoshiro256PlusPlus::seed_from_u64(seed);
+/// Streams of members `first..first + count`, in O(first + count) jumps.
+pub fn member_streams(seed: u64, first: usize, count: usize) -> Vec<Xoshiro256PlusPlus> {
+    let mut g = member_stream(seed, first);
     let mut v = Vec::with_capacity(count);
     for _ in 0..count {
         v.push(g.clone());
@@ -56,11 +56,14 @@ mod tests {
 
     #[test]
     fn member_alone_equals_member_in_ensemble() {
-        let all = member_streams(42, 10);
+        let all = member_streams(42, 0, 10);
         let mut alone = member_stream(42, 7);
         let mut inside = all[7].clone();
+        let mut split = member_streams(42, 5, 5)[2].clone();
         for _ in 0..100 {
-            assert_eq!(alone.random::<u64>(), inside.random::<u64>());
+            let x = alone.random::<u64>();
+            assert_eq!(x, inside.random::<u64>());
+            assert_eq!(x, split.random::<u64>());
         }
         let mut a = all[0].clone();
         let mut b = all[1].clone();

@@ -290,10 +290,12 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         0
     };
     let start = Instant::now();
-    let members: Vec<MemberResult> = member_streams(spec.ensemble.seed, m)
+    let first = spec.ensemble.first_member;
+    let members: Vec<MemberResult> = member_streams(spec.ensemble.seed, first, m)
         .into_par_iter()
         .enumerate()
-        .map(|(idx, mut rng)| {
+        .map(|(i, mut rng)| {
+            let idx = first + i;
             let r = run_member(
                 &closure,
                 mf,
@@ -302,7 +304,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
                 dt,
                 &times,
                 idx,
-                idx < store,
+                i < store,
                 &mut rng,
             );
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -551,7 +553,9 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     let mut file = RunFile::new(&loaded.resolved, r.scene.kind, loaded.spec.ensemble.seed);
     let n = r.scene.particles;
     file.push(Dataset::u8("/particles/kind", vec![n], vec![0; n]));
-    for (m, mem) in r.members.iter().enumerate() {
+    let first = loaded.spec.ensemble.first_member;
+    for (i, mem) in r.members.iter().enumerate() {
+        let m = first + i;
         if let Some(v) = &mem.velocities {
             let t = v.len() / (3 * n);
             file.push(Dataset::f64(
