@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Homogeneous Langevin ensembles against the exact moment equations (NOTES.md) and the
 //! Lyapunov solution. Bounds are in standard errors estimated across members: 3 SE for a
 //! handful of comparisons, 4 SE for the maximum over all outputs and components (about
