@@ -73,13 +73,31 @@ fn fixed_c0_leaves_an_energy_residual_of_the_predicted_size() {
 }
 
 #[test]
-fn frozen_ou_exponential_at_omega_dt_5_reaches_the_lyapunov_covariance() {
-    let r = run("frozen-ou.toml", &[]).unwrap();
-    assert!((r.scene.omega * r.dt - 5.0).abs() < 1e-12);
-    let (lyap, _) = stationary(&r.closure, &r.scene).unwrap();
-    let z = z_final(&r, &lyap);
-    eprintln!("frozen-ou, omega dt = 5: {z:.2} SE from the Lyapunov solution");
-    assert!(z < 3.0, "{z}");
+fn frozen_ou_exponential_reaches_the_lyapunov_covariance_from_omega_dt_0_01_to_10() {
+    for (sets, want) in [
+        (&[][..], 5.0),
+        (
+            &["integrator.dt=10", "time.end=50", "time.output_every=10"][..],
+            10.0,
+        ),
+        (
+            &[
+                "integrator.dt=0.01",
+                "time.end=20",
+                "time.output_every=20",
+                "ensemble.members=16",
+                "scene.particles=4000",
+            ][..],
+            0.01,
+        ),
+    ] {
+        let r = run("frozen-ou.toml", sets).unwrap();
+        assert!((r.scene.omega * r.dt - want).abs() < 1e-12);
+        let (lyap, _) = stationary(&r.closure, &r.scene).unwrap();
+        let z = z_final(&r, &lyap);
+        eprintln!("frozen-ou, omega dt = {want}: {z:.2} SE from the Lyapunov solution");
+        assert!(z < 3.0, "omega dt = {want}: {z}");
+    }
 }
 
 type M3 = [[f64; 3]; 3];
