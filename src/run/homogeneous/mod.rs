@@ -1,0 +1,291 @@
+//! The homogeneous driver: M seeded members of N particles in parallel (rayon), statistics
+//! across members with standard errors, against the exact moment equations.
+
+mod eddy;
+mod output;
+mod stats;
+
+pub use output::run;
+pub use stats::Stats;
+
+use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
+use crate::closure::{Closure, M3};
+use crate::config::{Loaded, Variant};
+use crate::ensemble::member_streams;
+use crate::error::RunFailure;
+use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
+use crate::sde::linear::euler_spectral_radius;
+use crate::sde::{march, Integrator, Scheme, SdeSystem};
+use anyhow::{bail, Result};
+use rand::Rng;
+use rand::RngExt;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use serde_json::json;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// One member's record at the output times.
+pub struct MemberResult {
+    pub states: Vec<MemberState>,
+    pub velocities: Option<Vec<f64>>,
+    /// Steps taken (the same for every member that did not fail).
+    pub steps: u64,
+    pub failure: Option<RunFailure>,
+}
+
+pub struct HomogeneousRun {
+    pub scene: Homogeneous,
+    pub closure: Closure,
+    pub times: Vec<f64>,
+    pub members: Vec<MemberResult>,
+    /// Exact moment equations of the Langevin model.
+    pub reference: Vec<M3>,
+    /// eps of the exact moment equations (with its model equation, or omega k).
+    pub reference_eps: Vec<f64>,
+    /// The LRR-IP transport equation (eq. 13).
+    pub lrr_ip: Vec<M3>,
+    pub steps: u64,
+    pub dt: f64,
+    pub wall_seconds: f64,
+}
+
+/// The default step: `cfl / max(omega, |S|)`.
+fn default_dt(loaded: &Loaded, sc: &Homogeneous) -> f64 {
+    loaded
+        .spec
+        .integrator
+        .dt
+        .unwrap_or(loaded.spec.integrator.cfl / sc.omega.max(sc.shear_rate.abs()))
+}
+
+pub fn describe(loaded: &Loaded) -> serde_json::Value {
+    let sc = Homogeneous::from_spec(&loaded.spec);
+    let dt = default_dt(loaded, &sc);
+    json!({"scene": sc, "dt": dt, "steps": (loaded.spec.time.end / dt).ceil(),
+           "omega_dt": sc.omega * dt, "shear_dt": sc.shear_rate * dt})
+}
+
+/// Refuse Euler–Maruyama up front where it diverges: `rho(I + A dt) >= 1`.
+fn check_stability(scheme: Scheme, a: &M3, dt: f64) -> Result<()> {
+    if scheme != Scheme::EulerMaruyama {
+        return Ok(());
+    }
+    let a: Vec<f64> = a.iter().flatten().copied().collect();
+    let rho = euler_spectral_radius(3, &a, dt);
+    if rho >= 1.0 {
+        // Largest stable step by bisection.
+        let (mut lo, mut hi) = (0.0, dt);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if euler_spectral_radius(3, &a, mid) < 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        bail!(
+            "integrator.dt = {dt}: Euler–Maruyama diverges for this drift (spectral radius of I + A dt = {rho:.4} >= 1); \
+             allowed dt < {lo:.4e}, or integrator.scheme = \"exponential\" (stable for any dt)"
+        );
+    }
+    Ok(())
+}
+
+/// The stationary covariance of the frozen scene (Lyapunov equation) and its C0.
+pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
+    let mf = sc.mean_field();
+    let eps = sc.omega * sc.k;
+    let mut c0 = closure.c0(0.0);
+    for _ in 0..500 {
+        let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0);
+        let q = [
+            [c0 * eps, 0.0, 0.0],
+            [0.0, c0 * eps, 0.0],
+            [0.0, 0.0, c0 * eps],
+        ];
+        let r = moments::lyapunov(&a, &q)
+            .ok_or_else(|| anyhow::anyhow!("the frozen drift has no stationary state"))?;
+        let c_new = closure.c0(crate::closure::production(&r, &mf.grad_u) / eps);
+        if (c_new - c0).abs() < 1e-15 {
+            return Ok((r, c0));
+        }
+        c0 = c_new;
+    }
+    bail!("C0 fixed point did not converge")
+}
+
+fn stationary_c0(closure: &Closure, sc: &Homogeneous) -> Result<f64> {
+    let (_, c0) = stationary(closure, sc)?;
+    if c0 < 0.0 {
+        bail!("the stationary consistent C0 = {c0:.4} < 0 for this shear rate and omega");
+    }
+    Ok(c0)
+}
+
+/// Integrate every member (no output written).
+pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
+    let spec = &loaded.spec;
+    let sc = Homogeneous::from_spec(spec);
+    let mut closure = Closure::from_spec(&spec.model);
+    let times = spec.time.outputs();
+    if sc.frozen && closure.variant != Variant::EddyViscosity {
+        // Frozen means every coefficient: a consistent C0 is frozen at its stationary
+        // value, the fixed point of C0 -> R (Lyapunov) -> P/eps -> C0 (eq. 14).
+        let c0 = stationary_c0(&closure, &sc)?;
+        closure.c0 = crate::closure::C0Mode::Fixed(c0);
+    }
+    let dt = default_dt(loaded, &sc);
+    let mf = sc.mean_field();
+    if closure.variant == Variant::EddyViscosity {
+        return eddy::integrate_eddy(loaded, sc, closure, times, dt);
+    }
+    let r0 = {
+        let k = sc.k;
+        [
+            [2.0 / 3.0 * k, 0.0, 0.0],
+            [0.0, 2.0 / 3.0 * k, 0.0],
+            [0.0, 0.0, 2.0 / 3.0 * k],
+        ]
+    };
+    let c0_init = closure.c0(crate::closure::production(&r0, &mf.grad_u) / mf.k_eps(&r0).1);
+    check_stability(
+        spec.integrator.scheme,
+        &closure.drift_matrix(mf.omega, &mf.grad_u, c0_init),
+        dt,
+    )?;
+    let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
+    let exact = moments::integrate_moments(
+        &mf,
+        |r, eps| langevin_rhs_at(&closure, &mf, r, eps).0,
+        r0,
+        &times,
+        ref_dt,
+    );
+    let (reference, reference_eps) = exact.into_iter().unzip();
+    let lrr_ip = moments::integrate_moments(
+        &mf,
+        |r, eps| lrr_ip_rhs_at(closure.c1, closure.c2, &mf, r, eps),
+        r0,
+        &times,
+        ref_dt,
+    )
+    .into_iter()
+    .map(|m| m.0)
+    .collect();
+    let m = spec.ensemble.members;
+    let pb = super::progress::bar(m as u64, progress);
+    let done = AtomicU64::new(0);
+    let store = if spec.output.particles {
+        spec.ensemble.store_members
+    } else {
+        0
+    };
+    let start = Instant::now();
+    let first = spec.ensemble.first_member;
+    let members: Vec<MemberResult> = member_streams(spec.ensemble.seed, first, m)
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, mut rng)| {
+            let idx = first + i;
+            let r = run_member(
+                &closure,
+                mf,
+                &sc,
+                spec.integrator.scheme,
+                dt,
+                &times,
+                idx,
+                i < store,
+                &mut rng,
+            );
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if d.is_multiple_of(8) {
+                pb.set_position(d);
+            }
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    let steps = members.iter().map(|m| m.steps).max().unwrap_or(0);
+    Ok(HomogeneousRun {
+        scene: sc,
+        closure,
+        times,
+        members,
+        reference,
+        reference_eps,
+        lrr_ip,
+        steps,
+        dt,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_member<R: Rng>(
+    closure: &Closure,
+    mf: moments::MeanField,
+    sc: &Homogeneous,
+    scheme: Scheme,
+    dt: f64,
+    times: &[f64],
+    idx: usize,
+    store: bool,
+    rng: &mut R,
+) -> MemberResult {
+    let mut sys = LangevinMember::new(closure.clone(), mf, sc.particles);
+    let sd = (2.0 / 3.0 * sc.k).sqrt();
+    let mut y: Vec<f64> = (0..3 * sc.particles)
+        .map(|_| sd * rng.sample::<f64, _>(StandardNormal))
+        .collect();
+    let mut integ = Integrator::new(scheme, y.len());
+    let mut states = Vec::with_capacity(times.len());
+    let mut vel = store.then(Vec::new);
+    let (mut t, mut step) = (0.0f64, 0u64);
+    for &tt in times {
+        let marched = march(&mut t, tt, dt, |t, h| {
+            step += 1;
+            integ
+                .step(&mut sys, t, h, &mut y, Some(&mut *rng))
+                .map_err(|e| RunFailure {
+                    step,
+                    time: t + h,
+                    member: idx,
+                    message: e.message,
+                })
+        });
+        if let Err(f) = marched {
+            return MemberResult {
+                states,
+                velocities: vel,
+                steps: step - 1,
+                failure: Some(f),
+            };
+        }
+        let failure = sys.prepare(t, &y).err().map(|e| RunFailure {
+            step,
+            time: t,
+            member: idx,
+            message: e.message,
+        });
+        if failure.is_some() {
+            return MemberResult {
+                states,
+                velocities: vel,
+                steps: step,
+                failure,
+            };
+        }
+        states.push(sys.state);
+        if let Some(v) = vel.as_mut() {
+            v.extend_from_slice(&y);
+        }
+    }
+    MemberResult {
+        states,
+        velocities: vel,
+        steps: step,
+        failure: None,
+    }
+}

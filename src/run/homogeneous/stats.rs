@@ -1,0 +1,118 @@
+//! Ensemble statistics: means over all particles and members, standard errors across
+//! members, and the energy-budget residual.
+
+use super::HomogeneousRun;
+use crate::closure::M3;
+use crate::ensemble::{mean_se, mean_se_m3};
+use crate::scene::homogeneous::MemberState;
+
+/// Ensemble statistics at the output times.
+pub struct Stats {
+    pub r: Vec<M3>,
+    pub r_se: Vec<M3>,
+    pub k: Vec<(f64, f64)>,
+    pub eps: Vec<(f64, f64)>,
+    pub production: Vec<(f64, f64)>,
+    pub c0: Vec<(f64, f64)>,
+}
+
+impl Stats {
+    /// Largest `|mean - reference| / SE` over times and components.
+    pub fn max_deviation_in_se(&self, reference: &[M3]) -> f64 {
+        let mut worst = 0.0f64;
+        for (t, rf) in reference.iter().enumerate().take(self.r.len()) {
+            for i in 0..3 {
+                for j in i..3 {
+                    let se = self.r_se[t][i][j];
+                    if se > 0.0 {
+                        worst = worst.max((self.r[t][i][j] - rf[i][j]).abs() / se);
+                    }
+                }
+            }
+        }
+        worst
+    }
+
+    /// Largest `|mean eps - reference| / SE` over the outputs (NaN where eps has no
+    /// spread: frozen, or omega fixed with a frozen k).
+    pub fn eps_deviation_in_se(&self, reference: &[f64]) -> f64 {
+        self.eps
+            .iter()
+            .zip(reference)
+            .filter(|((_, se), _)| *se > 0.0)
+            .map(|((m, se), r)| (m - r).abs() / se)
+            .fold(f64::NAN, f64::max)
+    }
+
+    /// `||R - R_ref|| / ||R_ref||` (Frobenius) at output `t`.
+    pub fn relative_error(&self, t: usize, reference: &M3) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..3 {
+            for j in 0..3 {
+                num += (self.r[t][i][j] - reference[i][j]).powi(2);
+                den += reference[i][j].powi(2);
+            }
+        }
+        (num / den).sqrt()
+    }
+}
+
+impl HomogeneousRun {
+    pub fn stats(&self) -> Stats {
+        let nt = self.times.len();
+        let col = |f: &dyn Fn(&MemberState) -> f64| -> Vec<(f64, f64)> {
+            (0..nt)
+                .map(|t| {
+                    mean_se(
+                        &self
+                            .members
+                            .iter()
+                            .map(|m| f(&m.states[t]))
+                            .collect::<Vec<_>>(),
+                    )
+                })
+                .collect()
+        };
+        let (r, r_se) = (0..nt)
+            .map(|t| {
+                mean_se_m3(
+                    &self
+                        .members
+                        .iter()
+                        .map(|m| m.states[t].r)
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .unzip();
+        Stats {
+            r,
+            r_se,
+            k: col(&|s| s.k),
+            eps: col(&|s| s.eps),
+            production: col(&|s| s.production),
+            c0: col(&|s| s.c0),
+        }
+    }
+
+    /// Energy-budget residual `(dk/dt - (P - eps))/eps` on each output interval, mean and SE
+    /// across members (k differenced between outputs, P - eps by the trapezoidal rule).
+    pub fn energy_residual(&self) -> Vec<(f64, f64, f64)> {
+        let mut out = Vec::new();
+        for w in 0..self.times.len().saturating_sub(1) {
+            let (ta, tb) = (self.times[w], self.times[w + 1]);
+            let res: Vec<f64> = self
+                .members
+                .iter()
+                .map(|m| {
+                    let (a, b) = (&m.states[w], &m.states[w + 1]);
+                    let dk = (b.k - a.k) / (tb - ta);
+                    let pe = 0.5 * ((a.production - a.eps) + (b.production - b.eps));
+                    (dk - pe) / (0.5 * (a.eps + b.eps))
+                })
+                .collect();
+            let (m, se) = mean_se(&res);
+            out.push((0.5 * (ta + tb), m, se));
+        }
+        out
+    }
+}
