@@ -54,6 +54,9 @@ enum Command {
         out: Option<PathBuf>,
         #[arg(long)]
         threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Speed against error: run a homogeneous ensemble for every scheme x dt x particles x
     /// members and write sweep.csv and plots of the error against wall time.
@@ -134,6 +137,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             fixed_c0,
             out,
             threads,
+            quiet,
         } => {
             set_threads(threads)?;
             let out = out.unwrap_or_else(|| default_out(&spec.ensemble).with_extension("c0-check"));
@@ -143,7 +147,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                 fixed_c0,
                 &RunOptions {
                     out: out.clone(),
-                    progress: true,
+                    progress: !quiet,
                 },
             )?;
             eprintln!("wrote {}", out.display());

@@ -103,6 +103,23 @@ fn bad_input_gets_a_clear_error_and_no_output() {
     );
     let err = fails(&["sweep", frozen, "--members", "1"], &out);
     one_line_error(&err, "sweep with one member", &["--members 1", "2 or more"]);
+    // c0-check where there is nothing to check.
+    let channel = ensemble();
+    let decay = common::repo().join("ensembles/decaying-isotropic.toml");
+    for (file, needles) in [
+        (
+            channel.to_str().unwrap(),
+            &["poiseuille-laminar.toml", "homogeneous scene"][..],
+        ),
+        (frozen, &["frozen-ou.toml", "holds it fixed"][..]),
+        (
+            decay.to_str().unwrap(),
+            &["model.variant", "SLM satisfies eq. 14"][..],
+        ),
+    ] {
+        let err = fails(&["c0-check", file], &out);
+        one_line_error(&err, "c0-check", needles);
+    }
 }
 
 #[test]

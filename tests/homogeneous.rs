@@ -595,3 +595,27 @@ fn lrr_ip_local_equilibrium_has_the_closed_form_stresses_and_c_mu_0_115() {
         "not the eddy-viscosity 0.09"
     );
 }
+
+#[test]
+fn user_g_reproduces_lrr_ip_with_the_same_g_and_its_consistent_c0() {
+    // models/user-g.toml is G = -0.9 omega I: LRR-IP with C1 = 1.8, C2 = 0. With the same
+    // seed the two runs draw the same normals; only the rounding of G and C0 differs.
+    let sets = ["ensemble.members=4", "scene.particles=500", "time.end=5"];
+    let mut user = sets.to_vec();
+    user.push("model.card=\"../models/user-g.toml\"");
+    let mut lrr = sets.to_vec();
+    lrr.push("model.c2=0");
+    let (a, b) = (
+        run("homogeneous-shear.toml", &user).unwrap().stats(),
+        run("homogeneous-shear.toml", &lrr).unwrap().stats(),
+    );
+    for (x, y) in a.r.iter().zip(&b.r) {
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((x[i][j] - y[i][j]).abs() < 1e-9 * x[0][0], "{x:?} vs {y:?}");
+            }
+        }
+    }
+    // eq. 14 with C2 = 0: C0 = (2/3)(C1 - 1) = 0.5333 at every step
+    assert!(a.c0.iter().all(|c| (c.0 - 0.8 * 2.0 / 3.0).abs() < 1e-12), "{:?}", a.c0);
+}

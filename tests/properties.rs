@@ -8,7 +8,8 @@
 //! - for a stable drift, `Sigma(infinity)` (scaling and squaring) equals the Lyapunov
 //!   solution (faer LU of the Kronecker system): two independent methods;
 //! - eq. 14: with the consistent C0 the Langevin moment equations equal LRR-IP (eq. 13)
-//!   for any stresses and mean gradient; SLM closes `dk/dt = P - eps` for any C0.
+//!   for any stresses and mean gradient; SLM closes `dk/dt = P - eps` for any C0, and a
+//!   user G closes it with its consistent C0 `-(2/3)(1 + tr(G R)/eps)`.
 
 use langevin_sph::closure::moments::{langevin_rhs, lrr_ip_rhs, lyapunov, MeanField};
 use langevin_sph::closure::{production, C0Mode, Closure, M3};
@@ -127,5 +128,19 @@ proptest! {
         let dk = 0.5 * (d[0][0] + d[1][1] + d[2][2]);
         let budget = production(&r, &grad_u) - omega * k;
         prop_assert!((dk - budget).abs() <= 1e-12 * (dk.abs() + budget.abs() + omega * k));
+    }
+
+    #[test]
+    fn user_g_consistent_c0_closes_the_energy_budget(r in spd(), g in matrix(), gu in matrix(), omega in 0.05f64..3.0) {
+        let grad_u: M3 = std::array::from_fn(|i| std::array::from_fn(|j| 0.3 * g[i * 3 + j]));
+        let mf = MeanField { omega, frozen_k: None, grad_u, eps_equation: None };
+        let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
+        let mut cl = lrr(C0Mode::Consistent, Variant::UserG);
+        cl.g_user = Some(std::array::from_fn(|i| std::array::from_fn(|j| gu[i * 3 + j])));
+        let (d, c0) = langevin_rhs(&cl, &mf, &r);
+        let dk = 0.5 * (d[0][0] + d[1][1] + d[2][2]);
+        let budget = production(&r, &grad_u) - omega * k;
+        let scale = dk.abs() + budget.abs() + omega * k * (1.0 + c0.abs());
+        prop_assert!((dk - budget).abs() <= 1e-12 * scale, "{} vs {}", dk, budget);
     }
 }

@@ -74,11 +74,28 @@ impl Closure {
         }
     }
 
-    /// C0 at production-to-dissipation ratio `p_over_eps`.
+    /// C0 at production-to-dissipation ratio `p_over_eps`: the number, or eq. 14
+    /// (LRR-IP's consistent value). See [`Closure::c0_for`] for any G.
     pub fn c0(&self, p_over_eps: f64) -> f64 {
         match self.c0 {
             C0Mode::Fixed(x) => x,
             C0Mode::Consistent => 2.0 / 3.0 * (self.c1 - 1.0 + self.c2 * p_over_eps),
+        }
+    }
+
+    /// C0 for stresses `r` with mean-field `k`: the number, or the value that closes the
+    /// energy budget `dk/dt = P - eps`. The trace of the moment equations gives
+    /// `C0 = -(2/3)(1 + tr(G R)/eps)`: eq. 14 for LRR-IP, and for a user G (`G = g omega`)
+    /// `-(2/3)(1 + tr(g R)/k)`.
+    pub fn c0_for(&self, r: &M3, k: f64, p_over_eps: f64) -> f64 {
+        match (self.c0, self.variant, self.g_user) {
+            (C0Mode::Consistent, Variant::UserG, Some(g)) => {
+                let tr: f64 = (0..3)
+                    .map(|i| (0..3).map(|j| g[i][j] * r[j][i]).sum::<f64>())
+                    .sum();
+                -2.0 / 3.0 * (1.0 + tr / k)
+            }
+            _ => self.c0(p_over_eps),
         }
     }
 

@@ -38,7 +38,7 @@ impl MeanField {
 pub fn langevin_rhs_at(cl: &Closure, mf: &MeanField, r: &M3, eps: f64) -> (M3, f64) {
     let (k, _) = mf.k_eps(r);
     let p = production(r, &mf.grad_u);
-    let c0 = cl.c0(p / eps);
+    let c0 = cl.c0_for(r, k, p / eps);
     let a = cl.drift_matrix(eps / k, &mf.grad_u, c0);
     let ar = mat_mul(&a, r);
     let mut d = [[0.0; 3]; 3];

@@ -4,9 +4,9 @@
 
 use super::homogeneous::{integrate, HomogeneousRun};
 use super::RunOptions;
-use crate::config::{self, Loaded};
+use crate::config::{self, Loaded, SceneKind, Variant};
 use crate::io::plot::{plot, Figure, Series};
-use anyhow::Result;
+use anyhow::{bail, Result};
 use serde_json::json;
 use std::path::Path;
 
@@ -32,6 +32,30 @@ pub fn run(
     fixed_c0: f64,
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
+    let spec = config::load(path, sets)?.spec;
+    let file = path.display();
+    match spec.scene.kind {
+        SceneKind::HomogeneousShear | SceneKind::DecayingIsotropic => {}
+        SceneKind::FrozenOu => bail!(
+            "{file}: c0-check needs k to evolve; frozen-ou holds it fixed (use homogeneous-shear or decaying-isotropic)"
+        ),
+        SceneKind::Poiseuille => bail!(
+            "{file}: c0-check needs a homogeneous scene (homogeneous-shear or decaying-isotropic)"
+        ),
+    }
+    match spec.model.variant {
+        Variant::LrrIp | Variant::UserG => {}
+        Variant::Slm => bail!(
+            "{file}: `model.variant` = \"slm\": SLM satisfies eq. 14 for any C0, so there is nothing to check; \
+             allowed \"lrr-ip\" or \"user-g\" (e.g. --set model.card=\"../models/lrr-ip.toml\")"
+        ),
+        v => bail!(
+            "{file}: `model.variant` = {v:?}: c0-check needs a Langevin closure with a C0; allowed \"lrr-ip\" or \"user-g\""
+        ),
+    }
+    if !(fixed_c0.is_finite() && fixed_c0 >= 0.0) {
+        bail!("--fixed-c0 {fixed_c0}: allowed a number >= 0");
+    }
     let with = |c0: &str| -> Result<Loaded> {
         let mut s = sets.to_vec();
         s.push(format!("model.c0={c0}"));

@@ -168,11 +168,14 @@ impl SdeSystem for LangevinMember {
         let (k, _) = self.mf.k_eps(&r);
         let p = production(&r, &self.mf.grad_u);
         let eps = self.stage_eps(t, k, p);
-        let c0 = self.closure.c0(p / eps);
+        let c0 = self.closure.c0_for(&r, k, p / eps);
         if c0.is_nan() || c0 < 0.0 {
+            let hint = match self.closure.variant {
+                crate::config::Variant::LrrIp => "; LRR-IP needs P/eps >= -(C1 - 1)/C2",
+                _ => "",
+            };
             return Err(StepError::new(format!(
-                "C0 = {c0:.4} < 0 at t = {t:.4e} (P/eps = {:.4}): the noise would be imaginary; \
-                 LRR-IP needs P/eps >= -(C1 - 1)/C2",
+                "C0 = {c0:.4} < 0 at t = {t:.4e} (P/eps = {:.4}): the noise would be imaginary{hint}",
                 p / eps
             )));
         }

@@ -96,7 +96,12 @@ fn check_stability(scheme: Scheme, a: &M3, dt: f64) -> Result<()> {
 pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
     let mf = sc.mean_field();
     let eps = sc.omega * sc.k;
-    let mut c0 = closure.c0(0.0);
+    let r_iso = [
+        [2.0 / 3.0 * sc.k, 0.0, 0.0],
+        [0.0, 2.0 / 3.0 * sc.k, 0.0],
+        [0.0, 0.0, 2.0 / 3.0 * sc.k],
+    ];
+    let mut c0 = closure.c0_for(&r_iso, sc.k, 0.0);
     for _ in 0..500 {
         let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0);
         let q = [
@@ -106,7 +111,7 @@ pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
         ];
         let r = moments::lyapunov(&a, &q)
             .ok_or_else(|| anyhow::anyhow!("the frozen drift has no stationary state"))?;
-        let c_new = closure.c0(crate::closure::production(&r, &mf.grad_u) / eps);
+        let c_new = closure.c0_for(&r, sc.k, crate::closure::production(&r, &mf.grad_u) / eps);
         if (c_new - c0).abs() < 1e-15 {
             return Ok((r, c0));
         }
@@ -148,7 +153,8 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
             [0.0, 0.0, 2.0 / 3.0 * k],
         ]
     };
-    let c0_init = closure.c0(crate::closure::production(&r0, &mf.grad_u) / mf.k_eps(&r0).1);
+    let (k0, eps0) = mf.k_eps(&r0);
+    let c0_init = closure.c0_for(&r0, k0, crate::closure::production(&r0, &mf.grad_u) / eps0);
     check_stability(
         spec.integrator.scheme,
         &closure.drift_matrix(mf.omega, &mf.grad_u, c0_init),
