@@ -617,5 +617,34 @@ fn user_g_reproduces_lrr_ip_with_the_same_g_and_its_consistent_c0() {
         }
     }
     // eq. 14 with C2 = 0: C0 = (2/3)(C1 - 1) = 0.5333 at every step
-    assert!(a.c0.iter().all(|c| (c.0 - 0.8 * 2.0 / 3.0).abs() < 1e-12), "{:?}", a.c0);
+    assert!(
+        a.c0.iter().all(|c| (c.0 - 0.8 * 2.0 / 3.0).abs() < 1e-12),
+        "{:?}",
+        a.c0
+    );
+}
+
+#[test]
+fn small_members_are_unbiased_with_their_own_mean_fields() {
+    // With LRR-IP and omega fixed, the noise variance C0 eps = (2/3)((C1 - 1) eps + C2 P)
+    // is linear in a member's own stresses, so the exact N-particle dynamics keeps <R> on
+    // the moment equations for any N. A second stage whose mean fields came from the
+    // predicted particles (this step's own normals) would bias it by O(1/N) at any dt:
+    // +5 % at N = 100 before it was removed. N = 50 here, 2000 members.
+    for scheme in ["exponential", "weak2"] {
+        let r = run(
+            "homogeneous-shear.toml",
+            &[
+                &format!("integrator.scheme=\"{scheme}\""),
+                "scene.particles=50",
+                "ensemble.members=2000",
+                "integrator.dt=0.1",
+                "time.output_every=2",
+            ],
+        )
+        .unwrap();
+        let dev = r.stats().max_deviation_in_se(&r.reference);
+        eprintln!("{scheme}, N = 50 per member: max deviation {dev:.2} SE over 10 outputs");
+        assert!(dev < 4.0, "{scheme}: {dev}");
+    }
 }

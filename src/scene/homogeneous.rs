@@ -3,9 +3,9 @@
 //! `du'_i = (G_ij - dU_i/dx_j) u'_j dt + sqrt(C0 eps) dW_i`.
 
 use crate::closure::moments::MeanField;
-use crate::closure::{production, Closure, M3};
+use crate::closure::{mat_mul, production, transpose, Closure, M3};
 use crate::config::{EnsembleSpec, SceneKind};
-use crate::sde::{LinearPart, SdeSystem, StepError};
+use crate::sde::{LinearPart, LinearStep, SdeSystem, StepError};
 
 /// Resolved parameters.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -76,24 +76,37 @@ pub struct LangevinMember {
     pub n: usize,
     pub state: MemberState,
     a: M3,
-    eps: EpsState,
+    step: StepState,
 }
 
-/// The member's eps under its model equation `deps/dt = -lambda eps`,
-/// `lambda = (Ceps2 eps - Ceps1 P)/k`, advanced in step with the particles: the step's
-/// first stage (at `t_n`) freezes `lambda_0`; a second stage at `t_n + h` sees the
-/// predicted `eps_n exp(-lambda_0 h)` and gives `lambda_1`; the step ends with
-/// `eps_n exp(-(lambda_0 + lambda_1) h / 2)` (or `lambda_0` alone for one-stage schemes).
-/// Exact for a frozen rate, second order otherwise, positive and stable for any step.
+/// Where a member stands within a step. A step's first stage takes its mean fields from
+/// the particles. A later stage (at `t_n + h`) takes them from the conditional mean of
+/// the particles' stresses under the exact frozen-coefficient step,
+/// `R* = E R_n E^T + Sigma` (`E = exp(A_n h)`, `Sigma` its noise covariance), not from the
+/// predicted particles themselves: those carry this step's own normals, and a diffusion
+/// that depends on them, used again with the same normals, is a Stratonovich-type
+/// correlation that biases `<R>` by O(1/N) at any step size (measured: +4.5 % at N = 100).
+/// `R*` depends on the first stage only, so each stage's noise is additive and the
+/// schemes keep their weak orders.
+///
+/// With the eps equation, eps advances with the stages too: `deps/dt = -lambda eps`,
+/// `lambda = (Ceps2 eps - Ceps1 P)/k`; the first stage freezes `lambda_0`, a second stage
+/// sees `eps_n exp(-lambda_0 h)` and gives `lambda_1`, and the step ends with
+/// `eps_n exp(-(lambda_0 + lambda_1) h / 2)` (or `lambda_0` alone for one-stage schemes):
+/// exact for a frozen rate, second order otherwise, positive and stable for any step.
 #[derive(Clone, Copy, Debug)]
-struct EpsState {
-    /// eps at `t_n` (NaN until the first stage sets it to `omega k`).
-    eps: f64,
-    t_n: f64,
-    lambda0: f64,
-    lambda1: Option<f64>,
+struct StepState {
     /// The next `prepare` is a step's first stage.
     committed: bool,
+    t_n: f64,
+    /// Stresses, drift matrix and noise variance rate `C0 eps` of the first stage.
+    r0: M3,
+    a0: M3,
+    q0: f64,
+    /// eps at `t_n` (NaN until the first stage sets it to `omega k`).
+    eps: f64,
+    lambda0: f64,
+    lambda1: Option<f64>,
 }
 
 impl LangevinMember {
@@ -104,34 +117,52 @@ impl LangevinMember {
             n,
             state: MemberState::default(),
             a: [[0.0; 3]; 3],
-            eps: EpsState {
-                eps: f64::NAN,
+            step: StepState {
+                committed: true,
                 t_n: 0.0,
+                r0: [[0.0; 3]; 3],
+                a0: [[0.0; 3]; 3],
+                q0: 0.0,
+                eps: f64::NAN,
                 lambda0: 0.0,
                 lambda1: None,
-                committed: true,
             },
         }
     }
 
-    /// eps at stage time `t` from `k` and `P` (and, with the eps equation, its state).
-    fn stage_eps(&mut self, t: f64, k: f64, p: f64) -> f64 {
+    /// `R* = E R_n E^T + Sigma` over `h` from the first stage's coefficients.
+    fn predicted_stress(&self, h: f64) -> M3 {
+        let st = &self.step;
+        if h == 0.0 {
+            return st.r0;
+        }
+        let a: Vec<f64> = st.a0.iter().flatten().copied().collect();
+        let mut q = vec![0.0; 9];
+        for i in 0..3 {
+            q[i * 3 + i] = st.q0;
+        }
+        let lin = LinearStep::new(3, &a, &q, h);
+        let e: M3 = std::array::from_fn(|i| std::array::from_fn(|j| lin.e[i * 3 + j]));
+        let er = mat_mul(&mat_mul(&e, &st.r0), &transpose(&e));
+        std::array::from_fn(|i| std::array::from_fn(|j| er[i][j] + lin.sigma[i * 3 + j]))
+    }
+
+    /// eps at a stage from `k` and `P` (and, with the eps equation, its state).
+    fn stage_eps(&mut self, first: bool, t: f64, k: f64, p: f64) -> f64 {
         if self.mf.eps_equation.is_none() {
             return self.mf.omega * k;
         }
-        let e = &mut self.eps;
-        if e.eps.is_nan() {
-            e.eps = self.mf.omega * k;
+        let st = &mut self.step;
+        if st.eps.is_nan() {
+            st.eps = self.mf.omega * k;
         }
-        if e.committed {
-            e.committed = false;
-            e.t_n = t;
-            e.lambda1 = None;
-            e.lambda0 = self.mf.eps_decay_rate(k, e.eps, p);
-            e.eps
+        if first {
+            st.lambda1 = None;
+            st.lambda0 = self.mf.eps_decay_rate(k, st.eps, p);
+            st.eps
         } else {
-            let eps = e.eps * (-e.lambda0 * (t - e.t_n)).exp();
-            e.lambda1 = Some(self.mf.eps_decay_rate(k, eps, p));
+            let eps = st.eps * (-st.lambda0 * (t - st.t_n)).exp();
+            st.lambda1 = Some(self.mf.eps_decay_rate(k, eps, p));
             eps
         }
     }
@@ -164,10 +195,15 @@ impl SdeSystem for LangevinMember {
     }
 
     fn prepare(&mut self, t: f64, y: &[f64]) -> Result<(), StepError> {
-        let r = Self::reynolds_stress(y);
+        let first = self.step.committed;
+        let r = if first {
+            Self::reynolds_stress(y)
+        } else {
+            self.predicted_stress(t - self.step.t_n)
+        };
         let (k, _) = self.mf.k_eps(&r);
         let p = production(&r, &self.mf.grad_u);
-        let eps = self.stage_eps(t, k, p);
+        let eps = self.stage_eps(first, t, k, p);
         let c0 = self.closure.c0_for(&r, k, p / eps);
         if c0.is_nan() || c0 < 0.0 {
             let hint = match self.closure.variant {
@@ -197,6 +233,16 @@ impl SdeSystem for LangevinMember {
             c0,
         };
         self.a = self.closure.drift_matrix(eps / k, &self.mf.grad_u, c0);
+        if first {
+            self.step = StepState {
+                committed: false,
+                t_n: t,
+                r0: r,
+                a0: self.a,
+                q0: c0 * eps,
+                ..self.step
+            };
+        }
         Ok(())
     }
 
@@ -219,12 +265,12 @@ impl SdeSystem for LangevinMember {
     }
 
     fn after_step(&mut self, t: f64, _y: &mut [f64]) -> Result<(), StepError> {
+        let st = &mut self.step;
         if self.mf.eps_equation.is_some() {
-            let e = &mut self.eps;
-            let lambda = e.lambda1.map_or(e.lambda0, |l1| 0.5 * (e.lambda0 + l1));
-            e.eps *= (-lambda * (t - e.t_n)).exp();
-            e.committed = true;
+            let lambda = st.lambda1.map_or(st.lambda0, |l1| 0.5 * (st.lambda0 + l1));
+            st.eps *= (-lambda * (t - st.t_n)).exp();
         }
+        st.committed = true;
         Ok(())
     }
 
