@@ -285,3 +285,73 @@ fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
     assert!(!o.status.success() && !out2.exists());
     assert!(String::from_utf8_lossy(&o.stderr).contains("homogeneous scene"));
 }
+
+#[test]
+fn homogeneous_output_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = bin()
+        .arg("run")
+        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+        .args(["--set", "ensemble.members=3", "--set", "scene.particles=50"])
+        .args(["--set", "time.end=2", "--set", "time.output_every=0.5"])
+        .args(["--set", "ensemble.first_member=5", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let f = hdf5::File::open(out.join("run.h5")).unwrap();
+    let shape = |name: &str| f.dataset(name).unwrap().shape();
+    let t = f.dataset("stats/time").unwrap().read_raw::<f64>().unwrap();
+    assert_eq!(t, vec![0.5, 1.0, 1.5, 2.0]);
+    for name in [
+        "stats/reynolds_stress",
+        "stats/reynolds_stress_stderr",
+        "stats/anisotropy",
+        "reference/reynolds_stress",
+        "reference/lrr_ip_reynolds_stress",
+        "reference/anisotropy",
+    ] {
+        assert_eq!(shape(name), vec![4, 3, 3], "{name}");
+    }
+    for name in [
+        "stats/k",
+        "stats/k_stderr",
+        "stats/epsilon",
+        "stats/epsilon_stderr",
+        "stats/production",
+        "stats/c0",
+        "stats/effective_c_mu",
+        "reference/epsilon",
+    ] {
+        assert_eq!(shape(name), vec![4], "{name}");
+    }
+    // Stored members are named by their global index (first_member = 5).
+    assert_eq!(shape("members/5/velocity"), vec![4, 50, 3]);
+    assert_eq!(shape("particles/kind"), vec![50]);
+    let s = read_summary(&out);
+    for key in [
+        "max_deviation_from_reference_in_se",
+        "max_deviation_from_lrr_ip_in_se",
+        "relative_error_at_end",
+        "wall_seconds",
+        "particle_steps_per_second",
+    ] {
+        assert!(s[key].is_number(), "{key}: {}", s[key]);
+    }
+    for key in ["anisotropy", "minus_uv", "nu_t_S", "effective_c_mu"] {
+        assert!(!s["final"][key].is_null(), "final.{key}");
+    }
+    // Nothing half-written is left behind.
+    let partial = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".partial-")
+        })
+        .count();
+    assert_eq!(partial, 0);
+}

@@ -88,6 +88,23 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
             v.iter().map(|x| x.1).collect(),
         ));
     }
+    // Anisotropy b_ij of the ensemble-mean stresses and of the reference, and the
+    // effective C_mu = -<u'v'> eps / (k^2 S) beside the eddy viscosity's 0.09.
+    let b: Vec<M3> = s.r.iter().map(anisotropy).collect();
+    let b_ref: Vec<M3> = r.reference.iter().map(anisotropy).collect();
+    file.push(Dataset::f64("/stats/anisotropy", vec![nt, 3, 3], flat(&b)));
+    file.push(Dataset::f64(
+        "/reference/anisotropy",
+        vec![nt, 3, 3],
+        flat(&b_ref),
+    ));
+    let shear = r.scene.shear_rate;
+    if shear != 0.0 {
+        let c_mu: Vec<f64> = (0..nt)
+            .map(|t| -s.r[t][0][1] * s.eps[t].0 / (s.k[t].0 * s.k[t].0 * shear))
+            .collect();
+        file.push(Dataset::f64("/stats/effective_c_mu", vec![nt], c_mu));
+    }
     file.push(Dataset::f64(
         "/reference/reynolds_stress",
         vec![nt, 3, 3],
