@@ -311,25 +311,40 @@ fn same_bits_for_one_and_two_threads_and_for_a_member_among_others() {
 
 #[test]
 fn eddy_viscosity_is_the_zero_noise_limit_with_boussinesq_stresses() {
+    // nu_T = C_mu k^2/eps with omega fixed: dk/dt = (C_mu S^2/omega - omega) k, so
+    // k = k0 exp(0.25 t) at S = 1, omega = 0.2.
     let r = run(
         "homogeneous-shear.toml",
         // `--set model.card` chooses the card: the variant comes from it.
         &[
             "model.card=\"../models/eddy-viscosity.toml\"",
             "ensemble.members=1",
+            "scene.omega=0.2",
         ],
     );
     let r = r.unwrap();
     let s = r.stats();
-    for (t, (m, rf)) in r.times.iter().zip(s.r.iter().zip(&r.reference)) {
-        // exponential scheme: exact for the linear k equation
-        assert!(
-            (m[0][0] - rf[0][0]).abs() < 1e-9 * rf[0][0].abs(),
-            "t = {t}"
-        );
+    for (t, m) in r.times.iter().zip(&s.r) {
         let k = 0.5 * (m[0][0] + m[1][1] + m[2][2]);
+        // exponential scheme: exact for the linear k equation
+        let want = (0.25 * t).exp();
+        assert!((k - want).abs() < 1e-12 * want, "t = {t}: {k} vs {want}");
         let nu_t = 0.09 * k / r.scene.omega;
         assert!((-m[0][1] - nu_t * r.scene.shear_rate).abs() < 1e-12 * k);
+        assert!((m[1][1] - 2.0 / 3.0 * k).abs() < 1e-12 * k);
+    }
+    // Laid beside a Langevin run of the same scene: the run carries this model's k.
+    let lrr = run(
+        "homogeneous-shear.toml",
+        &[
+            "ensemble.members=2",
+            "scene.particles=100",
+            "scene.omega=0.2",
+        ],
+    )
+    .unwrap();
+    for (a, b) in lrr.eddy_viscosity.iter().zip(&s.k) {
+        assert!((a.k - b.0).abs() < 1e-9 * b.0);
     }
 }
 
@@ -647,4 +662,37 @@ fn small_members_are_unbiased_with_their_own_mean_fields() {
         eprintln!("{scheme}, N = 50 per member: max deviation {dev:.2} SE over 10 outputs");
         assert!(dev < 4.0, "{scheme}: {dev}");
     }
+}
+
+#[test]
+fn mixing_length_eddy_viscosity_relaxes_to_its_closed_form() {
+    // nu_T = L^2 S (eq. 6 in simple shear): dk/dt = L^2 S^3 - omega k, so
+    // k(t) = k_inf + (k0 - k_inf) exp(-omega t), k_inf = L^2 S^3 / omega.
+    let r = run(
+        "homogeneous-shear.toml",
+        &[
+            "model.card=\"../models/eddy-viscosity.toml\"",
+            "model.nu_t=\"mixing-length\"",
+            "model.mixing_length=0.2",
+            "ensemble.members=1",
+            "integrator.dt=2.5",
+            "time.output_every=2.5",
+        ],
+    )
+    .unwrap();
+    let (l, s, w, k0) = (0.2f64, r.scene.shear_rate, r.scene.omega, r.scene.k);
+    let k_inf = l * l * s.powi(3) / w;
+    let st = r.stats();
+    for (t, k) in r.times.iter().zip(&st.k) {
+        let want = k_inf + (k0 - k_inf) * (-w * t).exp();
+        // exponential scheme with the constant remainder: exact at omega dt = 0.75
+        assert!(
+            (k.0 - want).abs() < 1e-12 * k0,
+            "t = {t}: {} vs {want}",
+            k.0
+        );
+    }
+    let last = r.times.len() - 1;
+    // Boussinesq: -<u'v'> = nu_T S = L^2 S^2
+    assert!((-st.r[last][0][1] - l * l * s * s).abs() < 1e-12);
 }

@@ -79,19 +79,24 @@ impl SdeSystem for EddyViscosity {
             a[1] = eps / k * (c1 * p - c2 * eps);
         }
     }
-    /// With omega fixed and `nu_T = C_mu k^2/eps` the k equation is linear:
-    /// `dk/dt = (C_mu S^2/omega - omega) k`. The k-eps pair is not.
+    /// With omega fixed the k equation is linear: `dk/dt = (C_mu S^2/omega - omega) k` for
+    /// `nu_T = C_mu k^2/eps`, `dk/dt = -omega k + L^2 S^3` (a constant remainder) for a
+    /// mixing length. The k-eps pair is not.
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+        let s = self.strain();
         match (self.nu_t, self.eps_equation) {
-            (NuTSource::KEpsilon, None) => {
-                let s = self.strain();
-                Some(LinearPart {
-                    k: 1,
-                    a: vec![self.c_mu * s * s / self.omega - self.omega],
-                    has_remainder: false,
-                    shared_noise: None,
-                })
-            }
+            (NuTSource::KEpsilon, None) => Some(LinearPart {
+                k: 1,
+                a: vec![self.c_mu * s * s / self.omega - self.omega],
+                has_remainder: false,
+                shared_noise: None,
+            }),
+            (NuTSource::MixingLength, None) => Some(LinearPart {
+                k: 1,
+                a: vec![-self.omega],
+                has_remainder: true,
+                shared_noise: None,
+            }),
             _ => None,
         }
     }

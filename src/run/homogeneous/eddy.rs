@@ -11,6 +11,60 @@ use anyhow::Result;
 use std::time::Instant;
 
 /// The eddy-viscosity model: k alone, through the same integrator without diffusion.
+/// The scene's eddy-viscosity model: the closure's C_mu, the model card's nu_T source.
+pub(super) fn model(loaded: &Loaded, sc: &Homogeneous, closure: &Closure) -> EddyViscosity {
+    let spec = &loaded.spec;
+    EddyViscosity {
+        c_mu: closure.c_mu,
+        nu_t: spec.model.nu_t.unwrap_or_default(),
+        mixing_length: spec.model.mixing_length.unwrap_or(0.1),
+        omega: sc.omega,
+        grad_u: sc.grad_u(),
+        eps_equation: sc.epsilon_equation,
+    }
+}
+
+/// The model's mean fields for state `y` (`[k]` or `[k, eps]`; k held when frozen).
+fn state(ev: &EddyViscosity, sc: &Homogeneous, y: &[f64]) -> MemberState {
+    let (k, eps) = if sc.frozen {
+        (sc.k, sc.omega * sc.k)
+    } else {
+        (y[0], ev.eps(y))
+    };
+    let s = ev.strain();
+    MemberState {
+        r: ev.reynolds_stress(k, eps),
+        k,
+        eps,
+        production: ev.nu_t(k, eps) * s * s,
+        c0: 0.0,
+    }
+}
+
+/// The model's solution at `times` from `k0` (and `eps0 = omega k0`): RK4 at 1/100 of the
+/// shortest time scale (for nu_T = C_mu k^2/eps with omega fixed it is the closed form
+/// `k0 exp((C_mu S^2/omega - omega) t)` to 1e-10).
+pub(super) fn exact(ev: &EddyViscosity, sc: &Homogeneous, times: &[f64]) -> Vec<MemberState> {
+    let mut ev = ev.clone();
+    let mut y = vec![sc.k, sc.omega * sc.k];
+    y.truncate(ev.dim());
+    let mut t = 0.0;
+    let h = 0.01 / sc.omega.max(sc.shear_rate.abs());
+    times
+        .iter()
+        .map(|&tt| {
+            if !sc.frozen {
+                march::<()>(&mut t, tt, h, |_, h| {
+                    rk4(&mut ev, &mut y, h);
+                    Ok(())
+                })
+                .expect("infallible");
+            }
+            state(&ev, sc, &y)
+        })
+        .collect()
+}
+
 pub(super) fn integrate_eddy(
     loaded: &Loaded,
     sc: Homogeneous,
@@ -19,35 +73,13 @@ pub(super) fn integrate_eddy(
     dt: f64,
 ) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
-    let mut ev = EddyViscosity {
-        c_mu: closure.c_mu,
-        nu_t: spec.model.nu_t.unwrap_or_default(),
-        mixing_length: spec.model.mixing_length.unwrap_or(0.1),
-        omega: sc.omega,
-        grad_u: sc.grad_u(),
-        eps_equation: sc.epsilon_equation,
-    };
+    let mut ev = model(loaded, &sc, &closure);
     let mut y = vec![sc.k, sc.omega * sc.k];
     y.truncate(ev.dim());
     let mut integ = Integrator::new(spec.integrator.scheme, y.len());
     let start = Instant::now();
     let (mut t, mut steps) = (0.0f64, 0u64);
     let mut states = Vec::new();
-    let s = ev.strain();
-    let state = |ev: &EddyViscosity, y: &[f64]| {
-        let (k, eps) = if sc.frozen {
-            (sc.k, sc.omega * sc.k)
-        } else {
-            (y[0], ev.eps(y))
-        };
-        MemberState {
-            r: ev.reynolds_stress(k, eps),
-            k,
-            eps,
-            production: ev.nu_t(k, eps) * s * s,
-            c0: 0.0,
-        }
-    };
     for &tt in &times {
         steps += march(&mut t, tt, dt, |t, h| {
             integ.step(
@@ -59,41 +91,10 @@ pub(super) fn integrate_eddy(
             )
         })
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-        states.push(state(&ev, &y));
+        states.push(state(&ev, &sc, &y));
     }
-    // Reference: with omega fixed and nu_T = C_mu k^2/eps, k(t) = k0 exp((C_mu S^2/omega -
-    // omega) t); with the eps equation, RK4 of the k-eps pair at 1/100 of the time scale.
-    let rate = closure.c_mu * sc.shear_rate * sc.shear_rate / sc.omega - sc.omega;
-    let (reference, reference_eps) = if sc.epsilon_equation.is_some() && !sc.frozen {
-        let mut ev = ev.clone();
-        let mut yr = vec![sc.k, sc.omega * sc.k];
-        let mut tr = 0.0;
-        let h = 0.01 / sc.omega.max(sc.shear_rate.abs());
-        times
-            .iter()
-            .map(|&tt| {
-                march::<()>(&mut tr, tt, h, |_, h| {
-                    rk4(&mut ev, &mut yr, h);
-                    Ok(())
-                })
-                .expect("infallible");
-                let st = state(&ev, &yr);
-                (st.r, st.eps)
-            })
-            .unzip()
-    } else {
-        times
-            .iter()
-            .map(|&t| {
-                let k = if sc.frozen {
-                    sc.k
-                } else {
-                    sc.k * (rate * t).exp()
-                };
-                (ev.reynolds_stress(k, sc.omega * k), sc.omega * k)
-            })
-            .unzip()
-    };
+    let ex = exact(&ev, &sc, &times);
+    let (reference, reference_eps) = ex.iter().map(|m| (m.r, m.eps)).unzip();
     Ok(HomogeneousRun {
         lrr_ip: Vec::new(),
         scene: sc,
@@ -106,6 +107,7 @@ pub(super) fn integrate_eddy(
         }],
         reference,
         reference_eps,
+        eddy_viscosity: ex,
         times,
         steps,
         dt,

@@ -43,6 +43,9 @@ pub struct HomogeneousRun {
     pub reference: Vec<M3>,
     /// eps of the exact moment equations (with its model equation, or omega k).
     pub reference_eps: Vec<f64>,
+    /// The eddy-viscosity model of the same scene from the same initial k (Boussinesq
+    /// stresses, C_mu of the closure), to lay beside the Langevin run.
+    pub eddy_viscosity: Vec<MemberState>,
     /// The LRR-IP transport equation (eq. 13).
     pub lrr_ip: Vec<M3>,
     pub steps: u64,
@@ -179,6 +182,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     .into_iter()
     .map(|m| m.0)
     .collect();
+    let eddy_viscosity = eddy::exact(&eddy::model(loaded, &sc, &closure), &sc, &times);
     let m = spec.ensemble.members;
     let pb = super::progress::bar(m as u64, progress);
     let done = AtomicU64::new(0);
@@ -221,6 +225,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         members,
         reference,
         reference_eps,
+        eddy_viscosity,
         lrr_ip,
         steps,
         dt,

@@ -27,6 +27,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         times: r.times[..nt].to_vec(),
         reference: r.reference[..nt.min(r.reference.len())].to_vec(),
         reference_eps: r.reference_eps[..nt.min(r.reference_eps.len())].to_vec(),
+        eddy_viscosity: r.eddy_viscosity[..nt.min(r.eddy_viscosity.len())].to_vec(),
         lrr_ip: r.lrr_ip[..nt.min(r.lrr_ip.len())].to_vec(),
         members: r
             .members
@@ -111,6 +112,16 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         flat(&r.reference),
     ));
     file.push(Dataset::f64(
+        "/reference/eddy_viscosity_reynolds_stress",
+        vec![nt, 3, 3],
+        flat(&r.eddy_viscosity.iter().map(|m| m.r).collect::<Vec<_>>()),
+    ));
+    file.push(Dataset::f64(
+        "/reference/eddy_viscosity_k",
+        vec![nt],
+        r.eddy_viscosity.iter().map(|m| m.k).collect(),
+    ));
+    file.push(Dataset::f64(
         "/reference/epsilon",
         vec![nt],
         r.reference_eps.clone(),
@@ -127,6 +138,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
     if loaded.spec.output.plot && nt > 1 {
         plot_stresses(&r, &s, &opts.out.join("reynolds_stress.png"))?;
+        plot_k(&r, &s, &opts.out.join("k.png"))?;
     }
     if let Some(f) = failure {
         return Err(f.into());
@@ -187,6 +199,9 @@ fn summarize(
             "minus_uv": -rl[0][1],
             "nu_t_S": nu_t * shear,
             "effective_c_mu": if shear != 0.0 { -rl[0][1] * el / (kl * kl * shear) } else { f64::NAN },
+            "eddy_viscosity": r.eddy_viscosity.get(last).map(|e| json!({
+                "k": e.k, "epsilon": e.eps, "minus_uv": -e.r[0][1], "c_mu": r.closure.c_mu,
+            })),
         },
     })
 }
@@ -223,6 +238,56 @@ fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Resul
             title: "Reynolds stresses: ensemble mean (band: 3 standard errors) and exact moments",
             x_label: "time t (s)",
             y_label: "Reynolds stress (m^2/s^2)",
+            log_x: false,
+            log_y: false,
+        },
+        &series,
+    )
+}
+
+/// k(t): the ensemble (3-SE band), the exact moment equations and the eddy-viscosity model
+/// of the same scene.
+fn plot_k(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
+    let mut ens = Series::line(
+        "ensemble k",
+        r.times.iter().zip(&s.k).map(|(&t, k)| (t, k.0)).collect(),
+        0,
+    );
+    ens.band = r
+        .times
+        .iter()
+        .zip(&s.k)
+        .map(|(&t, k)| (t, k.0 - 3.0 * k.1, k.0 + 3.0 * k.1))
+        .collect();
+    let trace = |m: &M3| 0.5 * (m[0][0] + m[1][1] + m[2][2]);
+    let series = [
+        ens,
+        Series::markers(
+            "moment equations",
+            r.times
+                .iter()
+                .zip(&r.reference)
+                .map(|(&t, m)| (t, trace(m)))
+                .collect(),
+            1,
+        ),
+        Series::line(
+            format!("eddy viscosity (C_mu = {})", r.closure.c_mu),
+            r.times
+                .iter()
+                .zip(&r.eddy_viscosity)
+                .map(|(&t, m)| (t, m.k))
+                .collect(),
+            2,
+        ),
+    ];
+    plot(
+        path,
+        &Figure {
+            title:
+                "Turbulent kinetic energy: Langevin ensemble (band: 3 SE), moments, eddy viscosity",
+            x_label: "time t (s)",
+            y_label: "k (m^2/s^2)",
             log_x: false,
             log_y: false,
         },
