@@ -5,7 +5,7 @@
 //! that draws the normals and applies it: the same schemes as the general path
 //! (`scheme.rs`), in fewer passes over memory.
 
-use super::{LinearPart, LinearStep, Scheme, SdeSystem, StepError};
+use super::{midpoint, rms, LinearPart, LinearStep, Scheme, SdeSystem, StepError};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
@@ -64,12 +64,7 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
         .ok_or_else(|| StepError::new("the linear part changed its structure within a step"))?;
     let b1 = noisy.then_some(lin1.shared_noise).flatten();
     // Trapezoidal noise intensity, as in the general path.
-    let b_avg: Option<Vec<f64>> = b0.as_ref().zip(b1.as_ref()).map(|(b0, b1)| {
-        b0.iter()
-            .zip(b1)
-            .map(|(p, q)| (0.5 * (p * p + q * q)).sqrt())
-            .collect()
-    });
+    let b_avg: Option<Vec<f64>> = b0.as_ref().zip(b1.as_ref()).map(|(b0, b1)| rms(b0, b1));
     match scheme {
         Scheme::Exponential => {
             if lin1.a == lin.a && b1 == b0 {
@@ -77,12 +72,7 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
                 return Ok(());
             }
             // Corrector: the exact step with A and the noise averaged over the step.
-            let a_avg: Vec<f64> = lin
-                .a
-                .iter()
-                .zip(&lin1.a)
-                .map(|(p, q)| 0.5 * (p + q))
-                .collect();
+            let a_avg = midpoint(&lin.a, &lin1.a);
             let st = LinearStep::new(k, &a_avg, &diagonal_rate(k, b_avg.as_deref()), dt);
             let l = noisy.then_some(&st.chol[..]);
             update(k, &st.e, None, l, buf.ybar, buf.xi, y);

@@ -85,3 +85,17 @@ pub trait SdeSystem {
         Ok(())
     }
 }
+
+/// `(a + b) / 2` elementwise: coefficients averaged over a step.
+pub(crate) fn midpoint(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(p, q)| 0.5 * (p + q)).collect()
+}
+
+/// `sqrt((a^2 + b^2) / 2)` elementwise: the trapezoidal noise intensity of a step, which
+/// keeps weak order 2 when the amplitude changes over the step.
+pub(crate) fn rms(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (0.5 * (p * p + q * q)).sqrt())
+        .collect()
+}

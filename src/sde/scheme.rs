@@ -1,6 +1,6 @@
 //! Time-stepping schemes for [`SdeSystem`]s.
 
-use super::{blocks, LinearStep, SdeSystem, StepError};
+use super::{blocks, midpoint, rms, LinearStep, SdeSystem, StepError};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -242,23 +242,16 @@ impl Integrator {
             y.copy_from_slice(&self.ybar);
             return Ok(());
         }
-        let a_avg: Vec<f64> = lin
-            .a
-            .iter()
-            .zip(&lin1.a)
-            .map(|(p, q)| 0.5 * (p + q))
-            .collect();
+        let a_avg = midpoint(&lin.a, &lin1.a);
         let mut c_avg = Vec::new();
         if lin.has_remainder {
             self.a1.resize(n, 0.0);
             sys.drift(t + dt, &self.ybar, &mut self.a1);
             let c1 = remainder(&lin1.a, k, &self.ybar, &self.a1);
-            c_avg = c0.iter().zip(&c1).map(|(p, q)| 0.5 * (p + q)).collect();
+            c_avg = midpoint(&c0, &c1);
         }
         if noisy {
-            for (b0, b1) in self.b0.iter_mut().zip(&self.b1) {
-                *b0 = (0.5 * (*b0 * *b0 + b1 * b1)).sqrt();
-            }
+            self.b0 = rms(&self.b0, &self.b1);
         }
         // The predicted state is no longer needed: the corrector is written over it.
         let car = lin.has_remainder.then_some(c_avg.as_slice());
