@@ -355,3 +355,38 @@ fn homogeneous_output_contract() {
         .count();
     assert_eq!(partial, 0);
 }
+
+#[test]
+fn homogeneous_blow_up_names_member_step_and_c0() {
+    // weak2's Euler predictor at S dt = 10 overshoots to P/eps < -(C1 - 1)/C2.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = bin()
+        .arg("run")
+        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+        .args([
+            "--set",
+            "integrator.scheme=\"weak2\"",
+            "--set",
+            "integrator.dt=10",
+        ])
+        .args([
+            "--set",
+            "ensemble.members=4",
+            "--set",
+            "scene.particles=1000",
+        ])
+        .args(["--set", "time.output_every=10", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("step 1") && err.contains("member 0") && err.contains("C0 = -"),
+        "{err}"
+    );
+    let s = read_summary(&out);
+    assert_eq!(s["status"], "failed");
+    assert!(s["failure"].as_str().unwrap().contains("P/eps"));
+}
