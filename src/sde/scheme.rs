@@ -12,10 +12,17 @@ pub enum Scheme {
     /// `y += a dt + b dW`: weak order 1, strong order 1/2 (additive noise: 1).
     EulerMaruyama,
     /// Exact Ornstein–Uhlenbeck step of the linear part with frozen coefficients
-    /// (matrix exponential and exact noise covariance); stable for any `dt`. A system
-    /// without a linear part is advanced by Euler–Maruyama.
+    /// (matrix exponential and exact noise covariance); stable for any `dt`. When the
+    /// coefficients at the predicted state differ, the step is repeated with them averaged
+    /// over the step and the same normals (the caveat of [`Scheme::Weak2`] applies). A
+    /// system without a linear part is advanced by Euler–Maruyama.
     Exponential,
     /// Predictor–corrector (Kloeden & Platen 15.5.4 for additive noise): weak order 2.
+    /// The second stage reuses the first stage's normals, so a diffusion that depends on
+    /// the state is integrated in the Stratonovich sense: a system whose noise depends on
+    /// the state only through mean fields should compute the second stage's mean fields
+    /// from the first stage (as `scene::homogeneous::LangevinMember` does), which keeps
+    /// each stage's noise additive.
     Weak2,
 }
 
