@@ -696,3 +696,31 @@ fn mixing_length_eddy_viscosity_relaxes_to_its_closed_form() {
     // Boussinesq: -<u'v'> = nu_T S = L^2 S^2
     assert!((-st.r[last][0][1] - l * l * s * s).abs() < 1e-12);
 }
+
+#[test]
+fn frozen_consistent_c0_is_the_exact_fixed_point_or_a_clear_refusal() {
+    // At S/omega = 1 the stationary R and its C0 satisfy eq. 14 and the Lyapunov equation.
+    let r = run(
+        "frozen-ou.toml",
+        &["ensemble.members=2", "scene.particles=10", "time.end=5"],
+    )
+    .unwrap();
+    let mut consistent = r.closure.clone();
+    consistent.c0 = langevin_sph::closure::C0Mode::Consistent;
+    let (lyap, c0) = stationary(&consistent, &r.scene).unwrap();
+    let p_eps =
+        langevin_sph::closure::production(&lyap, &r.scene.grad_u()) / (r.scene.omega * r.scene.k);
+    assert!(
+        (c0 - 2.0 / 3.0 * (0.8 + 0.6 * p_eps)).abs() < 1e-12,
+        "{c0} {p_eps}"
+    );
+    // At S/omega = 5 the consistent C0 feeds a production that outgrows it: no stationary state.
+    let e = run("frozen-ou.toml", &["scene.shear_rate=5"])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("no stationary value") && e.contains("S/omega = 5.000"),
+        "{e}"
+    );
+}

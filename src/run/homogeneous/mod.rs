@@ -96,31 +96,42 @@ fn check_stability(scheme: Scheme, a: &M3, dt: f64) -> Result<()> {
 }
 
 /// The stationary covariance of the frozen scene (Lyapunov equation) and its C0.
+///
+/// With a consistent C0 (LRR-IP, or a user G) the drift matrix does not depend on C0, so
+/// the Lyapunov solution is linear in it, `R = C0 R_1`, and the consistent value
+/// `C0 = f(R)` (affine in R) solves `C0 = f(0) + (f(R_1) - f(0)) C0` exactly.
 pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
     let mf = sc.mean_field();
     let eps = sc.omega * sc.k;
-    let r_iso = [
-        [2.0 / 3.0 * sc.k, 0.0, 0.0],
-        [0.0, 2.0 / 3.0 * sc.k, 0.0],
-        [0.0, 0.0, 2.0 / 3.0 * sc.k],
-    ];
-    let mut c0 = closure.c0_for(&r_iso, sc.k, 0.0);
-    for _ in 0..500 {
+    let solve = |c0: f64| -> Result<M3> {
         let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0);
         let q = [
             [c0 * eps, 0.0, 0.0],
             [0.0, c0 * eps, 0.0],
             [0.0, 0.0, c0 * eps],
         ];
-        let r = moments::lyapunov(&a, &q)
-            .ok_or_else(|| anyhow::anyhow!("the frozen drift has no stationary state"))?;
-        let c_new = closure.c0_for(&r, sc.k, crate::closure::production(&r, &mf.grad_u) / eps);
-        if (c_new - c0).abs() < 1e-15 {
-            return Ok((r, c0));
+        moments::lyapunov(&a, &q)
+            .ok_or_else(|| anyhow::anyhow!("the frozen drift has no stationary state"))
+    };
+    let c0 = match closure.c0 {
+        crate::closure::C0Mode::Fixed(x) => x,
+        crate::closure::C0Mode::Consistent => {
+            let f =
+                |r: &M3| closure.c0_for(r, sc.k, crate::closure::production(r, &mf.grad_u) / eps);
+            let f0 = f(&[[0.0; 3]; 3]);
+            let slope = f(&solve(1.0)?) - f0;
+            if slope >= 1.0 {
+                bail!(
+                    "the consistent C0 has no stationary value at S/omega = {:.3}: the production it \
+                     feeds grows faster than it (slope {slope:.3} >= 1); lower scene.shear_rate \
+                     or give model.c0 a number",
+                    sc.shear_rate / sc.omega
+                );
+            }
+            f0 / (1.0 - slope)
         }
-        c0 = c_new;
-    }
-    bail!("C0 fixed point did not converge")
+    };
+    Ok((solve(c0)?, c0))
 }
 
 fn stationary_c0(closure: &Closure, sc: &Homogeneous) -> Result<f64> {
