@@ -235,6 +235,29 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
     if rel.is_empty() {
         return Ok(());
     }
+    // The statistical floor of each ensemble size: ||SE|| / ||R|| at the end, as a level
+    // across the wall-time range of its runs.
+    for &n in &axes.particles {
+        for &m in &axes.members {
+            let pts: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.particles == n && r.members == m && r.status == "ok")
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let floor = pts.iter().map(|r| r.relative_stderr).sum::<f64>() / pts.len() as f64;
+            let (t0, t1) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
+                (a.min(r.wall_seconds), b.max(r.wall_seconds))
+            });
+            rel.push(Series::line(
+                format!("statistical error N={n} M={m}"),
+                vec![(t0, floor), (t1, floor)],
+                color,
+            ));
+            color += 1;
+        }
+    }
     plot(
         &out.join("sweep-relative-error.png"),
         &Figure {
