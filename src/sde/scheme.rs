@@ -34,15 +34,8 @@ impl Scheme {
             Scheme::Weak2 => "weak2",
         }
     }
+    /// Every scheme, for sweeps and for parsing.
     pub const ALL: [Scheme; 3] = [Scheme::EulerMaruyama, Scheme::Exponential, Scheme::Weak2];
-
-    /// Drift evaluations per step.
-    pub fn stages(self) -> usize {
-        match self {
-            Scheme::Weak2 => 2,
-            _ => 1,
-        }
-    }
 }
 
 impl std::str::FromStr for Scheme {
