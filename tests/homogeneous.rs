@@ -724,3 +724,38 @@ fn frozen_consistent_c0_is_the_exact_fixed_point_or_a_clear_refusal() {
         "{e}"
     );
 }
+
+#[test]
+fn time_averaged_stationary_covariance_is_tighter_and_on_the_lyapunov_solution() {
+    // frozen-ou: outputs every 5 relaxation-time units, stationary from t = 5 on. Each
+    // member's average over 10 outputs, then SE across members: about sqrt(10) tighter than
+    // one output when the outputs decorrelate, and still on the Lyapunov solution.
+    let r = run(
+        "frozen-ou.toml",
+        &["ensemble.members=16", "scene.particles=4000"],
+    )
+    .unwrap();
+    let (lyap, _) = stationary(&r.closure, &r.scene).unwrap();
+    let avg = r.time_average(5.0).unwrap();
+    assert_eq!(avg.outputs, 10);
+    let s = r.stats();
+    // One output's SE, averaged over the 10 outputs (each estimate scatters by ~18 % with
+    // 16 members); the time average's should be ~1/sqrt(10) = 0.32 of it.
+    let single: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| s.r_se[1..].iter().map(|x| x[i][j]).sum::<f64>() / 10.0)
+    });
+    let mut worst = 0.0f64;
+    for i in 0..3 {
+        for j in i..3 {
+            worst = worst.max((avg.reynolds_stress[i][j] - lyap[i][j]).abs() / avg.stderr[i][j]);
+            let ratio = avg.stderr[i][j] / single[i][j];
+            eprintln!("({i},{j}): SE ratio {ratio:.2}");
+            assert!(ratio < 0.5, "({i},{j}): SE ratio {ratio:.2}");
+        }
+    }
+    eprintln!(
+        "time average over {} outputs: {worst:.2} SE from the Lyapunov solution; SE(u'u') {:.2e} against {:.2e} at one output",
+        avg.outputs, avg.stderr[0][0], single[0][0]
+    );
+    assert!(worst < 3.0, "{worst}");
+}

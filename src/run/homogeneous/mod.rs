@@ -6,7 +6,7 @@ mod output;
 mod stats;
 
 pub use output::run;
-pub use stats::Stats;
+pub use stats::{Stats, TimeAverage};
 
 use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
 use crate::closure::{Closure, M3};

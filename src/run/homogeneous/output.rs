@@ -169,6 +169,17 @@ fn summarize(
         f64::NAN
     };
     let ps = (m * r.scene.particles) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12);
+    // Frozen scenes are stationary after ~5 relaxation times (1/omega): average from there.
+    let lyap = if r.scene.frozen {
+        stationary(&r.closure, &r.scene).ok()
+    } else {
+        None
+    };
+    let avg = if m > 1 {
+        r.time_average(5.0 / r.scene.omega)
+    } else {
+        None
+    };
     json!({
         "status": if failure.is_some() { "failed" } else { "ok" },
         "failure": failure.map(|f| f.to_string()),
@@ -188,7 +199,14 @@ fn summarize(
         "relative_error_at_end": rel,
         "epsilon_equation": r.scene.epsilon_equation.map(|(c1, c2)| json!({"ceps1": c1, "ceps2": c2})),
         "max_deviation_of_epsilon_in_se": if m > 1 { s.eps_deviation_in_se(&r.reference_eps) } else { f64::NAN },
-        "stationary_lyapunov": if r.scene.frozen { stationary(&r.closure, &r.scene).ok().map(|x| x.0) } else { None },
+        "stationary_lyapunov": lyap.map(|x| x.0),
+        "stationary_time_average": lyap.zip(avg).map(|((ly, _), a)| json!({
+            "from_time": a.from_time,
+            "outputs": a.outputs,
+            "reynolds_stress": a.reynolds_stress,
+            "stderr": a.stderr,
+            "max_deviation_from_lyapunov_in_se": max_z(&a.reynolds_stress, &a.stderr, &ly),
+        })),
         "final": {
             "time": r.times.get(last),
             "reynolds_stress": rl,
@@ -293,4 +311,17 @@ fn plot_k(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
         },
         &series,
     )
+}
+
+/// Largest `|mean - reference| / SE` over the six components.
+fn max_z(mean: &M3, se: &M3, reference: &M3) -> f64 {
+    let mut worst = 0.0f64;
+    for i in 0..3 {
+        for j in i..3 {
+            if se[i][j] > 0.0 {
+                worst = worst.max((mean[i][j] - reference[i][j]).abs() / se[i][j]);
+            }
+        }
+    }
+    worst
 }

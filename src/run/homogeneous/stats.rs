@@ -57,7 +57,47 @@ impl Stats {
     }
 }
 
+/// A time average of a stationary ensemble: each member's stresses averaged over the
+/// outputs from `from_time` on, then mean and standard error across members. Members
+/// are independent, so the SE accounts for the correlation between a member's outputs
+/// without modelling it.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct TimeAverage {
+    pub from_time: f64,
+    pub outputs: usize,
+    pub reynolds_stress: M3,
+    pub stderr: M3,
+}
+
 impl HomogeneousRun {
+    /// The time average over the outputs at or after `from_time` (`None` if there are none).
+    pub fn time_average(&self, from_time: f64) -> Option<TimeAverage> {
+        let first = self.times.iter().position(|&t| t >= from_time)?;
+        let n = self.times.len() - first;
+        let per_member: Vec<M3> = self
+            .members
+            .iter()
+            .map(|m| {
+                let mut a = [[0.0; 3]; 3];
+                for s in &m.states[first..] {
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            a[i][j] += s.r[i][j] / n as f64;
+                        }
+                    }
+                }
+                a
+            })
+            .collect();
+        let (reynolds_stress, stderr) = mean_se_m3(&per_member);
+        Some(TimeAverage {
+            from_time: self.times[first],
+            outputs: n,
+            reynolds_stress,
+            stderr,
+        })
+    }
+
     pub fn stats(&self) -> Stats {
         let nt = self.times.len();
         let col = |f: &dyn Fn(&MemberState) -> f64| -> Vec<(f64, f64)> {
