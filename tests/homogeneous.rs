@@ -759,3 +759,21 @@ fn time_averaged_stationary_covariance_is_tighter_and_on_the_lyapunov_solution()
     );
     assert!(worst < 3.0, "{worst}");
 }
+
+#[test]
+fn set_model_variant_switches_closure_with_its_defaults() {
+    use langevin_sph::closure::C0Mode;
+    use langevin_sph::config::Variant;
+    let small = ["ensemble.members=2", "scene.particles=50", "time.end=1"];
+    // The ensemble's card is LRR-IP with the consistent C0; asking for SLM drops the card.
+    let mut s = small.to_vec();
+    s.push("model.variant=\"slm\"");
+    let r = run("homogeneous-shear.toml", &s).unwrap();
+    assert_eq!(r.closure.variant, Variant::Slm);
+    assert_eq!(r.closure.c0, C0Mode::Fixed(2.1));
+    // The card's own variant keeps the card.
+    let mut s = small.to_vec();
+    s.push("model.variant=\"lrr-ip\"");
+    let r = run("homogeneous-shear.toml", &s).unwrap();
+    assert_eq!(r.closure.c0, C0Mode::Consistent);
+}

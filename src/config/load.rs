@@ -83,7 +83,10 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
     for s in sets {
         apply_set(&mut root, s)?;
     }
-    // Model card: its keys fill in what the ensemble's [model] and the overrides leave unset.
+    // Model card: its keys fill in what the ensemble's [model] and the overrides leave
+    // unset. A card describes one variant: when [model] or `--set model.variant` asks for
+    // another, the card does not apply (that variant's defaults do) and is dropped from the
+    // resolved configuration.
     let card = root
         .get("model")
         .and_then(|m| m.get("card"))
@@ -96,8 +99,16 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
             .get_mut("model")
             .and_then(Value::as_table_mut)
             .expect("model table holds the card key");
-        for (k, v) in card_table {
-            model.entry(k).or_insert(v);
+        let other_variant = matches!(
+            (model.get("variant"), card_table.get("variant")),
+            (Some(a), Some(b)) if a != b
+        );
+        if other_variant {
+            model.remove("card");
+        } else {
+            for (k, v) in card_table {
+                model.entry(k).or_insert(v);
+            }
         }
     }
     let value = Value::Table(root.clone());
