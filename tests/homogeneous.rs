@@ -356,8 +356,13 @@ impl langevin_sph::sde::SdeSystem for General {
     fn dim(&self) -> usize {
         self.0.dim()
     }
-    fn prepare(&mut self, t: f64, y: &[f64]) -> Result<(), langevin_sph::sde::StepError> {
-        self.0.prepare(t, y)
+    fn prepare(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        stage: langevin_sph::sde::Stage,
+    ) -> Result<(), langevin_sph::sde::StepError> {
+        self.0.prepare(t, y, stage)
     }
     fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
         self.0.drift(t, y, a)

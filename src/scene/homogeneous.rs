@@ -5,7 +5,7 @@
 use crate::closure::moments::MeanField;
 use crate::closure::{mat_mul, production, transpose, Closure, M3};
 use crate::config::{EnsembleSpec, SceneKind};
-use crate::sde::{LinearPart, LinearStep, SdeSystem, StepError};
+use crate::sde::{LinearPart, LinearStep, SdeSystem, Stage, StepError};
 
 /// Resolved parameters.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -96,8 +96,7 @@ pub struct LangevinMember {
 /// exact for a frozen rate, second order otherwise, positive and stable for any step.
 #[derive(Clone, Copy, Debug)]
 struct StepState {
-    /// The next `prepare` is a step's first stage.
-    committed: bool,
+    /// Time of the last [`Stage::Start`].
     t_n: f64,
     /// Stresses, drift matrix and noise variance rate `C0 eps` of the first stage.
     r0: M3,
@@ -118,7 +117,6 @@ impl LangevinMember {
             state: MemberState::default(),
             a: [[0.0; 3]; 3],
             step: StepState {
-                committed: true,
                 t_n: 0.0,
                 r0: [[0.0; 3]; 3],
                 a0: [[0.0; 3]; 3],
@@ -145,6 +143,11 @@ impl LangevinMember {
         let e: M3 = std::array::from_fn(|i| std::array::from_fn(|j| lin.e[i * 3 + j]));
         let er = mat_mul(&mat_mul(&e, &st.r0), &transpose(&e));
         std::array::from_fn(|i| std::array::from_fn(|j| er[i][j] + lin.sigma[i * 3 + j]))
+    }
+
+    /// `sqrt(C0 eps)` of the current stage.
+    fn noise_amplitude(&self) -> f64 {
+        (self.state.c0 * self.state.eps).sqrt()
     }
 
     /// eps at a stage from `k` and `P` (and, with the eps equation, its state).
@@ -194,12 +197,10 @@ impl SdeSystem for LangevinMember {
         3 * self.n
     }
 
-    fn prepare(&mut self, t: f64, y: &[f64]) -> Result<(), StepError> {
-        let first = self.step.committed;
-        let r = if first {
-            Self::reynolds_stress(y)
-        } else {
-            self.predicted_stress(t - self.step.t_n)
+    fn prepare(&mut self, t: f64, y: &[f64], stage: Stage) -> Result<(), StepError> {
+        let (first, r) = match stage {
+            Stage::Start => (true, Self::reynolds_stress(y)),
+            Stage::Predicted { from } => (false, self.predicted_stress(t - from)),
         };
         let (k, _) = self.mf.k_eps(&r);
         let p = production(&r, &self.mf.grad_u);
@@ -235,7 +236,6 @@ impl SdeSystem for LangevinMember {
         self.a = self.closure.drift_matrix(eps / k, &self.mf.grad_u, c0);
         if first {
             self.step = StepState {
-                committed: false,
                 t_n: t,
                 r0: r,
                 a0: self.a,
@@ -260,7 +260,7 @@ impl SdeSystem for LangevinMember {
     }
 
     fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
-        let s = (self.state.c0 * self.state.eps).sqrt();
+        let s = self.noise_amplitude();
         b.iter_mut().for_each(|x| *x = s);
     }
 
@@ -270,12 +270,11 @@ impl SdeSystem for LangevinMember {
             let lambda = st.lambda1.map_or(st.lambda0, |l1| 0.5 * (st.lambda0 + l1));
             st.eps *= (-lambda * (t - st.t_n)).exp();
         }
-        st.committed = true;
         Ok(())
     }
 
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
-        let s = (self.state.c0 * self.state.eps).sqrt();
+        let s = self.noise_amplitude();
         Some(LinearPart {
             k: 3,
             a: self.a.iter().flatten().copied().collect(),

@@ -5,7 +5,7 @@
 //! that draws the normals and applies it: the same schemes as the general path
 //! (`scheme.rs`), in fewer passes over memory.
 
-use super::{midpoint, rms, LinearPart, LinearStep, Scheme, SdeSystem, StepError};
+use super::{midpoint, rms, LinearPart, LinearStep, Scheme, SdeSystem, Stage, StepError};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
@@ -57,7 +57,7 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
         y.copy_from_slice(buf.ybar);
         return Ok(());
     }
-    sys.prepare(t + dt, buf.ybar)?;
+    sys.prepare(t + dt, buf.ybar, Stage::Predicted { from: t })?;
     let lin1 = sys
         .linear_part(t + dt, buf.ybar)
         .filter(|l| l.k == k && eligible(l, noisy))

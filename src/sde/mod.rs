@@ -53,6 +53,15 @@ impl StepError {
     }
 }
 
+/// Which stage of a step a [`SdeSystem::prepare`] call belongs to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stage {
+    /// The state at the start of a step, or at an output time.
+    Start,
+    /// A predicted state within the step that started at `from` (the last `Start`).
+    Predicted { from: f64 },
+}
+
 /// A stochastic (or, without diffusion, ordinary) differential system.
 pub trait SdeSystem {
     /// Number of state components.
@@ -60,7 +69,7 @@ pub trait SdeSystem {
 
     /// Called once per stage, before `drift`, `diffusion` and `linear_part` are asked for
     /// at `(t, y)`: the place to compute mean fields (k, P, C0) and to refuse a bad state.
-    fn prepare(&mut self, _t: f64, _y: &[f64]) -> Result<(), StepError> {
+    fn prepare(&mut self, _t: f64, _y: &[f64], _stage: Stage) -> Result<(), StepError> {
         Ok(())
     }
 

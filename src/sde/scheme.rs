@@ -1,6 +1,6 @@
 //! Time-stepping schemes for [`SdeSystem`]s.
 
-use super::{blocks, midpoint, rms, LinearStep, SdeSystem, StepError};
+use super::{blocks, midpoint, rms, LinearStep, SdeSystem, Stage, StepError};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -90,7 +90,7 @@ impl Integrator {
                 "a system with diffusion needs a random stream",
             ));
         }
-        sys.prepare(t, y)?;
+        sys.prepare(t, y, Stage::Start)?;
         let lin = sys.linear_part(t, y);
         if let Some(lin) = lin.as_ref().filter(|l| blocks::eligible(l, noisy)) {
             let buf = blocks::Buffers {
@@ -167,7 +167,7 @@ impl Integrator {
                 *yb = yi + a * dt;
             }
         }
-        sys.prepare(t + dt, &self.ybar)?;
+        sys.prepare(t + dt, &self.ybar, Stage::Predicted { from: t })?;
         sys.drift(t + dt, &self.ybar, &mut self.a1);
         let a = self.a0.iter().zip(&self.a1);
         if noisy {
@@ -228,7 +228,7 @@ impl Integrator {
             y,
             &mut self.ybar,
         );
-        sys.prepare(t + dt, &self.ybar)?;
+        sys.prepare(t + dt, &self.ybar, Stage::Predicted { from: t })?;
         let Some(lin1) = sys.linear_part(t + dt, &self.ybar) else {
             y.copy_from_slice(&self.ybar);
             return Ok(());

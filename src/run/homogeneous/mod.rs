@@ -15,7 +15,7 @@ use crate::ensemble::member_streams;
 use crate::error::RunFailure;
 use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
 use crate::sde::linear::euler_spectral_radius;
-use crate::sde::{march, Integrator, Scheme, SdeSystem};
+use crate::sde::{march, Integrator, Scheme, SdeSystem, Stage};
 use anyhow::{bail, Result};
 use rand::Rng;
 use rand::RngExt;
@@ -285,7 +285,7 @@ fn run_member<R: Rng>(
                 failure: Some(f),
             };
         }
-        let failure = sys.prepare(t, &y).err().map(|e| RunFailure {
+        let failure = sys.prepare(t, &y, Stage::Start).err().map(|e| RunFailure {
             step,
             time: t,
             member: idx,
