@@ -9,9 +9,10 @@ use super::{midpoint, rms, LinearPart, LinearStep, Scheme, SdeSystem, Stage, Ste
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
-/// Whether a linear part qualifies: no remainder, and the noise (if any) shared.
+/// Whether a linear part qualifies: blocks of 1 to 3 components (unrolled kernels), no
+/// remainder, and the noise (if any) shared. Anything else takes the general path.
 pub(super) fn eligible(lin: &LinearPart, noisy: bool) -> bool {
-    !lin.has_remainder && (!noisy || lin.shared_noise.is_some())
+    (1..=3).contains(&lin.k) && !lin.has_remainder && (!noisy || lin.shared_noise.is_some())
 }
 
 /// The integrator's work buffers the block path uses.
@@ -141,7 +142,7 @@ fn predict<R: Rng + ?Sized>(
         1 => predict_fixed::<1, R>(e, l, rng, xi, y, out),
         2 => predict_fixed::<2, R>(e, l, rng, xi, y, out),
         3 => predict_fixed::<3, R>(e, l, rng, xi, y, out),
-        _ => predict_dynamic(k, e, l, rng, xi, y, out),
+        _ => unreachable!("eligible() admits blocks of 1 to 3"),
     }
 }
 
@@ -159,7 +160,7 @@ fn update(
         1 => update_fixed::<1>(e, q, l, z, xi, y),
         2 => update_fixed::<2>(e, q, l, z, xi, y),
         3 => update_fixed::<3>(e, q, l, z, xi, y),
-        _ => update_dynamic(k, e, q, l, z, xi, y),
+        _ => unreachable!("eligible() admits blocks of 1 to 3"),
     }
 }
 
@@ -231,62 +232,5 @@ fn update_fixed<const K: usize>(
                 *u = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j]).sum());
             }
         }
-    }
-}
-
-/// Any block size (no unrolling).
-fn predict_dynamic<R: Rng + ?Sized>(
-    k: usize,
-    e: &[f64],
-    l: Option<&[f64]>,
-    mut rng: Option<&mut R>,
-    xi: &mut [f64],
-    y: &[f64],
-    out: &mut [f64],
-) {
-    for (blk, (yb, ob)) in y.chunks_exact(k).zip(out.chunks_exact_mut(k)).enumerate() {
-        let xb = &mut xi[if l.is_some() {
-            blk * k..(blk + 1) * k
-        } else {
-            0..0
-        }];
-        if let (Some(rng), Some(_)) = (rng.as_deref_mut(), l) {
-            for x in xb.iter_mut() {
-                *x = rng.sample(StandardNormal);
-            }
-        }
-        for i in 0..k {
-            let mut v: f64 = (0..k).map(|j| e[i * k + j] * yb[j]).sum();
-            if let Some(l) = l {
-                v += (0..k).map(|j| l[i * k + j] * xb[j]).sum::<f64>();
-            }
-            ob[i] = v;
-        }
-    }
-}
-
-fn update_dynamic(
-    k: usize,
-    e: &[f64],
-    q: Option<&[f64]>,
-    l: Option<&[f64]>,
-    z: &[f64],
-    xi: &[f64],
-    y: &mut [f64],
-) {
-    let mut v = vec![0.0; k];
-    for (blk, yb) in y.chunks_exact_mut(k).enumerate() {
-        let r = blk * k..(blk + 1) * k;
-        for i in 0..k {
-            let mut s: f64 = (0..k).map(|j| e[i * k + j] * yb[j]).sum();
-            if let Some(q) = q {
-                s += (0..k).map(|j| q[i * k + j] * z[r.clone()][j]).sum::<f64>();
-            }
-            if let Some(l) = l {
-                s += (0..k).map(|j| l[i * k + j] * xi[r.clone()][j]).sum::<f64>();
-            }
-            v[i] = s;
-        }
-        yb.copy_from_slice(&v);
     }
 }
