@@ -2,11 +2,12 @@
 //! combination of scheme x dt x N (particles per member) x M (members), each run against
 //! its exact reference; writes `sweep.csv` and two plots of error against wall time.
 
-use super::homogeneous::integrate;
+use super::homogeneous::{default_dt, integrate};
 use super::RunOptions;
 use crate::config::{self, SceneKind};
 use crate::io::atomic::write_atomic;
 use crate::io::plot::{plot, Figure, Series};
+use crate::scene::homogeneous::Homogeneous;
 use crate::sde::Scheme;
 use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
@@ -70,8 +71,8 @@ impl Row {
 }
 
 /// Fill empty axes: all schemes; dt x {8, 4, 2, 1, 1/2} of the file's dt; N/4 and N; M/4
-/// (at least 2) and M.
-fn resolve(path: &Path, sets: &[String], axes: &Axes) -> Result<Axes> {
+/// (at least 2) and M. Also returns the file's `time.output_every`.
+fn resolve(path: &Path, sets: &[String], axes: &Axes) -> Result<(Axes, Option<f64>)> {
     let loaded = config::load(path, sets)?;
     if loaded.spec.scene.kind == SceneKind::Poiseuille {
         bail!(
@@ -80,16 +81,15 @@ fn resolve(path: &Path, sets: &[String], axes: &Axes) -> Result<Axes> {
             path.display()
         );
     }
-    let desc = super::homogeneous::describe(&loaded);
-    let dt0 = desc["dt"].as_f64().context("the resolved dt")?;
-    let n = desc["scene"]["particles"].as_u64().context("particles")? as usize;
-    let m = loaded.spec.ensemble.members;
+    let sc = Homogeneous::from_spec(&loaded.spec);
+    let dt0 = default_dt(&loaded, &sc);
+    let (n, m) = (sc.particles, loaded.spec.ensemble.members);
     let or = |v: &Vec<usize>, d: Vec<usize>| {
         let mut v = if v.is_empty() { d } else { v.clone() };
         v.dedup();
         v
     };
-    Ok(Axes {
+    let axes = Axes {
         schemes: if axes.schemes.is_empty() {
             vec![Scheme::Exponential, Scheme::Weak2, Scheme::EulerMaruyama]
         } else {
@@ -102,18 +102,18 @@ fn resolve(path: &Path, sets: &[String], axes: &Axes) -> Result<Axes> {
         },
         particles: or(&axes.particles, vec![(n / 4).max(1), n]),
         members: or(&axes.members, vec![(m / 4).max(2), m]),
-    })
+    };
+    Ok((axes, loaded.spec.time.output_every))
 }
 
 /// Run every combination (each run uses all threads), then write the CSV and plots.
 pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
-    let axes = resolve(path, sets, axes)?;
+    let (axes, every) = resolve(path, sets, axes)?;
     if let Some(m) = axes.members.iter().find(|&&m| m < 2) {
         bail!("--members {m}: allowed 2 or more (standard errors are estimated across members)");
     }
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating {}", opts.out.display()))?;
-    let every = config::load(path, sets)?.spec.time.output_every;
     let mut rows = Vec::new();
     if opts.progress {
         eprintln!("{HEADER}");
@@ -158,12 +158,12 @@ pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Resu
 
 fn one(path: &Path, sets: &[String], scheme: Scheme, dt: f64, n: usize, m: usize) -> Result<Row> {
     let loaded = config::load(path, sets)?;
-    let desc = super::homogeneous::describe(&loaded);
+    let sc = Homogeneous::from_spec(&loaded.spec);
     let mut row = Row {
         scheme,
         dt,
-        omega_dt: desc["omega_dt"].as_f64().unwrap_or(f64::NAN),
-        shear_dt: desc["shear_dt"].as_f64().unwrap_or(f64::NAN),
+        omega_dt: sc.omega * dt,
+        shear_dt: sc.shear_rate * dt,
         particles: n,
         members: m,
         status: "ok",

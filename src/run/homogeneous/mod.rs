@@ -54,7 +54,7 @@ pub struct HomogeneousRun {
 }
 
 /// The default step: `cfl / max(omega, |S|)`.
-fn default_dt(loaded: &Loaded, sc: &Homogeneous) -> f64 {
+pub(crate) fn default_dt(loaded: &Loaded, sc: &Homogeneous) -> f64 {
     loaded
         .spec
         .integrator
