@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use langevin_sph::config;
 use langevin_sph::run::{self, RunOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -26,21 +26,29 @@ struct SpecArgs {
     set: Vec<String>,
 }
 
+/// What every running command shares.
+#[derive(clap::Args, Clone)]
+struct RunArgs {
+    /// Output directory (default: out/<ensemble name>; c0-check and sweep add the
+    /// extension .c0-check or .sweep).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar (sweep: no row-by-row table on stderr).
+    #[arg(long)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run an ensemble and write run.h5, summary.json and plots.
     Run {
         #[command(flatten)]
         spec: SpecArgs,
-        /// Output directory (default: out/<ensemble name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: all cores). Results do not depend on it.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: RunArgs,
     },
     /// Run a homogeneous ensemble with the consistent C0 (eq. 14) and with a fixed C0, and
     /// show the energy-budget residual of each.
@@ -50,13 +58,8 @@ enum Command {
         /// The fixed C0 to compare with.
         #[arg(long, default_value_t = 2.1)]
         fixed_c0: f64,
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: RunArgs,
     },
     /// Speed against error: run a homogeneous ensemble for every scheme x dt x particles x
     /// members and write sweep.csv and plots of the error against wall time.
@@ -75,14 +78,8 @@ enum Command {
         /// Members, comma-separated (default: M/4, M).
         #[arg(long, value_delimiter = ',')]
         members: Vec<usize>,
-        /// Output directory (default: out/<ensemble name>.sweep).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Do not print each row as it completes.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: RunArgs,
     },
     /// Validate a spec and print the resolved configuration.
     Check {
@@ -102,24 +99,31 @@ fn main() -> ExitCode {
     }
 }
 
-fn default_out(ensemble: &std::path::Path) -> PathBuf {
-    let stem = ensemble
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "run".into());
-    PathBuf::from("out").join(stem)
-}
-
-fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
-    if let Some(n) = threads {
-        if n == 0 {
-            anyhow::bail!("--threads 0: allowed 1 or more");
+impl RunArgs {
+    /// Set up the thread pool and resolve the output directory: `--out`, or
+    /// `out/<ensemble name>` with `suffix` as its extension.
+    fn options(&self, ensemble: &Path, suffix: Option<&str>) -> anyhow::Result<RunOptions> {
+        if let Some(n) = self.threads {
+            if n == 0 {
+                anyhow::bail!("--threads 0: allowed 1 or more");
+            }
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global()?;
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()?;
+        let out = self.out.clone().unwrap_or_else(|| {
+            let stem = ensemble
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "run".into());
+            let dir = PathBuf::from("out").join(stem);
+            suffix.map_or(dir.clone(), |x| dir.with_extension(x))
+        });
+        Ok(RunOptions {
+            out,
+            progress: !self.quiet,
+        })
     }
-    Ok(())
 }
 
 fn real_main(cli: Cli) -> anyhow::Result<()> {
@@ -135,22 +139,11 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
         Command::C0Check {
             spec,
             fixed_c0,
-            out,
-            threads,
-            quiet,
+            common,
         } => {
-            set_threads(threads)?;
-            let out = out.unwrap_or_else(|| default_out(&spec.ensemble).with_extension("c0-check"));
-            run::c0check::run(
-                &spec.ensemble,
-                &spec.set,
-                fixed_c0,
-                &RunOptions {
-                    out: out.clone(),
-                    progress: !quiet,
-                },
-            )?;
-            eprintln!("wrote {}", out.display());
+            let opts = common.options(&spec.ensemble, Some("c0-check"))?;
+            run::c0check::run(&spec.ensemble, &spec.set, fixed_c0, &opts)?;
+            eprintln!("wrote {}", opts.out.display());
             Ok(())
         }
         Command::Sweep {
@@ -159,46 +152,27 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             dts,
             particles,
             members,
-            out,
-            threads,
-            quiet,
+            common,
         } => {
-            set_threads(threads)?;
             if let Some(dt) = dts.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
                 anyhow::bail!("--dt {dt}: allowed > 0");
             }
-            let out = out.unwrap_or_else(|| default_out(&spec.ensemble).with_extension("sweep"));
+            let opts = common.options(&spec.ensemble, Some("sweep"))?;
             let axes = run::sweep::Axes {
                 schemes,
                 dts,
                 particles,
                 members,
             };
-            let opts = RunOptions {
-                out: out.clone(),
-                progress: !quiet,
-            };
             run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts)?;
-            eprintln!("wrote {}", out.display());
+            eprintln!("wrote {}", opts.out.display());
             Ok(())
         }
-        Command::Run {
-            spec,
-            out,
-            threads,
-            quiet,
-        } => {
+        Command::Run { spec, common } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
-            set_threads(threads)?;
-            let out = out.unwrap_or_else(|| default_out(&spec.ensemble));
-            let summary = run::run(
-                &loaded,
-                &RunOptions {
-                    out: out.clone(),
-                    progress: !quiet,
-                },
-            )?;
-            eprintln!("wrote {}", out.display());
+            let opts = common.options(&spec.ensemble, None)?;
+            let summary = run::run(&loaded, &opts)?;
+            eprintln!("wrote {}", opts.out.display());
             println!("{}", serde_json::to_string_pretty(&summary)?);
             Ok(())
         }
