@@ -199,10 +199,9 @@ fn weak_orders_on_homogeneous_shear() {
                 .unwrap();
                 let s = r.stats();
                 let last = r.times.len() - 1;
-                let norm = |x: &M3| x.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
                 (
                     s.relative_error(last, &r.reference[last]),
-                    norm(&s.r_se[last]) / norm(&r.reference[last]),
+                    s.relative_stderr(last, &r.reference[last]),
                 )
             })
             .collect();

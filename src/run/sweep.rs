@@ -195,8 +195,7 @@ fn one(path: &Path, sets: &[String], scheme: Scheme, dt: f64, n: usize, m: usize
     let last = r.times.len() - 1;
     row.max_deviation_se = s.max_deviation_in_se(&r.reference);
     row.relative_error = s.relative_error(last, &r.reference[last]);
-    let norm = |x: &[[f64; 3]; 3]| x.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-    row.relative_stderr = norm(&s.r_se[last]) / norm(&r.reference[last]);
+    row.relative_stderr = s.relative_stderr(last, &r.reference[last]);
     Ok(row)
 }
 

@@ -1,5 +1,6 @@
 //! Writing a homogeneous run: `run.h5`, `summary.json`, `reynolds_stress.png`.
 
+use super::stats::max_z;
 use super::{integrate, stationary, HomogeneousRun, Stats};
 use crate::closure::{anisotropy, M3};
 use crate::config::Loaded;
@@ -311,17 +312,4 @@ fn plot_k(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
         },
         &series,
     )
-}
-
-/// Largest `|mean - reference| / SE` over the six components.
-fn max_z(mean: &M3, se: &M3, reference: &M3) -> f64 {
-    let mut worst = 0.0f64;
-    for i in 0..3 {
-        for j in i..3 {
-            if se[i][j] > 0.0 {
-                worst = worst.max((mean[i][j] - reference[i][j]).abs() / se[i][j]);
-            }
-        }
-    }
-    worst
 }

@@ -6,6 +6,23 @@ use crate::closure::M3;
 use crate::ensemble::{mean_se, mean_se_m3};
 use crate::scene::homogeneous::MemberState;
 
+/// Largest `|mean - reference| / SE` over the six components (where SE > 0).
+pub fn max_z(mean: &M3, se: &M3, reference: &M3) -> f64 {
+    let mut worst = 0.0f64;
+    for i in 0..3 {
+        for j in i..3 {
+            if se[i][j] > 0.0 {
+                worst = worst.max((mean[i][j] - reference[i][j]).abs() / se[i][j]);
+            }
+        }
+    }
+    worst
+}
+
+fn frobenius(m: &M3) -> f64 {
+    m.iter().flatten().map(|v| v * v).sum::<f64>().sqrt()
+}
+
 /// Ensemble statistics at the output times.
 pub struct Stats {
     pub r: Vec<M3>,
@@ -19,18 +36,11 @@ pub struct Stats {
 impl Stats {
     /// Largest `|mean - reference| / SE` over times and components.
     pub fn max_deviation_in_se(&self, reference: &[M3]) -> f64 {
-        let mut worst = 0.0f64;
-        for (t, rf) in reference.iter().enumerate().take(self.r.len()) {
-            for i in 0..3 {
-                for j in i..3 {
-                    let se = self.r_se[t][i][j];
-                    if se > 0.0 {
-                        worst = worst.max((self.r[t][i][j] - rf[i][j]).abs() / se);
-                    }
-                }
-            }
-        }
-        worst
+        reference
+            .iter()
+            .zip(self.r.iter().zip(&self.r_se))
+            .map(|(rf, (m, se))| max_z(m, se, rf))
+            .fold(0.0, f64::max)
     }
 
     /// Largest `|mean eps - reference| / SE` over the outputs (NaN where eps has no
@@ -46,14 +56,15 @@ impl Stats {
 
     /// `||R - R_ref|| / ||R_ref||` (Frobenius) at output `t`.
     pub fn relative_error(&self, t: usize, reference: &M3) -> f64 {
-        let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..3 {
-            for j in 0..3 {
-                num += (self.r[t][i][j] - reference[i][j]).powi(2);
-                den += reference[i][j].powi(2);
-            }
-        }
-        (num / den).sqrt()
+        let diff: M3 =
+            std::array::from_fn(|i| std::array::from_fn(|j| self.r[t][i][j] - reference[i][j]));
+        frobenius(&diff) / frobenius(reference)
+    }
+
+    /// `||SE|| / ||R_ref||` at output `t`: the part of [`Stats::relative_error`] the
+    /// ensemble size explains.
+    pub fn relative_stderr(&self, t: usize, reference: &M3) -> f64 {
+        frobenius(&self.r_se[t]) / frobenius(reference)
     }
 }
 
