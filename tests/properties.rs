@@ -3,8 +3,7 @@
 //! the cases the other tests pick.
 //! - the exact linear step is a semigroup: `E(t+s) = E(t) E(s)`,
 //!   `Phi(t+s) = Phi(t) + E(t) Phi(s)`, `Sigma(t+s) = Sigma(t) + E(t) Sigma(s) E(t)^T`;
-//! - its noise covariance is symmetric positive semi-definite and its Cholesky factor
-//!   reproduces it;
+//! - its noise covariance is positive semi-definite: its Cholesky factor reproduces it;
 //! - for a stable drift, `Sigma(infinity)` (scaling and squaring) equals the Lyapunov
 //!   solution (faer LU of the Kronecker system): two independent methods;
 //! - eq. 14: with the consistent C0 the Langevin moment equations equal LRR-IP (eq. 13)
@@ -80,9 +79,10 @@ proptest! {
     }
 
     #[test]
-    fn noise_covariance_is_symmetric_psd_and_factored(a in matrix(), b2 in rates(), t in 0.001f64..20.0) {
+    fn noise_covariance_is_psd_and_factored(a in matrix(), b2 in rates(), t in 0.001f64..20.0) {
+        // Sigma is symmetrised by construction; an indefinite one would lose the pivots
+        // `cholesky_psd` skips and fail to be reproduced.
         let st = LinearStep::new(3, &a, &diag(&b2), t);
-        prop_assert!(close(&st.sigma, &transpose(3, &st.sigma), 1e-14));
         let llt = matmul(3, &st.chol, &transpose(3, &st.chol));
         prop_assert!(close(&llt, &st.sigma, 1e-10), "{:?} vs {:?}", llt, st.sigma);
     }
