@@ -135,20 +135,6 @@ pub fn integrate_moments(
     out
 }
 
-/// Classical RK4 of `dR/dt = f(R)` (omega fixed) from `r0`, sampled at `times`.
-pub fn integrate(f: impl Fn(&M3) -> M3, r0: M3, times: &[f64], dt_max: f64) -> Vec<M3> {
-    let mf = MeanField {
-        omega: 0.0,
-        frozen_k: None,
-        grad_u: [[0.0; 3]; 3],
-        eps_equation: None,
-    };
-    integrate_moments(&mf, |r, _| f(r), r0, times, dt_max)
-        .into_iter()
-        .map(|m| m.0)
-        .collect()
-}
-
 /// Stationary covariance: `A R + R A^T + Q = 0`, as the 9 x 9 system
 /// `(I (x) A + A (x) I) vec R = -vec Q`, solved by LU (faer). `None` if singular.
 pub fn lyapunov(a: &M3, q: &M3) -> Option<M3> {
