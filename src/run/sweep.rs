@@ -4,7 +4,7 @@
 
 use super::homogeneous::{default_dt, integrate};
 use super::RunOptions;
-use crate::config::{self, SceneKind};
+use crate::config;
 use crate::io::atomic::write_atomic;
 use crate::io::plot::{plot, Figure, Series};
 use crate::scene::homogeneous::Homogeneous;
@@ -74,7 +74,7 @@ impl Row {
 /// (at least 2) and M. Also returns the file's `time.output_every`.
 fn resolve(path: &Path, sets: &[String], axes: &Axes) -> Result<(Axes, Option<f64>)> {
     let loaded = config::load(path, sets)?;
-    if loaded.spec.scene.kind == SceneKind::Poiseuille {
+    if !loaded.spec.scene.kind.is_homogeneous() {
         bail!(
             "{}: sweep needs a homogeneous scene (frozen-ou, homogeneous-shear, decaying-isotropic); \
              the channel's speed against error is `cargo bench --bench poiseuille`",
