@@ -390,3 +390,73 @@ fn homogeneous_blow_up_names_member_step_and_c0() {
     assert_eq!(s["status"], "failed");
     assert!(s["failure"].as_str().unwrap().contains("P/eps"));
 }
+
+/// The turbulent channel: a case the wall function cannot serve, a step beyond the
+/// stable one and a scheme that cannot serve an SPH system are refused before the run,
+/// each naming the key and what is allowed, with no output and in far less than the run.
+#[test]
+fn turbulent_channel_refuses_what_it_cannot_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let channel = common::repo().join("ensembles/channel-mixing-length.toml");
+    let channel = channel.to_str().unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["scene.reynolds=5000"],
+            &[
+                "scene.nx",
+                "y+ = 7",
+                "delta = 50 nu/u* = 8.",
+                "scene.nx <= ",
+            ],
+        ),
+        (&["integrator.dt=2.5e-3"], &["integrator.dt", "stable step"]),
+        (
+            &["integrator.scheme=\"exponential\""],
+            &["integrator.scheme", "no linear part"],
+        ),
+        (
+            &["scene.reynolds=64000", "scene.body_force=0.06"],
+            &["scene.reynolds", "not both"],
+        ),
+    ];
+    for (sets, needles) in cases {
+        let mut args = vec!["run", channel];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        let start = std::time::Instant::now();
+        let err = fails(&args, &out);
+        assert!(
+            start.elapsed().as_secs_f64() < 2.0,
+            "{sets:?} took too long"
+        );
+        one_line_error(&err, &format!("{sets:?}"), needles);
+    }
+}
+
+/// A laminar spec without `integrator.scheme` gets the scene's stable default (weak2),
+/// and `check` prints the scheme, dt and the integer step count the run will take.
+#[test]
+fn check_prints_the_scheme_dt_and_steps_that_will_be_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(ensemble())
+        .unwrap()
+        .replace("scheme = \"weak2\"", "")
+        .replace(
+            "../models/",
+            &format!("{}/models/", common::repo().display()),
+        );
+    let file = dir.path().join("no-scheme.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = bin().arg("check").arg(&file).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let json = stdout.split("# derived").nth(1).expect("a derived section");
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    let d = &v;
+    assert_eq!(d["scheme"], "weak2", "{v}");
+    assert!(d["steps"].is_u64(), "{v}");
+    // 2000 s at dt = 0.625 s: 3200 steps.
+    assert_eq!(d["steps"].as_u64(), Some(3200), "{v}");
+}

@@ -4,6 +4,8 @@
 
 pub mod eddy;
 pub mod moments;
+pub mod point;
+pub mod wall;
 
 use crate::config::{C0Spec, ModelSpec, Variant};
 
@@ -188,6 +190,9 @@ mod tests {
             g: None,
             nu_t: None,
             mixing_length: None,
+            kappa: None,
+            mixing_length_cap: None,
+            wall_function: None,
             ceps1: None,
             ceps2: None,
         };

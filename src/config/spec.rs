@@ -70,6 +70,22 @@ pub struct SceneSpec {
     pub kernel: Option<KernelKind>,
     /// `eta / h` in the viscous denominators `r^2 + eta^2` (Morris et al. use 0.1).
     pub eta_over_h: Option<f64>,
+    /// Bulk Reynolds number `e U_b / nu` (half height); sets the body force through the
+    /// steady solution (laminar `U_b = F e^2/(3 nu)`, turbulent the 1-D mixing-length
+    /// channel). Give this or `body_force`.
+    pub reynolds: Option<f64>,
+    /// Initial velocity: `"rest"` (laminar default), `"1d-solution"` (turbulent default:
+    /// the steady 1-D mixing-length profile) or `"parabolic"` (the paper's: a parabola
+    /// with the bulk velocity of the steady solution).
+    pub initial: Option<InitialProfile>,
+    /// Background pressure as a fraction of `rho_0 c_0^2` (default 0 laminar, see
+    /// docs/validation.md for the turbulent default).
+    pub background_pressure: Option<f64>,
+    /// delta of the delta-SPH density diffusion (Molteni & Colagrossi 2009); default 0
+    /// laminar, 0.1 turbulent.
+    pub density_diffusion: Option<f64>,
+    /// How a pair's viscosity is formed from the two particles' `nu + nu_T`.
+    pub pair_viscosity: Option<crate::sph::turbulence::PairViscosity>,
     // --- homogeneous scenes ---
     /// Particles per member.
     pub particles: Option<usize>,
@@ -81,6 +97,16 @@ pub struct SceneSpec {
     pub shear_rate: Option<f64>,
     /// Evolve eps by its model equation (Ceps1, Ceps2) instead of holding omega fixed.
     pub epsilon_equation: Option<bool>,
+}
+
+/// `scene.initial`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialProfile {
+    Rest,
+    #[serde(rename = "1d-solution")]
+    Solution1d,
+    Parabolic,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,6 +122,19 @@ pub enum Variant {
     UserG,
     /// Boussinesq eddy viscosity: the zero-noise limit.
     EddyViscosity,
+}
+
+impl Variant {
+    /// The name as the TOML spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Laminar => "laminar",
+            Variant::Slm => "slm",
+            Variant::LrrIp => "lrr-ip",
+            Variant::UserG => "user-g",
+            Variant::EddyViscosity => "eddy-viscosity",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -156,6 +195,12 @@ pub struct ModelSpec {
     pub nu_t: Option<NuTSource>,
     /// Mixing length (m), for `nu_t = "mixing-length"` in homogeneous scenes.
     pub mixing_length: Option<f64>,
+    /// von Kármán's constant (channel: `L_m = kappa min(z, cap e)` and the log law).
+    pub kappa: Option<f64>,
+    /// The mixing-length cap as a fraction of the half height `e` (0.2 in the paper).
+    pub mixing_length_cap: Option<f64>,
+    /// Channel wall function: `"stress"` or `"paper"` (eq. 8).
+    pub wall_function: Option<crate::sph::turbulence::WallFunction>,
     pub ceps1: Option<f64>,
     pub ceps2: Option<f64>,
 }
@@ -174,8 +219,9 @@ pub struct TimeSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntegratorSpec {
-    #[serde(default = "default_scheme")]
-    pub scheme: Scheme,
+    /// Default: the scene's own (`weak2` for SPH channels, `exponential` for
+    /// homogeneous ensembles); see [`EnsembleSpec::scheme`].
+    pub scheme: Option<Scheme>,
     /// Time step (s); default from the stability limits.
     pub dt: Option<f64>,
     /// Fraction of the stability limits used for the automatic step.
@@ -183,9 +229,6 @@ pub struct IntegratorSpec {
     pub cfl: f64,
 }
 
-fn default_scheme() -> Scheme {
-    Scheme::Exponential
-}
 fn default_cfl() -> f64 {
     0.25
 }
@@ -193,7 +236,7 @@ fn default_cfl() -> f64 {
 impl Default for IntegratorSpec {
     fn default() -> Self {
         Self {
-            scheme: default_scheme(),
+            scheme: None,
             dt: None,
             cfl: default_cfl(),
         }
@@ -240,6 +283,9 @@ pub struct OutputSpec {
     /// Store particle positions and velocities (statistics are always stored).
     #[serde(default = "yes")]
     pub particles: bool,
+    /// (channel) Profiles are averaged over the outputs at or after this time (s);
+    /// default: the second half of the run.
+    pub average_from: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -251,7 +297,18 @@ impl Default for OutputSpec {
         Self {
             plot: true,
             particles: true,
+            average_from: None,
         }
+    }
+}
+
+impl EnsembleSpec {
+    /// The scheme the run uses: the spec's, or the scene's stable default.
+    pub fn scheme(&self) -> Scheme {
+        self.integrator.scheme.unwrap_or(match self.scene.kind {
+            SceneKind::Poiseuille => Scheme::Weak2,
+            _ => Scheme::Exponential,
+        })
     }
 }
 

@@ -131,6 +131,11 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         ("h_over_dx", s.h_over_dx.is_some()),
         ("kernel", s.kernel.is_some()),
         ("eta_over_h", s.eta_over_h.is_some()),
+        ("reynolds", s.reynolds.is_some()),
+        ("initial", s.initial.is_some()),
+        ("pair_viscosity", s.pair_viscosity.is_some()),
+        ("background_pressure", s.background_pressure.is_some()),
+        ("density_diffusion", s.density_diffusion.is_some()),
     ];
     let homogeneous_keys = [
         ("particles", s.particles.is_some()),
@@ -160,19 +165,109 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             if s.dimension == Some(2) && s.depth.is_some() {
                 return Err(c.key("scene.depth", "only used when scene.dimension = 3"));
             }
-            if m.variant != Variant::Laminar {
-                return Err(c.range(
-                    "model.variant",
-                    format!("{:?}", m.variant),
-                    "\"laminar\" for scene kind `poiseuille`",
+            c.positive("scene.reynolds", s.reynolds)?;
+            c.within("scene.background_pressure", s.background_pressure, 0.0, 1.0)?;
+            c.within("scene.density_diffusion", s.density_diffusion, 0.0, 1.0)?;
+            if s.reynolds.is_some() && s.body_force.is_some() {
+                return Err(c.key(
+                    "scene.reynolds",
+                    "give either scene.reynolds or scene.body_force, not both",
                 ));
             }
-            if e.members != 1 {
+            let turbulent = m.variant == Variant::EddyViscosity;
+            if !matches!(m.variant, Variant::Laminar | Variant::EddyViscosity) {
+                return Err(c.range(
+                    "model.variant",
+                    m.variant.name(),
+                    "\"laminar\" or \"eddy-viscosity\" for scene kind `poiseuille` (the Langevin models on SPH particles are not built yet)",
+                ));
+            }
+            if turbulent {
+                if m.nu_t == Some(NuTSource::KEpsilon) {
+                    return Err(c.range(
+                        "model.nu_t",
+                        "\"k-epsilon\"",
+                        "\"mixing-length\" for scene kind `poiseuille` (eqs. 5-6)",
+                    ));
+                }
+                if m.mixing_length.is_some() {
+                    return Err(c.key(
+                        "model.mixing_length",
+                        "not used by the channel: L_m = kappa min(z, model.mixing_length_cap e)",
+                    ));
+                }
+                c.within("model.kappa", m.kappa, 0.1, 1.0)?;
+                c.within("model.mixing_length_cap", m.mixing_length_cap, 0.01, 1.0)?;
+                if s.body_force.is_some_and(|f| f <= 0.0) {
+                    return Err(c.range(
+                        "scene.body_force",
+                        s.body_force.unwrap_or(0.0),
+                        "> 0 for the turbulent channel",
+                    ));
+                }
+                if s.dimension == Some(3) {
+                    return Err(c.range(
+                        "scene.dimension",
+                        3,
+                        "2 for the turbulent channel (3-D is not validated)",
+                    ));
+                }
+            } else {
+                for (key, given) in [
+                    ("model.kappa", m.kappa.is_some()),
+                    ("model.mixing_length_cap", m.mixing_length_cap.is_some()),
+                    ("model.wall_function", m.wall_function.is_some()),
+                    ("scene.pair_viscosity", s.pair_viscosity.is_some()),
+                ] {
+                    if given {
+                        return Err(c.key(key, "only used by the turbulent channel (model.variant = \"eddy-viscosity\")"));
+                    }
+                }
+                if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
+                    return Err(c.range(
+                        "scene.initial",
+                        "not \"rest\"",
+                        "\"rest\" for the laminar channel (its reference, the Morris series, starts from rest)",
+                    ));
+                }
+            }
+            if !turbulent && e.members != 1 {
                 return Err(c.range(
                     "ensemble.members",
                     e.members,
                     "1 for a laminar scene (no noise: every member would be the same)",
                 ));
+            }
+            if turbulent && e.members != 1 {
+                return Err(c.range(
+                    "ensemble.members",
+                    e.members,
+                    "1 for the eddy-viscosity model (no noise: every member would be the same)",
+                ));
+            }
+            if spec.integrator.scheme == Some(crate::sde::Scheme::Exponential) {
+                return Err(c.range(
+                    "integrator.scheme",
+                    "\"exponential\"",
+                    "\"weak2\" (default) or \"euler-maruyama\" for an SPH channel: its drift has no linear part for the exponential step",
+                ));
+            }
+            let scene = crate::scene::poiseuille::Poiseuille::from_spec(spec);
+            if let Err((key, value, allowed)) = scene.check() {
+                return Err(c.range(&key, value, &allowed));
+            }
+            if let Some(dt) = spec.integrator.dt {
+                let limit = crate::run::channel::stable_step_limit(spec, &scene);
+                if dt > limit {
+                    return Err(c.range(
+                        "integrator.dt",
+                        dt,
+                        &format!(
+                            "<= {limit:.4e} s, the stable step of scheme {} on this scene (from the acoustic, viscous and body-force limits)",
+                            spec.scheme().name()
+                        ),
+                    ));
+                }
             }
         }
         kind => {

@@ -14,6 +14,26 @@ pub struct Series {
     pub color: usize,
     /// Optional confidence band: `(x, lo, hi)`.
     pub band: Vec<(f64, f64, f64)>,
+    /// Optional vertical error bars: half-widths, one per point.
+    pub y_err: Vec<f64>,
+}
+
+/// Okabe & Ito's colour-blind-safe palette (black last), then plotters' Palette99.
+fn colour(i: usize) -> RGBAColor {
+    const OKABE_ITO: [(u8, u8, u8); 8] = [
+        (0, 114, 178),
+        (213, 94, 0),
+        (0, 158, 115),
+        (204, 121, 167),
+        (86, 180, 233),
+        (230, 159, 0),
+        (0, 0, 0),
+        (240, 228, 66),
+    ];
+    match OKABE_ITO.get(i) {
+        Some(&(r, g, b)) => RGBColor(r, g, b).to_rgba(),
+        None => Palette99::pick(i).to_rgba(),
+    }
 }
 
 impl Series {
@@ -24,6 +44,7 @@ impl Series {
             markers: false,
             color,
             band: Vec::new(),
+            y_err: Vec::new(),
         }
     }
     pub fn markers(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
@@ -40,6 +61,31 @@ pub struct Figure<'a> {
     pub y_label: &'a str,
     pub log_x: bool,
     pub log_y: bool,
+    /// Where the legend goes: put it where there is no data.
+    pub legend: Legend,
+}
+
+/// Legend corner.
+#[derive(Clone, Copy, Debug, Default)]
+pub enum Legend {
+    #[default]
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+}
+
+/// A log axis labels only 1, 2 and 5 times a power of ten (the others crowd).
+fn log_label(v: f64) -> String {
+    if v.is_nan() || v <= 0.0 {
+        return String::new();
+    }
+    let m = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0].iter().any(|d| (m - d).abs() < 1e-6 * d) {
+        format!("{v}")
+    } else {
+        String::new()
+    }
 }
 
 fn register_font() {
@@ -117,15 +163,20 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart;
+            let lin = |v: &f64| format!("{v}");
+            let xf: &dyn Fn(&f64) -> String = if fig.log_x { &|v| log_label(*v) } else { &lin };
+            let yf: &dyn Fn(&f64) -> String = if fig.log_y { &|v| log_label(*v) } else { &lin };
             chart
                 .configure_mesh()
+                .x_label_formatter(xf)
+                .y_label_formatter(yf)
                 .x_desc(fig.x_label)
                 .y_desc(fig.y_label)
                 .label_style(("sans-serif", 15))
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
             for s in series {
-                let c = Palette99::pick(s.color).to_rgba();
+                let c = colour(s.color);
                 if !s.band.is_empty() {
                     let mut poly: Vec<(f64, f64)> =
                         s.band.iter().map(|&(x, lo, _)| (x, lo)).collect();
@@ -137,6 +188,14 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                 if s.points.is_empty() {
                     continue;
                 }
+                for (&(x, y), &e) in s.points.iter().zip(&s.y_err) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(x, y - e), (x, y + e)],
+                            c.stroke_width(1),
+                        )))
+                        .map_err(|e| anyhow!("{e:?}"))?;
+                }
                 let anno = if s.markers {
                     chart
                         .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, c.filled())))
@@ -147,14 +206,24 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                         .map_err(|e| anyhow!("{e:?}"))?
                 };
                 if !s.name.is_empty() {
-                    anno.label(s.name.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3))
-                    });
+                    if s.markers {
+                        anno.label(s.name.clone())
+                            .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+                    } else {
+                        anno.label(s.name.clone()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3))
+                        });
+                    }
                 }
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(match fig.legend {
+                    Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
+                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))

@@ -110,6 +110,7 @@ pub fn run(
             y_label: "(dk/dt - (P - eps)) / eps",
             log_x: false,
             log_y: false,
+            legend: Default::default(),
         },
         &[
             series("C0 consistent (eq. 14)".into(), &a, 0),

@@ -266,6 +266,7 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
             y_label: "||R - R_exact|| / ||R_exact||",
             log_x: true,
             log_y: true,
+            legend: Default::default(),
         },
         &rel,
     )?;
@@ -291,6 +292,7 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
             y_label: "max |R - R_exact| / SE",
             log_x: true,
             log_y: false,
+            legend: Default::default(),
         },
         &dev,
     )

@@ -1,10 +1,39 @@
-//! Start-up plane Poiseuille flow (Fig. 1): walls at `y = 0` and `y = W`, periodic in x
-//! (and z in 3-D), fluid at rest driven by a body force `F` along x.
-//! Reference: the series of Morris, Fox & Zhu (1997, eq. 21).
+//! Plane Poiseuille flow: walls at `y = 0` and `y = W = 2e`, periodic in x (and z in
+//! 3-D), driven by a body force `F` along x.
+//! - Laminar (Fig. 1): from rest; reference the series of Morris, Fox & Zhu (1997, eq. 21).
+//! - Turbulent with the mixing-length model (Fig. 2, eqs. 5-8): reference the 1-D steady
+//!   mixing-length channel ([`MixingLengthChannel`]) with the same wall function and cap.
 
-use crate::config::{EnsembleSpec, ViscousForm};
+use crate::closure::point::MixingLength;
+use crate::closure::wall::LogLaw;
+use crate::config::{EnsembleSpec, InitialProfile, Variant, ViscousForm};
+use crate::scene::mixing_length::MixingLengthChannel;
+use crate::sph::turbulence::{EddyViscosityModel, PairViscosity, WallFunction};
 use crate::sph::{Kernel, KernelKind, ParticleKind, SphParams, SphSystem, Tait, Wall};
 use std::f64::consts::PI;
+
+/// The turbulent part of a channel scene.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TurbulentChannel {
+    /// The 1-D steady solution at the scene's Re (or body force).
+    pub reference: MixingLengthChannel,
+    pub wall_function: WallFunction,
+    pub pair_viscosity: PairViscosity,
+    /// Largest `nu_T` of the 1-D solution (m^2/s), for the viscous step limit.
+    pub nu_t_max: f64,
+    /// Centreline velocity of the 1-D solution (m/s).
+    pub u_centre: f64,
+    /// `y+` of the first fluid layer.
+    pub first_layer_y_plus: f64,
+}
+
+/// Default background pressure of the turbulent channel, as a fraction of `rho_0 c_0^2`.
+pub const DEFAULT_TURBULENT_BACKGROUND: f64 = 0.0;
+/// Default delta-SPH coefficient of the turbulent channel.
+pub const DEFAULT_TURBULENT_DENSITY_DIFFUSION: f64 = 0.1;
+
+/// Smallest `y+` of the first fluid layer for the log law to hold there.
+pub const MIN_FIRST_LAYER_Y_PLUS: f64 = 30.0;
 
 /// Resolved parameters (defaults are the paper's case).
 #[derive(Clone, Debug, serde::Serialize)]
@@ -26,30 +55,93 @@ pub struct Poiseuille {
     /// Particle spacing.
     pub dx: f64,
     pub h: f64,
+    pub initial: InitialProfile,
+    /// Bulk Reynolds number `e U_b / nu` of the steady solution.
+    pub reynolds: f64,
+    pub turbulent: Option<TurbulentChannel>,
+    /// Background pressure as a fraction of `rho_0 c_0^2`.
+    pub background_pressure: f64,
+    /// delta of the delta-SPH density diffusion.
+    pub density_diffusion: f64,
 }
 
 impl Poiseuille {
     pub fn from_spec(spec: &EnsembleSpec) -> Self {
         let s = &spec.scene;
+        let m = &spec.model;
         let dimension = s.dimension.unwrap_or(2);
         let nx = s.nx.unwrap_or(40);
         let width = s.width.unwrap_or(0.1);
+        let half = 0.5 * width;
         let length = s.length.unwrap_or(width);
         let dx = width / nx as f64;
         let h_over_dx = s.h_over_dx.unwrap_or(1.5);
         let h = h_over_dx * dx;
         let depth = s.depth.unwrap_or_else(|| (4.0 * h / dx).ceil() * dx);
-        let body_force = s.body_force.unwrap_or(2.4e-7);
         let viscosity = s.viscosity.unwrap_or(1e-6);
-        let u_max = body_force.abs() * width * width / (8.0 * viscosity);
+        let turbulent_model = m.variant == Variant::EddyViscosity;
+        let (body_force, reynolds, turbulent) = if turbulent_model {
+            let law = LogLaw {
+                kappa: m.kappa.unwrap_or(crate::closure::wall::KAPPA),
+                ..LogLaw::default()
+            };
+            let cap = m.mixing_length_cap.unwrap_or(0.2);
+            let reference = match (s.reynolds, s.body_force) {
+                (_, Some(f)) => {
+                    MixingLengthChannel::new(half, viscosity, (f.abs() * half).sqrt(), cap, law)
+                }
+                (re, None) => MixingLengthChannel::at_reynolds(
+                    half,
+                    viscosity,
+                    cap,
+                    law,
+                    re.unwrap_or(64_000.0),
+                ),
+            };
+            let nu_t_max = (1..=1000)
+                .map(|i| reference.nu_t(half * i as f64 / 1000.0))
+                .fold(0.0, f64::max);
+            let u_centre = reference.velocity(half);
+            let re = reference.reynolds();
+            let t = TurbulentChannel {
+                wall_function: m.wall_function.unwrap_or_default(),
+                pair_viscosity: s.pair_viscosity.unwrap_or_default(),
+                nu_t_max,
+                u_centre,
+                first_layer_y_plus: 0.5 * dx * reference.u_star / viscosity,
+                reference,
+            };
+            let f = s.body_force.unwrap_or_else(|| t.reference.body_force());
+            (f, re, Some(t))
+        } else {
+            // Laminar: U_b = F e^2 / (3 nu), Re = e U_b / nu = F e^3 / (3 nu^2).
+            let f = match (s.body_force, s.reynolds) {
+                (Some(f), _) => f,
+                (None, Some(re)) => 3.0 * viscosity * viscosity * re / half.powi(3),
+                (None, None) => 2.4e-7,
+            };
+            (f, f * half.powi(3) / (3.0 * viscosity * viscosity), None)
+        };
         // Morris et al. (1997): density variation delta = 1% needs
-        // c^2 >= max(U^2, nu U / L, F L) / delta, with L the half width.
-        let half = 0.5 * width;
+        // c^2 >= max(U^2, nu U / L, F L) / delta, with L the half width, U the largest
+        // velocity and nu the largest total viscosity.
+        let (u_max, nu_max) = match &turbulent {
+            Some(t) => (t.u_centre, viscosity + t.nu_t_max),
+            None => (
+                body_force.abs() * width * width / (8.0 * viscosity),
+                viscosity,
+            ),
+        };
         let c2 = (u_max * u_max)
-            .max(viscosity * u_max / half)
+            .max(nu_max * u_max / half)
             .max(body_force.abs() * half)
             / 0.01;
         let sound_speed = s.sound_speed.unwrap_or(c2.sqrt().max(1e-12));
+        let initial = s.initial.unwrap_or(if turbulent.is_some() {
+            InitialProfile::Solution1d
+        } else {
+            InitialProfile::Rest
+        });
         Self {
             dimension,
             nx,
@@ -67,6 +159,100 @@ impl Poiseuille {
             eta_over_h: s.eta_over_h.unwrap_or(0.01),
             dx,
             h,
+            initial,
+            reynolds,
+            background_pressure: s.background_pressure.unwrap_or(if turbulent.is_some() {
+                DEFAULT_TURBULENT_BACKGROUND
+            } else {
+                0.0
+            }),
+            density_diffusion: s.density_diffusion.unwrap_or(if turbulent.is_some() {
+                DEFAULT_TURBULENT_DENSITY_DIFFUSION
+            } else {
+                0.0
+            }),
+            turbulent,
+        }
+    }
+
+    /// Why this scene cannot be run, before any computation: a wall function whose first
+    /// fluid layer lies below the log layer.
+    pub fn check(&self) -> Result<(), (String, String, String)> {
+        let Some(t) = &self.turbulent else {
+            return Ok(());
+        };
+        let yp = t.first_layer_y_plus;
+        let re_tau = t.reference.re_tau();
+        if yp < MIN_FIRST_LAYER_Y_PLUS {
+            let nx_max = (re_tau / MIN_FIRST_LAYER_Y_PLUS).floor() as usize;
+            let delta_mm = t.reference.delta() * 1e3;
+            return Err((
+                "scene.nx".into(),
+                format!("{} (first fluid layer at y+ = {yp:.1}, Re_tau = {re_tau:.0}, delta = 50 nu/u* = {delta_mm:.2} mm)", self.nx),
+                format!(
+                    "a first layer at y+ >= {MIN_FIRST_LAYER_Y_PLUS} for the wall function: scene.nx <= {nx_max} at this Re, or a higher scene.reynolds"
+                ),
+            ));
+        }
+        if 0.5 * self.dx >= t.reference.cap * t.reference.half {
+            return Err((
+                "scene.nx".into(),
+                format!(
+                    "{} (first fluid layer above the log layer, y = {:.4} m)",
+                    self.nx,
+                    0.5 * self.dx
+                ),
+                format!(
+                    "a first layer below the mixing-length cap {} e: scene.nx > {}",
+                    t.reference.cap,
+                    (1.0 / t.reference.cap).ceil()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The eddy-viscosity model of the SPH system, if turbulent.
+    pub fn eddy_viscosity(&self) -> Option<EddyViscosityModel> {
+        self.turbulent.as_ref().map(|t| EddyViscosityModel {
+            closure: MixingLength {
+                kappa: t.reference.law.kappa,
+                cap: t.reference.cap * t.reference.half,
+            },
+            wall_function: t.wall_function,
+            law: t.reference.law,
+            pair_viscosity: t.pair_viscosity,
+        })
+    }
+
+    /// Largest total viscosity the run expects, for the step limit: `nu`, or `nu` plus
+    /// twice the 1-D solution's largest `nu_T` (room for the transient from the parabola).
+    pub fn nu_max(&self) -> f64 {
+        self.viscosity + self.turbulent.as_ref().map_or(0.0, |t| 2.0 * t.nu_t_max)
+    }
+
+    /// The steady velocity at height `y` (the parabola, or the 1-D mixing-length profile).
+    pub fn steady(&self, y: f64) -> f64 {
+        match &self.turbulent {
+            Some(t) => t.reference.velocity(y),
+            None => self.body_force / (2.0 * self.viscosity) * y * (self.width - y),
+        }
+    }
+
+    /// Bulk velocity of the steady solution.
+    pub fn bulk_velocity(&self) -> f64 {
+        self.reynolds * self.viscosity / (0.5 * self.width)
+    }
+
+    /// The initial velocity at height `y`.
+    pub fn initial_velocity(&self, y: f64) -> f64 {
+        match self.initial {
+            InitialProfile::Rest => 0.0,
+            InitialProfile::Solution1d => self.steady(y),
+            InitialProfile::Parabolic => {
+                let e = 0.5 * self.width;
+                1.5 * self.bulk_velocity() * y * (self.width - y) / (e * e)
+            }
         }
     }
 
@@ -126,11 +312,15 @@ impl Poiseuille {
         body_force[0] = self.body_force;
         let params = SphParams {
             kernel: Kernel::new(self.kernel, self.h, D),
-            eos: Tait::new(self.density, self.sound_speed),
+            eos: Tait {
+                background: self.background_pressure * self.density * self.sound_speed.powi(2),
+                ..Tait::new(self.density, self.sound_speed)
+            },
             nu: self.viscosity,
             viscous_form: self.viscous_form,
             beta_max: self.beta_max,
             eta_over_h: self.eta_over_h,
+            density_diffusion: self.density_diffusion,
             body_force,
             mass: self.density * self.dx.powi(D as i32),
             period,
@@ -149,8 +339,19 @@ impl Poiseuille {
             ],
         };
         let n = pos.len();
-        let sys = SphSystem::new(params, &pos, kind);
-        let y = sys.pack(&pos, &vec![[0.0; D]; n], &vec![self.density; n]);
+        let vel: Vec<[f64; D]> = pos
+            .iter()
+            .zip(&kind)
+            .map(|(x, k)| {
+                let mut u = [0.0; D];
+                if *k == ParticleKind::Fluid {
+                    u[0] = self.initial_velocity(x[1]);
+                }
+                u
+            })
+            .collect();
+        let sys = SphSystem::new(params, &pos, kind, self.eddy_viscosity());
+        let y = sys.pack(&pos, &vel, &vec![self.density; n]);
         (sys, y)
     }
 

@@ -1,21 +1,30 @@
-//! Tait equation of state (eq. 4): `p = rho_0 c_0^2 / gamma ((rho/rho_0)^gamma - 1)`.
+//! Tait equation of state (eq. 4): `p = rho_0 c_0^2 / gamma ((rho/rho_0)^gamma - 1)`,
+//! plus an optional constant background pressure `p_b`: it exerts no force on a uniform
+//! lattice, but keeps the pressure positive, so that a particle sliding along a wall is
+//! pushed off its mirrored dummies rather than drawn into them (tensile instability).
 
 #[derive(Clone, Copy, Debug)]
 pub struct Tait {
     pub rho0: f64,
     pub c0: f64,
     pub gamma: i32,
+    pub background: f64,
 }
 
 impl Tait {
     pub fn new(rho0: f64, c0: f64) -> Self {
-        Self { rho0, c0, gamma: 7 }
+        Self {
+            rho0,
+            c0,
+            gamma: 7,
+            background: 0.0,
+        }
     }
 
     #[inline]
     pub fn pressure(&self, rho: f64) -> f64 {
         let b = self.rho0 * self.c0 * self.c0 / self.gamma as f64;
-        b * ((rho / self.rho0).powi(self.gamma) - 1.0)
+        b * ((rho / self.rho0).powi(self.gamma) - 1.0) + self.background
     }
 
     /// Local sound speed `sqrt(dp/drho)`.

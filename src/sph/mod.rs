@@ -5,6 +5,7 @@ pub mod kernel;
 pub mod neighbours;
 pub mod operators;
 pub mod system;
+pub mod turbulence;
 pub mod walls;
 
 pub use eos::Tait;

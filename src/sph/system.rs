@@ -1,11 +1,15 @@
 //! Weakly compressible SPH as an [`SdeSystem`] without diffusion.
 //!
 //! State layout (flat): positions `[N*D]`, velocities `[N*D]`, densities `[N]`. The drift
-//! is one fused gather pass per evaluation: continuity (eq. 3), Tait pressure (eq. 4),
-//! pressure force (eq. 1), viscous term (eq. 2 or Morris) and body force. Dummy wall
-//! particles are fixed (zero drift).
+//! is an ordered list of [`Pass`]es: field passes (Tait pressure, eq. 4; with an eddy-
+//! viscosity model the near-wall friction velocity, the velocity gradient of eq. 7 and the
+//! per-particle `nu_T` of eq. 6), then one fused pair pass: continuity (eq. 3), pressure
+//! force (eq. 1), viscous term (eq. 2/5 or Morris) with the per-particle viscosity
+//! `nu + nu_T`, the wall model and the body force. A laminar system lists only the
+//! pressure and pair passes. Dummy wall particles are fixed (zero drift).
 
 use super::operators::*;
+use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
 use crate::config::ViscousForm;
 use crate::sde::{SdeSystem, StepError};
@@ -27,6 +31,8 @@ pub struct SphParams<const D: usize> {
     pub beta_max: f64,
     /// `eta / h` in the viscous denominators `r^2 + eta^2`.
     pub eta_over_h: f64,
+    /// delta of the delta-SPH density diffusion (0: none).
+    pub density_diffusion: f64,
     pub body_force: [f64; D],
     /// Particle mass (uniform).
     pub mass: f64,
@@ -36,9 +42,48 @@ pub struct SphParams<const D: usize> {
     pub walls: Vec<Wall>,
 }
 
+/// One pass of the SPH drift, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    /// Neighbour search and the Tait pressure of every particle (eq. 4).
+    DensityPressure,
+    /// `u*` from the log law at each near-wall fluid particle's distance and velocity.
+    WallFriction,
+    /// The velocity gradient of eq. 7 at each fluid particle.
+    VelocityGradient,
+    /// The closure's eddy viscosity at each fluid particle (eq. 6).
+    EddyViscosity,
+    /// Continuity, pressure force, viscous term, wall model and body force (eqs. 1-5).
+    PairForces,
+}
+
+impl Pass {
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::DensityPressure => "density-pressure",
+            Pass::WallFriction => "wall-friction",
+            Pass::VelocityGradient => "velocity-gradient",
+            Pass::EddyViscosity => "eddy-viscosity",
+            Pass::PairForces => "pair-forces",
+        }
+    }
+}
+
 pub struct SphSystem<const D: usize> {
     pub p: SphParams<D>,
     pub kind: Vec<ParticleKind>,
+    /// The drift's passes, in order.
+    pub passes: Vec<Pass>,
+    /// The eddy-viscosity model, when the run has one.
+    pub turbulence: Option<EddyViscosityModel>,
+    /// Its per-particle fields (empty in a laminar run).
+    pub fields: TurbulenceFields,
+    /// Per fluid particle: its nearer wall and the distance to it, when the kernel
+    /// support reaches that wall (empty in a laminar run).
+    near_wall: Vec<Option<(u8, f64)>>,
+    /// Unit vector along the tangential velocity of near-wall particles.
+    tangent: Vec<[f64; D]>,
+    grad: Vec<[[f64; D]; D]>,
     /// For a wall particle: index of its wall and its distance behind it.
     wall_of: Vec<(u8, f64)>,
     eta2: f64,
@@ -49,8 +94,14 @@ pub struct SphSystem<const D: usize> {
 }
 
 impl<const D: usize> SphSystem<D> {
-    /// `positions` of all particles (fluid and wall), their kinds.
-    pub fn new(p: SphParams<D>, positions: &[[f64; D]], kind: Vec<ParticleKind>) -> Self {
+    /// `positions` of all particles (fluid and wall), their kinds; `turbulence` adds the
+    /// eddy-viscosity passes.
+    pub fn new(
+        p: SphParams<D>,
+        positions: &[[f64; D]],
+        kind: Vec<ParticleKind>,
+        turbulence: Option<EddyViscosityModel>,
+    ) -> Self {
         let wall_of = positions
             .iter()
             .zip(&kind)
@@ -76,9 +127,34 @@ impl<const D: usize> SphSystem<D> {
         let eta2 = p.eta_over_h * p.eta_over_h * h * h;
         let cells = CellList::new(p.kernel.support(), p.lo, p.period);
         let n = kind.len();
+        let mut passes = vec![Pass::DensityPressure];
+        let mut fields = TurbulenceFields::default();
+        let (mut near_wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
+        if turbulence.is_some() {
+            passes.extend([
+                Pass::WallFriction,
+                Pass::VelocityGradient,
+                Pass::EddyViscosity,
+            ]);
+            fields = TurbulenceFields {
+                nu_t: vec![0.0; n],
+                dudy: vec![0.0; n],
+                u_star: vec![f64::NAN; n],
+            };
+            near_wall = vec![None; n];
+            tangent = vec![[0.0; D]; n];
+            grad = vec![[[0.0; D]; D]; n];
+        }
+        passes.push(Pass::PairForces);
         Self {
             p,
             kind,
+            passes,
+            turbulence,
+            fields,
+            near_wall,
+            tangent,
+            grad,
             wall_of,
             eta2,
             cells,
@@ -108,17 +184,42 @@ impl<const D: usize> SphSystem<D> {
         (as_vectors(x), as_vectors(u), rho)
     }
 
-    /// Time-step limits (Morris et al. 1997): sound `h/c0`, viscous `h^2/nu`, force
+    /// Time-step limits (Morris et al. 1997): sound `h/c0`, viscous `h^2/nu_max`, force
     /// `sqrt(h/|F|)`; the step is `cfl` times the smallest (the viscous one halved).
+    /// `nu_max` is the largest total viscosity `nu + nu_T` the run expects.
     pub fn stable_dt(&self, cfl: f64) -> f64 {
+        self.stable_dt_with(cfl, self.p.nu)
+    }
+
+    /// [`Self::stable_dt`] with the largest total viscosity given.
+    pub fn stable_dt_with(&self, cfl: f64, nu_max: f64) -> f64 {
         let h = self.p.kernel.h;
         let f = self.p.body_force.iter().map(|x| x * x).sum::<f64>().sqrt();
         let mut dt = h / self.p.eos.c0;
-        dt = dt.min(0.5 * h * h / self.p.nu);
+        dt = dt.min(0.5 * h * h / nu_max);
         if f > 0.0 {
             dt = dt.min((h / f).sqrt());
         }
         cfl * dt
+    }
+
+    /// Total viscosity `nu + nu_T` of particle `a`.
+    #[inline]
+    fn total_nu(&self, a: usize) -> f64 {
+        match self.turbulence {
+            None => self.p.nu,
+            Some(_) => self.p.nu + self.fields.nu_t[a],
+        }
+    }
+
+    /// The velocity a boundary particle shows fluid particle `a` under the paper's wall
+    /// function, and its total viscosity.
+    #[inline]
+    fn paper_boundary(&self, tm: &EddyViscosityModel, a: usize) -> ([f64; D], f64) {
+        let us = self.fields.u_star[a];
+        let (speed, nu_t) = tm.paper_boundary(if us.is_nan() { 0.0 } else { us }, self.p.nu);
+        let t = &self.tangent[a];
+        (std::array::from_fn(|i| speed * t[i]), self.p.nu + nu_t)
     }
 
     /// Rates of change `(du/dt, drho/dt)` of fluid particle `a`.
@@ -128,6 +229,8 @@ impl<const D: usize> SphSystem<D> {
         let m = p.mass;
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let pa2 = self.pressure[a] / (ra * ra);
+        let turb = self.turbulence.as_ref();
+        let nu_a = self.total_nu(a);
         let mut acc = p.body_force;
         let mut drho = 0.0;
         self.cells.for_each_neighbour(xa, |b, r, r2| {
@@ -135,33 +238,59 @@ impl<const D: usize> SphSystem<D> {
                 return;
             }
             let f = p.kernel.grad_factor(r2.sqrt());
-            let (rb, pb2, u_cont, u_visc) = match self.kind[b] {
+            let (rb, pb2, u_cont, u_visc, nu_ab) = match self.kind[b] {
                 ParticleKind::Fluid => {
                     let mut du = [0.0; D];
                     for i in 0..D {
                         du[i] = ua[i] - vel[b][i];
                     }
-                    (rho[b], self.pressure[b] / (rho[b] * rho[b]), du, du)
+                    let nu_ab = match turb {
+                        None => p.nu,
+                        Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
+                    };
+                    (rho[b], self.pressure[b] / (rho[b] * rho[b]), du, du, nu_ab)
                 }
                 ParticleKind::Wall => {
                     let (w, d_b) = self.wall_of[b];
                     let d_a = p.walls[w as usize].distance(xa);
-                    let beta = Wall::beta(d_a, d_b, p.beta_max);
-                    let mut uv = [0.0; D];
-                    for i in 0..D {
-                        uv[i] = beta * ua[i];
-                    }
-                    (ra, pa2, *ua, uv)
+                    let (uv, nu_ab) = match turb.map(|t| (t, t.wall_function)) {
+                        None => {
+                            let beta = Wall::beta(d_a, d_b, p.beta_max);
+                            (std::array::from_fn(|i| beta * ua[i]), p.nu)
+                        }
+                        Some((_, WallFunction::Stress)) => {
+                            // The velocity difference that makes this pair's viscous
+                            // force carry the wall stress u*^2 across d_a + d_b.
+                            let us = self.fields.u_star[a];
+                            let us = if us.is_nan() { 0.0 } else { us };
+                            let g = us * us / nu_a * (d_a + d_b);
+                            let t = &self.tangent[a];
+                            (std::array::from_fn(|i| g * t[i]), nu_a)
+                        }
+                        Some((tm, WallFunction::Paper)) => {
+                            let (ub, nu_b) = self.paper_boundary(tm, a);
+                            let du = std::array::from_fn(|i| ua[i] - ub[i]);
+                            (du, tm.pair_viscosity.mean(nu_a, nu_b))
+                        }
+                    };
+                    // A turbulent channel's walls push but never pull (no suction of a
+                    // particle in tension into its mirrored dummies).
+                    let pb2 = if turb.is_some() { pa2.max(0.0) } else { pa2 };
+                    (ra, pb2, *ua, uv, nu_ab)
                 }
             };
             drho += continuity_pair(m, &u_cont, &r, f);
+            if p.density_diffusion > 0.0 {
+                // delta-SPH (Molteni & Colagrossi 2009): 2 delta h c0 sum V_b (rho_a - rho_b) f.
+                drho += 2.0 * p.density_diffusion * p.kernel.h * p.eos.c0 * m / rb * (ra - rb) * f;
+            }
             let mut cr = pressure_pair(m, pa2, pb2, f);
             match p.viscous_form {
                 ViscousForm::Monaghan => {
-                    cr += viscous_pair_monaghan(m, p.nu, ra, rb, &u_visc, &r, r2, self.eta2, f);
+                    cr += viscous_pair_monaghan(m, nu_ab, ra, rb, &u_visc, &r, r2, self.eta2, f);
                 }
                 ViscousForm::Morris => {
-                    let cu = viscous_pair_morris(m, p.nu, ra, rb, r2, self.eta2, f);
+                    let cu = viscous_pair_morris(m, nu_ab, ra, rb, r2, self.eta2, f);
                     for i in 0..D {
                         acc[i] += cu * u_visc[i];
                     }
@@ -173,6 +302,201 @@ impl<const D: usize> SphSystem<D> {
         });
         (acc, drho)
     }
+
+    /// The distance to the nearer wall, and that wall, of a point.
+    fn nearest_wall(&self, x: &[f64; D]) -> Option<(u8, f64)> {
+        self.p
+            .walls
+            .iter()
+            .enumerate()
+            .map(|(i, w)| (i as u8, w.distance(x)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// Pass [`Pass::WallFriction`]: `u*` and the flow direction of each fluid particle
+    /// whose kernel support reaches a wall.
+    fn wall_friction(&mut self, pos: &[[f64; D]], vel: &[[f64; D]]) {
+        let Some(tm) = self.turbulence.as_ref() else {
+            return;
+        };
+        let support = self.p.kernel.support();
+        let nu = self.p.nu;
+        let law = tm.law;
+        let this = &*self;
+        let near: Vec<Option<(u8, f64)>> = pos
+            .par_iter()
+            .enumerate()
+            .map(|(i, x)| match this.kind[i] {
+                ParticleKind::Wall => None,
+                ParticleKind::Fluid => this.nearest_wall(x).filter(|(_, d)| *d < support),
+            })
+            .collect();
+        self.near_wall = near;
+        let near = &self.near_wall;
+        let walls = &self.p.walls;
+        self.fields
+            .u_star
+            .par_iter_mut()
+            .zip(self.tangent.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (us, t))| {
+                let Some((w, d)) = near[i] else {
+                    *us = f64::NAN;
+                    return;
+                };
+                let axis = walls[w as usize].axis;
+                let mut ut = vel[i];
+                ut[axis] = 0.0;
+                let speed = ut.iter().map(|c| c * c).sum::<f64>().sqrt();
+                *t = if speed > 0.0 {
+                    std::array::from_fn(|k| ut[k] / speed)
+                } else {
+                    [0.0; D]
+                };
+                *us = law.friction_velocity(speed, d, nu);
+            });
+    }
+
+    /// Passes [`Pass::VelocityGradient`] and [`Pass::EddyViscosity`].
+    fn eddy_viscosity(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) {
+        let Some(tm) = self.turbulence.as_ref() else {
+            return;
+        };
+        let this = &*self;
+        let m = self.p.mass;
+        let grad: Vec<[[f64; D]; D]> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                let mut g = [[0.0; D]; D];
+                if this.kind[a] != ParticleKind::Fluid {
+                    return g;
+                }
+                let ua = &vel[a];
+                // M_kj = -(1/rho_a) sum_b m_b r_k r_j f: eq. 7 of a linear field u = G x
+                // gives G M; dividing by M (the first-order correction of Bonet & Lok
+                // 1999) makes it exact for any particle arrangement, e.g. sliding layers.
+                let mut mm = [[0.0; D]; D];
+                this.cells.for_each_neighbour(&pos[a], |b, r, r2| {
+                    if b == a {
+                        return;
+                    }
+                    let ub = match (this.kind[b], tm.wall_function) {
+                        (ParticleKind::Fluid, _) => vel[b],
+                        // The stress wall function takes near-wall nu_T from the log law.
+                        (ParticleKind::Wall, WallFunction::Stress) => return,
+                        (ParticleKind::Wall, WallFunction::Paper) => this.paper_boundary(tm, a).0,
+                    };
+                    // Eq. 7: -(1/rho_a) sum_b m_b (u_a - u_b)_i dW/dx_j.
+                    let f = m * this.p.kernel.grad_factor(r2.sqrt()) / rho[a];
+                    for i in 0..D {
+                        let du = ua[i] - ub[i];
+                        for j in 0..D {
+                            g[i][j] -= du * r[j] * f;
+                            mm[i][j] -= r[i] * r[j] * f;
+                        }
+                    }
+                });
+                invert(&mm).map_or(g, |inv| {
+                    std::array::from_fn(|i| {
+                        std::array::from_fn(|j| (0..D).map(|k| g[i][k] * inv[k][j]).sum())
+                    })
+                })
+            })
+            .collect();
+        self.grad = grad;
+        let this = &*self;
+        let out: Vec<(f64, f64)> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                if this.kind[a] != ParticleKind::Fluid {
+                    return (0.0, 0.0);
+                }
+                let d = this.nearest_wall(&pos[a]).map_or(f64::INFINITY, |w| w.1);
+                let us = this.fields.u_star[a];
+                if tm.wall_function == WallFunction::Stress && this.near_wall[a].is_some() {
+                    let (w, z) = this.near_wall[a].expect("checked");
+                    // dU/dy seen from the lower wall is positive, from the upper negative.
+                    let sign = this.p.walls[w as usize].inward;
+                    let us = if us.is_nan() { 0.0 } else { us };
+                    return (tm.nu_t_log_law(us, z), sign * us / (tm.law.kappa * z));
+                }
+                let g3: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| {
+                        if i < D && j < D {
+                            this.grad[a][i][j]
+                        } else {
+                            0.0
+                        }
+                    })
+                });
+                (tm.nu_t(g3, d), this.grad[a][0][1])
+            })
+            .collect();
+        for (i, (nt, g)) in out.into_iter().enumerate() {
+            self.fields.nu_t[i] = nt;
+            self.fields.dudy[i] = g;
+        }
+    }
+
+    /// Run the field passes at state `y` (the pair pass aside): the per-particle fields
+    /// of [`Self::fields`] are then those of `y`.
+    pub fn field_passes(&mut self, y: &[f64]) {
+        let n = self.n();
+        let (x, rest) = y.split_at(n * D);
+        let (u, rho) = rest.split_at(n * D);
+        let (pos, vel) = (as_vectors::<D>(x), as_vectors::<D>(u));
+        for pass in self.passes.clone() {
+            match pass {
+                Pass::DensityPressure => {
+                    self.cells.build(pos);
+                    let eos = self.p.eos;
+                    self.pressure
+                        .par_iter_mut()
+                        .zip(rho)
+                        .for_each(|(p, &r)| *p = eos.pressure(r));
+                }
+                Pass::WallFriction => self.wall_friction(pos, vel),
+                Pass::VelocityGradient => {}
+                Pass::EddyViscosity => self.eddy_viscosity(pos, vel, rho),
+                Pass::PairForces => {}
+            }
+        }
+    }
+}
+
+/// The inverse of a 2 x 2 or 3 x 3 matrix, `None` when (nearly) singular.
+fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
+    let mut out = [[0.0; D]; D];
+    match D {
+        2 => {
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            if det.abs() < 1e-6 * (m[0][0] * m[1][1]).abs().max(1e-300) {
+                return None;
+            }
+            out[0][0] = m[1][1] / det;
+            out[0][1] = -m[0][1] / det;
+            out[1][0] = -m[1][0] / det;
+            out[1][1] = m[0][0] / det;
+        }
+        3 => {
+            let c = |i: usize, j: usize| {
+                let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+                let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+                m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]
+            };
+            let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+            if det.abs() < 1e-9 * (m[0][0] * m[1][1] * m[2][2]).abs().max(1e-300) {
+                return None;
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    out[j][i] = c(i, j) / det;
+                }
+            }
+        }
+        _ => return None,
+    }
+    Some(out)
 }
 
 impl<const D: usize> SdeSystem for SphSystem<D> {
@@ -183,15 +507,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
         self.evaluations += 1;
         let n = self.n();
-        {
-            let (pos, _, rho) = self.unpack(y);
-            self.cells.build(pos);
-            let eos = self.p.eos;
-            self.pressure
-                .par_iter_mut()
-                .zip(rho)
-                .for_each(|(p, &r)| *p = eos.pressure(r));
-        }
+        self.field_passes(y);
         let (pos, vel, rho) = self.unpack(y);
         let (ax, rest) = a.split_at_mut(n * D);
         let (au, arho) = rest.split_at_mut(n * D);

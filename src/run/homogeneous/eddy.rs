@@ -76,7 +76,7 @@ pub(super) fn integrate_eddy(
     let mut ev = model(loaded, &sc, &closure);
     let mut y = vec![sc.k, sc.omega * sc.k];
     y.truncate(ev.dim());
-    let mut integ = Integrator::new(spec.integrator.scheme, y.len());
+    let mut integ = Integrator::new(spec.scheme(), y.len());
     let start = Instant::now();
     let (mut t, mut steps) = (0.0f64, 0u64);
     let mut states = Vec::new();

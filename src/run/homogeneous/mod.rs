@@ -170,7 +170,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     let (k0, eps0) = mf.k_eps(&r0);
     let c0_init = closure.c0_for(&r0, k0, crate::closure::production(&r0, &mf.grad_u) / eps0);
     check_stability(
-        spec.integrator.scheme,
+        spec.scheme(),
         &closure.drift_matrix(mf.omega, &mf.grad_u, c0_init),
         dt,
     )?;
@@ -213,7 +213,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
                 &closure,
                 mf,
                 &sc,
-                spec.integrator.scheme,
+                spec.scheme(),
                 dt,
                 &times,
                 idx,

@@ -191,7 +191,7 @@ fn summarize(
         "steps": r.steps,
         "dt": r.dt,
         "omega_dt": r.scene.omega * r.dt,
-        "scheme": loaded.spec.integrator.scheme.name(),
+        "scheme": loaded.spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
         "threads": rayon::current_num_threads(),
         "particle_steps_per_second": ps,
@@ -259,6 +259,7 @@ fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Resul
             y_label: "Reynolds stress (m^2/s^2)",
             log_x: false,
             log_y: false,
+            legend: Default::default(),
         },
         &series,
     )
@@ -309,6 +310,7 @@ fn plot_k(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
             y_label: "k (m^2/s^2)",
             log_x: false,
             log_y: false,
+            legend: Default::default(),
         },
         &series,
     )

@@ -1,0 +1,496 @@
+//! The channel driver: SPH plane Poiseuille flow, laminar (Fig. 1, against the Morris
+//! series) or turbulent with the mixing-length model (Fig. 2, against the 1-D solution).
+
+pub mod plots;
+pub mod profiles;
+
+use super::RunOptions;
+use crate::config::{EnsembleSpec, Loaded};
+use crate::error::RunFailure;
+use crate::io::{Dataset, RunFile};
+use crate::scene::poiseuille::Poiseuille;
+use crate::sde::{march, Integrator, Scheme, SdeSystem};
+use crate::sph::{ParticleKind, SphSystem};
+use anyhow::Result;
+use profiles::{Bins, ProfileFrame};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde_json::json;
+use std::time::Instant;
+
+/// Error of the fluid x-velocity against the Morris series at one output time.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ProfileError {
+    pub time: f64,
+    /// `sqrt(mean (u - u_ref)^2) / u_max`.
+    pub rel_l2: f64,
+    /// `max |u - u_ref| / u_max`.
+    pub rel_max: f64,
+}
+
+/// Frames stored at the output times.
+pub struct Frames {
+    pub time: Vec<f64>,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    /// Per-particle eddy viscosity (turbulent channel only).
+    pub nu_t: Vec<f64>,
+}
+
+/// The result of integrating a channel scene.
+pub struct ChannelRun {
+    pub scene: Poiseuille,
+    pub kind: Vec<u8>,
+    pub frames: Frames,
+    pub errors: Vec<ProfileError>,
+    pub profiles: Vec<ProfileFrame>,
+    pub steps: u64,
+    pub dt: f64,
+    pub drift_evaluations: u64,
+    pub wall_seconds: f64,
+    pub fluid: usize,
+    pub failure: Option<(RunFailure, Vec<f64>, f64)>,
+}
+
+/// The largest `cfl` a scheme is stable at on the SPH channel: Heun (`weak2`) at the
+/// full acoustic limit, forward Euler at 1/8 of it (measured, docs/validation.md).
+pub fn max_cfl(scheme: Scheme) -> f64 {
+    match scheme {
+        Scheme::EulerMaruyama => 0.125,
+        _ => 1.0,
+    }
+}
+
+/// The smallest of the acoustic `h/c0`, viscous `h^2/(2 nu_max)` and body-force
+/// `sqrt(h/F)` limits (Morris et al. 1997), with the scene's largest expected viscosity.
+pub fn base_step(scene: &Poiseuille) -> f64 {
+    let h = scene.h;
+    let mut dt = h / scene.sound_speed;
+    dt = dt.min(0.5 * h * h / scene.nu_max());
+    if scene.body_force != 0.0 {
+        dt = dt.min((h / scene.body_force.abs()).sqrt());
+    }
+    dt
+}
+
+/// The largest `integrator.dt` accepted for this scene and scheme.
+pub fn stable_step_limit(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
+    max_cfl(spec.scheme()) * base_step(scene)
+}
+
+/// The step the run uses: `integrator.dt`, or `cfl` times the base step.
+pub fn step_size(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
+    spec.integrator
+        .dt
+        .unwrap_or_else(|| spec.integrator.cfl * base_step(scene))
+}
+
+/// The steps [`march`] takes to reach every output time with steps of at most `dt`.
+pub fn step_count(outputs: &[f64], dt: f64) -> u64 {
+    let mut t = 0.0;
+    let mut n = 0;
+    for &t_out in outputs {
+        n += march::<()>(&mut t, t_out, dt, |_, _| Ok(())).expect("no error");
+    }
+    n
+}
+
+pub fn describe(loaded: &Loaded) -> serde_json::Value {
+    let spec = &loaded.spec;
+    let p = Poiseuille::from_spec(spec);
+    let dt = step_size(spec, &p);
+    let passes: Vec<&str> = match p.dimension {
+        3 => p.build::<3>().0.passes.iter().map(|x| x.name()).collect(),
+        _ => p.build::<2>().0.passes.iter().map(|x| x.name()).collect(),
+    };
+    let mut v = json!({
+        "scene": p,
+        "wall_layers": p.wall_layers(),
+        "reynolds_number": p.reynolds,
+        "body_force": p.body_force,
+        "sound_speed": p.sound_speed,
+        "scheme": spec.scheme().name(),
+        "dt": dt,
+        "dt_limit": stable_step_limit(spec, &p),
+        "steps": step_count(&spec.time.outputs(), dt),
+        "passes": passes,
+    });
+    if let Some(t) = &p.turbulent {
+        v["u_star"] = json!(t.reference.u_star);
+        v["re_tau"] = json!(t.reference.re_tau());
+        v["u_centre"] = json!(t.u_centre);
+        v["first_layer_y_plus"] = json!(t.first_layer_y_plus);
+    } else {
+        v["u_max"] = json!(p.u_max());
+    }
+    v
+}
+
+fn profile_error<const D: usize>(
+    p: &Poiseuille,
+    sys: &SphSystem<D>,
+    y: &[f64],
+    t: f64,
+) -> ProfileError {
+    let (pos, vel, _) = sys.unpack(y);
+    let (mut s2, mut mx, mut n) = (0.0, 0.0f64, 0usize);
+    for i in 0..sys.n() {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let e = vel[i][0] - p.reference(pos[i][1], t);
+        s2 += e * e;
+        mx = mx.max(e.abs());
+        n += 1;
+    }
+    let u = p.u_max();
+    ProfileError {
+        time: t,
+        rel_l2: (s2 / n as f64).sqrt() / u,
+        rel_max: mx / u,
+    }
+}
+
+/// Integrate the channel scene (no output written).
+pub fn integrate(loaded: &Loaded, progress: bool) -> ChannelRun {
+    let p = Poiseuille::from_spec(&loaded.spec);
+    match p.dimension {
+        3 => integrate_d::<3>(loaded, p, progress),
+        _ => integrate_d::<2>(loaded, p, progress),
+    }
+}
+
+fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -> ChannelRun {
+    let spec = &loaded.spec;
+    let (mut sys, mut y) = p.build::<D>();
+    let dt_max = step_size(spec, &p);
+    let outputs = spec.time.outputs();
+    let mut integ = Integrator::new(spec.scheme(), sys.dim());
+    let fluid = sys
+        .kind
+        .iter()
+        .filter(|k| **k == ParticleKind::Fluid)
+        .count();
+    let bins = Bins::new(&p);
+    let turbulent = p.turbulent.is_some();
+    let pb = super::progress::bar(step_count(&outputs, dt_max), progress);
+    let mut frames = Frames {
+        time: Vec::new(),
+        position: Vec::new(),
+        velocity: Vec::new(),
+        nu_t: Vec::new(),
+    };
+    let mut errors = Vec::new();
+    let mut profiles = Vec::new();
+    let mut last_good = y.clone();
+    let (mut t, mut steps) = (0.0f64, 0u64);
+    let mut failure = None;
+    let start = Instant::now();
+    for &t_out in &outputs {
+        let marched = march(&mut t, t_out, dt_max, |t, dt| {
+            last_good.copy_from_slice(&y);
+            integ
+                .step(&mut sys, t, dt, &mut y, None::<&mut Xoshiro256PlusPlus>)
+                .map_err(|e| RunFailure {
+                    step: steps + 1,
+                    time: t + dt,
+                    member: 0,
+                    message: e.message,
+                })?;
+            steps += 1;
+            if steps.is_multiple_of(64) {
+                pb.set_position(steps);
+                pb.set_message(format!("t = {:.3} s", t + dt));
+            }
+            Ok(())
+        });
+        if let Err(f) = marched {
+            failure = Some((f, last_good.clone(), t));
+            break;
+        }
+        let (pos, vel, _) = sys.unpack(&y);
+        frames.time.push(t);
+        frames.position.extend(pos.iter().flatten());
+        frames.velocity.extend(vel.iter().flatten());
+        if turbulent {
+            // The per-particle fields of this state, not of the last stage.
+            sys.field_passes(&y);
+            frames.nu_t.extend_from_slice(&sys.fields.nu_t);
+        } else {
+            errors.push(profile_error(&p, &sys, &y, t));
+        }
+        profiles.push(profiles::sample(&p, &bins, &sys, &y, t));
+    }
+    pb.finish_and_clear();
+    ChannelRun {
+        kind: sys.kind.iter().map(|k| *k as u8).collect(),
+        scene: p,
+        frames,
+        errors,
+        profiles,
+        steps,
+        dt: dt_max,
+        drift_evaluations: sys.evaluations,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        fluid,
+        failure,
+    }
+}
+
+/// The outputs the time average uses: `output.average_from` on, or the second half.
+fn averaged<'a>(r: &'a ChannelRun, spec: &EnsembleSpec) -> Vec<&'a ProfileFrame> {
+    let from = spec.output.average_from.unwrap_or(0.5 * spec.time.end);
+    let v: Vec<&ProfileFrame> = r
+        .profiles
+        .iter()
+        .filter(|f| f.time >= from - 1e-9 * spec.time.end)
+        .collect();
+    if v.is_empty() {
+        r.profiles.last().into_iter().collect()
+    } else {
+        v
+    }
+}
+
+/// The wall-unit diagnostics of a turbulent run's time-averaged profile (`None` for a
+/// laminar scene or a run that stopped before its first output).
+pub fn wall_units(r: &ChannelRun, spec: &EnsembleSpec) -> Option<profiles::WallUnits> {
+    let bins = Bins::new(&r.scene);
+    let avg = averaged(r, spec);
+    if avg.is_empty() {
+        return None;
+    }
+    let (u, _) = profiles::mean_and_stderr(bins.count, &avg, |f| &f.u);
+    let (u_ref, _) = profiles::mean_and_stderr(bins.count, &avg, |f| &f.u_ref);
+    profiles::wall_units(&r.scene, &bins, &avg, &u, &u_ref)
+}
+
+/// Run, then write `run.h5`, `summary.json` and the plots.
+pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
+    let spec = &loaded.spec;
+    let r = integrate(loaded, opts.progress);
+    let d = r.scene.dimension;
+    let n = r.kind.len();
+    let t_count = r.frames.time.len();
+    let bins = Bins::new(&r.scene);
+    let nb = bins.count;
+    std::fs::create_dir_all(&opts.out)?;
+    let mut file = RunFile::new(&loaded.resolved, "poiseuille", spec.ensemble.seed);
+    file.push(Dataset::u8("/particles/kind", vec![n], r.kind.clone()));
+    if spec.output.particles && spec.ensemble.store_members > 0 {
+        file.push(Dataset::f64(
+            "/members/0/time",
+            vec![t_count],
+            r.frames.time.clone(),
+        ));
+        file.push(Dataset::f64(
+            "/members/0/position",
+            vec![t_count, n, d],
+            r.frames.position.clone(),
+        ));
+        file.push(Dataset::f64(
+            "/members/0/velocity",
+            vec![t_count, n, d],
+            r.frames.velocity.clone(),
+        ));
+        if !r.frames.nu_t.is_empty() {
+            file.push(Dataset::f64(
+                "/members/0/nu_t",
+                vec![t_count, n],
+                r.frames.nu_t.clone(),
+            ));
+        }
+    }
+    // Profiles: every output, then the time average.
+    let flat = |get: &dyn Fn(&ProfileFrame) -> &[f64]| -> Vec<f64> {
+        r.profiles.iter().flat_map(|f| get(f).to_vec()).collect()
+    };
+    let avg = averaged(&r, spec);
+    file.push(Dataset::f64("/profiles/y", vec![nb], bins.centres()));
+    file.push(Dataset::f64(
+        "/profiles/time",
+        vec![t_count],
+        r.profiles.iter().map(|f| f.time).collect(),
+    ));
+    file.push(Dataset::f64(
+        "/profiles/u",
+        vec![t_count, nb],
+        flat(&|f| &f.u),
+    ));
+    let (u_avg, u_se) = profiles::mean_and_stderr(nb, &avg, |f| &f.u);
+    let turbulent = r.scene.turbulent.is_some();
+    let mut averages = vec![("u", u_avg.clone()), ("u_stderr", u_se.clone())];
+    if turbulent {
+        // One member: the SE is across the outputs of each time (profiles are
+        // deterministic; what varies is the lattice's sliding), NaN for one output.
+        file.push(Dataset::f64(
+            "/profiles/u_stderr",
+            vec![t_count, nb],
+            vec![f64::NAN; t_count * nb],
+        ));
+        file.push(Dataset::f64(
+            "/profiles/nu_t",
+            vec![t_count, nb],
+            flat(&|f| &f.nu_t),
+        ));
+        let visc = flat(&|f| &f.viscous);
+        let eddy = flat(&|f| &f.eddy);
+        let total: Vec<f64> = visc.iter().zip(&eddy).map(|(a, b)| a + b).collect();
+        file.push(Dataset::f64(
+            "/profiles/shear_stress/viscous",
+            vec![t_count, nb],
+            visc,
+        ));
+        file.push(Dataset::f64(
+            "/profiles/shear_stress/eddy",
+            vec![t_count, nb],
+            eddy,
+        ));
+        file.push(Dataset::f64(
+            "/profiles/shear_stress/total",
+            vec![t_count, nb],
+            total,
+        ));
+        let (nt, _) = profiles::mean_and_stderr(nb, &avg, |f| &f.nu_t);
+        let (vi, _) = profiles::mean_and_stderr(nb, &avg, |f| &f.viscous);
+        let (ed, _) = profiles::mean_and_stderr(nb, &avg, |f| &f.eddy);
+        let to: Vec<f64> = vi.iter().zip(&ed).map(|(a, b)| a + b).collect();
+        averages.extend([
+            ("nu_t", nt),
+            ("shear_stress/viscous", vi),
+            ("shear_stress/eddy", ed),
+            ("shear_stress/total", to),
+        ]);
+    }
+    for (name, v) in averages {
+        file.push(Dataset::f64(
+            format!("/profiles/average/{name}"),
+            vec![nb],
+            v,
+        ));
+    }
+    file.push(Dataset::f64(
+        "/profiles/average/time_range",
+        vec![2],
+        vec![
+            avg.first().map_or(f64::NAN, |f| f.time),
+            avg.last().map_or(f64::NAN, |f| f.time),
+        ],
+    ));
+    let ref_y: Vec<f64> = (0..=400)
+        .map(|j| r.scene.width * j as f64 / 400.0)
+        .collect();
+    if let Some(t) = &r.scene.turbulent {
+        file.push(Dataset::f64(
+            "/reference/profile_y",
+            vec![ref_y.len()],
+            ref_y.clone(),
+        ));
+        file.push(Dataset::f64(
+            "/reference/profile_u",
+            vec![ref_y.len()],
+            ref_y.iter().map(|&y| t.reference.velocity(y)).collect(),
+        ));
+    } else {
+        let ref_u: Vec<f64> = (0..t_count)
+            .flat_map(|k| {
+                let t = r.frames.time[k];
+                let frame = &r.frames.position[k * n * d..(k + 1) * n * d];
+                (0..n).map(move |i| (frame[i * d + 1], t))
+            })
+            .map(|(y, t)| {
+                if y > 0.0 && y < r.scene.width {
+                    r.scene.reference(y, t)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        file.push(Dataset::f64(
+            "/reference/velocity_x",
+            vec![t_count, n],
+            ref_u,
+        ));
+    }
+    if let Some((_, state, t)) = &r.failure {
+        file.push(Dataset::f64("/last_good/time", vec![1], vec![*t]));
+        file.push(Dataset::f64(
+            "/last_good/position",
+            vec![n, d],
+            state[..n * d].to_vec(),
+        ));
+        file.push(Dataset::f64(
+            "/last_good/velocity",
+            vec![n, d],
+            state[n * d..2 * n * d].to_vec(),
+        ));
+    }
+    file.write(&opts.out.join("run.h5"))?;
+
+    let rate = r.fluid as f64 * r.steps as f64 / r.wall_seconds.max(1e-12);
+    let mut summary = json!({
+        "status": if r.failure.is_some() { "failed" } else { "ok" },
+        "failure": r.failure.as_ref().map(|f| f.0.to_string()),
+        "scene": "poiseuille",
+        "variant": spec.model.variant.name(),
+        "dimension": d,
+        "particles": n,
+        "fluid_particles": r.fluid,
+        "steps": r.steps,
+        "dt": r.dt,
+        "scheme": spec.scheme().name(),
+        "drift_evaluations": r.drift_evaluations,
+        "wall_seconds": r.wall_seconds,
+        "threads": rayon::current_num_threads(),
+        "particle_steps_per_second": rate,
+        "reynolds_target": r.scene.reynolds,
+    });
+    if turbulent {
+        let wu = wall_units(&r, spec);
+        if let (Some(wu), None) = (&wu, &r.failure) {
+            let t = r.scene.turbulent.as_ref().expect("turbulent");
+            summary["u_star"] = json!({
+                "lower": wu.u_star_lower,
+                "upper": wu.u_star_upper,
+                "force_balance": wu.u_star_force_balance,
+                "reference_1d": wu.u_star_reference,
+            });
+            summary["re_bulk"] = json!(wu.re_bulk);
+            summary["re_tau"] = json!(wu.re_tau);
+            summary["error_vs_1d"] = json!(wu.error_vs_1d);
+            summary["log_law_slope"] = json!({
+                "sph": wu.log_slope,
+                "reference_1d": wu.log_slope_1d,
+                "points": wu.log_slope_points,
+                "range_y_plus": [100.0, 0.2 * t.reference.re_tau()],
+            });
+            summary["wall_function"] = json!(t.wall_function.name());
+            summary["viscous_form"] = json!(r.scene.viscous_form);
+            summary["averaged_outputs"] = json!(avg.len());
+            summary["error_vs_1d_by_output"] = json!(r
+                .profiles
+                .iter()
+                .map(
+                    |f| json!({"time": f.time, "rel_l2": profiles::frame_error(&r.scene, &bins, f)})
+                )
+                .collect::<Vec<_>>());
+        }
+    } else {
+        summary["u_max"] = json!(r.scene.u_max());
+        summary["error_vs_morris_series"] = json!(r.errors);
+        if r.failure.is_none() {
+            summary["max_rel_l2"] = json!(r.errors.iter().map(|e| e.rel_l2).fold(0.0, f64::max));
+        }
+    }
+    crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
+    if spec.output.plot && t_count > 0 {
+        if turbulent {
+            plots::turbulent(&r, &bins, &avg, &u_avg, &u_se, &opts.out)?;
+        } else {
+            plots::laminar(&r, &opts.out.join("profiles.png"))?;
+        }
+    }
+    if let Some((f, _, _)) = r.failure {
+        return Err(f.into());
+    }
+    Ok(summary)
+}

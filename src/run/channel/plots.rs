@@ -1,0 +1,192 @@
+//! The channel's plots: `profiles.png` (laminar: against the Morris series; turbulent:
+//! the paper's Fig. 2 in wall units), `profile.png` (turbulent, in m and m/s) and
+//! `shear_stress.png` (turbulent: viscous, eddy and total against `u*^2 (1 - y/e)`).
+
+use super::profiles::{Bins, ProfileFrame};
+use super::ChannelRun;
+use crate::io::plot::{plot, Figure, Series};
+use anyhow::Result;
+use std::path::Path;
+
+pub fn laminar(r: &ChannelRun, path: &Path) -> Result<()> {
+    let d = r.scene.dimension;
+    let n = r.kind.len();
+    let mut series = Vec::new();
+    for (k, &t) in r.frames.time.iter().enumerate() {
+        let pos = &r.frames.position[k * n * d..(k + 1) * n * d];
+        let vel = &r.frames.velocity[k * n * d..(k + 1) * n * d];
+        let pts: Vec<(f64, f64)> = (0..n)
+            .filter(|&i| r.kind[i] == 0)
+            .map(|i| (vel[i * d] * 1e3, pos[i * d + 1] * 1e3))
+            .collect();
+        series.push(Series::markers(format!("SPH, t = {t} s"), pts, k));
+        let line: Vec<(f64, f64)> = (0..=200)
+            .map(|j| {
+                let y = r.scene.width * j as f64 / 200.0;
+                (r.scene.reference(y, t) * 1e3, y * 1e3)
+            })
+            .collect();
+        let mut s = Series::line(format!("series, t = {t} s"), line, k);
+        s.name = if k == 0 {
+            "Morris series (lines)".into()
+        } else {
+            String::new()
+        };
+        series.push(s);
+    }
+    plot(
+        path,
+        &Figure {
+            title: "Start-up Poiseuille flow: SPH (markers) against the Morris series (lines)",
+            x_label: "velocity u_x (mm/s)",
+            y_label: "height y (mm)",
+            log_x: false,
+            log_y: false,
+            legend: Default::default(),
+        },
+        &series,
+    )
+}
+
+/// `profiles.png`, `profile.png` and `shear_stress.png` of a turbulent channel.
+pub fn turbulent(
+    r: &ChannelRun,
+    bins: &Bins,
+    avg: &[&ProfileFrame],
+    u: &[f64],
+    u_se: &[f64],
+    out: &Path,
+) -> Result<()> {
+    let t = r.scene.turbulent.as_ref().expect("turbulent scene");
+    let rf = &t.reference;
+    let (nu, us) = (rf.nu, rf.u_star);
+    let half = 0.5 * r.scene.width;
+    let centres = bins.centres();
+    let lower: Vec<usize> = (0..bins.count).filter(|&b| centres[b] < half).collect();
+    let t0 = avg.first().map_or(0.0, |f| f.time);
+    let t1 = avg.last().map_or(0.0, |f| f.time);
+    // Fig. 2: U+ against y+ (lower half), with the log law and the 1-D solution.
+    let mut sph = Series::markers(
+        format!("SPH, mean over t = {t0:.2} to {t1:.2} s (bars: 3 SE)"),
+        lower
+            .iter()
+            .map(|&b| (centres[b] * us / nu, u[b] / us))
+            .collect(),
+        0,
+    );
+    sph.y_err = lower
+        .iter()
+        .map(|&b| {
+            if u_se[b].is_finite() {
+                3.0 * u_se[b] / us
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let y_lo = 0.5 * centres[0] * us / nu;
+    let y_hi = half * us / nu;
+    let pts = 300;
+    let log_y = |j: usize| y_lo * (y_hi / y_lo).powf(j as f64 / pts as f64);
+    let one_d = Series::line(
+        "1-D mixing-length solution",
+        (0..=pts)
+            .map(log_y)
+            .filter(|&yp| yp * nu / us >= rf.delta())
+            .map(|yp| (yp, rf.velocity(yp * nu / us) / us))
+            .collect(),
+        1,
+    );
+    let log_law = Series::line(
+        format!("log law ln(y+)/{} + {}", rf.law.kappa, rf.law.b),
+        (0..=pts)
+            .map(log_y)
+            .map(|yp| (yp, rf.law.u_plus(yp)))
+            .collect(),
+        2,
+    );
+    let title = format!(
+        "Turbulent channel, mixing length, Re = {:.0}: U+ against y+ (u* = {:.4} m/s)",
+        r.scene.reynolds, us
+    );
+    plot(
+        &out.join("profiles.png"),
+        &Figure {
+            title: &title,
+            x_label: "y+ = y u*/nu (lower half)",
+            y_label: "U+ = U/u*",
+            log_x: true,
+            log_y: false,
+            legend: crate::io::plot::Legend::LowerRight,
+        },
+        &[log_law, one_d, sph],
+    )?;
+    // The profile in metres and m/s across the whole channel.
+    let mut sph_si = Series::markers(
+        "SPH bin means",
+        (0..bins.count).map(|b| (u[b], centres[b] * 1e3)).collect(),
+        0,
+    );
+    sph_si.y_err = Vec::new();
+    let one_d_si = Series::line(
+        "1-D mixing-length solution",
+        (0..=400)
+            .map(|j| {
+                let y = r.scene.width * j as f64 / 400.0;
+                (rf.velocity(y), y * 1e3)
+            })
+            .collect(),
+        1,
+    );
+    plot(
+        &out.join("profile.png"),
+        &Figure {
+            title: "Turbulent channel: time-averaged velocity profile",
+            x_label: "velocity u_x (m/s)",
+            y_label: "height y (mm)",
+            log_x: false,
+            log_y: false,
+            legend: Default::default(),
+        },
+        &[one_d_si, sph_si],
+    )?;
+    // Shear stresses (in units of u*^2) against the force balance.
+    let n = avg.len().max(1) as f64;
+    let mean = |get: &dyn Fn(&ProfileFrame) -> &[f64], b: usize| {
+        avg.iter().map(|f| get(f)[b]).sum::<f64>() / n
+    };
+    let u2 = us * us;
+    let visc: Vec<(f64, f64)> = (0..bins.count)
+        .map(|b| (centres[b] * 1e3, mean(&|f| &f.viscous, b) / u2))
+        .collect();
+    let eddy: Vec<(f64, f64)> = (0..bins.count)
+        .map(|b| (centres[b] * 1e3, mean(&|f| &f.eddy, b) / u2))
+        .collect();
+    let total: Vec<(f64, f64)> = visc
+        .iter()
+        .zip(&eddy)
+        .map(|(a, b)| (a.0, a.1 + b.1))
+        .collect();
+    let exact = Series::line(
+        "force balance (1 - y/e)",
+        vec![(0.0, 1.0), (r.scene.width * 1e3, -1.0)],
+        6,
+    );
+    plot(
+        &out.join("shear_stress.png"),
+        &Figure {
+            title: "Turbulent channel: shear stress / u*^2 (time-averaged bin means)",
+            x_label: "height y (mm)",
+            y_label: "stress / u*^2",
+            log_x: false,
+            log_y: false,
+            legend: Default::default(),
+        },
+        &[
+            exact,
+            Series::markers("total nu dU/dy + nu_T dU/dy", total, 0),
+            Series::markers("eddy nu_T dU/dy", eddy, 1),
+            Series::markers("viscous nu dU/dy", visc, 2),
+        ],
+    )
+}

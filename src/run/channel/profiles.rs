@@ -1,0 +1,216 @@
+//! Profiles of a channel run (docs/output.md, `/profiles/*`): bins across the channel,
+//! means over x (and members), the time average and the wall-unit diagnostics of the
+//! turbulent channel (`u*`, Re, the error against the 1-D solution, the log-law slope).
+
+use crate::scene::mixing_length::log_slope;
+use crate::scene::poiseuille::Poiseuille;
+use crate::sph::{ParticleKind, SphSystem};
+
+/// One output's bin means.
+#[derive(Clone, Debug)]
+pub struct ProfileFrame {
+    pub time: f64,
+    pub u: Vec<f64>,
+    /// The steady reference averaged over each bin's particles at their own heights.
+    pub u_ref: Vec<f64>,
+    pub nu_t: Vec<f64>,
+    pub viscous: Vec<f64>,
+    pub eddy: Vec<f64>,
+    /// Mean friction velocity of the near-wall particles of the lower and upper wall.
+    pub u_star: [f64; 2],
+    /// Mean streamwise velocity of all fluid particles.
+    pub bulk: f64,
+}
+
+/// Bins of width `dx` across `[0, W]`.
+pub struct Bins {
+    pub count: usize,
+    pub width: f64,
+}
+
+impl Bins {
+    pub fn new(scene: &Poiseuille) -> Self {
+        Self {
+            count: scene.nx,
+            width: scene.width / scene.nx as f64,
+        }
+    }
+    pub fn centres(&self) -> Vec<f64> {
+        (0..self.count)
+            .map(|b| (b as f64 + 0.5) * self.width)
+            .collect()
+    }
+    fn of(&self, y: f64) -> usize {
+        ((y / self.width).floor().max(0.0) as usize).min(self.count - 1)
+    }
+}
+
+/// Bin means of the state `y` (the system's field passes must be those of `y`).
+pub fn sample<const D: usize>(
+    scene: &Poiseuille,
+    bins: &Bins,
+    sys: &SphSystem<D>,
+    y: &[f64],
+    t: f64,
+) -> ProfileFrame {
+    let (pos, vel, _) = sys.unpack(y);
+    let nb = bins.count;
+    let mut sums = vec![[0.0f64; 6]; nb];
+    let mut us = [(0.0, 0usize); 2];
+    let mut bulk = (0.0, 0usize);
+    let turb = sys.turbulence.is_some();
+    for i in 0..sys.n() {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let yi = pos[i][1];
+        let b = bins.of(yi);
+        let s = &mut sums[b];
+        s[0] += vel[i][0];
+        s[1] += scene.steady(yi);
+        if turb {
+            let (nt, g) = (sys.fields.nu_t[i], sys.fields.dudy[i]);
+            s[2] += nt;
+            s[3] += scene.viscosity * g;
+            s[4] += nt * g;
+            let u_star = sys.fields.u_star[i];
+            if !u_star.is_nan() {
+                let w = usize::from(yi > 0.5 * scene.width);
+                us[w].0 += u_star;
+                us[w].1 += 1;
+            }
+        }
+        s[5] += 1.0;
+        bulk.0 += vel[i][0];
+        bulk.1 += 1;
+    }
+    let col = |k: usize| -> Vec<f64> {
+        sums.iter()
+            .map(|s| if s[5] > 0.0 { s[k] / s[5] } else { f64::NAN })
+            .collect()
+    };
+    ProfileFrame {
+        time: t,
+        u: col(0),
+        u_ref: col(1),
+        nu_t: col(2),
+        viscous: col(3),
+        eddy: col(4),
+        u_star: us.map(|(s, n)| if n > 0 { s / n as f64 } else { f64::NAN }),
+        bulk: bulk.0 / bulk.1.max(1) as f64,
+    }
+}
+
+/// Mean and standard error over frames of one quantity, bin by bin.
+/// NaN where there are no frames (a run stopped before its first output).
+pub fn mean_and_stderr(
+    nb: usize,
+    frames: &[&ProfileFrame],
+    get: impl Fn(&ProfileFrame) -> &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let n = frames.len();
+    let mut mean = vec![f64::NAN; nb];
+    if n == 0 {
+        return (mean.clone(), mean);
+    }
+    let mut se = vec![f64::NAN; nb];
+    for b in 0..nb {
+        let xs: Vec<f64> = frames.iter().map(|f| get(f)[b]).collect();
+        let m = xs.iter().sum::<f64>() / n as f64;
+        mean[b] = m;
+        if n > 1 {
+            let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+            se[b] = (var / n as f64).sqrt();
+        }
+    }
+    (mean, se)
+}
+
+/// The wall-unit diagnostics of a turbulent channel's averaged profile.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct WallUnits {
+    pub u_star_lower: f64,
+    pub u_star_upper: f64,
+    pub u_star_force_balance: f64,
+    pub u_star_reference: f64,
+    pub re_bulk: f64,
+    pub re_bulk_target: f64,
+    pub re_tau: f64,
+    /// Relative L2 of the averaged profile against the 1-D solution over `y+ >= 100`,
+    /// normalised by the 1-D centreline velocity.
+    pub error_vs_1d: f64,
+    /// Slope of U+ against ln y+ over `100 <= y+ <= 0.2 Re_tau` (lower half), and the
+    /// 1-D solution's at the same bin centres.
+    pub log_slope: Option<f64>,
+    pub log_slope_1d: Option<f64>,
+    pub log_slope_points: usize,
+}
+
+/// Relative L2 of bin means `u` against the reference's bin means over `y+ >= 100`,
+/// normalised by the 1-D centreline velocity (NaN for a laminar scene).
+pub fn error_vs_reference(scene: &Poiseuille, bins: &Bins, u: &[f64], u_ref: &[f64]) -> f64 {
+    let Some(t) = scene.turbulent.as_ref() else {
+        return f64::NAN;
+    };
+    let r = &t.reference;
+    let (mut s2, mut cnt) = (0.0, 0usize);
+    for (b, &y) in bins.centres().iter().enumerate() {
+        let z = y.min(scene.width - y);
+        if z * r.u_star / r.nu >= 100.0 {
+            s2 += (u[b] - u_ref[b]).powi(2);
+            cnt += 1;
+        }
+    }
+    (s2 / cnt.max(1) as f64).sqrt() / t.u_centre
+}
+
+/// [`error_vs_reference`] of one output.
+pub fn frame_error(scene: &Poiseuille, bins: &Bins, f: &ProfileFrame) -> f64 {
+    error_vs_reference(scene, bins, &f.u, &f.u_ref)
+}
+
+/// Wall units of the averaged profile `u` (bin means) against the scene's reference.
+pub fn wall_units(
+    scene: &Poiseuille,
+    bins: &Bins,
+    avg: &[&ProfileFrame],
+    u: &[f64],
+    u_ref: &[f64],
+) -> Option<WallUnits> {
+    let t = scene.turbulent.as_ref()?;
+    let r = &t.reference;
+    let n = avg.len().max(1) as f64;
+    let us_lo = avg.iter().map(|f| f.u_star[0]).sum::<f64>() / n;
+    let us_hi = avg.iter().map(|f| f.u_star[1]).sum::<f64>() / n;
+    let bulk = avg.iter().map(|f| f.bulk).sum::<f64>() / n;
+    let u_star = 0.5 * (us_lo + us_hi);
+    let half = 0.5 * scene.width;
+    let centres = bins.centres();
+    let error = error_vs_reference(scene, bins, u, u_ref);
+    let hi = 0.2 * r.re_tau();
+    let lower: Vec<usize> = (0..bins.count).filter(|&b| centres[b] < half).collect();
+    let yp: Vec<f64> = lower.iter().map(|&b| centres[b] * us_lo / r.nu).collect();
+    let up: Vec<f64> = lower.iter().map(|&b| u[b] / us_lo).collect();
+    let yp1: Vec<f64> = lower
+        .iter()
+        .map(|&b| centres[b] * r.u_star / r.nu)
+        .collect();
+    let up1: Vec<f64> = lower
+        .iter()
+        .map(|&b| r.velocity(centres[b]) / r.u_star)
+        .collect();
+    let points = yp1.iter().filter(|y| **y >= 100.0 && **y <= hi).count();
+    Some(WallUnits {
+        u_star_lower: us_lo,
+        u_star_upper: us_hi,
+        u_star_force_balance: (scene.body_force * half).sqrt(),
+        u_star_reference: r.u_star,
+        re_bulk: bulk * half / scene.viscosity,
+        re_bulk_target: scene.reynolds,
+        re_tau: u_star * half / scene.viscosity,
+        error_vs_1d: error,
+        log_slope: log_slope(&yp, &up, 100.0, hi),
+        log_slope_1d: log_slope(&yp1, &up1, 100.0, hi),
+        log_slope_points: points,
+    })
+}
