@@ -307,6 +307,12 @@ impl EnsembleSpec {
     pub fn scheme(&self) -> Scheme {
         self.integrator.scheme.unwrap_or(match self.scene.kind {
             SceneKind::Poiseuille => Scheme::Weak2,
+            // The k-eps pair has no linear part for the exponential step.
+            _ if self.model.variant == Variant::EddyViscosity
+                && self.scene.epsilon_equation == Some(true) =>
+            {
+                Scheme::Weak2
+            }
             _ => Scheme::Exponential,
         })
     }

@@ -313,6 +313,16 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
             }
+            if m.variant == Variant::EddyViscosity
+                && s.epsilon_equation == Some(true)
+                && spec.integrator.scheme == Some(crate::sde::Scheme::Exponential)
+            {
+                return Err(c.range(
+                    "integrator.scheme",
+                    "\"exponential\"",
+                    "\"weak2\" (default) or \"euler-maruyama\" for the k-eps eddy-viscosity model: the (k, eps) system has no linear part for the exponential step",
+                ));
+            }
             if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
                 return Err(c.range(
                     "model.c0",

@@ -3,6 +3,7 @@
 //! `du'_i = (G_ij - dU_i/dx_j) u'_j dt + sqrt(C0 eps) dW_i`.
 
 use crate::closure::moments::MeanField;
+use crate::closure::point::{PointClosure, PointFields};
 use crate::closure::{mat_mul, production, transpose, Closure, M3};
 use crate::config::{EnsembleSpec, SceneKind};
 use crate::sde::{LinearPart, LinearStep, SdeSystem, Stage, StepError};
@@ -205,7 +206,15 @@ impl SdeSystem for LangevinMember {
         let (k, _) = self.mf.k_eps(&r);
         let p = production(&r, &self.mf.grad_u);
         let eps = self.stage_eps(first, t, k, p);
-        let c0 = self.closure.c0_for(&r, k, p / eps);
+        // The closure as a per-point term fed with this member's own mean fields.
+        let term = self.closure.evaluate(&PointFields {
+            grad_u: self.mf.grad_u,
+            k,
+            eps,
+            reynolds_stress: Some(r),
+            wall_distance: f64::INFINITY,
+        });
+        let c0 = term.c0;
         if c0.is_nan() || c0 < 0.0 {
             let hint = match self.closure.variant {
                 crate::config::Variant::LrrIp => "; LRR-IP needs P/eps >= -(C1 - 1)/C2",
@@ -233,7 +242,7 @@ impl SdeSystem for LangevinMember {
             production: p,
             c0,
         };
-        self.a = self.closure.drift_matrix(eps / k, &self.mf.grad_u, c0);
+        self.a = term.drift_matrix;
         if first {
             self.step = StepState {
                 t_n: t,

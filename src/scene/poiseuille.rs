@@ -27,8 +27,10 @@ pub struct TurbulentChannel {
     pub first_layer_y_plus: f64,
 }
 
-/// Default background pressure of the turbulent channel, as a fraction of `rho_0 c_0^2`.
-pub const DEFAULT_TURBULENT_BACKGROUND: f64 = 0.0;
+/// Default background pressure of the turbulent channel, as a fraction of `rho_0 c_0^2`:
+/// without it the sliding particle layers break up at t = 0.55 s (Re = 64,000, 40 x 40);
+/// 0.02 keeps them but costs 1.9 % in the profile (docs/validation.md).
+pub const DEFAULT_TURBULENT_BACKGROUND: f64 = 0.002;
 /// Default delta-SPH coefficient of the turbulent channel.
 pub const DEFAULT_TURBULENT_DENSITY_DIFFUSION: f64 = 0.1;
 

@@ -15,7 +15,7 @@ pub enum Scheme {
     /// (matrix exponential and exact noise covariance); stable for any `dt`. When the
     /// coefficients at the predicted state differ, the step is repeated with them averaged
     /// over the step and the same normals (the caveat of [`Scheme::Weak2`] applies). A
-    /// system without a linear part is advanced by Euler–Maruyama.
+    /// system without a linear part is refused (no silent fallback).
     Exponential,
     /// Predictor–corrector (Kloeden & Platen 15.5.4 for additive noise): weak order 2.
     /// The second stage reuses the first stage's normals, so a diffusion that depends on
@@ -110,7 +110,14 @@ impl Integrator {
         match (self.scheme, lin) {
             (Scheme::Weak2, _) => self.weak2(sys, t, dt, y, noisy)?,
             (Scheme::Exponential, Some(lin)) => self.exponential(sys, t, dt, y, noisy, lin)?,
-            _ => self.euler_maruyama(sys, t, dt, y, noisy),
+            (Scheme::Exponential, None) => {
+                // No silent fallback to Euler–Maruyama: configurations are refused before
+                // the run; this guards systems built by hand.
+                return Err(StepError::new(
+                    "the exponential scheme needs a linear part of the drift, and this system has none: use weak2 or euler-maruyama",
+                ));
+            }
+            (Scheme::EulerMaruyama, _) => self.euler_maruyama(sys, t, dt, y, noisy),
         }
         sys.after_step(t + dt, y)
     }

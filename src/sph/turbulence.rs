@@ -38,11 +38,12 @@ impl WallFunction {
 #[serde(rename_all = "kebab-case")]
 pub enum PairViscosity {
     /// `(nu_a + nu_b)/2`, the paper's eq. 5.
-    #[default]
     Arithmetic,
     /// `(nu_b - nu_a)/ln(nu_b/nu_a)`: the exact conductance of a constant stress through a
     /// linearly varying viscosity, as in the log layer (`nu_T = kappa u* z`), where the
-    /// arithmetic mean overstates the flux between the first two layers by 10 %.
+    /// arithmetic mean overstates the flux between the first two layers by 10 %. The
+    /// default: it brings the log-layer slope from 5.6 % to 4 % of the 1-D solution's.
+    #[default]
     Logarithmic,
 }
 
