@@ -75,6 +75,25 @@ pub enum Legend {
     LowerLeft,
 }
 
+/// A linear axis label: six significant digits at most, trailing zeros dropped.
+fn linear_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
 /// A log axis labels only 1, 2 and 5 times a power of ten (the others crowd).
 fn log_label(v: f64) -> String {
     if v.is_nan() || v <= 0.0 {
@@ -82,7 +101,7 @@ fn log_label(v: f64) -> String {
     }
     let m = v / 10f64.powf(v.log10().floor());
     if [1.0, 2.0, 5.0].iter().any(|d| (m - d).abs() < 1e-6 * d) {
-        format!("{v}")
+        linear_label(v)
     } else {
         String::new()
     }
@@ -163,7 +182,7 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart;
-            let lin = |v: &f64| format!("{v}");
+            let lin = |v: &f64| linear_label(*v);
             let xf: &dyn Fn(&f64) -> String = if fig.log_x { &|v| log_label(*v) } else { &lin };
             let yf: &dyn Fn(&f64) -> String = if fig.log_y { &|v| log_label(*v) } else { &lin };
             chart

@@ -51,12 +51,13 @@ pub struct ChannelRun {
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
 }
 
-/// The largest `cfl` a scheme is stable at on the SPH channel: Heun (`weak2`) at the
-/// full acoustic limit, forward Euler at 1/8 of it (measured, docs/validation.md).
+/// The largest `cfl` a scheme is stable at on the SPH channel: Heun (`weak2`) at 0.8 of
+/// the acoustic limit (it fails at 1.0), forward Euler at 1/8 of it (measured on the
+/// laminar channel, docs/validation.md).
 pub fn max_cfl(scheme: Scheme) -> f64 {
     match scheme {
         Scheme::EulerMaruyama => 0.125,
-        _ => 1.0,
+        _ => 0.8,
     }
 }
 

@@ -184,7 +184,7 @@ pub fn turbulent(
         },
         &[
             exact,
-            Series::markers("total nu dU/dy + nu_T dU/dy", total, 0),
+            Series::line("total nu dU/dy + nu_T dU/dy (line)", total, 0),
             Series::markers("eddy nu_T dU/dy", eddy, 1),
             Series::markers("viscous nu dU/dy", visc, 2),
         ],
