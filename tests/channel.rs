@@ -9,12 +9,7 @@ use langevin_sph::config;
 use langevin_sph::run::channel;
 
 fn load(sets: &[&str]) -> config::Loaded {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    config::load(
-        &common::repo().join("ensembles/channel-mixing-length.toml"),
-        &sets,
-    )
-    .unwrap()
+    common::load("channel-mixing-length.toml", sets)
 }
 
 fn check_targets(sets: &[&str], slope: bool) -> channel::profiles::WallUnits {
@@ -63,34 +58,30 @@ fn coarse_channel_meets_the_targets() {
     );
 }
 
-#[test]
-fn high_reynolds_number_runs_without_blow_up() {
-    // Re = 10^6 (Re_tau ~ 3.3e4, c0 ~ 250 m/s): a short stretch of the hard case; the
-    // issue's t = 5 s is the ignored test below.
+/// Re = 10^6 at 20 x 20 (Re_tau = 3.5e4, c0 = 224 m/s, dt = 1.7e-5 s) to `end`: no
+/// blow-up, and the profile still within the 1 % target of the 1-D solution.
+fn high_reynolds_number_to(end: &str, every: &str) {
     let loaded = load(&[
         "scene.reynolds=1e6",
         "scene.nx=20",
-        "time.end=0.01",
-        "time.output_every=0.005",
+        &format!("time.end={end}"),
+        &format!("time.output_every={every}"),
     ]);
     let r = channel::integrate(&loaded, false);
     assert!(r.failure.is_none(), "{:?}", r.failure.map(|f| f.0));
     let wu = channel::wall_units(&r, &loaded.spec).unwrap();
+    eprintln!("Re = 1e6 to t = {end} s: {wu:?}");
     assert!(wu.error_vs_1d < 0.01, "{wu:?}");
 }
 
 #[test]
-#[ignore = "long: Re = 10^6 to t = 5 s (about 15 minutes on 2 cores)"]
+fn high_reynolds_number_runs_without_blow_up() {
+    // A short stretch of the hard case (600 steps); the t = 5 s is ignored below.
+    high_reynolds_number_to("0.01", "0.005");
+}
+
+#[test]
+#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps"]
 fn high_reynolds_number_runs_to_five_seconds() {
-    let loaded = load(&[
-        "scene.reynolds=1e6",
-        "scene.nx=20",
-        "time.end=5",
-        "time.output_every=0.5",
-    ]);
-    let r = channel::integrate(&loaded, false);
-    assert!(r.failure.is_none(), "{:?}", r.failure.map(|f| f.0));
-    let wu = channel::wall_units(&r, &loaded.spec).unwrap();
-    eprintln!("{wu:?}");
-    assert!(wu.error_vs_1d < 0.01, "{wu:?}");
+    high_reynolds_number_to("5", "0.5");
 }

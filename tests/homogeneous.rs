@@ -1,5 +1,5 @@
 #![allow(clippy::needless_range_loop)]
-//! Homogeneous Langevin ensembles against the exact moment equations (NOTES.md) and the
+//! Homogeneous Langevin ensembles against the exact moment equations (docs/theory.md) and the
 //! Lyapunov solution. Bounds are in standard errors estimated across members: 3 SE for a
 //! handful of comparisons, 4 SE for the maximum over all outputs and components (about
 //! 200 comparisons: P(|z| > 4) * 200 ~ 1 %).
@@ -556,7 +556,7 @@ fn k_eps_model_is_the_zero_noise_limit_with_its_own_equilibrium() {
 
 #[test]
 fn lrr_ip_local_equilibrium_has_the_closed_form_stresses_and_c_mu_0_115() {
-    // NOTES.md: in simple shear at P = eps, LRR-IP gives <v'v'>/k = <w'w'>/k =
+    // docs/theory.md: in simple shear at P = eps, LRR-IP gives <v'v'>/k = <w'w'>/k =
     // (2/3)(1 - (1 - C2)/C1), <u'u'>/k = 2/3 + (4/3)(1 - C2)/C1,
     // (<u'v'>/k)^2 = ((1 - C2)/C1) <v'v'>/k. P = eps holds when -<u'v'>/k S/omega = 1: choose
     // S/omega so, and the ensemble settles there with k stationary.

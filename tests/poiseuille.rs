@@ -16,12 +16,7 @@ use langevin_sph::run::channel;
 const BOUNDS: [f64; 5] = [0.00112, 0.00141, 0.00188, 0.00256, 0.00421];
 
 fn spec(sets: &[&str]) -> config::Loaded {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    config::load(
-        &common::repo().join("ensembles/poiseuille-laminar.toml"),
-        &sets,
-    )
-    .unwrap()
+    common::load("poiseuille-laminar.toml", sets)
 }
 
 #[test]

@@ -1,7 +1,7 @@
 #![allow(clippy::needless_range_loop)]
 //! The SDE schemes on the Ornstein–Uhlenbeck process `dy = -y/T dt + b dW`, whose
 //! moments are known: stationary variance `b^2 T / 2`; Euler–Maruyama's is exactly
-//! `b^2 T / (2 - dt/T)` and it diverges for `dt > 2T` (NOTES.md). Bounds are a few standard
+//! `b^2 T / (2 - dt/T)` and it diverges for `dt > 2T` (docs/theory.md). Bounds are a few standard
 //! errors of the sample itself.
 
 mod common;

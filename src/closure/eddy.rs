@@ -22,14 +22,7 @@ pub struct EddyViscosity {
 impl EddyViscosity {
     /// `sqrt(2 S_ij S_ij)`.
     pub fn strain(&self) -> f64 {
-        let mut ss = 0.0;
-        for i in 0..3 {
-            for j in 0..3 {
-                let s = 0.5 * (self.grad_u[i][j] + self.grad_u[j][i]);
-                ss += s * s;
-            }
-        }
-        (2.0 * ss).sqrt()
+        super::point::strain_magnitude(&self.grad_u)
     }
 
     /// eps of state `y`: its own component, or `omega k`.

@@ -1,4 +1,4 @@
-//! Exact moment equations of the Langevin model in homogeneous turbulence (NOTES.md):
+//! Exact moment equations of the Langevin model in homogeneous turbulence (docs/theory.md):
 //! `dR/dt = A R + R A^T + C0 eps I`, `A = G - grad U`; their stationary solution (a
 //! Lyapunov equation, solved with faer); and the LRR-IP transport equation (eq. 13).
 
@@ -225,7 +225,7 @@ mod tests {
 
     #[test]
     fn lrr_ip_equilibrium_matches_the_closed_form() {
-        // The closed form of NOTES.md (P = eps in simple shear, S/omega chosen so that
+        // The closed form of docs/theory.md (P = eps in simple shear, S/omega chosen so that
         // P/eps = 1) is a fixed point of eq. 13.
         let (c1, c2) = (1.8, 0.6);
         let a: f64 = (1.0 - c2) / c1;

@@ -36,20 +36,11 @@ pub struct PointTerm {
 /// A turbulence closure evaluated point by point.
 pub trait PointClosure: Send + Sync {
     fn evaluate(&self, f: &PointFields) -> PointTerm;
-    /// `false` for closures that never draw random numbers (laminar, eddy viscosity).
-    fn has_noise(&self) -> bool;
 }
 
 /// `sqrt(2 S_ij S_ij)` of a velocity gradient, `S = (grad U + grad U^T)/2`.
 pub fn strain_magnitude(g: &M3) -> f64 {
-    let mut ss = 0.0;
-    for i in 0..3 {
-        for j in 0..3 {
-            let s = 0.5 * (g[i][j] + g[j][i]);
-            ss += s * s;
-        }
-    }
-    (2.0 * ss).sqrt()
+    crate::sph::operators::strain_rate(g).1
 }
 
 /// Prandtl's mixing length (eqs. 5-6): `L_m = kappa min(z, cap e)`,
@@ -77,9 +68,6 @@ impl PointClosure for MixingLength {
             nu_t: l * l * strain_magnitude(&f.grad_u),
         }
     }
-    fn has_noise(&self) -> bool {
-        false
-    }
 }
 
 impl PointClosure for Closure {
@@ -97,12 +85,6 @@ impl PointClosure for Closure {
             noise_variance: c0 * f.eps,
             nu_t: 0.0,
         }
-    }
-    fn has_noise(&self) -> bool {
-        !matches!(
-            self.variant,
-            crate::config::Variant::Laminar | crate::config::Variant::EddyViscosity
-        )
     }
 }
 

@@ -303,18 +303,31 @@ impl Default for OutputSpec {
 }
 
 impl EnsembleSpec {
-    /// The scheme the run uses: the spec's, or the scene's stable default.
-    pub fn scheme(&self) -> Scheme {
-        self.integrator.scheme.unwrap_or(match self.scene.kind {
-            SceneKind::Poiseuille => Scheme::Weak2,
-            // The k-eps pair has no linear part for the exponential step.
+    /// Why the exponential scheme cannot serve this system, if it cannot: it steps the
+    /// linear part of the drift exactly, and these systems have none.
+    pub fn no_linear_part(&self) -> Option<&'static str> {
+        match self.scene.kind {
+            SceneKind::Poiseuille => {
+                Some("an SPH channel's drift has no linear part for the exponential step")
+            }
             _ if self.model.variant == Variant::EddyViscosity
                 && self.scene.epsilon_equation == Some(true) =>
             {
-                Scheme::Weak2
+                Some("the k-eps eddy-viscosity model (k, eps) has no linear part for the exponential step")
             }
-            _ => Scheme::Exponential,
-        })
+            _ => None,
+        }
+    }
+
+    /// The scheme the run uses: the spec's, or the system's stable default (exponential
+    /// where it can serve the system, weak2 elsewhere).
+    pub fn scheme(&self) -> Scheme {
+        self.integrator
+            .scheme
+            .unwrap_or(match self.no_linear_part() {
+                Some(_) => Scheme::Weak2,
+                None => Scheme::Exponential,
+            })
     }
 }
 

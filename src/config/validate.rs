@@ -104,6 +104,15 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
 
     let s = &spec.scene;
     let m = &spec.model;
+    if spec.integrator.scheme == Some(crate::sde::Scheme::Exponential) {
+        if let Some(why) = spec.no_linear_part() {
+            return Err(c.range(
+                "integrator.scheme",
+                "\"exponential\"",
+                &format!("\"weak2\" (default) or \"euler-maruyama\": {why}"),
+            ));
+        }
+    }
     c.within("model.wall_beta_max", m.wall_beta_max, 1.0, 1e6)?;
     match m.c0 {
         Some(C0Spec::Value(x)) if !(x.is_finite() && x >= 0.0) => {
@@ -231,25 +240,16 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
             }
-            if !turbulent && e.members != 1 {
+            if e.members != 1 {
+                let which = if turbulent {
+                    "the eddy-viscosity model"
+                } else {
+                    "a laminar scene"
+                };
                 return Err(c.range(
                     "ensemble.members",
                     e.members,
-                    "1 for a laminar scene (no noise: every member would be the same)",
-                ));
-            }
-            if turbulent && e.members != 1 {
-                return Err(c.range(
-                    "ensemble.members",
-                    e.members,
-                    "1 for the eddy-viscosity model (no noise: every member would be the same)",
-                ));
-            }
-            if spec.integrator.scheme == Some(crate::sde::Scheme::Exponential) {
-                return Err(c.range(
-                    "integrator.scheme",
-                    "\"exponential\"",
-                    "\"weak2\" (default) or \"euler-maruyama\" for an SPH channel: its drift has no linear part for the exponential step",
+                    &format!("1 for {which} (no noise: every member would be the same)"),
                 ));
             }
             let scene = crate::scene::poiseuille::Poiseuille::from_spec(spec);
@@ -257,7 +257,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 return Err(c.range(&key, value, &allowed));
             }
             if let Some(dt) = spec.integrator.dt {
-                let limit = crate::run::channel::stable_step_limit(spec, &scene);
+                let limit = scene.stable_step_limit(spec.scheme());
                 if dt > limit {
                     return Err(c.range(
                         "integrator.dt",
@@ -312,16 +312,6 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                         "false with model.nu_t = \"mixing-length\" (eps would not enter nu_T)",
                     ));
                 }
-            }
-            if m.variant == Variant::EddyViscosity
-                && s.epsilon_equation == Some(true)
-                && spec.integrator.scheme == Some(crate::sde::Scheme::Exponential)
-            {
-                return Err(c.range(
-                    "integrator.scheme",
-                    "\"exponential\"",
-                    "\"weak2\" (default) or \"euler-maruyama\" for the k-eps eddy-viscosity model: the (k, eps) system has no linear part for the exponential step",
-                ));
             }
             if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
                 return Err(c.range(

@@ -1,5 +1,5 @@
 //! Homogeneous turbulence: particles carry only their fluctuation `u'` (3 components);
-//! no positions, no neighbour search, no SPH arrays (NOTES.md, issue 3).
+//! no positions, no neighbour search, no SPH arrays (docs/theory.md).
 //! `du'_i = (G_ij - dU_i/dx_j) u'_j dt + sqrt(C0 eps) dW_i`.
 
 use crate::closure::moments::MeanField;

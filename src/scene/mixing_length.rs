@@ -191,7 +191,7 @@ mod tests {
 
     #[test]
     fn paper_case_has_re_tau_near_2800() {
-        // NOTES.md: the 1-D solution gives Re_tau of about 2800 at Re = 64,000.
+        // docs/theory.md: the 1-D solution gives Re_tau of about 2800 at Re = 64,000.
         let c = paper();
         assert!((c.reynolds() - 64_000.0).abs() < 1e-6 * 64_000.0);
         // The bulk velocity against a plain fine midpoint rule of the profile.

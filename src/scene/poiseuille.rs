@@ -8,6 +8,7 @@ use crate::closure::point::MixingLength;
 use crate::closure::wall::LogLaw;
 use crate::config::{EnsembleSpec, InitialProfile, Variant, ViscousForm};
 use crate::scene::mixing_length::MixingLengthChannel;
+use crate::sde::Scheme;
 use crate::sph::turbulence::{EddyViscosityModel, PairViscosity, WallFunction};
 use crate::sph::{Kernel, KernelKind, ParticleKind, SphParams, SphSystem, Tait, Wall};
 use std::f64::consts::PI;
@@ -233,6 +234,29 @@ impl Poiseuille {
         self.viscosity + self.turbulent.as_ref().map_or(0.0, |t| 2.0 * t.nu_t_max)
     }
 
+    /// The smallest of the acoustic `h/c0`, viscous `h^2/(2 nu_max)` and body-force
+    /// `sqrt(h/F)` limits (Morris et al. 1997), with the largest expected viscosity.
+    pub fn base_step(&self) -> f64 {
+        let h = self.h;
+        let mut dt = h / self.sound_speed;
+        dt = dt.min(0.5 * h * h / self.nu_max());
+        if self.body_force != 0.0 {
+            dt = dt.min((h / self.body_force.abs()).sqrt());
+        }
+        dt
+    }
+
+    /// The largest `integrator.dt` accepted for `scheme`: Heun (`weak2`) is stable to 0.8
+    /// of [`Self::base_step`] (it fails at 1.0), forward Euler to 1/8 of it (measured on
+    /// the laminar channel, docs/validation.md).
+    pub fn stable_step_limit(&self, scheme: Scheme) -> f64 {
+        let max_cfl = match scheme {
+            Scheme::EulerMaruyama => 0.125,
+            _ => 0.8,
+        };
+        max_cfl * self.base_step()
+    }
+
     /// The steady velocity at height `y` (the parabola, or the 1-D mixing-length profile).
     pub fn steady(&self, y: f64) -> f64 {
         match &self.turbulent {
@@ -323,6 +347,8 @@ impl Poiseuille {
             beta_max: self.beta_max,
             eta_over_h: self.eta_over_h,
             density_diffusion: self.density_diffusion,
+            // The laminar figures were measured with mirrored tension (docs/validation.md).
+            wall_tension: self.turbulent.is_none(),
             body_force,
             mass: self.density * self.dx.powi(D as i32),
             period,

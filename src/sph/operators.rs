@@ -24,7 +24,7 @@ pub fn pressure_pair(m_b: f64, pa_over_rho2: f64, pb_over_rho2: f64, f_ab: f64) 
     -m_b * (pa_over_rho2 + pb_over_rho2) * f_ab
 }
 
-/// Viscous term (eq. 2 with the `4(d+2)` factor of NOTES.md), one pair: the coefficient
+/// Viscous term (eq. 2 with the `4(d+2)` factor of docs/theory.md), one pair: the coefficient
 /// of `r_ab` in `-m_b Pi_ab grad_a W_ab`,
 /// `Pi_ab = -4(d+2) nu/(rho_a+rho_b) (u_ab . r_ab)/(r_ab^2 + eta^2)`.
 #[inline]
@@ -94,23 +94,98 @@ pub fn velocity_gradient<const D: usize, const C: usize>(
 ) -> Vec<[[f64; D]; C]> {
     (0..pos.len())
         .into_par_iter()
-        .map(|a| {
-            let mut g = [[0.0; D]; C];
-            cells.for_each_neighbour(&pos[a], |b, r, r2| {
-                if b == a {
-                    return;
-                }
-                let f = mass[b] * kernel.grad_factor(r2.sqrt()) / rho[a];
-                for i in 0..C {
-                    let du = u[a][i] - u[b][i];
-                    for j in 0..D {
-                        g[i][j] -= du * r[j] * f;
-                    }
-                }
-            });
-            g
-        })
+        .map(|a| gradient_at(cells, kernel, pos, rho, a, &u[a], |b| Some((mass[b], u[b]))).0)
         .collect()
+}
+
+/// Eq. 7 at particle `a` with velocity `u_a`, and its moment matrix
+/// `M_kj = -(1/rho_a) sum_b m_b r_k r_j f` (what eq. 7 multiplies the gradient of a linear
+/// field by). `neighbour(b)` gives `(m_b, u_b)` as `a` sees it, or `None` to leave `b` out.
+pub fn gradient_at<const D: usize, const C: usize>(
+    cells: &CellList<D>,
+    kernel: &Kernel,
+    pos: &[[f64; D]],
+    rho: &[f64],
+    a: usize,
+    u_a: &[f64; C],
+    neighbour: impl Fn(usize) -> Option<(f64, [f64; C])>,
+) -> ([[f64; D]; C], [[f64; D]; D]) {
+    let mut g = [[0.0; D]; C];
+    let mut m = [[0.0; D]; D];
+    cells.for_each_neighbour(&pos[a], |b, r, r2| {
+        if b == a {
+            return;
+        }
+        let Some((m_b, u_b)) = neighbour(b) else {
+            return;
+        };
+        let f = m_b * kernel.grad_factor(r2.sqrt()) / rho[a];
+        for i in 0..C {
+            let du = u_a[i] - u_b[i];
+            for j in 0..D {
+                g[i][j] -= du * r[j] * f;
+            }
+        }
+        for k in 0..D {
+            for j in 0..D {
+                m[k][j] -= r[k] * r[j] * f;
+            }
+        }
+    });
+    (g, m)
+}
+
+/// Eq. 7 corrected by the inverse of its moment matrix (Bonet & Lok 1999): exact for a
+/// linear field on any particle arrangement (sliding layers, truncated supports); the
+/// plain eq. 7 where `M` is singular.
+pub fn corrected_gradient_at<const D: usize, const C: usize>(
+    cells: &CellList<D>,
+    kernel: &Kernel,
+    pos: &[[f64; D]],
+    rho: &[f64],
+    a: usize,
+    u_a: &[f64; C],
+    neighbour: impl Fn(usize) -> Option<(f64, [f64; C])>,
+) -> [[f64; D]; C] {
+    let (g, m) = gradient_at(cells, kernel, pos, rho, a, u_a, neighbour);
+    invert(&m).map_or(g, |inv| {
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..D).map(|k| g[i][k] * inv[k][j]).sum()))
+    })
+}
+
+/// The inverse of a 2 x 2 or 3 x 3 matrix, `None` when (nearly) singular.
+fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
+    let mut out = [[0.0; D]; D];
+    match D {
+        2 => {
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            if det.abs() < 1e-6 * (m[0][0] * m[1][1]).abs().max(1e-300) {
+                return None;
+            }
+            out[0][0] = m[1][1] / det;
+            out[0][1] = -m[0][1] / det;
+            out[1][0] = -m[1][0] / det;
+            out[1][1] = m[0][0] / det;
+        }
+        3 => {
+            let c = |i: usize, j: usize| {
+                let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+                let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+                m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]
+            };
+            let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+            if det.abs() < 1e-9 * (m[0][0] * m[1][1] * m[2][2]).abs().max(1e-300) {
+                return None;
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    out[j][i] = c(i, j) / det;
+                }
+            }
+        }
+        _ => return None,
+    }
+    Some(out)
 }
 
 /// Strain rate `S_ij = (g_ij + g_ji)/2` of a square gradient, and `sqrt(2 S_ij S_ij)`.
@@ -182,6 +257,41 @@ mod tests {
                 assert!((g[a][i][j] - gm[i][j]).abs() < 2e-3, "{:?}", g[a]);
             }
         }
+        // The corrected gradient is exact on a sheared (sliding) arrangement too: shift
+        // every other row by a third of the spacing.
+        let mut shifted = pos.clone();
+        for (k, p) in shifted.iter_mut().enumerate() {
+            if (k / 40) % 2 == 1 {
+                p[0] = (p[0] + dx / 3.0).rem_euclid(1.0);
+            }
+        }
+        let mut cells2 = CellList::new(kernel.support(), [0.0, 0.0], [Some(1.0), Some(1.0)]);
+        cells2.build(&shifted);
+        let lin = |p: &[f64; 2]| {
+            [
+                gm[0][0] * p[0] + gm[0][1] * p[1],
+                gm[1][0] * p[0] + gm[1][1] * p[1],
+            ]
+        };
+        let us: Vec<[f64; 2]> = shifted.iter().map(lin).collect();
+        let m = dx * dx;
+        let plain = gradient_at(&cells2, &kernel, &shifted, &vec![1.0; n], a, &us[a], |b| {
+            Some((m, us[b]))
+        })
+        .0;
+        let corr =
+            corrected_gradient_at(&cells2, &kernel, &shifted, &vec![1.0; n], a, &us[a], |b| {
+                Some((m, us[b]))
+            });
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((corr[i][j] - gm[i][j]).abs() < 1e-10, "{corr:?}");
+            }
+        }
+        assert!(
+            (plain[0][1] - gm[0][1]).abs() > 1e-4,
+            "the plain form is not exact: {plain:?}"
+        );
         let (s, mag) = strain_rate(&gm);
         assert!((s[0][1] - (-0.2)).abs() < 1e-15);
         let want = (2.0f64 * (0.09 + 0.04 + 2.0 * 0.04)).sqrt();

@@ -33,6 +33,10 @@ pub struct SphParams<const D: usize> {
     pub eta_over_h: f64,
     /// delta of the delta-SPH density diffusion (0: none).
     pub density_diffusion: f64,
+    /// Whether a dummy wall particle mirrors a negative pressure, and so pulls a fluid
+    /// particle in tension towards the wall. `false`: walls push but never pull, which
+    /// keeps fast sliding layers off the wall (turbulent channel).
+    pub wall_tension: bool,
     pub body_force: [f64; D],
     /// Particle mass (uniform).
     pub mass: f64,
@@ -78,11 +82,12 @@ pub struct SphSystem<const D: usize> {
     pub turbulence: Option<EddyViscosityModel>,
     /// Its per-particle fields (empty in a laminar run).
     pub fields: TurbulenceFields,
-    /// Per fluid particle: its nearer wall and the distance to it, when the kernel
-    /// support reaches that wall (empty in a laminar run).
-    near_wall: Vec<Option<(u8, f64)>>,
+    /// Per fluid particle: its nearer wall and the distance to it (empty in a laminar
+    /// run). A particle is near-wall when its kernel support reaches that wall.
+    wall: Vec<(u8, f64)>,
     /// Unit vector along the tangential velocity of near-wall particles.
     tangent: Vec<[f64; D]>,
+    /// The velocity gradient of each fluid particle (eq. 7, corrected).
     grad: Vec<[[f64; D]; D]>,
     /// For a wall particle: index of its wall and its distance behind it.
     wall_of: Vec<(u8, f64)>,
@@ -129,7 +134,7 @@ impl<const D: usize> SphSystem<D> {
         let n = kind.len();
         let mut passes = vec![Pass::DensityPressure];
         let mut fields = TurbulenceFields::default();
-        let (mut near_wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
         if turbulence.is_some() {
             passes.extend([
                 Pass::WallFriction,
@@ -141,7 +146,7 @@ impl<const D: usize> SphSystem<D> {
                 dudy: vec![0.0; n],
                 u_star: vec![f64::NAN; n],
             };
-            near_wall = vec![None; n];
+            wall = vec![(0, f64::INFINITY); n];
             tangent = vec![[0.0; D]; n];
             grad = vec![[[0.0; D]; D]; n];
         }
@@ -152,7 +157,7 @@ impl<const D: usize> SphSystem<D> {
             passes,
             turbulence,
             fields,
-            near_wall,
+            wall,
             tangent,
             grad,
             wall_of,
@@ -184,25 +189,6 @@ impl<const D: usize> SphSystem<D> {
         (as_vectors(x), as_vectors(u), rho)
     }
 
-    /// Time-step limits (Morris et al. 1997): sound `h/c0`, viscous `h^2/nu_max`, force
-    /// `sqrt(h/|F|)`; the step is `cfl` times the smallest (the viscous one halved).
-    /// `nu_max` is the largest total viscosity `nu + nu_T` the run expects.
-    pub fn stable_dt(&self, cfl: f64) -> f64 {
-        self.stable_dt_with(cfl, self.p.nu)
-    }
-
-    /// [`Self::stable_dt`] with the largest total viscosity given.
-    pub fn stable_dt_with(&self, cfl: f64, nu_max: f64) -> f64 {
-        let h = self.p.kernel.h;
-        let f = self.p.body_force.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let mut dt = h / self.p.eos.c0;
-        dt = dt.min(0.5 * h * h / nu_max);
-        if f > 0.0 {
-            dt = dt.min((h / f).sqrt());
-        }
-        cfl * dt
-    }
-
     /// Total viscosity `nu + nu_T` of particle `a`.
     #[inline]
     fn total_nu(&self, a: usize) -> f64 {
@@ -212,12 +198,29 @@ impl<const D: usize> SphSystem<D> {
         }
     }
 
+    /// The friction velocity of fluid particle `a` (0 away from the walls, where
+    /// `fields.u_star` is NaN).
+    #[inline]
+    fn u_star(&self, a: usize) -> f64 {
+        let us = self.fields.u_star[a];
+        if us.is_nan() {
+            0.0
+        } else {
+            us
+        }
+    }
+
+    /// Whether fluid particle `a`'s kernel support reaches its nearer wall.
+    #[inline]
+    fn is_near_wall(&self, a: usize) -> bool {
+        self.wall[a].1 < self.p.kernel.support()
+    }
+
     /// The velocity a boundary particle shows fluid particle `a` under the paper's wall
     /// function, and its total viscosity.
     #[inline]
     fn paper_boundary(&self, tm: &EddyViscosityModel, a: usize) -> ([f64; D], f64) {
-        let us = self.fields.u_star[a];
-        let (speed, nu_t) = tm.paper_boundary(if us.is_nan() { 0.0 } else { us }, self.p.nu);
+        let (speed, nu_t) = tm.paper_boundary(self.u_star(a), self.p.nu);
         let t = &self.tangent[a];
         (std::array::from_fn(|i| speed * t[i]), self.p.nu + nu_t)
     }
@@ -261,8 +264,7 @@ impl<const D: usize> SphSystem<D> {
                         Some((_, WallFunction::Stress)) => {
                             // The velocity difference that makes this pair's viscous
                             // force carry the wall stress u*^2 across d_a + d_b.
-                            let us = self.fields.u_star[a];
-                            let us = if us.is_nan() { 0.0 } else { us };
+                            let us = self.u_star(a);
                             let g = us * us / nu_a * (d_a + d_b);
                             let t = &self.tangent[a];
                             (std::array::from_fn(|i| g * t[i]), nu_a)
@@ -273,9 +275,7 @@ impl<const D: usize> SphSystem<D> {
                             (du, tm.pair_viscosity.mean(nu_a, nu_b))
                         }
                     };
-                    // A turbulent channel's walls push but never pull (no suction of a
-                    // particle in tension into its mirrored dummies).
-                    let pb2 = if turb.is_some() { pa2.max(0.0) } else { pa2 };
+                    let pb2 = if p.wall_tension { pa2 } else { pa2.max(0.0) };
                     (ra, pb2, *ua, uv, nu_ab)
                 }
             };
@@ -303,62 +303,50 @@ impl<const D: usize> SphSystem<D> {
         (acc, drho)
     }
 
-    /// The distance to the nearer wall, and that wall, of a point.
-    fn nearest_wall(&self, x: &[f64; D]) -> Option<(u8, f64)> {
-        self.p
-            .walls
-            .iter()
-            .enumerate()
-            .map(|(i, w)| (i as u8, w.distance(x)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-    }
-
-    /// Pass [`Pass::WallFriction`]: `u*` and the flow direction of each fluid particle
-    /// whose kernel support reaches a wall.
+    /// Pass [`Pass::WallFriction`]: each fluid particle's nearer wall, and `u*` and the
+    /// flow direction of those whose kernel support reaches it.
     fn wall_friction(&mut self, pos: &[[f64; D]], vel: &[[f64; D]]) {
         let Some(tm) = self.turbulence.as_ref() else {
             return;
         };
-        let support = self.p.kernel.support();
-        let nu = self.p.nu;
-        let law = tm.law;
-        let this = &*self;
-        let near: Vec<Option<(u8, f64)>> = pos
-            .par_iter()
-            .enumerate()
-            .map(|(i, x)| match this.kind[i] {
-                ParticleKind::Wall => None,
-                ParticleKind::Fluid => this.nearest_wall(x).filter(|(_, d)| *d < support),
-            })
-            .collect();
-        self.near_wall = near;
-        let near = &self.near_wall;
+        let (nu, law, support) = (self.p.nu, tm.law, self.p.kernel.support());
         let walls = &self.p.walls;
-        self.fields
-            .u_star
+        let kind = &self.kind;
+        self.wall
             .par_iter_mut()
+            .zip(self.fields.u_star.par_iter_mut())
             .zip(self.tangent.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (us, t))| {
-                let Some((w, d)) = near[i] else {
-                    *us = f64::NAN;
+            .for_each(|(i, ((wall, us), t))| {
+                *us = f64::NAN;
+                if kind[i] != ParticleKind::Fluid {
                     return;
-                };
-                let axis = walls[w as usize].axis;
+                }
+                *wall = walls
+                    .iter()
+                    .enumerate()
+                    .map(|(k, w)| (k as u8, w.distance(&pos[i])))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap_or((0, f64::INFINITY));
+                if wall.1 >= support {
+                    return;
+                }
                 let mut ut = vel[i];
-                ut[axis] = 0.0;
+                ut[walls[wall.0 as usize].axis] = 0.0;
                 let speed = ut.iter().map(|c| c * c).sum::<f64>().sqrt();
                 *t = if speed > 0.0 {
                     std::array::from_fn(|k| ut[k] / speed)
                 } else {
                     [0.0; D]
                 };
-                *us = law.friction_velocity(speed, d, nu);
+                *us = law.friction_velocity(speed, wall.1, nu);
             });
     }
 
-    /// Passes [`Pass::VelocityGradient`] and [`Pass::EddyViscosity`].
-    fn eddy_viscosity(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) {
+    /// Pass [`Pass::VelocityGradient`]: the corrected eq. 7 at each fluid particle, over
+    /// its fluid neighbours and, under the paper's wall function, the boundary particles
+    /// with their wall-function velocity.
+    fn velocity_gradient(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) {
         let Some(tm) = self.turbulence.as_ref() else {
             return;
         };
@@ -367,43 +355,31 @@ impl<const D: usize> SphSystem<D> {
         let grad: Vec<[[f64; D]; D]> = (0..self.n())
             .into_par_iter()
             .map(|a| {
-                let mut g = [[0.0; D]; D];
                 if this.kind[a] != ParticleKind::Fluid {
-                    return g;
+                    return [[0.0; D]; D];
                 }
-                let ua = &vel[a];
-                // M_kj = -(1/rho_a) sum_b m_b r_k r_j f: eq. 7 of a linear field u = G x
-                // gives G M; dividing by M (the first-order correction of Bonet & Lok
-                // 1999) makes it exact for any particle arrangement, e.g. sliding layers.
-                let mut mm = [[0.0; D]; D];
-                this.cells.for_each_neighbour(&pos[a], |b, r, r2| {
-                    if b == a {
-                        return;
-                    }
-                    let ub = match (this.kind[b], tm.wall_function) {
-                        (ParticleKind::Fluid, _) => vel[b],
+                corrected_gradient_at(&this.cells, &this.p.kernel, pos, rho, a, &vel[a], |b| {
+                    match (this.kind[b], tm.wall_function) {
+                        (ParticleKind::Fluid, _) => Some((m, vel[b])),
                         // The stress wall function takes near-wall nu_T from the log law.
-                        (ParticleKind::Wall, WallFunction::Stress) => return,
-                        (ParticleKind::Wall, WallFunction::Paper) => this.paper_boundary(tm, a).0,
-                    };
-                    // Eq. 7: -(1/rho_a) sum_b m_b (u_a - u_b)_i dW/dx_j.
-                    let f = m * this.p.kernel.grad_factor(r2.sqrt()) / rho[a];
-                    for i in 0..D {
-                        let du = ua[i] - ub[i];
-                        for j in 0..D {
-                            g[i][j] -= du * r[j] * f;
-                            mm[i][j] -= r[i] * r[j] * f;
+                        (ParticleKind::Wall, WallFunction::Stress) => None,
+                        (ParticleKind::Wall, WallFunction::Paper) => {
+                            Some((m, this.paper_boundary(tm, a).0))
                         }
                     }
-                });
-                invert(&mm).map_or(g, |inv| {
-                    std::array::from_fn(|i| {
-                        std::array::from_fn(|j| (0..D).map(|k| g[i][k] * inv[k][j]).sum())
-                    })
                 })
             })
             .collect();
         self.grad = grad;
+    }
+
+    /// Pass [`Pass::EddyViscosity`]: the closure's `nu_T` at each fluid particle from its
+    /// gradient and wall distance; under the stress wall function, near-wall particles
+    /// take the log-law gradient `u*/(kappa z)` instead.
+    fn eddy_viscosity(&mut self) {
+        let Some(tm) = self.turbulence.as_ref() else {
+            return;
+        };
         let this = &*self;
         let out: Vec<(f64, f64)> = (0..self.n())
             .into_par_iter()
@@ -411,25 +387,17 @@ impl<const D: usize> SphSystem<D> {
                 if this.kind[a] != ParticleKind::Fluid {
                     return (0.0, 0.0);
                 }
-                let d = this.nearest_wall(&pos[a]).map_or(f64::INFINITY, |w| w.1);
-                let us = this.fields.u_star[a];
-                if tm.wall_function == WallFunction::Stress && this.near_wall[a].is_some() {
-                    let (w, z) = this.near_wall[a].expect("checked");
+                let (w, z) = this.wall[a];
+                if tm.wall_function == WallFunction::Stress && this.is_near_wall(a) {
                     // dU/dy seen from the lower wall is positive, from the upper negative.
-                    let sign = this.p.walls[w as usize].inward;
-                    let us = if us.is_nan() { 0.0 } else { us };
+                    let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
                     return (tm.nu_t_log_law(us, z), sign * us / (tm.law.kappa * z));
                 }
-                let g3: [[f64; 3]; 3] = std::array::from_fn(|i| {
-                    std::array::from_fn(|j| {
-                        if i < D && j < D {
-                            this.grad[a][i][j]
-                        } else {
-                            0.0
-                        }
-                    })
+                let g = &this.grad[a];
+                let g3 = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| if i < D && j < D { g[i][j] } else { 0.0 })
                 });
-                (tm.nu_t(g3, d), this.grad[a][0][1])
+                (tm.nu_t(g3, z), g[0][1])
             })
             .collect();
         for (i, (nt, g)) in out.into_iter().enumerate() {
@@ -445,8 +413,8 @@ impl<const D: usize> SphSystem<D> {
         let (x, rest) = y.split_at(n * D);
         let (u, rho) = rest.split_at(n * D);
         let (pos, vel) = (as_vectors::<D>(x), as_vectors::<D>(u));
-        for pass in self.passes.clone() {
-            match pass {
+        for k in 0..self.passes.len() {
+            match self.passes[k] {
                 Pass::DensityPressure => {
                     self.cells.build(pos);
                     let eos = self.p.eos;
@@ -456,47 +424,12 @@ impl<const D: usize> SphSystem<D> {
                         .for_each(|(p, &r)| *p = eos.pressure(r));
                 }
                 Pass::WallFriction => self.wall_friction(pos, vel),
-                Pass::VelocityGradient => {}
-                Pass::EddyViscosity => self.eddy_viscosity(pos, vel, rho),
+                Pass::VelocityGradient => self.velocity_gradient(pos, vel, rho),
+                Pass::EddyViscosity => self.eddy_viscosity(),
                 Pass::PairForces => {}
             }
         }
     }
-}
-
-/// The inverse of a 2 x 2 or 3 x 3 matrix, `None` when (nearly) singular.
-fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
-    let mut out = [[0.0; D]; D];
-    match D {
-        2 => {
-            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-            if det.abs() < 1e-6 * (m[0][0] * m[1][1]).abs().max(1e-300) {
-                return None;
-            }
-            out[0][0] = m[1][1] / det;
-            out[0][1] = -m[0][1] / det;
-            out[1][0] = -m[1][0] / det;
-            out[1][1] = m[0][0] / det;
-        }
-        3 => {
-            let c = |i: usize, j: usize| {
-                let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
-                let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
-                m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]
-            };
-            let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
-            if det.abs() < 1e-9 * (m[0][0] * m[1][1] * m[2][2]).abs().max(1e-300) {
-                return None;
-            }
-            for i in 0..3 {
-                for j in 0..3 {
-                    out[j][i] = c(i, j) / det;
-                }
-            }
-        }
-        _ => return None,
-    }
-    Some(out)
 }
 
 impl<const D: usize> SdeSystem for SphSystem<D> {

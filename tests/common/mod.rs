@@ -8,6 +8,12 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Load `ensembles/<file>` with `--set` overrides.
+pub fn load(file: &str, sets: &[&str]) -> langevin_sph::config::Loaded {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    langevin_sph::config::load(&repo().join("ensembles").join(file), &sets).unwrap()
+}
+
 /// `dim` independent Ornstein–Uhlenbeck processes `dy = -y/T dt + b dW`.
 pub struct Ou {
     pub t_relax: f64,

@@ -9,7 +9,7 @@ use crate::config::{EnsembleSpec, Loaded};
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
 use crate::scene::poiseuille::Poiseuille;
-use crate::sde::{march, Integrator, Scheme, SdeSystem};
+use crate::sde::{march, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use profiles::{Bins, ProfileFrame};
@@ -51,38 +51,11 @@ pub struct ChannelRun {
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
 }
 
-/// The largest `cfl` a scheme is stable at on the SPH channel: Heun (`weak2`) at 0.8 of
-/// the acoustic limit (it fails at 1.0), forward Euler at 1/8 of it (measured on the
-/// laminar channel, docs/validation.md).
-pub fn max_cfl(scheme: Scheme) -> f64 {
-    match scheme {
-        Scheme::EulerMaruyama => 0.125,
-        _ => 0.8,
-    }
-}
-
-/// The smallest of the acoustic `h/c0`, viscous `h^2/(2 nu_max)` and body-force
-/// `sqrt(h/F)` limits (Morris et al. 1997), with the scene's largest expected viscosity.
-pub fn base_step(scene: &Poiseuille) -> f64 {
-    let h = scene.h;
-    let mut dt = h / scene.sound_speed;
-    dt = dt.min(0.5 * h * h / scene.nu_max());
-    if scene.body_force != 0.0 {
-        dt = dt.min((h / scene.body_force.abs()).sqrt());
-    }
-    dt
-}
-
-/// The largest `integrator.dt` accepted for this scene and scheme.
-pub fn stable_step_limit(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
-    max_cfl(spec.scheme()) * base_step(scene)
-}
-
-/// The step the run uses: `integrator.dt`, or `cfl` times the base step.
+/// The step the run uses: `integrator.dt`, or `cfl` times the scene's base step.
 pub fn step_size(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
     spec.integrator
         .dt
-        .unwrap_or_else(|| spec.integrator.cfl * base_step(scene))
+        .unwrap_or_else(|| spec.integrator.cfl * scene.base_step())
 }
 
 /// The steps [`march`] takes to reach every output time with steps of at most `dt`.
@@ -111,7 +84,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
         "sound_speed": p.sound_speed,
         "scheme": spec.scheme().name(),
         "dt": dt,
-        "dt_limit": stable_step_limit(spec, &p),
+        "dt_limit": p.stable_step_limit(spec.scheme()),
         "steps": step_count(&spec.time.outputs(), dt),
         "passes": passes,
     });
@@ -301,10 +274,9 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
             ));
         }
     }
-    // Profiles: every output, then the time average.
-    let flat = |get: &dyn Fn(&ProfileFrame) -> &[f64]| -> Vec<f64> {
-        r.profiles.iter().flat_map(|f| get(f).to_vec()).collect()
-    };
+    // Profiles: every output, then the time average. One deterministic member: the
+    // SE of an output is NaN; that of the average is across the averaged outputs (what
+    // varies between them is the sliding of the particle layers).
     let avg = averaged(&r, spec);
     file.push(Dataset::f64("/profiles/y", vec![nb], bins.centres()));
     file.push(Dataset::f64(
@@ -313,60 +285,31 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         r.profiles.iter().map(|f| f.time).collect(),
     ));
     file.push(Dataset::f64(
-        "/profiles/u",
+        "/profiles/u_stderr",
         vec![t_count, nb],
-        flat(&|f| &f.u),
+        vec![f64::NAN; t_count * nb],
     ));
-    let (u_avg, u_se) = profiles::mean_and_stderr(nb, &avg, |f| &f.u);
     let turbulent = r.scene.turbulent.is_some();
-    let mut averages = vec![("u", u_avg.clone()), ("u_stderr", u_se.clone())];
-    if turbulent {
-        // One member: the SE is across the outputs of each time (profiles are
-        // deterministic; what varies is the lattice's sliding), NaN for one output.
+    let (mut u_avg, mut u_se) = (Vec::new(), Vec::new());
+    for (name, get) in profiles::quantities(turbulent) {
         file.push(Dataset::f64(
-            "/profiles/u_stderr",
+            format!("/profiles/{name}"),
             vec![t_count, nb],
-            vec![f64::NAN; t_count * nb],
+            r.profiles.iter().flat_map(|f| get(f).to_vec()).collect(),
         ));
-        file.push(Dataset::f64(
-            "/profiles/nu_t",
-            vec![t_count, nb],
-            flat(&|f| &f.nu_t),
-        ));
-        let visc = flat(&|f| &f.viscous);
-        let eddy = flat(&|f| &f.eddy);
-        let total: Vec<f64> = visc.iter().zip(&eddy).map(|(a, b)| a + b).collect();
-        file.push(Dataset::f64(
-            "/profiles/shear_stress/viscous",
-            vec![t_count, nb],
-            visc,
-        ));
-        file.push(Dataset::f64(
-            "/profiles/shear_stress/eddy",
-            vec![t_count, nb],
-            eddy,
-        ));
-        file.push(Dataset::f64(
-            "/profiles/shear_stress/total",
-            vec![t_count, nb],
-            total,
-        ));
-        let (nt, _) = profiles::mean_and_stderr(nb, &avg, |f| &f.nu_t);
-        let (vi, _) = profiles::mean_and_stderr(nb, &avg, |f| &f.viscous);
-        let (ed, _) = profiles::mean_and_stderr(nb, &avg, |f| &f.eddy);
-        let to: Vec<f64> = vi.iter().zip(&ed).map(|(a, b)| a + b).collect();
-        averages.extend([
-            ("nu_t", nt),
-            ("shear_stress/viscous", vi),
-            ("shear_stress/eddy", ed),
-            ("shear_stress/total", to),
-        ]);
-    }
-    for (name, v) in averages {
+        let (mean, se) = profiles::mean_and_stderr(nb, &avg, get);
+        if name == "u" {
+            file.push(Dataset::f64(
+                "/profiles/average/u_stderr",
+                vec![nb],
+                se.clone(),
+            ));
+            (u_avg, u_se) = (mean.clone(), se);
+        }
         file.push(Dataset::f64(
             format!("/profiles/average/{name}"),
             vec![nb],
-            v,
+            mean,
         ));
     }
     file.push(Dataset::f64(

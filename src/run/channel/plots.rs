@@ -2,7 +2,7 @@
 //! the paper's Fig. 2 in wall units), `profile.png` (turbulent, in m and m/s) and
 //! `shear_stress.png` (turbulent: viscous, eddy and total against `u*^2 (1 - y/e)`).
 
-use super::profiles::{Bins, ProfileFrame};
+use super::profiles::{mean_and_stderr, Bins, ProfileFrame, Quantity};
 use super::ChannelRun;
 use crate::io::plot::{plot, Figure, Series};
 use anyhow::Result;
@@ -122,12 +122,11 @@ pub fn turbulent(
         &[log_law, one_d, sph],
     )?;
     // The profile in metres and m/s across the whole channel.
-    let mut sph_si = Series::markers(
+    let sph_si = Series::markers(
         "SPH bin means",
         (0..bins.count).map(|b| (u[b], centres[b] * 1e3)).collect(),
         0,
     );
-    sph_si.y_err = Vec::new();
     let one_d_si = Series::line(
         "1-D mixing-length solution",
         (0..=400)
@@ -151,22 +150,20 @@ pub fn turbulent(
         &[one_d_si, sph_si],
     )?;
     // Shear stresses (in units of u*^2) against the force balance.
-    let n = avg.len().max(1) as f64;
-    let mean = |get: &dyn Fn(&ProfileFrame) -> &[f64], b: usize| {
-        avg.iter().map(|f| get(f)[b]).sum::<f64>() / n
-    };
     let u2 = us * us;
-    let visc: Vec<(f64, f64)> = (0..bins.count)
-        .map(|b| (centres[b] * 1e3, mean(&|f| &f.viscous, b) / u2))
-        .collect();
-    let eddy: Vec<(f64, f64)> = (0..bins.count)
-        .map(|b| (centres[b] * 1e3, mean(&|f| &f.eddy, b) / u2))
-        .collect();
-    let total: Vec<(f64, f64)> = visc
-        .iter()
-        .zip(&eddy)
-        .map(|(a, b)| (a.0, a.1 + b.1))
-        .collect();
+    let scaled = |get: Quantity| -> Vec<(f64, f64)> {
+        let (mean, _) = mean_and_stderr(bins.count, avg, get);
+        centres
+            .iter()
+            .zip(mean)
+            .map(|(y, m)| (y * 1e3, m / u2))
+            .collect()
+    };
+    let (visc, eddy, total) = (
+        scaled(|f| &f.viscous),
+        scaled(|f| &f.eddy),
+        scaled(|f| &f.total),
+    );
     let exact = Series::line(
         "force balance (1 - y/e)",
         vec![(0.0, 1.0), (r.scene.width * 1e3, -1.0)],

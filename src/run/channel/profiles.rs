@@ -16,6 +16,8 @@ pub struct ProfileFrame {
     pub nu_t: Vec<f64>,
     pub viscous: Vec<f64>,
     pub eddy: Vec<f64>,
+    /// `viscous + eddy`.
+    pub total: Vec<f64>,
     /// Mean friction velocity of the near-wall particles of the lower and upper wall.
     pub u_star: [f64; 2],
     /// Mean streamwise velocity of all fluid particles.
@@ -89,41 +91,51 @@ pub fn sample<const D: usize>(
             .map(|s| if s[5] > 0.0 { s[k] / s[5] } else { f64::NAN })
             .collect()
     };
+    let (viscous, eddy) = (col(3), col(4));
     ProfileFrame {
         time: t,
         u: col(0),
         u_ref: col(1),
         nu_t: col(2),
-        viscous: col(3),
-        eddy: col(4),
+        total: viscous.iter().zip(&eddy).map(|(a, b)| a + b).collect(),
+        viscous,
+        eddy,
         u_star: us.map(|(s, n)| if n > 0 { s / n as f64 } else { f64::NAN }),
         bulk: bulk.0 / bulk.1.max(1) as f64,
     }
 }
 
-/// Mean and standard error over frames of one quantity, bin by bin.
-/// NaN where there are no frames (a run stopped before its first output).
+/// Mean and standard error over frames of one quantity, bin by bin
+/// ([`crate::ensemble::mean_se`]); NaN where there are no frames (a run stopped before
+/// its first output), and an SE of NaN for one frame.
 pub fn mean_and_stderr(
     nb: usize,
     frames: &[&ProfileFrame],
     get: impl Fn(&ProfileFrame) -> &[f64],
 ) -> (Vec<f64>, Vec<f64>) {
-    let n = frames.len();
-    let mut mean = vec![f64::NAN; nb];
-    if n == 0 {
-        return (mean.clone(), mean);
+    (0..nb)
+        .map(|b| {
+            let x: Vec<f64> = frames.iter().map(|f| get(f)[b]).collect();
+            crate::ensemble::mean_se(&x)
+        })
+        .unzip()
+}
+
+/// Reads one profile quantity of a frame.
+pub type Quantity = fn(&ProfileFrame) -> &[f64];
+
+/// The profile quantities of a channel run, as named under `/profiles` (docs/output.md).
+pub fn quantities(turbulent: bool) -> Vec<(&'static str, Quantity)> {
+    let mut q: Vec<(&'static str, Quantity)> = vec![("u", |f| &f.u)];
+    if turbulent {
+        q.extend([
+            ("nu_t", (|f| &f.nu_t) as Quantity),
+            ("shear_stress/viscous", |f| &f.viscous),
+            ("shear_stress/eddy", |f| &f.eddy),
+            ("shear_stress/total", |f| &f.total),
+        ]);
     }
-    let mut se = vec![f64::NAN; nb];
-    for b in 0..nb {
-        let xs: Vec<f64> = frames.iter().map(|f| get(f)[b]).collect();
-        let m = xs.iter().sum::<f64>() / n as f64;
-        mean[b] = m;
-        if n > 1 {
-            let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
-            se[b] = (var / n as f64).sqrt();
-        }
-    }
-    (mean, se)
+    q
 }
 
 /// The wall-unit diagnostics of a turbulent channel's averaged profile.
