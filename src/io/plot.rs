@@ -18,7 +18,8 @@ pub struct Series {
     pub y_err: Vec<f64>,
 }
 
-/// Okabe & Ito's colour-blind-safe palette (black last), then plotters' Palette99.
+/// Okabe & Ito's colour-blind-safe palette, its yellow (unreadable on white) replaced by
+/// grey, then plotters' Palette99.
 fn colour(i: usize) -> RGBAColor {
     const OKABE_ITO: [(u8, u8, u8); 8] = [
         (0, 114, 178),
@@ -28,7 +29,7 @@ fn colour(i: usize) -> RGBAColor {
         (86, 180, 233),
         (230, 159, 0),
         (0, 0, 0),
-        (240, 228, 66),
+        (128, 128, 128),
     ];
     match OKABE_ITO.get(i) {
         Some(&(r, g, b)) => RGBColor(r, g, b).to_rgba(),

@@ -113,16 +113,17 @@ pub fn run(
             legend: Default::default(),
         },
         &[
-            series("C0 consistent (eq. 14)".into(), &a, 0),
-            series(format!("C0 = {fixed_c0}"), &b, 1),
+            // The reference first, in black, so that the consistent series lies on it.
             Series::line(
-                "zero",
+                "zero (budget closed)",
                 vec![
                     (a.first().map_or(0.0, |x| x.0), 0.0),
                     (a.last().map_or(1.0, |x| x.0), 0.0),
                 ],
-                5,
+                6,
             ),
+            series("C0 consistent (eq. 14)".into(), &a, 0),
+            series(format!("C0 = {fixed_c0}"), &b, 1),
         ],
     )?;
     Ok(out)

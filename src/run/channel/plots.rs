@@ -66,15 +66,7 @@ pub fn turbulent(
     let t0 = avg.first().map_or(0.0, |f| f.time);
     let t1 = avg.last().map_or(0.0, |f| f.time);
     // Fig. 2: U+ against y+ (lower half), with the log law and the 1-D solution.
-    let mut sph = Series::markers(
-        format!("SPH, mean over t = {t0:.2} to {t1:.2} s (bars: 3 SE)"),
-        lower
-            .iter()
-            .map(|&b| (centres[b] * us / nu, u[b] / us))
-            .collect(),
-        0,
-    );
-    sph.y_err = lower
+    let bars: Vec<f64> = lower
         .iter()
         .map(|&b| {
             if u_se[b].is_finite() {
@@ -84,6 +76,16 @@ pub fn turbulent(
             }
         })
         .collect();
+    let widest = bars.iter().fold(0.0f64, |a, &b| a.max(b));
+    let mut sph = Series::markers(
+        format!("SPH, mean over t = {t0:.2} to {t1:.2} s (bars: 3 SE, at most {widest:.2e})"),
+        lower
+            .iter()
+            .map(|&b| (centres[b] * us / nu, u[b] / us))
+            .collect(),
+        0,
+    );
+    sph.y_err = bars;
     let y_lo = 0.5 * centres[0] * us / nu;
     let y_hi = half * us / nu;
     let pts = 300;
