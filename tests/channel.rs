@@ -81,7 +81,7 @@ fn high_reynolds_number_runs_without_blow_up() {
 }
 
 #[test]
-#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps"]
+#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 20 minutes; known to fail: no blow-up, but 3.4 % from the 1-D solution at t = 5 s (docs/validation.md)"]
 fn high_reynolds_number_runs_to_five_seconds() {
     high_reynolds_number_to("5", "0.5");
 }

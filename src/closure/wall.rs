@@ -17,15 +17,30 @@ pub const DELTA_PLUS: f64 = 50.0;
 pub struct LogLaw {
     pub kappa: f64,
     pub b: f64,
+    /// [`LogLaw::crossover`], solved once.
+    #[serde(skip)]
+    y_c: f64,
 }
 
 impl Default for LogLaw {
     fn default() -> Self {
-        Self { kappa: KAPPA, b: B }
+        Self::new(KAPPA, B)
     }
 }
 
 impl LogLaw {
+    pub fn new(kappa: f64, b: f64) -> Self {
+        let mut law = Self { kappa, b, y_c: 0.0 };
+        let mut y = 11.0;
+        for _ in 0..60 {
+            // f(y) = y - ln(y)/kappa - B, f' = 1 - 1/(kappa y).
+            let f = y - law.u_plus(y);
+            y -= f / (1.0 - 1.0 / (kappa * y));
+        }
+        law.y_c = y;
+        law
+    }
+
     /// `U+ = ln(y+)/kappa + B`.
     pub fn u_plus(&self, y_plus: f64) -> f64 {
         y_plus.ln() / self.kappa + self.b
@@ -33,13 +48,7 @@ impl LogLaw {
 
     /// `y+` where the log law meets `U+ = y+` (about 11.0 for kappa = 0.41, B = 5.2).
     pub fn crossover(&self) -> f64 {
-        let mut y = 11.0;
-        for _ in 0..60 {
-            // f(y) = y - ln(y)/kappa - B, f' = 1 - 1/(kappa y).
-            let f = y - self.u_plus(y);
-            y -= f / (1.0 - 1.0 / (self.kappa * y));
-        }
-        y
+        self.y_c
     }
 
     /// Two-layer wall law: `U+(y+)`.

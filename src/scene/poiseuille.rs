@@ -84,10 +84,10 @@ impl Poiseuille {
         let viscosity = s.viscosity.unwrap_or(1e-6);
         let turbulent_model = m.variant == Variant::EddyViscosity;
         let (body_force, reynolds, turbulent) = if turbulent_model {
-            let law = LogLaw {
-                kappa: m.kappa.unwrap_or(crate::closure::wall::KAPPA),
-                ..LogLaw::default()
-            };
+            let law = LogLaw::new(
+                m.kappa.unwrap_or(crate::closure::wall::KAPPA),
+                crate::closure::wall::B,
+            );
             let cap = m.mixing_length_cap.unwrap_or(0.2);
             let reference = match (s.reynolds, s.body_force) {
                 (_, Some(f)) => {

@@ -225,15 +225,23 @@ impl<const D: usize> SphSystem<D> {
         (std::array::from_fn(|i| speed * t[i]), self.p.nu + nu_t)
     }
 
-    /// Rates of change `(du/dt, drho/dt)` of fluid particle `a`.
+    /// Rates of change `(du/dt, drho/dt)` of fluid particle `a`. `TURB` says whether the
+    /// system has an eddy-viscosity model: monomorphised, so that the laminar pair loop
+    /// carries none of its branches.
     #[inline]
-    fn rates(&self, a: usize, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) -> ([f64; D], f64) {
+    fn rates<const TURB: bool>(
+        &self,
+        a: usize,
+        pos: &[[f64; D]],
+        vel: &[[f64; D]],
+        rho: &[f64],
+    ) -> ([f64; D], f64) {
         let p = &self.p;
         let m = p.mass;
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let pa2 = self.pressure[a] / (ra * ra);
-        let turb = self.turbulence.as_ref();
-        let nu_a = self.total_nu(a);
+        let turb = if TURB { self.turbulence.as_ref() } else { None };
+        let nu_a = if TURB { self.total_nu(a) } else { p.nu };
         let mut acc = p.body_force;
         let mut drho = 0.0;
         self.cells.for_each_neighbour(xa, |b, r, r2| {
@@ -447,6 +455,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         // dx/dt = u for fluid; walls are fixed.
         ax.copy_from_slice(&y[n * D..2 * n * D]);
         let this = &*self;
+        let turbulent = this.turbulence.is_some();
         as_vectors_mut::<D>(ax)
             .par_iter_mut()
             .zip(&this.kind)
@@ -458,7 +467,11 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             .enumerate()
             .for_each(|(i, (acc, dr))| match this.kind[i] {
                 ParticleKind::Fluid => {
-                    let (a, d) = this.rates(i, pos, vel, rho);
+                    let (a, d) = if turbulent {
+                        this.rates::<true>(i, pos, vel, rho)
+                    } else {
+                        this.rates::<false>(i, pos, vel, rho)
+                    };
                     *acc = a;
                     *dr = d;
                 }

@@ -88,10 +88,10 @@ impl EddyViscosityModel {
             .nu_t
     }
 
-    /// Eddy viscosity with the log-law gradient `u*/(kappa z)`.
+    /// Eddy viscosity with the log-law gradient `u*/(kappa z)` (a simple shear).
     pub fn nu_t_log_law(&self, u_star: f64, z: f64) -> f64 {
-        let l = self.closure.length(z);
-        l * l * u_star / (self.law.kappa * z)
+        let g = u_star / (self.law.kappa * z);
+        self.nu_t([[0.0, g, 0.0], [0.0; 3], [0.0; 3]], z)
     }
 
     /// The paper's boundary particle for friction velocity `u_star`: its speed along the
