@@ -18,11 +18,14 @@ fn main() {
         base.push("time.output_times=[500]".to_string());
     }
     common::header();
+    let heun = "integrator.scheme=\"weak2\"";
     let cases: &[(&str, &[&str])] = &[
-        ("weak2 (Heun), cfl 0.5 [default]", &[]),
-        ("weak2 (Heun), cfl 0.8", &["integrator.cfl=0.8"]),
+        ("kick-drift-kick, cfl 0.8 [default]", &[]),
+        ("kick-drift-kick, cfl 1.0 (limit)", &["integrator.cfl=1.0"]),
+        ("weak2 (Heun), cfl 0.5", &[heun, "integrator.cfl=0.5"]),
+        ("weak2 (Heun), cfl 0.8 (limit)", &[heun, "integrator.cfl=0.8"]),
         (
-            "euler, cfl 0.125 (its stable step)",
+            "euler, cfl 0.125 (limit)",
             &[
                 "integrator.scheme=\"euler-maruyama\"",
                 "integrator.cfl=0.125",

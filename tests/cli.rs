@@ -101,6 +101,32 @@ fn bad_input_gets_a_clear_error_and_no_output() {
             "false for frozen-ou",
         ],
     );
+    let err = fails(
+        &[
+            "run",
+            frozen,
+            "--set",
+            "integrator.scheme=\"kick-drift-kick\"",
+        ],
+        &out,
+    );
+    one_line_error(
+        &err,
+        "kick-drift-kick on a homogeneous ensemble",
+        &["integrator.scheme", "\"weak2\"", "no positions"],
+    );
+    // A cfl above the scheme's stable step, not only a dt.
+    let o = run_default(
+        &["integrator.cfl=1.0", "integrator.scheme=\"weak2\""],
+        &[],
+        &out,
+    );
+    assert!(!o.status.success() && !out.exists());
+    one_line_error(
+        &String::from_utf8(o.stderr).unwrap(),
+        "cfl above Heun's limit",
+        &["integrator.cfl", "allowed <= 0.8", "weak2"],
+    );
     let err = fails(&["sweep", frozen, "--members", "1"], &out);
     one_line_error(&err, "sweep with one member", &["--members 1", "2 or more"]);
     // c0-check where there is nothing to check.
@@ -149,24 +175,38 @@ fn check_prints_the_resolved_configuration() {
 
 #[test]
 fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
-    // Forward Euler with the Morris viscous term is unstable at the acoustic CFL 1
-    // (no bulk viscosity damps sound: dt must stay below 2 nu / c0^2).
+    // The turbulent channel without its stabilisation of the sliding particle layers (no
+    // background pressure, no delta-SPH): at 20 x 20 a fluid particle is pushed through
+    // the lower wall at step 1531, t = 0.62 s (docs/validation.md). Every step limit is
+    // kept, so only the run itself can find this.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = run_default(
-        &[
-            "integrator.scheme=\"euler-maruyama\"",
-            "integrator.cfl=1.0",
-            "time.end=400",
-            "time.output_times=[400]",
-        ],
-        &[],
-        &out,
-    );
+    let o = bin()
+        .arg("run")
+        .arg(common::repo().join("ensembles/channel-mixing-length.toml"))
+        .args([
+            "--set",
+            "scene.nx=20",
+            "--set",
+            "scene.background_pressure=0",
+        ])
+        .args(["--set", "scene.density_diffusion=0", "--set", "time.end=1"])
+        .args([
+            "--set",
+            "time.output_every=0.1",
+            "--set",
+            "output.average_from=0",
+        ])
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(
-        err.contains("run stopped at step") && err.contains("particle"),
+        err.contains("run stopped at step")
+            && err.contains("particle")
+            && err.contains("left the domain through the wall"),
         "{err}"
     );
     assert_eq!(read_summary(&out)["status"], "failed");
@@ -435,14 +475,15 @@ fn turbulent_channel_refuses_what_it_cannot_run() {
     }
 }
 
-/// A laminar spec without `integrator.scheme` gets the scene's stable default (weak2),
+/// A laminar spec without `integrator.scheme` gets the scene's stable default
+/// (kick-drift-kick),
 /// and `check` prints the scheme, dt and the integer step count the run will take.
 #[test]
 fn check_prints_the_scheme_dt_and_steps_that_will_be_used() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(ensemble())
         .unwrap()
-        .replace("scheme = \"weak2\"", "")
+        .replace("scheme = \"kick-drift-kick\"", "")
         .replace(
             "../models/",
             &format!("{}/models/", common::repo().display()),
@@ -455,8 +496,8 @@ fn check_prints_the_scheme_dt_and_steps_that_will_be_used() {
     let json = stdout.split("# derived").nth(1).expect("a derived section");
     let v: serde_json::Value = serde_json::from_str(json).unwrap();
     let d = &v;
-    assert_eq!(d["scheme"], "weak2", "{v}");
+    assert_eq!(d["scheme"], "kick-drift-kick", "{v}");
     assert!(d["steps"].is_u64(), "{v}");
-    // 2000 s at dt = 0.625 s: 3200 steps.
-    assert_eq!(d["steps"].as_u64(), Some(3200), "{v}");
+    // 2000 s at dt = 0.8 x 1.25 s: 2000 steps.
+    assert_eq!(d["steps"].as_u64(), Some(2000), "{v}");
 }

@@ -39,8 +39,9 @@ fn default_case_is_within_the_resolution_study_bounds() {
 fn eq2_viscous_form_shows_its_lattice_viscosity_deficit() {
     // Eq. 2 on a square lattice: sum_b V x^2 y^2 W'/r^3 gives nu_eff = 0.886 nu at
     // h/dx = 1.5 (Wendland C2), so the flow runs fast: at t = 2000 s u_max is ~4 % high.
+    // Its stronger damping along r_ab limits kick-drift-kick to cfl 0.315 here.
     let r = channel::integrate(
-        &spec(&["model.viscous_form=\"monaghan\"", "time.end=2000"]),
+        &spec(&["model.viscous_form=\"monaghan\"", "integrator.cfl=0.3"]),
         false,
     );
     let e = r.errors.last().unwrap().rel_l2;

@@ -319,15 +319,26 @@ impl EnsembleSpec {
         }
     }
 
-    /// The scheme the run uses: the spec's, or the system's stable default (exponential
-    /// where it can serve the system, weak2 elsewhere).
+    /// The scheme the run uses: the spec's, or the system's stable default
+    /// (kick-drift-kick for SPH particles, exponential where it can serve the system,
+    /// weak2 elsewhere).
     pub fn scheme(&self) -> Scheme {
-        self.integrator
-            .scheme
-            .unwrap_or(match self.no_linear_part() {
-                Some(_) => Scheme::Weak2,
-                None => Scheme::Exponential,
-            })
+        self.integrator.scheme.unwrap_or(match self.scene.kind {
+            SceneKind::Poiseuille => Scheme::KickDriftKick,
+            _ if self.no_linear_part().is_some() => Scheme::Weak2,
+            _ => Scheme::Exponential,
+        })
+    }
+
+    /// Why the kick–drift–kick splitting cannot serve this system, if it cannot: it needs
+    /// particles with positions.
+    pub fn no_positions(&self) -> Option<&'static str> {
+        match self.scene.kind {
+            SceneKind::Poiseuille => None,
+            _ => Some(
+                "a homogeneous member's particles carry velocities only, no positions to drift",
+            ),
+        }
     }
 }
 

@@ -109,7 +109,23 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             return Err(c.range(
                 "integrator.scheme",
                 "\"exponential\"",
-                &format!("\"weak2\" (default) or \"euler-maruyama\": {why}"),
+                &format!(
+                    "{} or \"euler-maruyama\": {why}",
+                    if spec.no_positions().is_none() {
+                        "\"kick-drift-kick\" (default), \"weak2\""
+                    } else {
+                        "\"weak2\" (default)"
+                    }
+                ),
+            ));
+        }
+    }
+    if spec.integrator.scheme == Some(crate::sde::Scheme::KickDriftKick) {
+        if let Some(why) = spec.no_positions() {
+            return Err(c.range(
+                "integrator.scheme",
+                "\"kick-drift-kick\"",
+                &format!("\"exponential\", \"weak2\" or \"euler-maruyama\": {why}"),
             ));
         }
     }
@@ -256,18 +272,24 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             if let Err((key, value, allowed)) = scene.check() {
                 return Err(c.range(&key, value, &allowed));
             }
-            if let Some(dt) = spec.integrator.dt {
-                let limit = scene.stable_step_limit(spec.scheme());
-                if dt > limit {
+            let limit = scene.stable_step_limit(spec.scheme());
+            let why = format!(
+                "the stable step of scheme {} on this scene (from the acoustic, viscous and body-force limits)",
+                spec.scheme().name()
+            );
+            match spec.integrator.dt {
+                Some(dt) if dt > limit => {
+                    return Err(c.range("integrator.dt", dt, &format!("<= {limit:.4e} s, {why}")));
+                }
+                None if spec.integrator.cfl * scene.base_step() > limit => {
+                    let cfl_max = limit / scene.base_step();
                     return Err(c.range(
-                        "integrator.dt",
-                        dt,
-                        &format!(
-                            "<= {limit:.4e} s, the stable step of scheme {} on this scene (from the acoustic, viscous and body-force limits)",
-                            spec.scheme().name()
-                        ),
+                        "integrator.cfl",
+                        spec.integrator.cfl,
+                        &format!("<= {cfl_max} (dt <= {limit:.4e} s), {why}"),
                     ));
                 }
+                _ => {}
             }
         }
         kind => {

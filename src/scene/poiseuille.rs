@@ -246,15 +246,27 @@ impl Poiseuille {
         dt
     }
 
-    /// The largest `integrator.dt` accepted for `scheme`: Heun (`weak2`) is stable to 0.8
-    /// of [`Self::base_step`] (it fails at 1.0), forward Euler to 1/8 of it (measured on
-    /// the laminar channel, docs/validation.md).
+    /// The largest `integrator.dt` accepted for `scheme`, measured on the laminar channel
+    /// (docs/validation.md): Heun (`weak2`) is stable to 0.8 of [`Self::base_step`] (it
+    /// fails at 1.0), forward Euler to 1/8 of it. Kick–drift–kick is stable to 1.0 of it
+    /// acoustically (it fails at 1.4), but its region shrinks with viscous damping (the
+    /// force at the step's end is taken at a predicted velocity): it also keeps below
+    /// `C h^2 / nu_max`, with `C` = 0.11 for the Morris term (it fails at 0.125-0.14) and
+    /// 0.028 for eq. 2, whose pair force along `r_ab` damps compression more strongly
+    /// (it fails at 0.044 beside the acoustic limit).
     pub fn stable_step_limit(&self, scheme: Scheme) -> f64 {
-        let max_cfl = match scheme {
-            Scheme::EulerMaruyama => 0.125,
-            _ => 0.8,
-        };
-        max_cfl * self.base_step()
+        let base = self.base_step();
+        match scheme {
+            Scheme::EulerMaruyama => 0.125 * base,
+            Scheme::KickDriftKick => {
+                let c = match self.viscous_form {
+                    ViscousForm::Morris => 0.11,
+                    ViscousForm::Monaghan => 0.028,
+                };
+                base.min(c * self.h * self.h / self.nu_max())
+            }
+            Scheme::Weak2 | Scheme::Exponential => 0.8 * base,
+        }
     }
 
     /// The steady velocity at height `y` (the parabola, or the 1-D mixing-length profile).

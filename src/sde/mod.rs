@@ -9,10 +9,12 @@ mod blocks;
 pub mod linear;
 pub mod march;
 pub mod scheme;
+pub mod split;
 
 pub use linear::LinearStep;
 pub use march::march;
 pub use scheme::{Integrator, Scheme};
+pub use split::Split;
 
 /// The linear part of a drift, `a(y) = A y_blk + c(y)`, with one `k x k` matrix `A`
 /// acting on every consecutive block of `k` components.
@@ -87,6 +89,43 @@ pub trait SdeSystem {
     /// The linear part of the drift, used by the exponential scheme.
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
         None
+    }
+
+    /// Where a particle system keeps its positions and velocities, for the
+    /// kick–drift–kick splitting ([`Scheme::KickDriftKick`]); `None`: not a particle system.
+    fn split(&self) -> Option<Split> {
+        None
+    }
+
+    /// The rates of the position-like components for the drift ("A") of the splitting,
+    /// at `y`: every component outside [`Split::velocities`]. The default covers a system
+    /// whose only such components are positions (`dx/dt = u`); a system with others (SPH
+    /// density) computes them here. Velocity components of `out` are ignored.
+    fn position_rates(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        let s = self
+            .split()
+            .expect("position_rates is asked of particle systems only");
+        assert_eq!(
+            s.positions.len() + s.velocities.len(),
+            y.len(),
+            "a system with components other than positions and velocities defines position_rates"
+        );
+        out[s.positions.clone()].copy_from_slice(&y[s.velocities.clone()]);
+    }
+
+    /// The exact Ornstein–Uhlenbeck step of the velocity fluctuation over `dt` (the "O"
+    /// of the BAOAB splitting), drawing its normals from `rng`; only a system with
+    /// diffusion that is stepped by [`Scheme::KickDriftKick`] is asked for it.
+    fn ornstein_uhlenbeck<R: rand::Rng + ?Sized>(
+        &mut self,
+        _t: f64,
+        _dt: f64,
+        _y: &mut [f64],
+        _rng: &mut R,
+    ) -> Result<(), StepError> {
+        Err(StepError::new(
+            "this system has diffusion but no Ornstein–Uhlenbeck step for kick-drift-kick",
+        ))
     }
 
     /// Called after each step with the new state (periodic wrap, blow-up checks).

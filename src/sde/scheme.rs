@@ -24,6 +24,11 @@ pub enum Scheme {
     /// from the first stage (as `scene::homogeneous::LangevinMember` does), which keeps
     /// each stage's noise additive.
     Weak2,
+    /// Kick–drift–kick splitting for particle systems ([`super::split`]): velocity Verlet,
+    /// one evaluation of the rates per step (Heun takes two), with the system's exact
+    /// Ornstein–Uhlenbeck step in the middle when it has diffusion (BAOAB). Refused by a
+    /// system without positions and velocities.
+    KickDriftKick,
 }
 
 impl Scheme {
@@ -32,10 +37,16 @@ impl Scheme {
             Scheme::EulerMaruyama => "euler-maruyama",
             Scheme::Exponential => "exponential",
             Scheme::Weak2 => "weak2",
+            Scheme::KickDriftKick => "kick-drift-kick",
         }
     }
     /// Every scheme, for sweeps and for parsing.
-    pub const ALL: [Scheme; 3] = [Scheme::EulerMaruyama, Scheme::Exponential, Scheme::Weak2];
+    pub const ALL: [Scheme; 4] = [
+        Scheme::EulerMaruyama,
+        Scheme::Exponential,
+        Scheme::Weak2,
+        Scheme::KickDriftKick,
+    ];
 }
 
 impl std::str::FromStr for Scheme {
@@ -44,7 +55,9 @@ impl std::str::FromStr for Scheme {
         Scheme::ALL
             .into_iter()
             .find(|x| x.name() == s)
-            .ok_or_else(|| format!("`{s}`: allowed euler-maruyama, exponential, weak2"))
+            .ok_or_else(|| {
+                format!("`{s}`: allowed euler-maruyama, exponential, weak2, kick-drift-kick")
+            })
     }
 }
 
@@ -58,6 +71,7 @@ pub struct Integrator {
     b1: Vec<f64>,
     xi: Vec<f64>,
     ybar: Vec<f64>,
+    kdk: super::split::KickDriftKick,
 }
 
 impl Integrator {
@@ -70,6 +84,7 @@ impl Integrator {
             b1: Vec::new(),
             xi: Vec::new(),
             ybar: Vec::new(),
+            kdk: Default::default(),
         }
     }
 
@@ -89,6 +104,9 @@ impl Integrator {
             return Err(StepError::new(
                 "a system with diffusion needs a random stream",
             ));
+        }
+        if self.scheme == Scheme::KickDriftKick {
+            return self.kdk.step(sys, t, dt, y, rng);
         }
         sys.prepare(t, y, Stage::Start)?;
         let lin = sys.linear_part(t, y);
@@ -118,6 +136,7 @@ impl Integrator {
                 ));
             }
             (Scheme::EulerMaruyama, _) => self.euler_maruyama(sys, t, dt, y, noisy),
+            (Scheme::KickDriftKick, _) => unreachable!("stepped by the splitting above"),
         }
         sys.after_step(t + dt, y)
     }

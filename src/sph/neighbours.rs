@@ -101,6 +101,17 @@ impl<const D: usize> CellList<D> {
         self.fast_images = (0..D).all(|d| self.period[d].is_none() || self.ncell[d] >= 3);
     }
 
+    /// Whether the last [`build`](Self::build) was at these positions (up to the periodic
+    /// wrap), so that a query on them needs no new build.
+    pub fn is_built_at(&self, pos: &[[f64; D]]) -> bool {
+        self.spos.len() == pos.len()
+            && self
+                .sorted
+                .iter()
+                .zip(&self.spos)
+                .all(|(&i, sp)| self.wrap(&pos[i as usize]) == *sp)
+    }
+
     fn cell_coords(&self, p: &[f64; D]) -> [usize; D] {
         let mut c = [0usize; D];
         for d in 0..D {

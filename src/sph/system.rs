@@ -12,7 +12,7 @@ use super::operators::*;
 use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
 use crate::config::ViscousForm;
-use crate::sde::{SdeSystem, StepError};
+use crate::sde::{SdeSystem, Split, StepError};
 use rayon::prelude::*;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,6 +94,13 @@ pub struct SphSystem<const D: usize> {
     eta2: f64,
     cells: CellList<D>,
     pressure: Vec<f64>,
+    /// Per fluid particle, its neighbours `(b, r_ab, F_ab)` as the last pair pass found
+    /// them, kept once the splitting asks for position rates (continuity then sums over
+    /// them instead of searching again); `pairs_valid` while they belong to the current
+    /// cell list.
+    pairs: Vec<Vec<(u32, [f64; D], f64)>>,
+    record_pairs: bool,
+    pairs_valid: bool,
     /// Drift evaluations so far (neighbour-search builds).
     pub evaluations: u64,
 }
@@ -164,6 +171,9 @@ impl<const D: usize> SphSystem<D> {
             eta2,
             cells,
             pressure: vec![0.0; n],
+            pairs: Vec::new(),
+            record_pairs: false,
+            pairs_valid: false,
             evaluations: 0,
         }
     }
@@ -229,12 +239,13 @@ impl<const D: usize> SphSystem<D> {
     /// system has an eddy-viscosity model: monomorphised, so that the laminar pair loop
     /// carries none of its branches.
     #[inline]
-    fn rates<const TURB: bool>(
+    fn rates<const TURB: bool, const REC: bool>(
         &self,
         a: usize,
         pos: &[[f64; D]],
         vel: &[[f64; D]],
         rho: &[f64],
+        record: &mut Vec<(u32, [f64; D], f64)>,
     ) -> ([f64; D], f64) {
         let p = &self.p;
         let m = p.mass;
@@ -249,6 +260,9 @@ impl<const D: usize> SphSystem<D> {
                 return;
             }
             let f = p.kernel.grad_factor(r2.sqrt());
+            if REC {
+                record.push((b as u32, r, f));
+            }
             let (rb, pb2, u_cont, u_visc, nu_ab) = match self.kind[b] {
                 ParticleKind::Fluid => {
                     let mut du = [0.0; D];
@@ -287,11 +301,7 @@ impl<const D: usize> SphSystem<D> {
                     (ra, pb2, *ua, uv, nu_ab)
                 }
             };
-            drho += continuity_pair(m, &u_cont, &r, f);
-            if p.density_diffusion > 0.0 {
-                // delta-SPH (Molteni & Colagrossi 2009): 2 delta h c0 sum V_b (rho_a - rho_b) f.
-                drho += 2.0 * p.density_diffusion * p.kernel.h * p.eos.c0 * m / rb * (ra - rb) * f;
-            }
+            drho += self.density_pair(ra, rb, &u_cont, &r, f);
             let mut cr = pressure_pair(m, pa2, pb2, f);
             match p.viscous_form {
                 ViscousForm::Monaghan => {
@@ -309,6 +319,45 @@ impl<const D: usize> SphSystem<D> {
             }
         });
         (acc, drho)
+    }
+
+    /// One pair's share of `drho_a/dt`: continuity (eq. 3) with the velocity difference
+    /// `du` (a wall particle stands at rest and at `rho_a`), and the delta-SPH density
+    /// diffusion `2 delta h c0 V_b (rho_a - rho_b) f` (Molteni & Colagrossi 2009).
+    #[inline]
+    fn density_pair(&self, ra: f64, rb: f64, du: &[f64; D], r: &[f64; D], f: f64) -> f64 {
+        let p = &self.p;
+        let mut d = continuity_pair(p.mass, du, r, f);
+        if p.density_diffusion > 0.0 {
+            d += 2.0 * p.density_diffusion * p.kernel.h * p.eos.c0 * p.mass / rb * (ra - rb) * f;
+        }
+        d
+    }
+
+    /// `drho/dt` of fluid particle `a` alone (the density pairs of [`Self::rates`]), for
+    /// the position-like half of the kick–drift–kick splitting.
+    fn density_rate(&self, a: usize, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) -> f64 {
+        let (ua, ra) = (&vel[a], rho[a]);
+        let pair = |b: usize, r: &[f64; D], f: f64| match self.kind[b] {
+            ParticleKind::Fluid => {
+                let du = std::array::from_fn(|i| ua[i] - vel[b][i]);
+                self.density_pair(ra, rho[b], &du, r, f)
+            }
+            ParticleKind::Wall => self.density_pair(ra, ra, ua, r, f),
+        };
+        if self.pairs_valid {
+            return self.pairs[a]
+                .iter()
+                .map(|&(b, r, f)| pair(b as usize, &r, f))
+                .sum();
+        }
+        let mut drho = 0.0;
+        self.cells.for_each_neighbour(&pos[a], |b, r, r2| {
+            if b != a {
+                drho += pair(b, &r, self.p.kernel.grad_factor(r2.sqrt()));
+            }
+        });
+        drho
     }
 
     /// Pass [`Pass::WallFriction`]: each fluid particle's nearer wall, and `u*` and the
@@ -425,6 +474,7 @@ impl<const D: usize> SphSystem<D> {
             match self.passes[k] {
                 Pass::DensityPressure => {
                     self.cells.build(pos);
+                    self.pairs_valid = false;
                     let eos = self.p.eos;
                     self.pressure
                         .par_iter_mut()
@@ -454,6 +504,9 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let (au, arho) = rest.split_at_mut(n * D);
         // dx/dt = u for fluid; walls are fixed.
         ax.copy_from_slice(&y[n * D..2 * n * D]);
+        let record = self.record_pairs;
+        let mut pairs = std::mem::take(&mut self.pairs);
+        pairs.resize_with(if record { n } else { 0 }, Vec::new);
         let this = &*self;
         let turbulent = this.turbulence.is_some();
         as_vectors_mut::<D>(ax)
@@ -461,25 +514,66 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             .zip(&this.kind)
             .filter(|(_, k)| **k == ParticleKind::Wall)
             .for_each(|(v, _)| *v = [0.0; D]);
-        as_vectors_mut::<D>(au)
+        let kernel = |i: usize, rec: &mut Vec<(u32, [f64; D], f64)>| {
+            rec.clear();
+            match (this.kind[i], turbulent, record) {
+                (ParticleKind::Wall, ..) => ([0.0; D], 0.0),
+                (_, true, true) => this.rates::<true, true>(i, pos, vel, rho, rec),
+                (_, true, false) => this.rates::<true, false>(i, pos, vel, rho, rec),
+                (_, false, true) => this.rates::<false, true>(i, pos, vel, rho, rec),
+                (_, false, false) => this.rates::<false, false>(i, pos, vel, rho, rec),
+            }
+        };
+        let rates = as_vectors_mut::<D>(au)
             .par_iter_mut()
-            .zip(arho.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (acc, dr))| match this.kind[i] {
-                ParticleKind::Fluid => {
-                    let (a, d) = if turbulent {
-                        this.rates::<true>(i, pos, vel, rho)
-                    } else {
-                        this.rates::<false>(i, pos, vel, rho)
-                    };
-                    *acc = a;
-                    *dr = d;
-                }
-                ParticleKind::Wall => {
-                    *acc = [0.0; D];
-                    *dr = 0.0;
-                }
-            });
+            .zip(arho.par_iter_mut());
+        if record {
+            rates
+                .zip(pairs.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, ((acc, dr), rec))| (*acc, *dr) = kernel(i, rec));
+        } else {
+            rates
+                .enumerate()
+                .for_each_init(Vec::new, |rec, (i, (acc, dr))| (*acc, *dr) = kernel(i, rec));
+        }
+        self.pairs = pairs;
+        self.pairs_valid = record;
+    }
+
+    /// Positions first, then velocities (dummy wall particles have zero velocity and
+    /// zero rates, so they stay put under the splitting too).
+    fn split(&self) -> Option<Split> {
+        let n = self.n();
+        Some(Split {
+            positions: 0..n * D,
+            velocities: n * D..2 * n * D,
+        })
+    }
+
+    /// `dx/dt = u` and `drho/dt` (continuity and density diffusion) at `y`: the density is
+    /// position-like in the splitting, so that the acoustic coupling of density and
+    /// velocity is stepped as velocity Verlet (stable to `omega dt` near 2).
+    fn position_rates(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        let n = self.n();
+        let (pos, vel, rho) = self.unpack(y);
+        if !self.cells.is_built_at(pos) {
+            self.cells.build(pos);
+            self.pairs_valid = false;
+        }
+        // From now on the pair pass keeps its neighbours for the next call.
+        self.record_pairs = true;
+        let (ox, rest) = out.split_at_mut(n * D);
+        let (ou, orho) = rest.split_at_mut(n * D);
+        ox.copy_from_slice(&y[n * D..2 * n * D]);
+        ou.iter_mut().for_each(|v| *v = 0.0);
+        let this = &*self;
+        orho.par_iter_mut().enumerate().for_each(|(i, d)| {
+            *d = match this.kind[i] {
+                ParticleKind::Fluid => this.density_rate(i, pos, vel, rho),
+                ParticleKind::Wall => 0.0,
+            }
+        });
     }
 
     fn after_step(&mut self, _t: f64, y: &mut [f64]) -> Result<(), StepError> {

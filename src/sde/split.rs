@@ -1,0 +1,118 @@
+//! The kick–drift–kick splitting for particle systems (velocity Verlet; "BAOAB" when the
+//! system has an Ornstein–Uhlenbeck part, Leimkuhler & Matthews 2013):
+//!
+//! ```text
+//! B  u_half = u_n + dt/2 a_n                      a_n: the rates of the last step's end
+//! A  q += dt/2 q'(q_n, u_half)                     q: positions and every other
+//! O  exact OU step of the velocity over dt           non-velocity component (SPH density)
+//! A  q += dt/2 q'(q_n, u_half')                    (O only for a system with diffusion)
+//! B  u_{n+1} = u_half' + dt/2 a(q_{n+1}, u*)       u* = u_half' + dt/2 a_n
+//! ```
+//!
+//! The velocity rates (forces) are evaluated once per step, at the end, and serve as the
+//! next step's first kick; the position-like rates are asked for at the start positions
+//! (for SPH, the continuity sum over the neighbours already found). Density is
+//! position-like, not kicked: kicking it like a velocity makes the acoustic coupling of
+//! density and velocity a lagged explicit scheme that is unstable for undamped waves at
+//! any step (see `docs/validation.md`). A force that depends on velocity (viscosity) is
+//! evaluated at the predicted `u*`, O(dt^2) from `u_{n+1}`, which keeps the step second
+//! order. The two A half-steps are taken as one with the mean of the two half-step
+//! velocities (the same positions; the position-like rates are linear in velocity for
+//! SPH continuity).
+
+use super::{SdeSystem, Stage, StepError};
+use rand::Rng;
+use std::ops::Range;
+
+/// Where a particle system keeps its positions and velocities: component
+/// `positions.start + i` moves with velocity component `velocities.start + i`. Every other
+/// component (density, ...) is kicked with its rate like a velocity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Split {
+    pub positions: Range<usize>,
+    pub velocities: Range<usize>,
+}
+
+/// The work buffers of the splitting, and the rates of the last step's end.
+#[derive(Default)]
+pub(super) struct KickDriftKick {
+    /// The state the cached rates belong to (bitwise), and those rates.
+    cached_y: Vec<f64>,
+    rates: Vec<f64>,
+    predicted: Vec<f64>,
+    next: Vec<f64>,
+}
+
+impl KickDriftKick {
+    pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        rng: Option<&mut R>,
+    ) -> Result<(), StepError> {
+        let Some(split) = sys.split() else {
+            return Err(StepError::new(
+                "kick-drift-kick needs a particle system (positions and velocities); this system has none: use exponential, weak2 or euler-maruyama",
+            ));
+        };
+        let n = y.len();
+        assert_eq!(split.positions.len(), split.velocities.len());
+        // First kick's rates: the last step's, if it ended at this very state.
+        if self.cached_y.as_slice() != &y[..] {
+            self.rates.resize(n, 0.0);
+            sys.prepare(t, y, Stage::Start)?;
+            sys.drift(t, y, &mut self.rates);
+        }
+        let h = 0.5 * dt;
+        let vel = split.velocities.clone();
+        // B: half kick of the velocities.
+        for (yi, a) in y[vel.clone()].iter_mut().zip(&self.rates[vel.clone()]) {
+            *yi += h * a;
+        }
+        // The state whose position-like rates drift the step: start positions, the
+        // velocity of the step.
+        self.predicted.clear();
+        self.predicted.extend_from_slice(y);
+        if sys.has_diffusion() {
+            let Some(rng) = rng else {
+                return Err(StepError::new(
+                    "a system with diffusion needs a random stream",
+                ));
+            };
+            sys.ornstein_uhlenbeck(t, dt, y, rng)?;
+            for (m, v) in self.predicted[vel.clone()].iter_mut().zip(&y[vel.clone()]) {
+                *m = 0.5 * (*m + v);
+            }
+        }
+        self.next.resize(n, 0.0);
+        sys.position_rates(t, &self.predicted, &mut self.next);
+        // A: drift every non-velocity component.
+        for (i, (yi, q)) in y.iter_mut().zip(&self.next).enumerate() {
+            if !vel.contains(&i) {
+                *yi += dt * q;
+            }
+        }
+        // The state at which the next rates are evaluated: new positions and densities,
+        // predicted velocities.
+        self.predicted.copy_from_slice(y);
+        for (p, a) in self.predicted[vel.clone()]
+            .iter_mut()
+            .zip(&self.rates[vel.clone()])
+        {
+            *p += h * a;
+        }
+        sys.prepare(t + dt, &self.predicted, Stage::Predicted { from: t })?;
+        sys.drift(t + dt, &self.predicted, &mut self.next);
+        // B: the second half kick.
+        for (yi, a) in y[vel.clone()].iter_mut().zip(&self.next[vel.clone()]) {
+            *yi += h * a;
+        }
+        std::mem::swap(&mut self.rates, &mut self.next);
+        sys.after_step(t + dt, y)?;
+        self.cached_y.clear();
+        self.cached_y.extend_from_slice(y);
+        Ok(())
+    }
+}
