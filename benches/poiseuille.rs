@@ -23,7 +23,10 @@ fn main() {
         ("kick-drift-kick, cfl 0.8 [default]", &[]),
         ("kick-drift-kick, cfl 1.0 (limit)", &["integrator.cfl=1.0"]),
         ("weak2 (Heun), cfl 0.5", &[heun, "integrator.cfl=0.5"]),
-        ("weak2 (Heun), cfl 0.8 (limit)", &[heun, "integrator.cfl=0.8"]),
+        (
+            "weak2 (Heun), cfl 0.8 (limit)",
+            &[heun, "integrator.cfl=0.8"],
+        ),
         (
             "euler, cfl 0.125 (limit)",
             &[

@@ -61,15 +61,18 @@ enum Command {
         #[command(flatten)]
         common: RunArgs,
     },
-    /// Speed against error: run a homogeneous ensemble for every scheme x dt x particles x
-    /// members and write sweep.csv and plots of the error against wall time.
+    /// Speed against error: every scheme x dt x particles x members (homogeneous) or
+    /// scheme x dt x nx (channels) against the scene's reference; the rows on stdout,
+    /// sweep.csv and plots of the error against wall time.
     Sweep {
         #[command(flatten)]
         spec: SpecArgs,
-        /// Schemes, comma-separated (default: all three).
+        /// Schemes, comma-separated (default: exponential, weak2, euler-maruyama;
+        /// channels: kick-drift-kick, weak2, euler-maruyama).
         #[arg(long, value_delimiter = ',')]
         schemes: Vec<langevin_sph::sde::Scheme>,
-        /// Time steps, comma-separated (default: 8, 4, 2, 1, 1/2 x the file's dt).
+        /// Time steps, comma-separated (default: 8, 4, 2, 1, 1/2 x the file's dt;
+        /// channels: 1, 1/2, 1/4 of each scheme's stable step).
         #[arg(long = "dt", value_delimiter = ',')]
         dts: Vec<f64>,
         /// Particles per member, comma-separated (default: N/4, N).
@@ -78,6 +81,9 @@ enum Command {
         /// Members, comma-separated (default: M/4, M).
         #[arg(long, value_delimiter = ',')]
         members: Vec<usize>,
+        /// Channels: fluid particles across, comma-separated (default: nx/2, nx).
+        #[arg(long, value_delimiter = ',')]
+        nx: Vec<usize>,
         #[command(flatten)]
         common: RunArgs,
     },
@@ -152,6 +158,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             dts,
             particles,
             members,
+            nx,
             common,
         } => {
             if let Some(dt) = dts.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
@@ -163,6 +170,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                 dts,
                 particles,
                 members,
+                nx,
             };
             run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts)?;
             eprintln!("wrote {}", opts.out.display());

@@ -313,17 +313,80 @@ fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
     for png in ["sweep-relative-error.png", "sweep-standard-errors.png"] {
         assert!(std::fs::metadata(out.join(png)).unwrap().len() > 1000);
     }
-    // The channel has no sweep: a clear error, no output.
+    // The rows go to stdout as they complete, so `> file` keeps them.
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(stdout.lines().count(), lines.len(), "{stdout}");
+}
+
+#[test]
+fn channel_sweep_runs_each_scheme_at_fractions_of_its_own_stable_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let o = bin()
+        .arg("sweep")
+        .arg(ensemble())
+        .args([
+            "--schemes",
+            "kick-drift-kick,weak2,exponential",
+            "--nx",
+            "10",
+        ])
+        .args(["--set", "time.end=100", "--set", "time.output_times=[100]"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("scheme,dt,cfl,nx,status"), "{csv}");
+    assert_eq!(lines.len(), 1 + 3 * 3, "{csv}");
+    let rows = |scheme: &str| -> Vec<Vec<&str>> {
+        lines[1..]
+            .iter()
+            .filter(|l| l.starts_with(&format!("{scheme},")))
+            .map(|l| l.split(',').collect())
+            .collect()
+    };
+    // cfl 1, 1/2, 1/4 of kick-drift-kick's limit and 0.8, 0.4, 0.2 for Heun: all run; the
+    // error is mostly the spatial one (the same to 1 %), and its time part is second order:
+    // the change per halving of dt falls by about 4 (2 would be first order).
+    let cfl = |r: &Vec<&str>| r[2].parse::<f64>().unwrap();
+    let err = |r: &Vec<&str>| r[9].parse::<f64>().unwrap();
+    let (kdk, heun) = (rows("kick-drift-kick"), rows("weak2"));
+    assert_eq!(kdk.iter().map(cfl).collect::<Vec<_>>(), [1.0, 0.5, 0.25]);
+    assert_eq!(heun.iter().map(cfl).collect::<Vec<_>>(), [0.8, 0.4, 0.2]);
+    let e0 = err(&kdk[2]);
+    for rows in [&kdk, &heun] {
+        for r in rows.iter() {
+            assert_eq!(r[4], "ok", "{r:?}");
+            assert!((err(r) / e0 - 1.0).abs() < 1e-2, "{r:?} against {e0}");
+        }
+        let ratio = (err(&rows[0]) - err(&rows[1])) / (err(&rows[1]) - err(&rows[2]));
+        assert!((3.0..6.0).contains(&ratio), "{rows:?}: ratio {ratio}");
+    }
+    // Exponential cannot serve an SPH channel: refused rows that say why.
+    for r in rows("exponential") {
+        assert_eq!(r[4], "refused");
+        assert!(r.join(",").contains("no linear part"), "{r:?}");
+    }
+    assert!(
+        std::fs::metadata(out.join("sweep-error.png"))
+            .unwrap()
+            .len()
+            > 1000
+    );
+    // Homogeneous axes on a channel: a clear error, no output.
     let out2 = dir.path().join("none");
     let o = bin()
         .arg("sweep")
         .arg(ensemble())
-        .arg("--out")
+        .args(["--particles", "100", "--out"])
         .arg(&out2)
         .output()
         .unwrap();
     assert!(!o.status.success() && !out2.exists());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("homogeneous scene"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--nx"));
 }
 
 #[test]

@@ -426,7 +426,10 @@ fn fused_block_path_equals_the_general_path_for_every_scheme() {
         };
         // Kick-drift-kick is for particles with positions (refused here, tested in
         // tests/sde_split.rs).
-        for scheme in Scheme::ALL.into_iter().filter(|s| *s != Scheme::KickDriftKick) {
+        for scheme in Scheme::ALL
+            .into_iter()
+            .filter(|s| *s != Scheme::KickDriftKick)
+        {
             let mut fused = LangevinMember::new(closure.clone(), mf, n);
             let mut general = General(LangevinMember::new(closure.clone(), mf, n));
             let a = go(scheme, &mut fused, &y0);

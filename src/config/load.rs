@@ -12,6 +12,22 @@ pub struct Loaded {
     pub spec: EnsembleSpec,
 }
 
+impl Loaded {
+    /// This configuration with a typed edit (a sweep's point, c0-check's second run),
+    /// validated as a file would be: the errors name this file and the key.
+    pub fn with(&self, edit: impl FnOnce(&mut EnsembleSpec)) -> Result<Loaded, ConfigError> {
+        let mut spec = self.spec.clone();
+        edit(&mut spec);
+        super::validate::validate(&spec, &self.path)?;
+        let resolved = toml::to_string(&spec).expect("a validated spec serialises");
+        Ok(Loaded {
+            path: self.path.clone(),
+            resolved,
+            spec,
+        })
+    }
+}
+
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;

@@ -16,6 +16,22 @@ pub struct Series {
     pub band: Vec<(f64, f64, f64)>,
     /// Optional vertical error bars: half-widths, one per point.
     pub y_err: Vec<f64>,
+    /// The marker of a marker series.
+    pub shape: Shape,
+}
+
+/// Marker shapes, so that series that lie on each other stay distinguishable.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Shape {
+    #[default]
+    Circle,
+    Triangle,
+    Square,
+    Cross,
+}
+
+impl Shape {
+    pub const ALL: [Shape; 4] = [Shape::Circle, Shape::Triangle, Shape::Square, Shape::Cross];
 }
 
 /// Okabe & Ito's colour-blind-safe palette, its yellow (unreadable on white) replaced by
@@ -46,6 +62,7 @@ impl Series {
             color,
             band: Vec::new(),
             y_err: Vec::new(),
+            shape: Shape::Circle,
         }
     }
     pub fn markers(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
@@ -53,6 +70,10 @@ impl Series {
             markers: true,
             ..Self::line(name, points, color)
         }
+    }
+    /// This series with marker `shape`.
+    pub fn shaped(self, shape: Shape) -> Self {
+        Self { shape, ..self }
     }
 }
 
@@ -95,16 +116,33 @@ fn linear_label(v: f64) -> String {
     }
 }
 
-/// A log axis labels only 1, 2 and 5 times a power of ten (the others crowd).
-fn log_label(v: f64) -> String {
-    if v.is_nan() || v <= 0.0 {
-        return String::new();
+/// Ticks of a log axis over `[lo, hi]`: labelled at 1, 2 and 5 times a power of ten (at
+/// every integer multiple when that leaves fewer than three), grid lines at every
+/// multiple. Returns `(labelled, grid)`.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut all = Vec::new();
+    if lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite() {
+        let mut e = lo.log10().floor() as i32;
+        while 10f64.powi(e) <= hi {
+            for m in 1..10 {
+                let v = f64::from(m) * 10f64.powi(e);
+                if v >= lo * (1.0 - 1e-12) && v <= hi * (1.0 + 1e-12) {
+                    all.push((m, v));
+                }
+            }
+            e += 1;
+        }
     }
-    let m = v / 10f64.powf(v.log10().floor());
-    if [1.0, 2.0, 5.0].iter().any(|d| (m - d).abs() < 1e-6 * d) {
-        linear_label(v)
+    let sparse: Vec<f64> = all
+        .iter()
+        .filter(|(m, _)| [1, 2, 5].contains(m))
+        .map(|x| x.1)
+        .collect();
+    let grid: Vec<f64> = all.iter().map(|x| x.1).collect();
+    if sparse.len() >= 3 {
+        (sparse, grid)
     } else {
-        String::new()
+        (grid.clone(), grid)
     }
 }
 
@@ -173,6 +211,9 @@ pub fn plot(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
 
 fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     let (x0, x1, y0, y1) = bounds(series);
+    let lx0 = x0.max(1e-300);
+    let lx1 = x1;
+    let (ly0, ly1) = positive_y_range(series).unwrap_or((1e-3, 1.0));
     let root = BitMapBackend::new(path, (900, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
     let mut b = ChartBuilder::on(&root);
@@ -184,8 +225,9 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
         ($chart:expr) => {{
             let mut chart = $chart;
             let lin = |v: &f64| linear_label(*v);
-            let xf: &dyn Fn(&f64) -> String = if fig.log_x { &|v| log_label(*v) } else { &lin };
-            let yf: &dyn Fn(&f64) -> String = if fig.log_y { &|v| log_label(*v) } else { &lin };
+            // Log axes carry their own key points (log_ticks): label every one.
+            let xf: &dyn Fn(&f64) -> String = &lin;
+            let yf: &dyn Fn(&f64) -> String = &lin;
             chart
                 .configure_mesh()
                 .x_label_formatter(xf)
@@ -216,10 +258,24 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                         )))
                         .map_err(|e| anyhow!("{e:?}"))?;
                 }
+                let shape = s.shape;
                 let anno = if s.markers {
-                    chart
-                        .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                        .map_err(|e| anyhow!("{e:?}"))?
+                    let pts = s.points.iter().copied();
+                    match shape {
+                        Shape::Circle => {
+                            chart.draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
+                        }
+                        Shape::Triangle => {
+                            chart.draw_series(pts.map(|p| TriangleMarker::new(p, 5, c.filled())))
+                        }
+                        Shape::Square => chart.draw_series(pts.map(|p| {
+                            EmptyElement::at(p) + Rectangle::new([(-3, -3), (3, 3)], c.filled())
+                        })),
+                        Shape::Cross => {
+                            chart.draw_series(pts.map(|p| Cross::new(p, 4, c.stroke_width(2))))
+                        }
+                    }
+                    .map_err(|e| anyhow!("{e:?}"))?
                 } else {
                     chart
                         .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
@@ -227,8 +283,27 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                 };
                 if !s.name.is_empty() {
                     if s.markers {
-                        anno.label(s.name.clone())
-                            .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+                        let a = anno.label(s.name.clone());
+                        match shape {
+                            Shape::Circle => {
+                                a.legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+                            }
+                            Shape::Triangle => {
+                                a.legend(move |(x, y)| {
+                                    TriangleMarker::new((x + 9, y), 5, c.filled())
+                                });
+                            }
+                            Shape::Square => {
+                                a.legend(move |(x, y)| {
+                                    Rectangle::new([(x + 5, y - 4), (x + 13, y + 4)], c.filled())
+                                });
+                            }
+                            Shape::Cross => {
+                                a.legend(move |(x, y)| {
+                                    Cross::new((x + 9, y), 5, c.stroke_width(2))
+                                });
+                            }
+                        }
                     } else {
                         anno.label(s.name.clone()).legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3))
@@ -252,20 +327,26 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
         }};
     }
     // Log axes span the positive values, the y axis padded by a factor.
-    let lx0 = x0.max(1e-300);
-    let (ly0, ly1) = positive_y_range(series).unwrap_or((1e-3, 1.0));
+    let (xt, xg) = log_ticks(lx0, lx1);
+    let (yt, yg) = log_ticks(ly0, ly1);
+    let log = |lo: f64, hi: f64, t: &[f64], g: &[f64]| {
+        (lo..hi)
+            .log_scale()
+            .with_key_points(t.to_vec())
+            .with_light_points(g.to_vec())
+    };
     match (fig.log_x, fig.log_y) {
         (false, false) => finish!(b
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| anyhow!("{e:?}"))?),
         (true, false) => finish!(b
-            .build_cartesian_2d((lx0..x1).log_scale(), y0..y1)
+            .build_cartesian_2d(log(lx0, lx1, &xt, &xg), y0..y1)
             .map_err(|e| anyhow!("{e:?}"))?),
         (false, true) => finish!(b
-            .build_cartesian_2d(x0..x1, (ly0..ly1).log_scale())
+            .build_cartesian_2d(x0..x1, log(ly0, ly1, &yt, &yg))
             .map_err(|e| anyhow!("{e:?}"))?),
         (true, true) => finish!(b
-            .build_cartesian_2d((lx0..x1).log_scale(), (ly0..ly1).log_scale())
+            .build_cartesian_2d(log(lx0, lx1, &xt, &xg), log(ly0, ly1, &yt, &yg))
             .map_err(|e| anyhow!("{e:?}"))?),
     }
     root.present().map_err(|e| anyhow!("{e:?}"))?;

@@ -4,7 +4,7 @@
 
 use super::homogeneous::{integrate, HomogeneousRun};
 use super::RunOptions;
-use crate::config::{self, Loaded, SceneKind, Variant};
+use crate::config::{self, C0Spec, C0Word, Loaded, SceneKind, Variant};
 use crate::io::plot::{plot, Figure, Series};
 use anyhow::{bail, Result};
 use serde_json::json;
@@ -32,7 +32,8 @@ pub fn run(
     fixed_c0: f64,
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
-    let spec = config::load(path, sets)?.spec;
+    let base = config::load(path, sets)?;
+    let spec = &base.spec;
     let file = path.display();
     match spec.scene.kind {
         SceneKind::HomogeneousShear | SceneKind::DecayingIsotropic => {}
@@ -56,13 +57,9 @@ pub fn run(
     if !(fixed_c0.is_finite() && fixed_c0 >= 0.0) {
         bail!("--fixed-c0 {fixed_c0}: allowed a number >= 0");
     }
-    let with = |c0: &str| -> Result<Loaded> {
-        let mut s = sets.to_vec();
-        s.push(format!("model.c0={c0}"));
-        Ok(config::load(path, &s)?)
-    };
-    let consistent = integrate(&with("\"consistent\"")?, opts.progress)?;
-    let fixed = integrate(&with(&fixed_c0.to_string())?, opts.progress)?;
+    let with = |c0: C0Spec| -> Result<Loaded> { Ok(base.with(|s| s.model.c0 = Some(c0))?) };
+    let consistent = integrate(&with(C0Spec::Word(C0Word::Consistent))?, opts.progress)?;
+    let fixed = integrate(&with(C0Spec::Value(fixed_c0))?, opts.progress)?;
     let (a, b) = (consistent.energy_residual(), fixed.energy_residual());
     let out = json!({
         "consistent": residual_json(&consistent, &a),

@@ -1,26 +1,16 @@
-//! `langevin-sph sweep`: speed against error. The same homogeneous ensemble for every
-//! combination of scheme x dt x N (particles per member) x M (members), each run against
-//! its exact reference; writes `sweep.csv` and two plots of error against wall time.
+//! The homogeneous sweep: the same ensemble for every combination of scheme x dt x N
+//! (particles per member) x M (members), each run against its exact moments; two plots
+//! of error against wall time.
 
-use super::homogeneous::{default_dt, integrate};
-use super::RunOptions;
-use crate::config;
-use crate::io::atomic::write_atomic;
+use super::{axis, write_csv, Axes};
+use crate::config::Loaded;
 use crate::io::plot::{plot, Figure, Series};
+use crate::run::homogeneous::{default_dt, integrate};
+use crate::run::RunOptions;
 use crate::scene::homogeneous::Homogeneous;
 use crate::sde::Scheme;
 use anyhow::{bail, Context, Result};
-use std::fmt::Write as _;
 use std::path::Path;
-
-/// The axes of the sweep; empty axes take their defaults from the ensemble file.
-#[derive(Clone, Debug, Default)]
-pub struct Axes {
-    pub schemes: Vec<Scheme>,
-    pub dts: Vec<f64>,
-    pub particles: Vec<usize>,
-    pub members: Vec<usize>,
-}
 
 /// One run of the sweep.
 #[derive(Clone, Debug)]
@@ -70,100 +60,84 @@ impl Row {
     }
 }
 
-/// Fill empty axes: all schemes; dt x {8, 4, 2, 1, 1/2} of the file's dt; N/4 and N; M/4
-/// (at least 2) and M. Also returns the file's `time.output_every`.
-fn resolve(path: &Path, sets: &[String], axes: &Axes) -> Result<(Axes, Option<f64>)> {
-    let loaded = config::load(path, sets)?;
-    if !loaded.spec.scene.kind.is_homogeneous() {
-        bail!(
-            "{}: sweep needs a homogeneous scene (frozen-ou, homogeneous-shear, decaying-isotropic); \
-             the channel's speed against error is `cargo bench --bench poiseuille`",
-            path.display()
-        );
+/// Fill empty axes: exponential, weak2, Euler–Maruyama; dt x {8, 4, 2, 1, 1/2} of the
+/// file's dt; N/4 and N; M/4 (at least 2) and M.
+fn resolve(base: &Loaded, axes: &Axes) -> Axes {
+    let sc = Homogeneous::from_spec(&base.spec);
+    let dt0 = default_dt(base, &sc);
+    let (n, m) = (sc.particles, base.spec.ensemble.members);
+    Axes {
+        schemes: axis(
+            &axes.schemes,
+            vec![Scheme::Exponential, Scheme::Weak2, Scheme::EulerMaruyama],
+        ),
+        dts: axis(
+            &axes.dts,
+            [8.0, 4.0, 2.0, 1.0, 0.5].iter().map(|f| f * dt0).collect(),
+        ),
+        particles: axis(&axes.particles, vec![(n / 4).max(1), n]),
+        members: axis(&axes.members, vec![(m / 4).max(2), m]),
+        nx: Vec::new(),
     }
-    let sc = Homogeneous::from_spec(&loaded.spec);
-    let dt0 = default_dt(&loaded, &sc);
-    let (n, m) = (sc.particles, loaded.spec.ensemble.members);
-    let or = |v: &Vec<usize>, d: Vec<usize>| {
-        let mut v = if v.is_empty() { d } else { v.clone() };
-        v.dedup();
-        v
-    };
-    let axes = Axes {
-        schemes: if axes.schemes.is_empty() {
-            vec![Scheme::Exponential, Scheme::Weak2, Scheme::EulerMaruyama]
-        } else {
-            axes.schemes.clone()
-        },
-        dts: if axes.dts.is_empty() {
-            [8.0, 4.0, 2.0, 1.0, 0.5].iter().map(|f| f * dt0).collect()
-        } else {
-            axes.dts.clone()
-        },
-        particles: or(&axes.particles, vec![(n / 4).max(1), n]),
-        members: or(&axes.members, vec![(m / 4).max(2), m]),
-    };
-    Ok((axes, loaded.spec.time.output_every))
 }
 
 /// Run every combination (each run uses all threads), then write the CSV and plots.
-pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
-    let (axes, every) = resolve(path, sets, axes)?;
+pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
+    let axes = resolve(base, axes);
     if let Some(m) = axes.members.iter().find(|&&m| m < 2) {
         bail!("--members {m}: allowed 2 or more (standard errors are estimated across members)");
     }
+    let every = base.spec.time.output_every;
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating {}", opts.out.display()))?;
     let mut rows = Vec::new();
     if opts.progress {
-        eprintln!("{HEADER}");
+        println!("{HEADER}");
     }
     for &scheme in &axes.schemes {
         for &n in &axes.particles {
             for &m in &axes.members {
                 for &dt in &axes.dts {
-                    let mut s = sets.to_vec();
-                    s.extend([
-                        format!("integrator.scheme=\"{}\"", scheme.name()),
-                        format!("integrator.dt={dt}"),
-                        format!("scene.particles={n}"),
-                        format!("ensemble.members={m}"),
-                    ]);
-                    // Uniform steps: an output interval shorter than dt, or not a
-                    // multiple of it, becomes the next multiple of dt.
-                    if let Some(every) = every {
-                        let k = (every / dt * (1.0 - 1e-9)).ceil().max(1.0);
-                        s.push(format!("time.output_every={}", k * dt));
-                    }
-                    let row = one(path, &s, scheme, dt, n, m)?;
+                    let point = base.with(|s| {
+                        s.integrator.scheme = Some(scheme);
+                        s.integrator.dt = Some(dt);
+                        s.scene.particles = Some(n);
+                        s.ensemble.members = m;
+                        // Uniform steps: an output interval shorter than dt, or not a
+                        // multiple of it, becomes the next multiple of dt.
+                        if let Some(every) = every {
+                            let k = (every / dt * (1.0 - 1e-9)).ceil().max(1.0);
+                            s.time.output_every = Some(k * dt);
+                        }
+                    });
+                    let row = one(point, scheme, dt, n, m);
                     if opts.progress {
-                        eprintln!("{}", row.csv());
+                        println!("{}", row.csv());
                     }
                     rows.push(row);
                 }
             }
         }
     }
-    let mut text = format!("{HEADER}\n");
-    for r in &rows {
-        writeln!(text, "{}", r.csv())?;
-    }
-    let csv = opts.out.join("sweep.csv");
-    write_atomic(&csv, |tmp| {
-        std::fs::write(tmp, &text).with_context(|| format!("writing {}", tmp.display()))
-    })?;
+    let lines: Vec<String> = rows.iter().map(Row::csv).collect();
+    write_csv(&opts.out, HEADER, &lines)?;
     plots(&rows, &axes, &opts.out)?;
     Ok(rows)
 }
 
-fn one(path: &Path, sets: &[String], scheme: Scheme, dt: f64, n: usize, m: usize) -> Result<Row> {
-    let loaded = config::load(path, sets)?;
-    let sc = Homogeneous::from_spec(&loaded.spec);
+/// One point: refused (configuration or scheme), failed (during the run) or measured.
+fn one(
+    point: Result<Loaded, crate::error::ConfigError>,
+    scheme: Scheme,
+    dt: f64,
+    n: usize,
+    m: usize,
+) -> Row {
     let mut row = Row {
         scheme,
         dt,
-        omega_dt: sc.omega * dt,
-        shear_dt: sc.shear_rate * dt,
+        omega_dt: f64::NAN,
+        shear_dt: f64::NAN,
         particles: n,
         members: m,
         status: "ok",
@@ -175,12 +149,23 @@ fn one(path: &Path, sets: &[String], scheme: Scheme, dt: f64, n: usize, m: usize
         relative_stderr: f64::NAN,
         message: String::new(),
     };
+    let loaded = match point {
+        Ok(l) => l,
+        Err(e) => {
+            row.status = "refused";
+            row.message = e.to_string();
+            return row;
+        }
+    };
+    let sc = Homogeneous::from_spec(&loaded.spec);
+    row.omega_dt = sc.omega * dt;
+    row.shear_dt = sc.shear_rate * dt;
     let r = match integrate(&loaded, false) {
         Ok(r) => r,
         Err(e) => {
             row.status = "refused";
             row.message = format!("{e:#}");
-            return Ok(row);
+            return row;
         }
     };
     row.steps = r.steps;
@@ -189,14 +174,14 @@ fn one(path: &Path, sets: &[String], scheme: Scheme, dt: f64, n: usize, m: usize
     if let Some(f) = r.members.iter().find_map(|mm| mm.failure.as_ref()) {
         row.status = "failed";
         row.message = f.to_string();
-        return Ok(row);
+        return row;
     }
     let s = r.stats();
     let last = r.times.len() - 1;
     row.max_deviation_se = s.max_deviation_in_se(&r.reference);
     row.relative_error = s.relative_error(last, &r.reference[last]);
     row.relative_stderr = s.relative_stderr(last, &r.reference[last]);
-    Ok(row)
+    row
 }
 
 fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {

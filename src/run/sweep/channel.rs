@@ -1,0 +1,198 @@
+//! The channel sweep: scheme x dt x nx on the laminar or the turbulent channel, each run
+//! against the scene's own reference (laminar: relative L2 against the Morris series at
+//! the last output; turbulent: the averaged profile against the 1-D solution over
+//! y+ >= 100), with its wall time. By default each scheme runs at 1, 1/2 and 1/4 of its
+//! own stable step, so that every scheme is seen where it is cheapest.
+
+use super::{axis, write_csv, Axes};
+use crate::config::Loaded;
+use crate::error::ConfigError;
+use crate::io::plot::{plot, Figure, Legend, Series, Shape};
+use crate::run::channel;
+use crate::run::RunOptions;
+use crate::scene::poiseuille::Poiseuille;
+use crate::sde::Scheme;
+use anyhow::{Context, Result};
+
+/// One run of the sweep.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub scheme: Scheme,
+    pub dt: f64,
+    /// `dt` over the scene's base step (`h/c0`, viscous and body-force limits).
+    pub cfl: f64,
+    pub nx: usize,
+    /// `ok`, `refused` (before the run) or `failed` (during it).
+    pub status: &'static str,
+    pub steps: u64,
+    pub drift_evaluations: u64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub error: f64,
+    pub message: String,
+}
+
+const HEADER: &str = "scheme,dt,cfl,nx,status,steps,drift_evaluations,wall_seconds,\
+particle_steps_per_second,error,message";
+
+impl Row {
+    fn csv(&self) -> String {
+        format!(
+            "{},{:.6e},{:.4},{},{},{},{},{:.4},{:.4e},{:.6e},\"{}\"",
+            self.scheme.name(),
+            self.dt,
+            self.cfl,
+            self.nx,
+            self.status,
+            self.steps,
+            self.drift_evaluations,
+            self.wall_seconds,
+            self.particle_steps_per_second,
+            self.error,
+            self.message.replace('"', "'")
+        )
+    }
+}
+
+/// The scene at `nx` (not validated: to read its step limits).
+fn scene_at(base: &Loaded, nx: usize) -> Poiseuille {
+    let mut spec = base.spec.clone();
+    spec.scene.nx = Some(nx);
+    Poiseuille::from_spec(&spec)
+}
+
+/// Run every combination (each run uses all threads), then write the CSV and the plot.
+pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
+    let nx0 = Poiseuille::from_spec(&base.spec).nx;
+    let schemes = axis(
+        &axes.schemes,
+        vec![Scheme::KickDriftKick, Scheme::Weak2, Scheme::EulerMaruyama],
+    );
+    let nxs = axis(&axes.nx, vec![(nx0 / 2).max(4), nx0]);
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("creating {}", opts.out.display()))?;
+    if opts.progress {
+        println!("{HEADER}");
+    }
+    let mut rows = Vec::new();
+    for &scheme in &schemes {
+        for &nx in &nxs {
+            let scene = scene_at(base, nx);
+            let dts = if axes.dts.is_empty() {
+                let limit = scene.stable_step_limit(scheme);
+                vec![limit, 0.5 * limit, 0.25 * limit]
+            } else {
+                axes.dts.clone()
+            };
+            for dt in dts {
+                let point = base.with(|s| {
+                    s.integrator.scheme = Some(scheme);
+                    s.integrator.dt = Some(dt);
+                    s.scene.nx = Some(nx);
+                });
+                let row = one(point, scheme, dt, dt / scene.base_step(), nx);
+                if opts.progress {
+                    println!("{}", row.csv());
+                }
+                rows.push(row);
+            }
+        }
+    }
+    let lines: Vec<String> = rows.iter().map(Row::csv).collect();
+    write_csv(&opts.out, HEADER, &lines)?;
+    plots(base, &rows, &schemes, &nxs, &opts.out)?;
+    Ok(rows)
+}
+
+fn one(point: Result<Loaded, ConfigError>, scheme: Scheme, dt: f64, cfl: f64, nx: usize) -> Row {
+    let mut row = Row {
+        scheme,
+        dt,
+        cfl,
+        nx,
+        status: "ok",
+        steps: 0,
+        drift_evaluations: 0,
+        wall_seconds: 0.0,
+        particle_steps_per_second: 0.0,
+        error: f64::NAN,
+        message: String::new(),
+    };
+    let loaded = match point {
+        Ok(l) => l,
+        Err(e) => {
+            row.status = "refused";
+            row.message = e.to_string();
+            return row;
+        }
+    };
+    let r = channel::integrate(&loaded, false);
+    row.steps = r.steps;
+    row.drift_evaluations = r.drift_evaluations;
+    row.wall_seconds = r.wall_seconds;
+    row.particle_steps_per_second = r.fluid as f64 * r.steps as f64 / r.wall_seconds.max(1e-12);
+    if let Some((f, ..)) = &r.failure {
+        row.status = "failed";
+        row.message = f.to_string();
+        return row;
+    }
+    row.error = match channel::wall_units(&r, &loaded.spec) {
+        Some(w) => w.error_vs_1d,
+        None => r.errors.last().map_or(f64::NAN, |e| e.rel_l2),
+    };
+    row
+}
+
+fn plots(
+    base: &Loaded,
+    rows: &[Row],
+    schemes: &[Scheme],
+    nxs: &[usize],
+    out: &std::path::Path,
+) -> Result<()> {
+    let mut series = Vec::new();
+    let mut colour = 0;
+    for (k, &scheme) in schemes.iter().enumerate() {
+        let shape = Shape::ALL[k % Shape::ALL.len()];
+        for &nx in nxs {
+            let mut pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.scheme == scheme && r.nx == nx && r.status == "ok")
+                .map(|r| (r.wall_seconds, r.error))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            series.push(Series::line("", pts.clone(), colour));
+            series.push(
+                Series::markers(format!("{} nx={nx}", scheme.name()), pts, colour).shaped(shape),
+            );
+            colour += 1;
+        }
+    }
+    if series.is_empty() {
+        return Ok(());
+    }
+    let turbulent = Poiseuille::from_spec(&base.spec).turbulent.is_some();
+    plot(
+        &out.join("sweep-error.png"),
+        &Figure {
+            title: if turbulent {
+                "Channel: error against wall time (each line: dt halving to the right)"
+            } else {
+                "Laminar channel: error against wall time (each line: dt halving to the right)"
+            },
+            x_label: "wall time (s)",
+            y_label: if turbulent {
+                "profile error vs 1-D solution (rel. L2, y+ >= 100)"
+            } else {
+                "rel. L2 error vs Morris series at the end"
+            },
+            log_x: true,
+            log_y: true,
+            legend: Legend::UpperRight,
+        },
+        &series,
+    )
+}
