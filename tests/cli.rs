@@ -78,6 +78,10 @@ fn bad_input_gets_a_clear_error_and_no_output() {
             &["ensemble.members", "1 for a laminar scene"],
         ),
         ("scene.shear_rate=1", &["scene.shear_rate", "not used"]),
+        (
+            "model.viscous_form=\"morris\"",
+            &["model.viscous_form", "scene.viscous_form"],
+        ),
     ];
     for (set, needles) in cases {
         let o = run_default(&[set], &[], &out);
@@ -169,7 +173,7 @@ fn check_prints_the_resolved_configuration() {
     assert!(o.status.success());
     let s = String::from_utf8(o.stdout).unwrap();
     assert!(s.contains("end = 500"), "{s}");
-    assert!(s.contains("viscous_form = \"morris\""), "card merged: {s}");
+    assert!(s.contains("Molecular viscosity only"), "card merged: {s}");
     assert!(s.contains("\"dt\""), "{s}");
 }
 

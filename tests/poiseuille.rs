@@ -41,7 +41,7 @@ fn eq2_viscous_form_shows_its_lattice_viscosity_deficit() {
     // h/dx = 1.5 (Wendland C2), so the flow runs fast: at t = 2000 s u_max is ~4 % high.
     // Its stronger damping along r_ab limits kick-drift-kick to cfl 0.315 here.
     let r = channel::integrate(
-        &spec(&["model.viscous_form=\"monaghan\"", "integrator.cfl=0.3"]),
+        &spec(&["scene.viscous_form=\"monaghan\"", "integrator.cfl=0.3"]),
         false,
     );
     let e = r.errors.last().unwrap().rel_l2;

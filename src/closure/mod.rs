@@ -181,8 +181,6 @@ mod tests {
             name: None,
             description: None,
             variant: Variant::Slm,
-            viscous_form: Default::default(),
-            wall_beta_max: None,
             c0: Some(C0Spec::Value(c0)),
             c1: None,
             c2: None,

@@ -127,6 +127,18 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
             }
         }
     }
+    // SPH numerics left the model card: say where they went.
+    for key in ["viscous_form", "wall_beta_max"] {
+        if root.get("model").and_then(|m| m.get(key)).is_some() {
+            return Err(ConfigError::Key {
+                file: path.to_path_buf(),
+                key: format!("model.{key}"),
+                message: format!(
+                    "SPH numerics are scene keys: write it as scene.{key} (the model card holds the turbulence model only)"
+                ),
+            });
+        }
+    }
     let value = Value::Table(root.clone());
     let spec: EnsembleSpec = serde_path_to_error::deserialize(value).map_err(|e| {
         let key = e.path().to_string();

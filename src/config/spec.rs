@@ -86,6 +86,11 @@ pub struct SceneSpec {
     pub density_diffusion: Option<f64>,
     /// How a pair's viscosity is formed from the two particles' `nu + nu_T`.
     pub pair_viscosity: Option<crate::sph::turbulence::PairViscosity>,
+    /// SPH form of the viscous term: `"morris"` (default) or `"monaghan"` (eq. 2).
+    pub viscous_form: Option<ViscousForm>,
+    /// Morris wall extrapolation limit `beta_max` (Morris et al. 1997 use 1.5; default
+    /// none).
+    pub wall_beta_max: Option<f64>,
     // --- homogeneous scenes ---
     /// Particles per member.
     pub particles: Option<usize>,
@@ -141,9 +146,10 @@ impl Variant {
 #[serde(rename_all = "kebab-case")]
 pub enum ViscousForm {
     /// Eq. 2: `Pi_ab = -4(d+2) nu/(rho_a+rho_b) (u_ab . r_ab)/(r_ab^2 + eta^2)`.
-    #[default]
     Monaghan,
-    /// Morris, Fox & Zhu (1997) eq. 8: `nu (rho_a+rho_b)/(rho_a rho_b) (r_ab . grad W)/(r_ab^2+eta^2) u_ab`.
+    /// Morris, Fox & Zhu (1997) eq. 8: `nu (rho_a+rho_b)/(rho_a rho_b) (r_ab . grad W)/(r_ab^2+eta^2) u_ab`;
+    /// the default (docs/validation.md: eq. 2's lattice viscosity is 11 % low).
+    #[default]
     Morris,
 }
 
@@ -181,11 +187,6 @@ pub struct ModelSpec {
     pub name: Option<String>,
     pub description: Option<String>,
     pub variant: Variant,
-    /// SPH form of the viscous term.
-    #[serde(default)]
-    pub viscous_form: ViscousForm,
-    /// Morris wall extrapolation limit `beta_max` (Morris et al. 1997 use 1.5).
-    pub wall_beta_max: Option<f64>,
     pub c0: Option<C0Spec>,
     pub c1: Option<f64>,
     pub c2: Option<f64>,

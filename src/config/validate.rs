@@ -129,7 +129,6 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             ));
         }
     }
-    c.within("model.wall_beta_max", m.wall_beta_max, 1.0, 1e6)?;
     match m.c0 {
         Some(C0Spec::Value(x)) if !(x.is_finite() && x >= 0.0) => {
             return Err(c.range("model.c0", x, "\"consistent\" or a number >= 0"))
@@ -158,6 +157,8 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         ("eta_over_h", s.eta_over_h.is_some()),
         ("reynolds", s.reynolds.is_some()),
         ("initial", s.initial.is_some()),
+        ("viscous_form", s.viscous_form.is_some()),
+        ("wall_beta_max", s.wall_beta_max.is_some()),
         ("pair_viscosity", s.pair_viscosity.is_some()),
         ("background_pressure", s.background_pressure.is_some()),
         ("density_diffusion", s.density_diffusion.is_some()),
@@ -182,6 +183,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             c.positive("scene.sound_speed", s.sound_speed)?;
             c.within("scene.h_over_dx", s.h_over_dx, 1.0, 3.0)?;
             c.within("scene.eta_over_h", s.eta_over_h, 1e-6, 0.5)?;
+            c.within("scene.wall_beta_max", s.wall_beta_max, 1.0, 1e6)?;
             if let Some(f) = s.body_force {
                 if !f.is_finite() {
                     return Err(c.range("scene.body_force", f, "finite"));
