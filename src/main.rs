@@ -36,9 +36,12 @@ struct RunArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
-    /// No progress bar (sweep: no row-by-row table on stderr).
+    /// No progress bar (sweep: no rows on stdout).
     #[arg(long)]
     quiet: bool,
+    /// Replace an existing output directory (whole, once the run has completed).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -94,14 +97,98 @@ enum Command {
     },
 }
 
+/// Exit codes: 0 done; 2 refused before computing (bad input, bad `--out`); 3 the run
+/// stopped (blow-up: diagnostics and the last good state are written); 128 + the signal
+/// when interrupted (130 SIGINT, 143 SIGTERM: nothing written).
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = run::interrupt::install() {
+        eprintln!("error: cannot install the SIGINT/SIGTERM handler: {e}");
+        return ExitCode::from(2);
+    }
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            if let Some(i) = e.downcast_ref::<Interrupted>() {
+                ExitCode::from((128 + i.signal) as u8)
+            } else if e.downcast_ref::<Stopped>().is_some() {
+                ExitCode::from(3)
+            } else {
+                ExitCode::from(2)
+            }
         }
+    }
+}
+
+/// A run interrupted by a signal: nothing was written.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}; nothing was written and {target} is unchanged")]
+struct Interrupted {
+    signal: i32,
+    what: String,
+    target: String,
+}
+
+/// A run that stopped (blow-up) and where its diagnostics went.
+#[derive(Debug, thiserror::Error)]
+#[error("{failure} (diagnostics and the last good state in {kept})")]
+struct Stopped {
+    failure: String,
+    kept: String,
+}
+
+/// Run `work` into a staging directory for `target`, checked before anything is
+/// computed, then move the result into place; discard it when interrupted.
+fn staged<T>(
+    target: &Path,
+    force: bool,
+    work: impl FnOnce(&Path) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    let staging = langevin_sph::io::outdir::Staging::prepare(target, force)?;
+    let result = work(staging.path());
+    // Test hook: hold the written result before it is moved into place, so that a test
+    // can interrupt the run there.
+    if let Some(secs) = std::env::var_os("LANGEVIN_SPH_TEST_PAUSE_BEFORE_COMMIT") {
+        let secs: f64 = secs.to_string_lossy().parse().unwrap_or(0.0);
+        std::thread::sleep(std::time::Duration::from_secs_f64(secs));
+    }
+    if let Some(signal) = run::interrupt::requested() {
+        drop(staging);
+        let what = match &result {
+            Err(e) => format!("{e:#}"),
+            Ok(_) => format!(
+                "interrupted by {} while writing the output",
+                run::interrupt::name(signal)
+            ),
+        };
+        return Err(Interrupted {
+            signal,
+            what,
+            target: target.display().to_string(),
+        }
+        .into());
+    }
+    match result {
+        Ok(v) => {
+            staging.commit()?;
+            Ok(v)
+        }
+        Err(e)
+            if e.downcast_ref::<langevin_sph::error::RunFailure>()
+                .is_some() =>
+        {
+            let failure = format!("{e:#}");
+            match staging.commit_failed()? {
+                Some(kept) => Err(Stopped {
+                    failure,
+                    kept: kept.display().to_string(),
+                }
+                .into()),
+                None => Err(e),
+            }
+        }
+        Err(e) => Err(e),
     }
 }
 
@@ -147,8 +234,11 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             fixed_c0,
             common,
         } => {
+            config::load(&spec.ensemble, &spec.set)?;
             let opts = common.options(&spec.ensemble, Some("c0-check"))?;
-            run::c0check::run(&spec.ensemble, &spec.set, fixed_c0, &opts)?;
+            staged(&opts.out.clone(), common.force, |dir| {
+                run::c0check::run(&spec.ensemble, &spec.set, fixed_c0, &opts.at(dir))
+            })?;
             eprintln!("wrote {}", opts.out.display());
             Ok(())
         }
@@ -164,6 +254,10 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             if let Some(dt) = dts.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
                 anyhow::bail!("--dt {dt}: allowed > 0");
             }
+            if let Some(n) = particles.iter().chain(&nx).find(|n| **n == 0) {
+                anyhow::bail!("--particles/--nx {n}: allowed 1 or more");
+            }
+            config::load(&spec.ensemble, &spec.set)?;
             let opts = common.options(&spec.ensemble, Some("sweep"))?;
             let axes = run::sweep::Axes {
                 schemes,
@@ -172,14 +266,18 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                 members,
                 nx,
             };
-            run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts)?;
+            staged(&opts.out.clone(), common.force, |dir| {
+                run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts.at(dir))
+            })?;
             eprintln!("wrote {}", opts.out.display());
             Ok(())
         }
         Command::Run { spec, common } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
             let opts = common.options(&spec.ensemble, None)?;
-            let summary = run::run(&loaded, &opts)?;
+            let summary = staged(&opts.out.clone(), common.force, |dir| {
+                run::run(&loaded, &opts.at(dir))
+            })?;
             eprintln!("wrote {}", opts.out.display());
             println!("{}", serde_json::to_string_pretty(&summary)?);
             Ok(())

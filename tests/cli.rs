@@ -487,7 +487,8 @@ fn homogeneous_blow_up_names_member_step_and_c0() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    // Exit 3: the run stopped (2 is for input refused before computing).
+    assert_eq!(o.status.code(), Some(3));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("step 1") && err.contains("member 0") && err.contains("C0 = -"),

@@ -3,6 +3,7 @@
 
 pub mod atomic;
 pub mod h5;
+pub mod outdir;
 pub mod plot;
 
 pub use h5::{Data, Dataset, RunFile};

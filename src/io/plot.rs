@@ -211,8 +211,9 @@ pub fn plot(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
 
 fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     let (x0, x1, y0, y1) = bounds(series);
-    let lx0 = x0.max(1e-300);
-    let lx1 = x1;
+    // A log x axis keeps a margin so that the first and last markers are not on its ends.
+    let lx0 = x0.max(1e-300) / 1.12;
+    let lx1 = x1 * 1.12;
     let (ly0, ly1) = positive_y_range(series).unwrap_or((1e-3, 1.0));
     let root = BitMapBackend::new(path, (900, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;

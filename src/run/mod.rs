@@ -3,6 +3,7 @@
 pub mod c0check;
 pub mod channel;
 pub mod homogeneous;
+pub mod interrupt;
 pub mod progress;
 pub mod sweep;
 
@@ -15,6 +16,16 @@ use std::path::PathBuf;
 pub struct RunOptions {
     pub out: PathBuf,
     pub progress: bool,
+}
+
+impl RunOptions {
+    /// The same options writing into `dir` (a staging directory).
+    pub fn at(&self, dir: &std::path::Path) -> Self {
+        Self {
+            out: dir.to_path_buf(),
+            progress: self.progress,
+        }
+    }
 }
 
 /// Run `loaded` and write `run.h5`, `summary.json` and plots into `opts.out`.

@@ -161,6 +161,12 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
     let start = Instant::now();
     for &t_out in &outputs {
         let marched = march(&mut t, t_out, dt_max, |t, dt| {
+            super::interrupt::check().map_err(|message| RunFailure {
+                step: steps,
+                time: t,
+                member: 0,
+                message,
+            })?;
             last_good.copy_from_slice(&y);
             integ
                 .step(&mut sys, t, dt, &mut y, None::<&mut Xoshiro256PlusPlus>)

@@ -267,6 +267,12 @@ fn run_member<R: Rng>(
     let (mut t, mut step) = (0.0f64, 0u64);
     for &tt in times {
         let marched = march(&mut t, tt, dt, |t, h| {
+            crate::run::interrupt::check().map_err(|message| RunFailure {
+                step,
+                time: t,
+                member: idx,
+                message,
+            })?;
             step += 1;
             integ
                 .step(&mut sys, t, h, &mut y, Some(&mut *rng))

@@ -1,0 +1,176 @@
+//! The output directory's lifecycle: every problem with `--out` is found before any
+//! computation; a run writes into a fresh staging directory beside the target and moves
+//! it into place whole when it is complete, so the target holds either the previous
+//! complete result or the new one, never a mix. A previous result is replaced only when
+//! asked (`--force`), and a failed run never replaces one.
+
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+
+/// A run's staging directory and the target it will become. Dropped without
+/// [`Staging::commit`], it removes itself.
+#[derive(Debug)]
+pub struct Staging {
+    target: PathBuf,
+    staging: PathBuf,
+    /// Ancestors this run created for the staging directory, deepest first: removed
+    /// again (when empty) if the run leaves nothing.
+    created: Vec<PathBuf>,
+    done: bool,
+}
+
+fn sibling(target: &Path, tag: &str) -> PathBuf {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    target.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
+}
+
+impl Staging {
+    /// Check `target` and create the staging directory beside it. Refused: a file in the
+    /// way, a parent that cannot be created or written, and (without `force`) a target
+    /// that already holds something.
+    pub fn prepare(target: &Path, force: bool) -> Result<Self> {
+        let shown = target.display();
+        if target.file_name().is_none() {
+            bail!("--out {shown}: name a directory to create (not `.`, `..` or `/`)");
+        }
+        match std::fs::metadata(target) {
+            Ok(m) if !m.is_dir() => {
+                bail!("--out {shown}: a file is in the way (the output is a directory)")
+            }
+            Ok(_) => {
+                let n = std::fs::read_dir(target)
+                    .with_context(|| format!("--out {shown}: cannot read the directory"))?
+                    .count();
+                if n > 0 && !force {
+                    bail!(
+                        "--out {shown}: holds a previous result ({n} entries); choose another --out, or add --force to replace it whole when this run completes"
+                    );
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => match target.ancestors().skip(1).find(|p| p.is_file()) {
+                Some(f) => bail!("--out {shown}: {} is a file, not a directory", f.display()),
+                None => bail!("--out {shown}: {}", plain(&e)),
+            },
+        }
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let created: Vec<PathBuf> = parent
+            .ancestors()
+            .take_while(|p| !p.as_os_str().is_empty() && !p.exists())
+            .map(Path::to_path_buf)
+            .collect();
+        std::fs::create_dir_all(&parent).map_err(|e| {
+            anyhow::anyhow!(
+                "--out {shown}: cannot create its parent {}: {}",
+                parent.display(),
+                plain(&e)
+            )
+        })?;
+        let staging = sibling(target, "partial");
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).ok();
+        }
+        std::fs::create_dir(&staging).map_err(|e| {
+            anyhow::anyhow!(
+                "--out {shown}: cannot write in {}: {}",
+                parent.display(),
+                plain(&e)
+            )
+        })?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            created,
+            done: false,
+        })
+    }
+
+    /// Where the run writes.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Move the complete result into place, replacing a previous one whole.
+    pub fn commit(mut self) -> Result<PathBuf> {
+        let old = sibling(&self.target, "old");
+        let had = self.target.exists();
+        if had {
+            std::fs::rename(&self.target, &old).with_context(|| {
+                format!("moving the previous result {} aside", self.target.display())
+            })?;
+        }
+        if let Err(e) = std::fs::rename(&self.staging, &self.target) {
+            if had {
+                let _ = std::fs::rename(&old, &self.target);
+            }
+            return Err(e)
+                .with_context(|| format!("moving the result into {}", self.target.display()));
+        }
+        self.done = true;
+        if had {
+            std::fs::remove_dir_all(&old).ok();
+        }
+        Ok(self.target.clone())
+    }
+
+    /// A failed run's diagnostics (summary, last good state): into the target when it is
+    /// new or empty, else beside it as `<target>.failed`, so that a previous result stays
+    /// whole. `None` when the run wrote nothing.
+    pub fn commit_failed(mut self) -> Result<Option<PathBuf>> {
+        let wrote = std::fs::read_dir(&self.staging)
+            .map(|d| d.count() > 0)
+            .unwrap_or(false);
+        if !wrote {
+            return Ok(None);
+        }
+        let holds_result = std::fs::read_dir(&self.target)
+            .map(|d| d.count() > 0)
+            .unwrap_or(false);
+        if !holds_result {
+            let _ = std::fs::remove_dir(&self.target);
+            std::fs::rename(&self.staging, &self.target)?;
+            self.done = true;
+            return Ok(Some(self.target.clone()));
+        }
+        let mut failed = self.target.clone().into_os_string();
+        failed.push(".failed");
+        let failed = PathBuf::from(failed);
+        if failed.exists() {
+            std::fs::remove_dir_all(&failed)
+                .with_context(|| format!("replacing {}", failed.display()))?;
+        }
+        std::fs::rename(&self.staging, &failed)?;
+        self.done = true;
+        Ok(Some(failed))
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.staging);
+            for p in &self.created {
+                let _ = std::fs::remove_dir(p);
+            }
+        }
+    }
+}
+
+/// An OS error without its code suffix repeated by `Display`.
+fn plain(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" (os error") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}

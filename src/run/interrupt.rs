@@ -1,0 +1,46 @@
+//! SIGINT and SIGTERM: the handler only sets a flag (no I/O in a handler); the step loops
+//! look at it and stop at the next step, and the command line then discards the run's
+//! staging directory and exits with `128 + signal`.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
+
+static FLAG: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+
+fn flag() -> &'static Arc<AtomicUsize> {
+    FLAG.get_or_init(|| Arc::new(AtomicUsize::new(0)))
+}
+
+/// Route SIGINT and SIGTERM to the flag (idempotent).
+pub fn install() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_usize(sig, Arc::clone(flag()), sig as usize)?;
+    }
+    Ok(())
+}
+
+/// The signal that asked the run to stop, if one did.
+pub fn requested() -> Option<i32> {
+    match flag().load(Ordering::Relaxed) {
+        0 => None,
+        s => Some(s as i32),
+    }
+}
+
+/// The signal's name, for messages.
+pub fn name(sig: i32) -> &'static str {
+    match sig {
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        _ => "a signal",
+    }
+}
+
+/// The step loops' check: `Err(message)` once a stop was asked for.
+pub fn check() -> Result<(), String> {
+    match requested() {
+        None => Ok(()),
+        Some(s) => Err(format!("interrupted by {}", name(s))),
+    }
+}
