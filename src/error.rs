@@ -4,11 +4,8 @@ use std::path::PathBuf;
 
 #[derive(thiserror::Error, Debug)]
 pub enum ConfigError {
-    #[error("{file}: cannot read: {source}")]
-    Read {
-        file: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("{file}: cannot read: {reason}")]
+    Read { file: PathBuf, reason: String },
     #[error("{file}:{line}:{column}: invalid TOML: {message}")]
     Syntax {
         file: PathBuf,
@@ -41,4 +38,13 @@ pub struct RunFailure {
     pub time: f64,
     pub member: usize,
     pub message: String,
+}
+
+/// An OS error's text without the ` (os error N)` suffix.
+pub fn plain_io(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" (os error") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
 }

@@ -569,3 +569,107 @@ fn check_prints_the_scheme_dt_and_steps_that_will_be_used() {
     // 2000 s at dt = 0.8 x 1.25 s: 2000 steps.
     assert_eq!(d["steps"].as_u64(), Some(2000), "{v}");
 }
+
+/// The messages of issue 9, each one line naming the file and key, in the TOML's words.
+#[test]
+fn configuration_errors_are_in_the_users_words() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let shear = common::repo().join("ensembles/homogeneous-shear.toml");
+    let shear = shear.to_str().unwrap();
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "model.c0=\"consistant\"",
+            &[
+                "model.c0",
+                "\"consistant\"",
+                "a number >= 0 or \"consistent\"",
+            ],
+        ),
+        (
+            "scene.particles=\"forty\"",
+            &["scene.particles", "expected a whole number >= 0"],
+        ),
+        ("time.end=\"x\"", &["time.end", "expected a number"]),
+        (
+            "time.output_every=3",
+            &[
+                "time.output_every",
+                "a divisor of time.end",
+                "e.g. 2.5 or 4",
+            ],
+        ),
+    ];
+    for (set, needles) in cases {
+        let err = fails(&["run", shear, "--set", set], &out);
+        one_line_error(&err, set, needles);
+        for bad in ["usize", "f64", "C0Spec", "untagged", " in `"] {
+            assert!(!err.contains(bad), "{set}: `{err}` shows `{bad}`");
+        }
+    }
+    // An ensemble copied elsewhere: the card path is named, with what it is relative to.
+    let copy = dir.path().join("copy.toml");
+    std::fs::copy(
+        common::repo().join("ensembles/poiseuille-laminar.toml"),
+        &copy,
+    )
+    .unwrap();
+    let err = fails(&["run", copy.to_str().unwrap()], &out);
+    one_line_error(
+        &err,
+        "moved ensemble",
+        &[
+            "model.card",
+            "../models/laminar.toml",
+            "relative to the ensemble file",
+        ],
+    );
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+    assert!(!err.contains("os error"), "{err}");
+    // An empty file, and a missing table.
+    let empty = dir.path().join("empty.toml");
+    std::fs::write(&empty, "# nothing yet\n").unwrap();
+    one_line_error(
+        &fails(&["run", empty.to_str().unwrap()], &out),
+        "empty",
+        &["empty"],
+    );
+    let partial = dir.path().join("partial.toml");
+    std::fs::write(&partial, "[scene]\nkind = \"frozen-ou\"\n").unwrap();
+    one_line_error(
+        &fails(&["run", partial.to_str().unwrap()], &out),
+        "no [model]",
+        &["`model`", "[model] table"],
+    );
+}
+
+#[test]
+fn check_counts_integer_steps_and_summaries_use_the_tomls_names() {
+    let o = bin()
+        .args(["check"])
+        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let d: serde_json::Value =
+        serde_json::from_str(stdout.split("# derived").nth(1).unwrap()).unwrap();
+    assert!(d["steps"].is_u64(), "{d}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = bin()
+        .arg("run")
+        .arg(common::repo().join("ensembles/frozen-ou.toml"))
+        .args([
+            "--set",
+            "time.end=10",
+            "--set",
+            "scene.particles=200",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(read_summary(&out)["variant"], "lrr-ip");
+}

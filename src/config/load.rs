@@ -38,11 +38,44 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// A serde message in the user's words: no Rust type names, no repeated key.
+fn plain_message(m: &str) -> String {
+    let mut m = m.trim().replace('\n', " ");
+    if let Some(i) = m.rfind(" in `") {
+        if m.ends_with('`') {
+            m.truncate(i);
+        }
+    }
+    for (from, to) in [
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected u8", "expected a whole number >= 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("invalid type: sequence", "invalid type: an array"),
+        ("invalid type: map", "invalid type: a table"),
+    ] {
+        m = m.replace(from, to);
+    }
+    m
+}
+
 fn read_table(path: &Path) -> Result<Table, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
         file: path.to_path_buf(),
-        source,
+        reason: crate::error::plain_io(&e),
     })?;
+    if text
+        .lines()
+        .all(|l| l.trim().is_empty() || l.trim_start().starts_with('#'))
+    {
+        return Err(ConfigError::Key {
+            file: path.to_path_buf(),
+            key: "(file)".into(),
+            message: "the file is empty (an ensemble needs [scene], [model] and [time]; see ensembles/ for examples)".into(),
+        });
+    }
     text.parse::<Table>().map_err(|e| {
         let (line, column) = e.span().map_or((0, 0), |s| line_col(&text, s.start));
         ConfigError::Syntax {
@@ -109,8 +142,23 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
         .and_then(|c| c.as_str())
         .map(str::to_string);
     if let Some(card) = card {
-        let card_path = path.parent().unwrap_or(Path::new(".")).join(&card);
-        let card_table = read_table(&card_path)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let card_path = base.join(&card);
+        let card_table = match read_table(&card_path) {
+            Err(ConfigError::Read { reason, .. }) => {
+                return Err(ConfigError::Range {
+                    file: path.to_path_buf(),
+                    key: "model.card".into(),
+                    value: format!("\"{card}\""),
+                    allowed: format!(
+                        "a readable model card; card paths are relative to the ensemble file's directory ({}), and {} gives: {reason}",
+                        if base.as_os_str().is_empty() { ".".into() } else { base.display().to_string() },
+                        card_path.display()
+                    ),
+                })
+            }
+            other => other?,
+        };
         let model = root
             .get_mut("model")
             .and_then(Value::as_table_mut)
@@ -141,11 +189,29 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
     }
     let value = Value::Table(root.clone());
     let spec: EnsembleSpec = serde_path_to_error::deserialize(value).map_err(|e| {
-        let key = e.path().to_string();
+        let mut key = e.path().to_string();
+        let mut message = plain_message(&e.into_inner().to_string());
+        // `missing field `end`` at `time` reads better as `time.end`: missing.
+        if let Some(field) = message
+            .strip_prefix("missing field `")
+            .and_then(|m| m.strip_suffix('`'))
+        {
+            let table = key == ".";
+            key = if table {
+                field.to_string()
+            } else {
+                format!("{key}.{field}")
+            };
+            message = if table {
+                format!("missing: the ensemble needs a [{field}] table")
+            } else {
+                "missing (required)".into()
+            };
+        }
         ConfigError::Key {
             file: path.to_path_buf(),
             key,
-            message: e.into_inner().to_string().trim().replace('\n', " "),
+            message,
         }
     })?;
     super::validate::validate(&spec, path)?;

@@ -161,11 +161,41 @@ pub enum C0Word {
 }
 
 /// `model.c0`: a number or `"consistent"`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum C0Spec {
     Value(f64),
     Word(C0Word),
+}
+
+impl<'de> Deserialize<'de> for C0Spec {
+    /// A number or the word, with an error that lists both (an untagged enum's would name
+    /// the type).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = C0Spec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number >= 0 or \"consistent\" (eq. 14)")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<C0Spec, E> {
+                Ok(C0Spec::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<C0Spec, E> {
+                Ok(C0Spec::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<C0Spec, E> {
+                Ok(C0Spec::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<C0Spec, E> {
+                match v {
+                    "consistent" => Ok(C0Spec::Word(C0Word::Consistent)),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

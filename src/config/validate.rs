@@ -89,6 +89,41 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         if t.end / e > 100_000.0 {
             return Err(c.range("time.output_every", e, "at most 100000 outputs"));
         }
+        // The outputs must land on time.end: an interval that does not divide it would
+        // stop the run early.
+        let k = t.end / e;
+        if (k - k.round()).abs() > 1e-9 * k.max(1.0) {
+            // The nearest divisors on either side with at most 3 significant digits.
+            let short = |v: f64| {
+                let m = 10f64.powi(2 - v.log10().floor() as i32);
+                ((v * m).round() / m - v).abs() <= 1e-12 * v
+            };
+            let divisors: Vec<f64> = (1..=(4.0 * k) as usize + 4)
+                .map(|n| t.end / n as f64)
+                .filter(|&v| short(v))
+                .collect();
+            let fine = divisors
+                .iter()
+                .copied()
+                .filter(|&v| v < e)
+                .fold(0.0, f64::max);
+            let coarse = divisors
+                .iter()
+                .copied()
+                .filter(|&v| v > e)
+                .fold(t.end, f64::min);
+            return Err(c.range(
+                "time.output_every",
+                e,
+                &format!(
+                    "a divisor of time.end = {} (with {e} the last output would be {}), e.g. {} or {}",
+                    t.end,
+                    k.floor() * e,
+                    crate::io::plot::short(fine),
+                    crate::io::plot::short(coarse)
+                ),
+            ));
+        }
     }
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;

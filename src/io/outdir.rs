@@ -53,7 +53,7 @@ impl Staging {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => match target.ancestors().skip(1).find(|p| p.is_file()) {
                 Some(f) => bail!("--out {shown}: {} is a file, not a directory", f.display()),
-                None => bail!("--out {shown}: {}", plain(&e)),
+                None => bail!("--out {shown}: {}", crate::error::plain_io(&e)),
             },
         }
         let parent = match target.parent() {
@@ -69,7 +69,7 @@ impl Staging {
             anyhow::anyhow!(
                 "--out {shown}: cannot create its parent {}: {}",
                 parent.display(),
-                plain(&e)
+                crate::error::plain_io(&e)
             )
         })?;
         let staging = sibling(target, "partial");
@@ -80,7 +80,7 @@ impl Staging {
             anyhow::anyhow!(
                 "--out {shown}: cannot write in {}: {}",
                 parent.display(),
-                plain(&e)
+                crate::error::plain_io(&e)
             )
         })?;
         Ok(Self {
@@ -163,14 +163,5 @@ impl Drop for Staging {
                 let _ = std::fs::remove_dir(p);
             }
         }
-    }
-}
-
-/// An OS error without its code suffix repeated by `Display`.
-fn plain(e: &std::io::Error) -> String {
-    let s = e.to_string();
-    match s.find(" (os error") {
-        Some(i) => s[..i].to_string(),
-        None => s,
     }
 }

@@ -97,6 +97,11 @@ pub enum Legend {
     LowerLeft,
 }
 
+/// A number for a message: six significant digits at most, trailing zeros dropped.
+pub fn short(v: f64) -> String {
+    linear_label(v)
+}
+
 /// A linear axis label: six significant digits at most, trailing zeros dropped.
 fn linear_label(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {

@@ -185,7 +185,7 @@ fn summarize(
         "status": if failure.is_some() { "failed" } else { "ok" },
         "failure": failure.map(|f| f.to_string()),
         "scene": r.scene.kind,
-        "variant": format!("{:?}", r.closure.variant),
+        "variant": r.closure.variant.name(),
         "members": m,
         "particles": r.scene.particles,
         "steps": r.steps,
