@@ -21,25 +21,45 @@ fn main() {
         "output.average_from=0.1",
     ];
     let short_laminar = ["time.end=500", "time.output_times=[500]"];
-    let cases: [(&str, &str, &[&str]); 2] = [
+    let heun = ["integrator.scheme=\"weak2\"", "integrator.cfl=0.5"];
+    let kdk = [
+        "integrator.scheme=\"kick-drift-kick\"",
+        "integrator.cfl=0.8",
+    ];
+    let cases: [(&str, &str, &[&str], &[&str]); 4] = [
         (
-            "laminar (Fig. 1)",
+            "laminar, kdk 0.8 [default]",
             "poiseuille-laminar.toml",
             &short_laminar,
+            &[],
         ),
         (
-            "mixing length (Fig. 2)",
+            "laminar, weak2 0.5",
+            "poiseuille-laminar.toml",
+            &short_laminar,
+            &heun,
+        ),
+        (
+            "mixing length, weak2 0.5 [default]",
             "channel-mixing-length.toml",
             &short_turbulent,
+            &[],
+        ),
+        (
+            "mixing length, kdk 0.8",
+            "channel-mixing-length.toml",
+            &short_turbulent,
+            &kdk,
         ),
     ];
-    for (name, file, sets) in cases {
+    for (name, file, sets, scheme) in cases {
         for threads in [1, 2] {
-            let sets: Vec<String> = if full {
+            let mut sets: Vec<String> = if full {
                 Vec::new()
             } else {
                 sets.iter().map(|s| s.to_string()).collect()
             };
+            sets.extend(scheme.iter().map(|s| s.to_string()));
             let loaded = config::load(&dir.join(file), &sets).expect("spec");
             common::measure(name, &loaded, threads);
         }

@@ -62,6 +62,20 @@ pub enum Pass {
 }
 
 impl Pass {
+    /// The passes of a system, in order: a laminar one has no gradient and no nu_T.
+    pub fn list(eddy_viscosity: bool) -> Vec<Pass> {
+        let mut p = vec![Pass::DensityPressure];
+        if eddy_viscosity {
+            p.extend([
+                Pass::WallFriction,
+                Pass::VelocityGradient,
+                Pass::EddyViscosity,
+            ]);
+        }
+        p.push(Pass::PairForces);
+        p
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Pass::DensityPressure => "density-pressure",
@@ -139,15 +153,10 @@ impl<const D: usize> SphSystem<D> {
         let eta2 = p.eta_over_h * p.eta_over_h * h * h;
         let cells = CellList::new(p.kernel.support(), p.lo, p.period);
         let n = kind.len();
-        let mut passes = vec![Pass::DensityPressure];
+        let passes = Pass::list(turbulence.is_some());
         let mut fields = TurbulenceFields::default();
         let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
         if turbulence.is_some() {
-            passes.extend([
-                Pass::WallFriction,
-                Pass::VelocityGradient,
-                Pass::EddyViscosity,
-            ]);
             fields = TurbulenceFields {
                 nu_t: vec![0.0; n],
                 dudy: vec![0.0; n],
@@ -157,7 +166,6 @@ impl<const D: usize> SphSystem<D> {
             tangent = vec![[0.0; D]; n];
             grad = vec![[[0.0; D]; D]; n];
         }
-        passes.push(Pass::PairForces);
         Self {
             p,
             kind,

@@ -72,10 +72,10 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let spec = &loaded.spec;
     let p = Poiseuille::from_spec(spec);
     let dt = step_size(spec, &p);
-    let passes: Vec<&str> = match p.dimension {
-        3 => p.build::<3>().0.passes.iter().map(|x| x.name()).collect(),
-        _ => p.build::<2>().0.passes.iter().map(|x| x.name()).collect(),
-    };
+    let passes: Vec<&str> = crate::sph::system::Pass::list(p.turbulent.is_some())
+        .iter()
+        .map(|x| x.name())
+        .collect();
     let mut v = json!({
         "scene": p,
         "wall_layers": p.wall_layers(),
