@@ -75,9 +75,20 @@ impl RunFile {
         self.datasets.push(d);
     }
 
-    /// Write to `target` atomically.
+    /// Write to `target` atomically, with its XDMF sidecar (`.xmf`, for ParaView) when it
+    /// stores member particles.
     pub fn write(&self, target: &Path) -> Result<()> {
-        super::atomic::write_atomic(target, |tmp| self.write_to(tmp))
+        super::atomic::write_atomic(target, |tmp| self.write_to(tmp))?;
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if let Some(text) = super::xdmf::xdmf(self, &name) {
+            super::atomic::write_atomic(&target.with_extension("xmf"), |tmp| {
+                std::fs::write(tmp, &text).with_context(|| format!("writing {}", tmp.display()))
+            })?;
+        }
+        Ok(())
     }
 
     fn write_to(&self, path: &Path) -> Result<()> {

@@ -5,5 +5,6 @@ pub mod atomic;
 pub mod h5;
 pub mod outdir;
 pub mod plot;
+pub mod xdmf;
 
 pub use h5::{Data, Dataset, RunFile};
