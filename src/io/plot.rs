@@ -28,10 +28,17 @@ pub enum Shape {
     Triangle,
     Square,
     Cross,
+    Diamond,
 }
 
 impl Shape {
-    pub const ALL: [Shape; 4] = [Shape::Circle, Shape::Triangle, Shape::Square, Shape::Cross];
+    pub const ALL: [Shape; 5] = [
+        Shape::Circle,
+        Shape::Triangle,
+        Shape::Square,
+        Shape::Cross,
+        Shape::Diamond,
+    ];
 }
 
 /// Okabe & Ito's colour-blind-safe palette, its yellow (unreadable on white) replaced by
@@ -92,6 +99,8 @@ pub struct Figure<'a> {
 pub enum Legend {
     #[default]
     UpperRight,
+    /// Beside the plot, outside the data (a wider image).
+    Right,
     UpperLeft,
     LowerRight,
     LowerLeft,
@@ -220,8 +229,19 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     let lx0 = x0.max(1e-300) / 1.12;
     let lx1 = x1 * 1.12;
     let (ly0, ly1) = positive_y_range(series).unwrap_or((1e-3, 1.0));
-    let root = BitMapBackend::new(path, (900, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    let outside = matches!(fig.legend, Legend::Right);
+    let full =
+        BitMapBackend::new(path, (if outside { 1240 } else { 900 }, 640)).into_drawing_area();
+    full.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    let (root, side) = if outside {
+        let (a, b) = full.split_horizontally(880);
+        (a, Some(b))
+    } else {
+        (full.clone(), None)
+    };
+    if let Some(side) = &side {
+        draw_side_legend(side, series)?;
+    }
     let mut b = ChartBuilder::on(&root);
     b.caption(fig.title, ("sans-serif", 22))
         .margin(12)
@@ -280,6 +300,10 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                         Shape::Cross => {
                             chart.draw_series(pts.map(|p| Cross::new(p, 4, c.stroke_width(2))))
                         }
+                        Shape::Diamond => chart.draw_series(pts.map(|p| {
+                            EmptyElement::at(p)
+                                + Polygon::new(vec![(0, -5), (5, 0), (0, 5), (-5, 0)], c.filled())
+                        })),
                     }
                     .map_err(|e| anyhow!("{e:?}"))?
                 } else {
@@ -309,6 +333,19 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                                     Cross::new((x + 9, y), 5, c.stroke_width(2))
                                 });
                             }
+                            Shape::Diamond => {
+                                a.legend(move |(x, y)| {
+                                    Polygon::new(
+                                        vec![
+                                            (x + 9, y - 5),
+                                            (x + 14, y),
+                                            (x + 9, y + 5),
+                                            (x + 4, y),
+                                        ],
+                                        c.filled(),
+                                    )
+                                });
+                            }
                         }
                     } else {
                         anno.label(s.name.clone()).legend(move |(x, y)| {
@@ -317,19 +354,23 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                     }
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(match fig.legend {
-                    Legend::UpperRight => SeriesLabelPosition::UpperRight,
-                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
-                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-                })
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|e| anyhow!("{e:?}"))?;
+            let corner = match fig.legend {
+                Legend::UpperRight => Some(SeriesLabelPosition::UpperRight),
+                Legend::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
+                Legend::LowerRight => Some(SeriesLabelPosition::LowerRight),
+                Legend::LowerLeft => Some(SeriesLabelPosition::LowerLeft),
+                Legend::Right => None,
+            };
+            if let Some(corner) = corner {
+                chart
+                    .configure_series_labels()
+                    .position(corner)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 14))
+                    .draw()
+                    .map_err(|e| anyhow!("{e:?}"))?;
+            }
         }};
     }
     // Log axes span the positive values, the y axis padded by a factor.
@@ -355,6 +396,59 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
             .build_cartesian_2d(log(lx0, lx1, &xt, &xg), log(ly0, ly1, &yt, &yg))
             .map_err(|e| anyhow!("{e:?}"))?),
     }
-    root.present().map_err(|e| anyhow!("{e:?}"))?;
+    full.present().map_err(|e| anyhow!("{e:?}"))?;
+    Ok(())
+}
+
+/// The legend in its own area beside the chart: a swatch (the band behind a line, or the
+/// marker) and the name of every named series, in order.
+fn draw_side_legend(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    series: &[Series],
+) -> Result<()> {
+    let font = ("sans-serif", 14).into_font();
+    let mut y = 70;
+    for s in series.iter().filter(|s| !s.name.is_empty()) {
+        let c = colour(s.color);
+        let (x, yc) = (10, y);
+        let e = |e: DrawingAreaErrorKind<_>| anyhow!("{e:?}");
+        if s.markers {
+            match s.shape {
+                Shape::Circle => area.draw(&Circle::new((x + 12, yc), 4, c.filled())),
+                Shape::Triangle => area.draw(&TriangleMarker::new((x + 12, yc), 5, c.filled())),
+                Shape::Square => area.draw(&Rectangle::new(
+                    [(x + 8, yc - 4), (x + 16, yc + 4)],
+                    c.filled(),
+                )),
+                Shape::Cross => area.draw(&Cross::new((x + 12, yc), 5, c.stroke_width(2))),
+                Shape::Diamond => area.draw(&Polygon::new(
+                    vec![
+                        (x + 12, yc - 5),
+                        (x + 17, yc),
+                        (x + 12, yc + 5),
+                        (x + 7, yc),
+                    ],
+                    c.filled(),
+                )),
+            }
+            .map_err(e)?;
+        } else {
+            if !s.band.is_empty() {
+                area.draw(&Rectangle::new(
+                    [(x, yc - 7), (x + 24, yc + 7)],
+                    c.mix(0.2).filled(),
+                ))
+                .map_err(e)?;
+            }
+            area.draw(&PathElement::new(
+                vec![(x, yc), (x + 24, yc)],
+                c.stroke_width(3),
+            ))
+            .map_err(e)?;
+        }
+        area.draw(&Text::new(s.name.clone(), (x + 34, yc - 8), font.clone()))
+            .map_err(e)?;
+        y += 24;
+    }
     Ok(())
 }

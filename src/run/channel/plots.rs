@@ -4,35 +4,42 @@
 
 use super::profiles::{mean_and_stderr, Bins, ProfileFrame, Quantity};
 use super::ChannelRun;
-use crate::io::plot::{plot, Figure, Series};
+use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use anyhow::Result;
 use std::path::Path;
 
 pub fn laminar(r: &ChannelRun, path: &Path) -> Result<()> {
     let d = r.scene.dimension;
     let n = r.kind.len();
-    let mut series = Vec::new();
+    let u_max = r.scene.u_max();
+    let (mut series, mut errors) = (Vec::new(), Vec::new());
     for (k, &t) in r.frames.time.iter().enumerate() {
         let pos = &r.frames.position[k * n * d..(k + 1) * n * d];
         let vel = &r.frames.velocity[k * n * d..(k + 1) * n * d];
-        let pts: Vec<(f64, f64)> = (0..n)
-            .filter(|&i| r.kind[i] == 0)
-            .map(|i| (vel[i * d] * 1e3, pos[i * d + 1] * 1e3))
-            .collect();
-        series.push(Series::markers(format!("SPH, t = {t} s"), pts, k));
+        let fluid = || (0..n).filter(|&i| r.kind[i] == 0);
         let line: Vec<(f64, f64)> = (0..=200)
             .map(|j| {
                 let y = r.scene.width * j as f64 / 200.0;
                 (r.scene.reference(y, t) * 1e3, y * 1e3)
             })
             .collect();
-        let mut s = Series::line(format!("series, t = {t} s"), line, k);
-        s.name = if k == 0 {
-            "Morris series (lines)".into()
-        } else {
-            String::new()
-        };
-        series.push(s);
+        series.push(Series::line(format!("Morris series, t = {t} s"), line, k));
+        let pts: Vec<(f64, f64)> = fluid()
+            .map(|i| (vel[i * d] * 1e3, pos[i * d + 1] * 1e3))
+            .collect();
+        series.push(Series::markers(format!("SPH, t = {t} s"), pts, k));
+        let err: Vec<(f64, f64)> = fluid()
+            .map(|i| {
+                let y = pos[i * d + 1];
+                (
+                    100.0 * (vel[i * d] - r.scene.reference(y, t)) / u_max,
+                    y * 1e3,
+                )
+            })
+            .collect();
+        errors.push(
+            Series::markers(format!("t = {t} s"), err, k).shaped(Shape::ALL[k % Shape::ALL.len()]),
+        );
     }
     plot(
         path,
@@ -42,9 +49,25 @@ pub fn laminar(r: &ChannelRun, path: &Path) -> Result<()> {
             y_label: "height y (mm)",
             log_x: false,
             log_y: false,
-            legend: Default::default(),
+            legend: Legend::Right,
         },
         &series,
+    )?;
+    // The error, which the profiles are too close to show.
+    let mut zero = Series::line("zero", vec![(0.0, 0.0), (0.0, r.scene.width * 1e3)], 6);
+    zero.name = "no error".into();
+    errors.insert(0, zero);
+    plot(
+        &path.with_file_name("profiles_error.png"),
+        &Figure {
+            title: "Start-up Poiseuille flow: SPH minus the Morris series, per particle",
+            x_label: "(u_x - u_Morris) / u_max (%)",
+            y_label: "height y (mm)",
+            log_x: false,
+            log_y: false,
+            legend: Legend::Right,
+        },
+        &errors,
     )
 }
 

@@ -5,7 +5,7 @@ use super::{integrate, stationary, HomogeneousRun, Stats};
 use crate::closure::{anisotropy, M3};
 use crate::config::Loaded;
 use crate::error::RunFailure;
-use crate::io::plot::{plot, Figure, Series};
+use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use crate::io::{Dataset, RunFile};
 use crate::run::RunOptions;
 use anyhow::Result;
@@ -232,85 +232,171 @@ fn plot_stresses(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Resul
         (2, 2, "<w'w'>"),
         (0, 1, "<u'v'>"),
     ];
+    // Time from 0: the initial state (isotropic, 2k/3) is known exactly.
+    let k0 = r.scene.k;
+    let initial = |i: usize, j: usize| if i == j { 2.0 * k0 / 3.0 } else { 0.0 };
     let component = |v: &[M3], i: usize, j: usize| -> Vec<(f64, f64)> {
-        r.times.iter().zip(v).map(|(&t, m)| (t, m[i][j])).collect()
+        std::iter::once((0.0, initial(i, j)))
+            .chain(r.times.iter().zip(v).map(|(&t, m)| (t, m[i][j])))
+            .collect()
     };
+    let shapes = [Shape::Circle, Shape::Triangle, Shape::Square, Shape::Cross];
     let mut series = Vec::new();
     for (c, &(i, j, name)) in comps.iter().enumerate() {
-        let mut sim = Series::line(format!("{name} ensemble"), component(&s.r, i, j), c);
-        sim.band = r
+        // The band first and wide enough to see: 3 SE either side of the mean.
+        let mut sim = Series::line(
+            format!("{name} ensemble (band: 3 SE)"),
+            component(&s.r, i, j),
+            c,
+        );
+        sim.band = std::iter::once((0.0, initial(i, j), initial(i, j)))
+            .chain(
+                r.times
+                    .iter()
+                    .zip(s.r.iter().zip(&s.r_se))
+                    .map(|(&t, (m, e))| (t, m[i][j] - 3.0 * e[i][j], m[i][j] + 3.0 * e[i][j])),
+            )
+            .collect();
+        series.push(sim);
+        // The reference as hollow-looking markers of another shape per component, so that
+        // a pair never shares a swatch with another pair and v'v' stays visible on w'w'.
+        series.push(
+            Series::markers(
+                format!("{name} exact moments"),
+                component(&r.reference, i, j),
+                c,
+            )
+            .shaped(shapes[c]),
+        );
+    }
+    // The deviation in standard errors: where the bands are thinner than the lines and
+    // equal stresses (v'v' and w'w' in frozen-ou) lie on each other, this is what shows them.
+    let mut dev = Vec::new();
+    let (t0, t1) = (0.0, r.times.last().copied().unwrap_or(1.0));
+    for (bound, name) in [(3.0, "+3 SE"), (-3.0, "-3 SE")] {
+        let mut b = Series::line(name, vec![(t0, bound), (t1, bound)], 7);
+        if bound < 0.0 {
+            b.name = String::new();
+        } else {
+            b.name = "+-3 standard errors".into();
+        }
+        dev.push(b);
+    }
+    for (c, &(i, j, name)) in comps.iter().enumerate() {
+        let z: Vec<(f64, f64)> = r
             .times
             .iter()
             .zip(s.r.iter().zip(&s.r_se))
-            .map(|(&t, (m, e))| (t, m[i][j] - 3.0 * e[i][j], m[i][j] + 3.0 * e[i][j]))
+            .zip(&r.reference)
+            .filter(|((_, (_, e)), _)| e[i][j] > 0.0)
+            .map(|((&t, (m, e)), rf)| (t, (m[i][j] - rf[i][j]) / e[i][j]))
             .collect();
-        series.push(sim);
-        series.push(Series::markers(
-            format!("{name} moment equations"),
-            component(&r.reference, i, j),
-            c,
-        ));
+        dev.push(Series::line("", z.clone(), c));
+        dev.push(Series::markers(name, z, c).shaped(shapes[c]));
     }
+    plot(
+        &path.with_file_name("reynolds_stress_error.png"),
+        &Figure {
+            title: "Reynolds stresses: (ensemble mean - exact moments) / standard error",
+            x_label: "time t (s)",
+            y_label: "deviation (standard errors)",
+            log_x: false,
+            log_y: false,
+            legend: Legend::Right,
+        },
+        &dev,
+    )?;
     plot(
         path,
         &Figure {
-            title: "Reynolds stresses: ensemble mean (band: 3 standard errors) and exact moments",
+            title:
+                "Reynolds stresses: ensemble mean (lines, 3-SE bands) and exact moments (markers)",
             x_label: "time t (s)",
             y_label: "Reynolds stress (m^2/s^2)",
             log_x: false,
             log_y: false,
-            legend: Default::default(),
+            legend: Legend::Right,
         },
         &series,
     )
 }
 
-/// k(t): the ensemble (3-SE band), the exact moment equations and the eddy-viscosity model
-/// of the same scene.
+/// k(t): the particles' energy `tr R / 2` (3-SE band) against the exact moment equations,
+/// and the eddy-viscosity model of the same scene; in frozen-ou, the k held fixed.
 fn plot_k(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
+    let k0 = r.scene.k;
+    let with0 = |v: Vec<(f64, f64)>, y0: f64| -> Vec<(f64, f64)> {
+        std::iter::once((0.0, y0)).chain(v).collect()
+    };
     let mut ens = Series::line(
-        "ensemble k",
-        r.times.iter().zip(&s.k).map(|(&t, k)| (t, k.0)).collect(),
+        "particles' k = tr R / 2 (band: 3 SE)",
+        with0(
+            r.times
+                .iter()
+                .zip(&s.energy)
+                .map(|(&t, k)| (t, k.0))
+                .collect(),
+            k0,
+        ),
         0,
     );
-    ens.band = r
-        .times
-        .iter()
-        .zip(&s.k)
-        .map(|(&t, k)| (t, k.0 - 3.0 * k.1, k.0 + 3.0 * k.1))
+    ens.band = std::iter::once((0.0, k0, k0))
+        .chain(
+            r.times
+                .iter()
+                .zip(&s.energy)
+                .map(|(&t, k)| (t, k.0 - 3.0 * k.1, k.0 + 3.0 * k.1)),
+        )
         .collect();
     let trace = |m: &M3| 0.5 * (m[0][0] + m[1][1] + m[2][2]);
-    let series = [
-        ens,
-        Series::markers(
-            "moment equations",
+    let moments = Series::markers(
+        "exact moment equations, tr R / 2",
+        with0(
             r.times
                 .iter()
                 .zip(&r.reference)
                 .map(|(&t, m)| (t, trace(m)))
                 .collect(),
-            1,
+            k0,
         ),
-        Series::line(
-            format!("eddy viscosity (C_mu = {})", r.closure.c_mu),
-            r.times
-                .iter()
-                .zip(&r.eddy_viscosity)
-                .map(|(&t, m)| (t, m.k))
-                .collect(),
-            2,
-        ),
-    ];
+        1,
+    );
+    let eddy: Vec<(f64, f64)> = with0(
+        r.times
+            .iter()
+            .zip(&r.eddy_viscosity)
+            .map(|(&t, m)| (t, m.k))
+            .collect(),
+        k0,
+    );
+    let series = if r.scene.frozen {
+        // The mean-field k the closure uses is held fixed, and the eddy-viscosity model's
+        // k is that same value: one line, said once.
+        vec![
+            Series::line("k held fixed (closure and eddy-viscosity model)", eddy, 7),
+            ens,
+            moments,
+        ]
+    } else {
+        vec![
+            ens,
+            moments,
+            Series::line(
+                format!("eddy-viscosity model (C_mu = {})", r.closure.c_mu),
+                eddy,
+                2,
+            ),
+        ]
+    };
     plot(
         path,
         &Figure {
-            title:
-                "Turbulent kinetic energy: Langevin ensemble (band: 3 SE), moments, eddy viscosity",
+            title: "Turbulent kinetic energy: the particles' tr R / 2 against the moment equations",
             x_label: "time t (s)",
             y_label: "k (m^2/s^2)",
             log_x: false,
             log_y: false,
-            legend: Default::default(),
+            legend: Legend::Right,
         },
         &series,
     )

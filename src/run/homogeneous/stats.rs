@@ -27,7 +27,10 @@ fn frobenius(m: &M3) -> f64 {
 pub struct Stats {
     pub r: Vec<M3>,
     pub r_se: Vec<M3>,
+    /// The members' mean-field k (held fixed in frozen-ou).
     pub k: Vec<(f64, f64)>,
+    /// The particles' own energy `tr R / 2`.
+    pub energy: Vec<(f64, f64)>,
     pub eps: Vec<(f64, f64)>,
     pub production: Vec<(f64, f64)>,
     pub c0: Vec<(f64, f64)>,
@@ -139,6 +142,7 @@ impl HomogeneousRun {
             r,
             r_se,
             k: col(&|s| s.k),
+            energy: col(&|s| 0.5 * (s.r[0][0] + s.r[1][1] + s.r[2][2])),
             eps: col(&|s| s.eps),
             production: col(&|s| s.production),
             c0: col(&|s| s.c0),
