@@ -116,6 +116,13 @@ fn linear_label(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
+    if v.abs() >= 1e6 || v.abs() < 1e-4 {
+        // 1e12, 2.5e-5: mantissa to three digits, trailing zeros dropped.
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        return format!("{m}e{e}");
+    }
     let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
     let s = format!("{v:.digits$}");
     let s = if s.contains('.') {
@@ -153,11 +160,17 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
         .map(|x| x.1)
         .collect();
     let grid: Vec<f64> = all.iter().map(|x| x.1).collect();
-    if sparse.len() >= 3 {
-        (sparse, grid)
-    } else {
-        (grid.clone(), grid)
+    if sparse.len() < 3 {
+        return (grid.clone(), grid);
     }
+    if sparse.len() <= 12 {
+        return (sparse, grid);
+    }
+    // Many decades: label powers of ten only, every k-th so that at most 12 remain, and
+    // draw grid lines at the decades alone.
+    let decades: Vec<f64> = all.iter().filter(|(m, _)| *m == 1).map(|x| x.1).collect();
+    let k = decades.len().div_ceil(12).max(1);
+    (decades.iter().copied().step_by(k).collect(), decades)
 }
 
 fn register_font() {

@@ -179,9 +179,9 @@ fn plots(
         &out.join("sweep-error.png"),
         &Figure {
             title: if turbulent {
-                "Channel: error against wall time (each line: dt halving to the right)"
+                "Channel: error against wall time (a line joins the dt of one scheme and nx)"
             } else {
-                "Laminar channel: error against wall time (each line: dt halving to the right)"
+                "Laminar channel: error against wall time (a line joins the dt of one scheme and nx)"
             },
             x_label: "wall time (s)",
             y_label: if turbulent {

@@ -4,7 +4,7 @@
 
 use super::{axis, write_csv, Axes};
 use crate::config::Loaded;
-use crate::io::plot::{plot, Figure, Series};
+use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use crate::run::homogeneous::{default_dt, integrate};
 use crate::run::RunOptions;
 use crate::scene::homogeneous::Homogeneous;
@@ -185,99 +185,93 @@ fn one(
 }
 
 fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
-    let mut rel = Vec::new();
-    let mut dev = Vec::new();
-    let mut color = 0;
-    for &scheme in &axes.schemes {
-        for &n in &axes.particles {
-            for &m in &axes.members {
-                let pts: Vec<&Row> = rows
-                    .iter()
-                    .filter(|r| {
-                        r.scheme == scheme && r.particles == n && r.members == m && r.status == "ok"
-                    })
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let name = format!("{} N={n} M={m}", scheme.name());
-                let xy = |f: &dyn Fn(&Row) -> f64| -> Vec<(f64, f64)> {
-                    pts.iter().map(|r| (r.wall_seconds, f(r))).collect()
-                };
-                rel.push(Series::line("", xy(&|r| r.relative_error), color));
-                rel.push(Series::markers(
-                    name.clone(),
-                    xy(&|r| r.relative_error),
-                    color,
-                ));
-                dev.push(Series::line("", xy(&|r| r.max_deviation_se), color));
-                dev.push(Series::markers(name, xy(&|r| r.max_deviation_se), color));
-                color += 1;
+    // Colour: the ensemble size (N, M); marker shape: the scheme. The statistical floor of
+    // a size is drawn in its colour.
+    let sizes: Vec<(usize, usize)> = axes
+        .particles
+        .iter()
+        .flat_map(|&n| axes.members.iter().map(move |&m| (n, m)))
+        .collect();
+    let colour = |n: usize, m: usize| sizes.iter().position(|&s| s == (n, m)).unwrap_or(0);
+    let (mut rel, mut dev) = (Vec::new(), Vec::new());
+    for (k, &scheme) in axes.schemes.iter().enumerate() {
+        let shape = Shape::ALL[k % Shape::ALL.len()];
+        for &(n, m) in &sizes {
+            let mut pts: Vec<&Row> = rows
+                .iter()
+                .filter(|r| {
+                    r.scheme == scheme && r.particles == n && r.members == m && r.status == "ok"
+                })
+                .collect();
+            if pts.is_empty() {
+                continue;
             }
+            pts.sort_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds));
+            let name = format!("{} N={n} M={m}", scheme.name());
+            let xy = |f: &dyn Fn(&Row) -> f64| -> Vec<(f64, f64)> {
+                pts.iter().map(|r| (r.wall_seconds, f(r))).collect()
+            };
+            let c = colour(n, m);
+            rel.push(Series::line("", xy(&|r| r.relative_error), c));
+            rel.push(Series::markers(name.clone(), xy(&|r| r.relative_error), c).shaped(shape));
+            dev.push(Series::line("", xy(&|r| r.max_deviation_se), c));
+            dev.push(Series::markers(name, xy(&|r| r.max_deviation_se), c).shaped(shape));
         }
     }
     if rel.is_empty() {
         return Ok(());
     }
-    // The statistical floor of each ensemble size: ||SE|| / ||R|| at the end, as a level
-    // across the wall-time range of its runs.
-    for &n in &axes.particles {
-        for &m in &axes.members {
-            let pts: Vec<&Row> = rows
-                .iter()
-                .filter(|r| r.particles == n && r.members == m && r.status == "ok")
-                .collect();
-            if pts.is_empty() {
-                continue;
-            }
-            let floor = pts.iter().map(|r| r.relative_stderr).sum::<f64>() / pts.len() as f64;
-            let (t0, t1) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
-                (a.min(r.wall_seconds), b.max(r.wall_seconds))
-            });
-            rel.push(Series::line(
-                format!("statistical error N={n} M={m}"),
-                vec![(t0, floor), (t1, floor)],
-                color,
-            ));
-            color += 1;
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.status == "ok").collect();
+    let (t0, t1) = ok.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
+        (a.min(r.wall_seconds), b.max(r.wall_seconds))
+    });
+    // The statistical floor of each ensemble size: ||SE|| / ||R|| at the end, across the
+    // whole wall-time range so that every run can be read against it.
+    for &(n, m) in &sizes {
+        let pts: Vec<&&Row> = ok
+            .iter()
+            .filter(|r| r.particles == n && r.members == m)
+            .collect();
+        if pts.is_empty() {
+            continue;
         }
+        // The smallest: a run that drifted away inflates its own SE with its spread.
+        let floor = pts
+            .iter()
+            .map(|r| r.relative_stderr)
+            .fold(f64::INFINITY, f64::min);
+        rel.push(Series::line(
+            format!("statistical error N={n} M={m}"),
+            vec![(t0, floor), (t1, floor)],
+            colour(n, m),
+        ));
     }
     plot(
         &out.join("sweep-relative-error.png"),
         &Figure {
-            title:
-                "Reynolds stress at the end: relative error against wall time (dt along each line)",
+            title: "Reynolds stress at the end: error against wall time (a line joins the dt of one scheme and size)",
             x_label: "wall time (s)",
             y_label: "||R - R_exact|| / ||R_exact||",
             log_x: true,
             log_y: true,
-            legend: Default::default(),
+            legend: Legend::Right,
         },
         &rel,
     )?;
-    let t: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.status == "ok")
-        .map(|r| r.wall_seconds)
-        .collect();
-    let (t0, t1) = t
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
     dev.push(Series::line(
         "3 standard errors",
         vec![(t0, 3.0), (t1, 3.0)],
-        99,
+        6,
     ));
     plot(
         &out.join("sweep-standard-errors.png"),
         &Figure {
-            title:
-                "Largest deviation from the exact moments, in standard errors, against wall time",
+            title: "Largest deviation from the exact moments in SE (a line joins the dt of one scheme and size)",
             x_label: "wall time (s)",
             y_label: "max |R - R_exact| / SE",
             log_x: true,
             log_y: false,
-            legend: Default::default(),
+            legend: Legend::Right,
         },
         &dev,
     )
