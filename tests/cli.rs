@@ -213,7 +213,13 @@ fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
             && err.contains("left the domain through the wall"),
         "{err}"
     );
-    assert_eq!(read_summary(&out)["status"], "failed");
+    let s = read_summary(&out);
+    assert_eq!(s["status"], "failed");
+    // No error figure for a run that did not reach the end, and exit 3.
+    for key in ["error_vs_1d", "log_law_slope", "max_rel_l2"] {
+        assert!(s[key].is_null(), "{key} = {}", s[key]);
+    }
+    assert_eq!(o.status.code(), Some(3));
     let f = hdf5::File::open(out.join("run.h5")).unwrap();
     let v = f
         .dataset("last_good/velocity")
