@@ -474,25 +474,12 @@ fn homogeneous_blow_up_names_member_step_and_c0() {
     // weak2's Euler predictor at S dt = 10 overshoots to P/eps < -(C1 - 1)/C2.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = bin()
-        .arg("run")
-        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
-        .args([
-            "--set",
-            "integrator.scheme=\"weak2\"",
-            "--set",
-            "integrator.dt=10",
-        ])
-        .args([
-            "--set",
-            "ensemble.members=4",
-            "--set",
-            "scene.particles=1000",
-        ])
-        .args(["--set", "time.output_every=10", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = common::run_cli(
+        "homogeneous-shear.toml",
+        &common::HOMOGENEOUS_BLOW_UP,
+        &[],
+        &out,
+    );
     // Exit 3: the run stopped (2 is for input refused before computing).
     assert_eq!(o.status.code(), Some(3));
     let err = String::from_utf8_lossy(&o.stderr);
@@ -662,20 +649,12 @@ fn check_counts_integer_steps_and_summaries_use_the_tomls_names() {
     assert!(d["steps"].is_u64(), "{d}");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = bin()
-        .arg("run")
-        .arg(common::repo().join("ensembles/frozen-ou.toml"))
-        .args([
-            "--set",
-            "time.end=10",
-            "--set",
-            "scene.particles=200",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = common::run_cli(
+        "frozen-ou.toml",
+        &["time.end=10", "scene.particles=200"],
+        &[],
+        &out,
+    );
     assert!(o.status.success());
     assert_eq!(read_summary(&out)["variant"], "lrr-ip");
 }

@@ -24,21 +24,12 @@ fn laminar(args: &[&str]) -> Command {
 
 /// A short homogeneous run (well under a second) into `out`.
 fn short(out: &Path, extra: &[&str]) -> Output {
-    bin()
-        .arg("run")
-        .arg(common::repo().join("ensembles/frozen-ou.toml"))
-        .args([
-            "--set",
-            "time.end=10",
-            "--set",
-            "scene.particles=500",
-            "--quiet",
-        ])
-        .args(extra)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap()
+    common::run_cli(
+        "frozen-ou.toml",
+        &["time.end=10", "scene.particles=500"],
+        extra,
+        out,
+    )
 }
 
 /// Every entry of `dir` with its bytes: a result, to compare before and after.
@@ -132,31 +123,12 @@ fn force_replaces_a_result_whole_and_a_failed_rerun_leaves_it_whole() {
     let before = snapshot(&out);
     // A rerun that blows up (weak2 far beyond its step) keeps the previous result whole
     // and puts its diagnostics beside it.
-    let o = bin()
-        .arg("run")
-        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
-        .args([
-            "--set",
-            "integrator.scheme=\"weak2\"",
-            "--set",
-            "integrator.dt=10",
-        ])
-        .args([
-            "--set",
-            "ensemble.members=4",
-            "--set",
-            "scene.particles=1000",
-        ])
-        .args([
-            "--set",
-            "time.output_every=10",
-            "--quiet",
-            "--force",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = common::run_cli(
+        "homogeneous-shear.toml",
+        &common::HOMOGENEOUS_BLOW_UP,
+        &["--force"],
+        &out,
+    );
     assert_eq!(o.status.code(), Some(3));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("out.failed"), "{err}");

@@ -55,3 +55,34 @@ pub fn mean_var(y: &[f64]) -> (f64, f64) {
     let v = y.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
     (m, v)
 }
+
+/// `langevin-sph run ensembles/<file>` with `--set` overrides and `extra` arguments, into
+/// `out`, quietly; returns the finished process.
+pub fn run_cli(
+    file: &str,
+    sets: &[&str],
+    extra: &[&str],
+    out: &std::path::Path,
+) -> std::process::Output {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
+    c.arg("run").arg(repo().join("ensembles").join(file));
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c.args(extra)
+        .arg("--quiet")
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// The homogeneous run that blows up at its first step: weak2's Euler predictor at
+/// S dt = 10 overshoots to P/eps < -(C1 - 1)/C2, so C0 < 0.
+pub const HOMOGENEOUS_BLOW_UP: [&str; 5] = [
+    "integrator.scheme=\"weak2\"",
+    "integrator.dt=10",
+    "ensemble.members=4",
+    "scene.particles=1000",
+    "time.output_every=10",
+];
