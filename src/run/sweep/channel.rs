@@ -179,11 +179,11 @@ fn plots(
         &out.join("sweep-error.png"),
         &Figure {
             title: if turbulent {
-                "Channel: error against wall time (a line joins the dt of one scheme and nx)"
+                "Turbulent channel: error against wall time"
             } else {
-                "Laminar channel: error against wall time (a line joins the dt of one scheme and nx)"
+                "Laminar channel: error against wall time"
             },
-            x_label: "wall time (s)",
+            x_label: "wall time (s); a line joins the steps dt of one scheme and nx",
             y_label: if turbulent {
                 "profile error vs 1-D solution (rel. L2, y+ >= 100)"
             } else {

@@ -103,11 +103,8 @@ pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
                         s.integrator.dt = Some(dt);
                         s.scene.particles = Some(n);
                         s.ensemble.members = m;
-                        // Uniform steps: an output interval shorter than dt, or not a
-                        // multiple of it, becomes the next multiple of dt.
                         if let Some(every) = every {
-                            let k = (every / dt * (1.0 - 1e-9)).ceil().max(1.0);
-                            s.time.output_every = Some(k * dt);
+                            s.time.output_every = Some(output_interval(every, dt, s.time.end));
                         }
                     });
                     let row = one(point, scheme, dt, n, m);
@@ -123,6 +120,17 @@ pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
     write_csv(&opts.out, HEADER, &lines)?;
     plots(&rows, &axes, &opts.out)?;
     Ok(rows)
+}
+
+/// The output interval of a sweep point: uniform steps need a multiple of `dt`, and the
+/// outputs must land on `end`, so the smallest multiple of `dt` not below `every` that
+/// divides `end` (or `end` itself).
+fn output_interval(every: f64, dt: f64, end: f64) -> f64 {
+    let steps = (end / dt).round().max(1.0) as u64;
+    let k0 = (every / dt * (1.0 - 1e-9)).ceil().max(1.0) as u64;
+    (k0..=steps)
+        .find(|k| steps % k == 0)
+        .map_or(end, |k| end / (steps / k) as f64)
 }
 
 /// One point: refused (configuration or scheme), failed (during the run) or measured.
@@ -249,8 +257,8 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
     plot(
         &out.join("sweep-relative-error.png"),
         &Figure {
-            title: "Reynolds stress at the end: error against wall time (a line joins the dt of one scheme and size)",
-            x_label: "wall time (s)",
+            title: "Reynolds stress at the end: error against wall time",
+            x_label: "wall time (s); a line joins the steps dt of one scheme and size",
             y_label: "||R - R_exact|| / ||R_exact||",
             log_x: true,
             log_y: true,
@@ -266,8 +274,8 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
     plot(
         &out.join("sweep-standard-errors.png"),
         &Figure {
-            title: "Largest deviation from the exact moments in SE (a line joins the dt of one scheme and size)",
-            x_label: "wall time (s)",
+            title: "Largest deviation from the exact moments, in standard errors",
+            x_label: "wall time (s); a line joins the steps dt of one scheme and size",
             y_label: "max |R - R_exact| / SE",
             log_x: true,
             log_y: false,
@@ -275,4 +283,17 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
         },
         &dev,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn output_intervals_are_multiples_of_dt_that_divide_the_end() {
+        use super::output_interval;
+        // 0.6 = 3 dt does not divide 20; 0.8 = 4 dt does.
+        assert_eq!(output_interval(0.5, 0.2, 20.0), 0.8);
+        assert_eq!(output_interval(0.5, 0.1, 20.0), 0.5);
+        assert_eq!(output_interval(5.0, 40.0, 50.0), 50.0);
+        assert_eq!(output_interval(0.5, 0.4, 20.0), 0.8);
+    }
 }
