@@ -129,7 +129,7 @@ fn output_interval(every: f64, dt: f64, end: f64) -> f64 {
     let steps = (end / dt).round().max(1.0) as u64;
     let k0 = (every / dt * (1.0 - 1e-9)).ceil().max(1.0) as u64;
     (k0..=steps)
-        .find(|k| steps % k == 0)
+        .find(|k| steps.is_multiple_of(*k))
         .map_or(end, |k| end / (steps / k) as f64)
 }
 
