@@ -46,7 +46,8 @@ impl Staging {
                     .count();
                 if n > 0 && !force {
                     bail!(
-                        "--out {shown}: holds a previous result ({n} entries); choose another --out, or add --force to replace it whole when this run completes"
+                        "--out {shown}: holds a previous result ({n} {}); choose another --out, or add --force to replace it whole when this run completes",
+                        if n == 1 { "entry" } else { "entries" }
                     );
                 }
             }
