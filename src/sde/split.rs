@@ -18,15 +18,18 @@
 //! evaluated at the predicted `u*`, O(dt^2) from `u_{n+1}`, which keeps the step second
 //! order. The two A half-steps are taken as one with the mean of the two half-step
 //! velocities (the same positions; the position-like rates are linear in velocity for
-//! SPH continuity).
+//! SPH continuity). The O step is handed the state with the start positions: its
+//! coefficients are the system's (mean fields of the last evaluation), frozen over the
+//! step, so where the positions stand does not enter it.
 
 use super::{SdeSystem, Stage, StepError};
 use rand::Rng;
 use std::ops::Range;
 
 /// Where a particle system keeps its positions and velocities: component
-/// `positions.start + i` moves with velocity component `velocities.start + i`. Every other
-/// component (density, ...) is kicked with its rate like a velocity.
+/// `positions.start + i` moves with velocity component `velocities.start + i`. Every
+/// component outside `velocities` (positions, SPH density, ...) drifts with its
+/// [`SdeSystem::position_rates`]; only the velocities are kicked.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Split {
     pub positions: Range<usize>,
