@@ -133,6 +133,13 @@ fn bad_input_gets_a_clear_error_and_no_output() {
     );
     let err = fails(&["sweep", frozen, "--members", "1"], &out);
     one_line_error(&err, "sweep with one member", &["--members 1", "2 or more"]);
+    // Refused before the output directory exists (`fails` checks that it does not).
+    let err = fails(&["sweep", frozen, "--particles", "0"], &out);
+    one_line_error(
+        &err,
+        "sweep with no particles",
+        &["--particles", "1 or more"],
+    );
     // c0-check where there is nothing to check.
     let channel = ensemble();
     let decay = common::repo().join("ensembles/decaying-isotropic.toml");
