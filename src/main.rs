@@ -90,6 +90,19 @@ enum Command {
         #[command(flatten)]
         common: RunArgs,
     },
+    /// Merge the shards of one homogeneous ensemble (run with ensemble.first_member and
+    /// ensemble.members splitting it) into the result of one run of all its members.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output directory of the merged result.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing output directory (whole).
+        #[arg(long)]
+        force: bool,
+    },
     /// Validate a spec and print the resolved configuration.
     Check {
         #[command(flatten)]
@@ -270,6 +283,16 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                 run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts.at(dir))
             })?;
             eprintln!("wrote {}", opts.out.display());
+            Ok(())
+        }
+        Command::Merge { shards, out, force } => {
+            let opts = RunOptions {
+                out: out.clone(),
+                progress: false,
+            };
+            let summary = staged(&out, force, |dir| run::merge::run(&shards, &opts.at(dir)))?;
+            eprintln!("wrote {}", out.display());
+            println!("{}", serde_json::to_string_pretty(&summary)?);
             Ok(())
         }
         Command::Run { spec, common } => {

@@ -415,7 +415,13 @@ fn homogeneous_output_contract() {
         .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
         .args(["--set", "ensemble.members=3", "--set", "scene.particles=50"])
         .args(["--set", "time.end=2", "--set", "time.output_every=0.5"])
-        .args(["--set", "ensemble.first_member=5", "--quiet", "--out"])
+        .args([
+            "--set",
+            "ensemble.first_member=5",
+            "--set",
+            "ensemble.store_members=6",
+        ])
+        .args(["--quiet", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -446,8 +452,18 @@ fn homogeneous_output_contract() {
     ] {
         assert_eq!(shape(name), vec![4], "{name}");
     }
-    // Stored members are named by their global index (first_member = 5).
+    // Members 0..store_members of the whole ensemble keep their particles, named by their
+    // global index: of 5..8, member 5.
     assert_eq!(shape("members/5/velocity"), vec![4, 50, 3]);
+    assert!(f.dataset("members/6/velocity").is_err());
+    // Every member's record, for merging shards.
+    assert_eq!(shape("per_member/state"), vec![3, 4, 13]);
+    let idx = f
+        .dataset("per_member/index")
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap();
+    assert_eq!(idx, vec![5.0, 6.0, 7.0]);
     assert_eq!(shape("particles/kind"), vec![50]);
     let s = read_summary(&out);
     for key in [

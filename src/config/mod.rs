@@ -8,7 +8,7 @@
 
 mod load;
 mod spec;
-mod validate;
+pub mod validate;
 
 pub use load::{load, Loaded};
 pub use spec::*;

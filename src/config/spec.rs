@@ -285,7 +285,8 @@ pub struct EnsembleBlock {
     /// members`, each with its own stream, so an ensemble can be split across runs.
     #[serde(default)]
     pub first_member: usize,
-    /// How many members' particle data go into run.h5 (statistics use all members).
+    /// Members `0 .. store_members` of the whole ensemble keep their particle data in
+    /// run.h5 (a run or shard stores those in its range; statistics use all members).
     #[serde(default = "one")]
     pub store_members: usize,
 }

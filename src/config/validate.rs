@@ -130,11 +130,13 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
     let e = &spec.ensemble;
     c.count("ensemble.members", Some(e.members), 1, 1_000_000)?;
     c.count("ensemble.first_member", Some(e.first_member), 0, 10_000_000)?;
+    // Members 0..store_members of the whole ensemble keep their particles: a run or shard
+    // stores those in its range, so the shards of one ensemble share the value.
     c.count(
         "ensemble.store_members",
         Some(e.store_members),
         0,
-        e.members,
+        1_000_000,
     )?;
 
     let s = &spec.scene;

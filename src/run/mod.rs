@@ -4,6 +4,7 @@ pub mod c0check;
 pub mod channel;
 pub mod homogeneous;
 pub mod interrupt;
+pub mod merge;
 pub mod progress;
 pub mod sweep;
 

@@ -5,7 +5,7 @@ mod eddy;
 mod output;
 mod stats;
 
-pub use output::run;
+pub use output::{run, write, STATE_LEN};
 pub use stats::{Stats, TimeAverage};
 
 use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
@@ -143,8 +143,23 @@ fn stationary_c0(closure: &Closure, sc: &Homogeneous) -> Result<f64> {
     Ok(c0)
 }
 
-/// Integrate every member (no output written).
-pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
+/// Everything a homogeneous run computes before its members: the scene, the closure
+/// (a consistent C0 frozen at its fixed point in frozen-ou), the step and the references.
+/// `integrate` and `merge` share it, so a merged result is built from the same references.
+pub struct Setup {
+    pub scene: Homogeneous,
+    pub closure: Closure,
+    pub times: Vec<f64>,
+    pub mf: moments::MeanField,
+    pub dt: f64,
+    pub reference: Vec<M3>,
+    pub reference_eps: Vec<f64>,
+    pub eddy_viscosity: Vec<MemberState>,
+    pub lrr_ip: Vec<M3>,
+}
+
+/// The set-up of a Langevin ensemble (the eddy-viscosity variant has its own driver).
+pub fn setup(loaded: &Loaded) -> Result<Setup> {
     let spec = &loaded.spec;
     let sc = Homogeneous::from_spec(spec);
     let mut closure = Closure::from_spec(&spec.model);
@@ -157,9 +172,6 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     }
     let dt = default_dt(loaded, &sc);
     let mf = sc.mean_field();
-    if closure.variant == Variant::EddyViscosity {
-        return eddy::integrate_eddy(loaded, sc, closure, times, dt);
-    }
     let r0 = {
         let k = sc.k;
         [
@@ -195,6 +207,56 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     .map(|m| m.0)
     .collect();
     let eddy_viscosity = eddy::exact(&eddy::model(loaded, &sc, &closure), &sc, &times);
+    Ok(Setup {
+        scene: sc,
+        closure,
+        times,
+        mf,
+        dt,
+        reference,
+        reference_eps,
+        eddy_viscosity,
+        lrr_ip,
+    })
+}
+
+impl Setup {
+    /// The run of these members.
+    pub fn with_members(self, members: Vec<MemberResult>, wall_seconds: f64) -> HomogeneousRun {
+        let steps = members.iter().map(|m| m.steps).max().unwrap_or(0);
+        HomogeneousRun {
+            scene: self.scene,
+            closure: self.closure,
+            times: self.times,
+            members,
+            reference: self.reference,
+            reference_eps: self.reference_eps,
+            eddy_viscosity: self.eddy_viscosity,
+            lrr_ip: self.lrr_ip,
+            steps,
+            dt: self.dt,
+            wall_seconds,
+        }
+    }
+}
+
+/// Integrate every member (no output written).
+pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
+    let spec = &loaded.spec;
+    if spec.model.variant == Variant::EddyViscosity {
+        let sc = Homogeneous::from_spec(spec);
+        let closure = Closure::from_spec(&spec.model);
+        let dt = default_dt(loaded, &sc);
+        return eddy::integrate_eddy(loaded, sc, closure, spec.time.outputs(), dt);
+    }
+    let setup = setup(loaded)?;
+    let (closure, mf, sc, dt, times) = (
+        &setup.closure,
+        setup.mf,
+        &setup.scene,
+        setup.dt,
+        &setup.times,
+    );
     let m = spec.ensemble.members;
     let pb = super::progress::bar(m as u64, progress);
     let done = AtomicU64::new(0);
@@ -210,15 +272,17 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         .enumerate()
         .map(|(i, mut rng)| {
             let idx = first + i;
+            // The stored members are the first `store_members` of the whole ensemble, by
+            // index, so that shards store what one run would.
             let r = run_member(
-                &closure,
+                closure,
                 mf,
-                &sc,
+                sc,
                 spec.scheme(),
                 dt,
-                &times,
+                times,
                 idx,
-                i < store,
+                idx < store,
                 &mut rng,
             );
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -229,20 +293,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         })
         .collect();
     pb.finish_and_clear();
-    let steps = members.iter().map(|m| m.steps).max().unwrap_or(0);
-    Ok(HomogeneousRun {
-        scene: sc,
-        closure,
-        times,
-        members,
-        reference,
-        reference_eps,
-        eddy_viscosity,
-        lrr_ip,
-        steps,
-        dt,
-        wall_seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok(setup.with_members(members, start.elapsed().as_secs_f64()))
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -11,13 +11,20 @@ use crate::run::RunOptions;
 use anyhow::Result;
 use serde_json::json;
 
+/// Values per member and output in `/per_member/state`: r_ij (row-major), k, eps, P, C0.
+pub const STATE_LEN: usize = 13;
+
 fn flat(v: &[M3]) -> Vec<f64> {
     v.iter().flat_map(|m| m.iter().flatten().copied()).collect()
 }
 
 /// Run, then write `run.h5`, `summary.json` and `reynolds_stress.png`.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
-    let r = integrate(loaded, opts.progress)?;
+    write(loaded, integrate(loaded, opts.progress)?, opts)
+}
+
+/// Write a run (integrated here, or merged from shards): `run.h5`, `summary.json`, plots.
+pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<serde_json::Value> {
     let failure = r.members.iter().find_map(|m| m.failure.clone());
     // Keep what every member completed: the output times all members reached.
     let nt = r.members.iter().map(|m| m.states.len()).min().unwrap_or(0);
@@ -62,6 +69,31 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
             ));
         }
     }
+    // Every member's record at the outputs, so that shards merge from the members
+    // themselves (`langevin-sph merge`): r_ij (9), k, eps, P, C0 per output.
+    let ms = r.members.len();
+    let mut per = Vec::with_capacity(ms * nt * STATE_LEN);
+    for mem in &r.members {
+        for st in &mem.states {
+            per.extend(st.r.iter().flatten());
+            per.extend([st.k, st.eps, st.production, st.c0]);
+        }
+    }
+    file.push(Dataset::f64(
+        "/per_member/state",
+        vec![ms, nt, STATE_LEN],
+        per,
+    ));
+    file.push(Dataset::f64(
+        "/per_member/index",
+        vec![ms],
+        (0..ms).map(|i| (first + i) as f64).collect(),
+    ));
+    file.push(Dataset::f64(
+        "/per_member/steps",
+        vec![ms],
+        r.members.iter().map(|m| m.steps as f64).collect(),
+    ));
     file.push(Dataset::f64("/stats/time", vec![nt], r.times.clone()));
     file.push(Dataset::f64(
         "/stats/reynolds_stress",

@@ -1,0 +1,153 @@
+//! `langevin-sph merge`: shards of one homogeneous ensemble merge into the same bits as
+//! one run of all the members (every dataset and attribute of `run.h5`, and the summary
+//! apart from its timings), in any order of the shard arguments; mismatched
+//! configurations, gaps and overlaps are refused with the key or the ranges named.
+
+mod common;
+use std::path::Path;
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"))
+}
+
+const BASE: [&str; 2] = ["scene.particles=500", "time.end=4"];
+
+fn shard(out: &Path, first: usize, members: usize, extra: &[&str]) {
+    let (f, m) = (
+        format!("ensemble.first_member={first}"),
+        format!("ensemble.members={members}"),
+    );
+    let mut sets: Vec<&str> = BASE.to_vec();
+    sets.extend([f.as_str(), m.as_str()]);
+    sets.extend(extra);
+    let o = common::run_cli("homogeneous-shear.toml", &sets, &[], out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Every dataset path of a group, recursively.
+fn datasets(g: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
+    for name in g.member_names().unwrap() {
+        let path = format!("{prefix}/{name}");
+        if let Ok(sub) = g.group(&name) {
+            datasets(&sub, &path, out);
+        } else {
+            out.push(path);
+        }
+    }
+}
+
+fn bits(f: &hdf5::File, path: &str) -> (Vec<usize>, Vec<u64>) {
+    let d = f.dataset(path).unwrap();
+    let v: Vec<u64> = match d.read_raw::<f64>() {
+        Ok(v) => v.iter().map(|x| x.to_bits()).collect(),
+        Err(_) => d
+            .read_raw::<u8>()
+            .unwrap()
+            .iter()
+            .map(|&x| x as u64)
+            .collect(),
+    };
+    (d.shape(), v)
+}
+
+fn same_result(one: &Path, merged: &Path) {
+    let (a, b) = (
+        hdf5::File::open(one.join("run.h5")).unwrap(),
+        hdf5::File::open(merged.join("run.h5")).unwrap(),
+    );
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    datasets(&a, "", &mut pa);
+    datasets(&b, "", &mut pb);
+    pa.sort();
+    pb.sort();
+    assert_eq!(pa, pb);
+    assert!(pa.iter().any(|p| p.starts_with("/members/")), "{pa:?}");
+    for p in &pa {
+        assert_eq!(bits(&a, p), bits(&b, p), "{p}");
+    }
+    for attr in ["config", "scene", "version"] {
+        let get = |f: &hdf5::File| -> String {
+            let v: hdf5::types::VarLenUnicode = f.attr(attr).unwrap().read_scalar().unwrap();
+            v.as_str().to_string()
+        };
+        assert_eq!(get(&a), get(&b), "attribute {attr}");
+    }
+    let json = |d: &Path| -> serde_json::Value {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(json(one), json(merged));
+}
+
+fn merge(dirs: &[&Path], out: &Path) -> std::process::Output {
+    bin()
+        .arg("merge")
+        .args(dirs)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn shards_merge_into_the_bits_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    let members = "ensemble.members=8";
+    let mut sets: Vec<&str> = BASE.to_vec();
+    sets.extend([members, "ensemble.store_members=3"]);
+    let o = common::run_cli("homogeneous-shear.toml", &sets, &[], &d("one"));
+    assert!(o.status.success());
+    // Three shards of unequal size; the stored members (0..3) straddle the first two.
+    shard(&d("s0"), 0, 2, &["ensemble.store_members=2"]);
+    shard(&d("s1"), 2, 4, &["ensemble.store_members=3"]);
+    shard(&d("s2"), 6, 2, &["ensemble.store_members=2"]);
+    // The store_members keys differ between shards: refused, naming the key.
+    let o = merge(&[&d("s0"), &d("s1"), &d("s2")], &d("bad"));
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`ensemble.store_members` differs"), "{err}");
+    assert!(!d("bad").exists());
+    // Same keys: merged in any argument order, the same bits as one run.
+    for (name, first, count) in [("t0", 0, 2), ("t1", 2, 4), ("t2", 6, 2)] {
+        shard(&d(name), first, count, &["ensemble.store_members=3"]);
+    }
+    let o = merge(&[&d("t2"), &d("t0"), &d("t1")], &d("merged"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_result(&d("one"), &d("merged"));
+}
+
+#[test]
+fn gaps_overlaps_and_other_configurations_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    shard(&d("a"), 0, 2, &[]);
+    shard(&d("b"), 4, 2, &[]);
+    shard(&d("c"), 1, 2, &[]);
+    shard(&d("other"), 2, 2, &["scene.k=2"]);
+    let cases: [(&[&str], &[&str]); 3] = [
+        (&["a", "b"], &["members 2..4 are in no shard"]),
+        (
+            &["a", "c"],
+            &["members 1..2 are in both", "(0..2)", "(1..3)"],
+        ),
+        (&["a", "other"], &["`scene.k` differs", "1.0 against 2"]),
+    ];
+    for (names, needles) in cases {
+        let dirs: Vec<std::path::PathBuf> = names.iter().map(|n| d(n)).collect();
+        let refs: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
+        let o = merge(&refs, &d("out"));
+        assert_eq!(o.status.code(), Some(2), "{names:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        for n in needles {
+            assert!(err.contains(n), "{names:?}: `{err}` lacks `{n}`");
+        }
+        assert!(!d("out").exists());
+    }
+}
