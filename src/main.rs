@@ -103,6 +103,25 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Write (and with --submit, submit) a Slurm job array of a homogeneous ensemble's
+    /// shards and a dependent merge job: scripts in <out>.slurm/, shards in <out>.shards/.
+    Slurm {
+        #[command(flatten)]
+        spec: SpecArgs,
+        /// Number of shards (array tasks), 1 to ensemble.members.
+        #[arg(long)]
+        shards: usize,
+        /// Output directory of the merged result (default: out/<ensemble name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// An extra `#SBATCH` line for both jobs, e.g. `--sbatch-arg=--time=02:00:00`
+        /// (repeatable).
+        #[arg(long = "sbatch-arg", allow_hyphen_values = true)]
+        sbatch_args: Vec<String>,
+        /// Submit with sbatch after writing the scripts.
+        #[arg(long)]
+        submit: bool,
+    },
     /// Validate a spec and print the resolved configuration.
     Check {
         #[command(flatten)]
@@ -283,6 +302,47 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                 run::sweep::run(&spec.ensemble, &spec.set, &axes, &opts.at(dir))
             })?;
             eprintln!("wrote {}", opts.out.display());
+            Ok(())
+        }
+        Command::Slurm {
+            spec,
+            shards,
+            out,
+            sbatch_args,
+            submit,
+        } => {
+            let loaded = config::load(&spec.ensemble, &spec.set)?;
+            let out = out.unwrap_or_else(|| {
+                let stem = spec
+                    .ensemble
+                    .file_stem()
+                    .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+                PathBuf::from("out").join(stem)
+            });
+            let dir = run::slurm::write(&run::slurm::Plan {
+                loaded: &loaded,
+                ensemble: &spec.ensemble,
+                sets: &spec.set,
+                shards,
+                out: &out,
+                sbatch_args: &sbatch_args,
+            })?;
+            eprintln!(
+                "wrote {}/shard.sbatch, merge.sbatch and submit.sh",
+                dir.display()
+            );
+            if submit {
+                let status = std::process::Command::new("bash")
+                    .arg(dir.join("submit.sh"))
+                    .status()
+                    .map_err(|e| anyhow::anyhow!("running {}/submit.sh: {e}", dir.display()))?;
+                if !status.success() {
+                    anyhow::bail!(
+                        "{}/submit.sh failed (is sbatch on PATH?); the scripts are there to submit by hand",
+                        dir.display()
+                    );
+                }
+            }
             Ok(())
         }
         Command::Merge { shards, out, force } => {

@@ -24,66 +24,6 @@ fn shard(out: &Path, first: usize, members: usize, extra: &[&str]) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Every dataset path of a group, recursively.
-fn datasets(g: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
-    for name in g.member_names().unwrap() {
-        let path = format!("{prefix}/{name}");
-        if let Ok(sub) = g.group(&name) {
-            datasets(&sub, &path, out);
-        } else {
-            out.push(path);
-        }
-    }
-}
-
-fn bits(f: &hdf5::File, path: &str) -> (Vec<usize>, Vec<u64>) {
-    let d = f.dataset(path).unwrap();
-    let v: Vec<u64> = match d.read_raw::<f64>() {
-        Ok(v) => v.iter().map(|x| x.to_bits()).collect(),
-        Err(_) => d
-            .read_raw::<u8>()
-            .unwrap()
-            .iter()
-            .map(|&x| x as u64)
-            .collect(),
-    };
-    (d.shape(), v)
-}
-
-fn same_result(one: &Path, merged: &Path) {
-    let (a, b) = (
-        hdf5::File::open(one.join("run.h5")).unwrap(),
-        hdf5::File::open(merged.join("run.h5")).unwrap(),
-    );
-    let (mut pa, mut pb) = (Vec::new(), Vec::new());
-    datasets(&a, "", &mut pa);
-    datasets(&b, "", &mut pb);
-    pa.sort();
-    pb.sort();
-    assert_eq!(pa, pb);
-    assert!(pa.iter().any(|p| p.starts_with("/members/")), "{pa:?}");
-    for p in &pa {
-        assert_eq!(bits(&a, p), bits(&b, p), "{p}");
-    }
-    for attr in ["config", "scene", "version"] {
-        let get = |f: &hdf5::File| -> String {
-            let v: hdf5::types::VarLenUnicode = f.attr(attr).unwrap().read_scalar().unwrap();
-            v.as_str().to_string()
-        };
-        assert_eq!(get(&a), get(&b), "attribute {attr}");
-    }
-    let json = |d: &Path| -> serde_json::Value {
-        let mut v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
-                .unwrap();
-        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
-            v.as_object_mut().unwrap().remove(k);
-        }
-        v
-    };
-    assert_eq!(json(one), json(merged));
-}
-
 fn merge(dirs: &[&Path], out: &Path) -> std::process::Output {
     bin()
         .arg("merge")
@@ -119,7 +59,7 @@ fn shards_merge_into_the_bits_of_one_run() {
     }
     let o = merge(&[&d("t2"), &d("t0"), &d("t1")], &d("merged"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    same_result(&d("one"), &d("merged"));
+    common::same_result(&d("one"), &d("merged"));
 }
 
 #[test]

@@ -6,6 +6,7 @@ pub mod homogeneous;
 pub mod interrupt;
 pub mod merge;
 pub mod progress;
+pub mod slurm;
 pub mod sweep;
 
 use crate::config::Loaded;

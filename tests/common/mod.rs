@@ -86,3 +86,63 @@ pub const HOMOGENEOUS_BLOW_UP: [&str; 5] = [
     "scene.particles=1000",
     "time.output_every=10",
 ];
+
+/// Every dataset path of a group, recursively.
+pub fn datasets(g: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
+    for name in g.member_names().unwrap() {
+        let path = format!("{prefix}/{name}");
+        if let Ok(sub) = g.group(&name) {
+            datasets(&sub, &path, out);
+        } else {
+            out.push(path);
+        }
+    }
+}
+
+pub fn bits(f: &hdf5::File, path: &str) -> (Vec<usize>, Vec<u64>) {
+    let d = f.dataset(path).unwrap();
+    let v: Vec<u64> = match d.read_raw::<f64>() {
+        Ok(v) => v.iter().map(|x| x.to_bits()).collect(),
+        Err(_) => d
+            .read_raw::<u8>()
+            .unwrap()
+            .iter()
+            .map(|&x| x as u64)
+            .collect(),
+    };
+    (d.shape(), v)
+}
+
+pub fn same_result(one: &std::path::Path, merged: &std::path::Path) {
+    let (a, b) = (
+        hdf5::File::open(one.join("run.h5")).unwrap(),
+        hdf5::File::open(merged.join("run.h5")).unwrap(),
+    );
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    datasets(&a, "", &mut pa);
+    datasets(&b, "", &mut pb);
+    pa.sort();
+    pb.sort();
+    assert_eq!(pa, pb);
+    assert!(pa.iter().any(|p| p.starts_with("/members/")), "{pa:?}");
+    for p in &pa {
+        assert_eq!(bits(&a, p), bits(&b, p), "{p}");
+    }
+    for attr in ["config", "scene", "version"] {
+        let get = |f: &hdf5::File| -> String {
+            let v: hdf5::types::VarLenUnicode = f.attr(attr).unwrap().read_scalar().unwrap();
+            v.as_str().to_string()
+        };
+        assert_eq!(get(&a), get(&b), "attribute {attr}");
+    }
+    let json = |d: &std::path::Path| -> serde_json::Value {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(json(one), json(merged));
+}

@@ -1,0 +1,70 @@
+//! `langevin-sph slurm`: the scripts it writes, run as Slurm would run them (each array
+//! task with its `SLURM_ARRAY_TASK_ID`, then the merge), give the bits of one run of the
+//! whole ensemble; and the scripts say what a user would check before submitting.
+//! (No Slurm is installed here: the test plays the scheduler's part.)
+
+mod common;
+
+#[test]
+fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets = [
+        "scene.particles=400",
+        "time.end=4",
+        "ensemble.members=7",
+        "ensemble.store_members=2",
+    ];
+    let one = dir.path().join("one");
+    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
+        .status
+        .success());
+    let out = dir.path().join("merged");
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
+    c.arg("slurm")
+        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+        .args(["--shards", "3", "--sbatch-arg=--time=00:10:00", "--out"])
+        .arg(&out);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scripts = dir.path().join("merged.slurm");
+    let shard = std::fs::read_to_string(scripts.join("shard.sbatch")).unwrap();
+    assert!(shard.contains("#SBATCH --array=0-2"), "{shard}");
+    assert!(shard.contains("#SBATCH --time=00:10:00"), "{shard}");
+    assert!(shard.contains("SLURM_CPUS_PER_TASK"), "{shard}");
+    let submit = std::fs::read_to_string(scripts.join("submit.sh")).unwrap();
+    assert!(submit.contains("--dependency=afterok:"), "{submit}");
+    // The scheduler's part: every array task (7 members in shards of 2, 2 and 3), then the
+    // merge.
+    for i in 0..3 {
+        let o = std::process::Command::new("bash")
+            .arg(scripts.join("shard.sbatch"))
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "task {i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let o = std::process::Command::new("bash")
+        .arg(scripts.join("merge.sbatch"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::same_result(&one, &out);
+    // A second `slurm` for the same result is refused before writing anything.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"))
+        .arg("slurm")
+        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+        .args(["--shards", "3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds a previous result"));
+}
