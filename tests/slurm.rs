@@ -68,3 +68,80 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("holds a previous result"));
 }
+
+/// The same against a real Slurm: a one-node cluster (`.ci/slurm-up`, stopped again by its
+/// pid files if this test started it), `langevin-sph slurm --submit`, then waiting for the
+/// merged result. Run by hand where the Debian packages `slurm-wlm` and `munge` are
+/// installed (measured here: 9 s from a cold start); not yet in `.ci/run`.
+#[test]
+#[ignore = "needs slurm-wlm and munge: cargo test --release --test slurm -- --ignored"]
+fn a_real_slurm_runs_the_array_and_then_the_merge() {
+    let have = std::process::Command::new("sh")
+        .args([
+            "-c",
+            "command -v sbatch && command -v slurmctld && command -v munged",
+        ])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    assert!(
+        have,
+        "Slurm is not installed: apt-get install -y slurm-wlm munge"
+    );
+    let up = std::process::Command::new("bash")
+        .arg(common::repo().join(".ci/slurm-up"))
+        .output()
+        .unwrap();
+    assert!(
+        up.status.success(),
+        "{}",
+        String::from_utf8_lossy(&up.stdout)
+    );
+    let started = String::from_utf8_lossy(&up.stdout).contains("started");
+    let dir = tempfile::tempdir().unwrap();
+    let sets = ["scene.particles=300", "time.end=4", "ensemble.members=8"];
+    let one = dir.path().join("one");
+    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
+        .status
+        .success());
+    let out = dir.path().join("merged");
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
+    c.arg("slurm")
+        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+        .args([
+            "--shards",
+            "4",
+            "--sbatch-arg=--cpus-per-task=1",
+            "--submit",
+            "--out",
+        ])
+        .arg(&out);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    let o = c.output().unwrap();
+    let said = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        said.contains("shards: job") && said.contains("merge:  job"),
+        "{said}"
+    );
+    let start = std::time::Instant::now();
+    while !out.join("summary.json").exists() && start.elapsed().as_secs() < 180 {
+        std::thread::sleep(std::time::Duration::from_millis(500));
+    }
+    if started {
+        let _ = std::process::Command::new("bash")
+            .arg(common::repo().join(".ci/slurm-down"))
+            .status();
+    }
+    assert!(
+        out.join("summary.json").exists(),
+        "no merged result after 180 s: {said}"
+    );
+    common::same_result(&one, &out);
+}
