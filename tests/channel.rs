@@ -85,3 +85,37 @@ fn high_reynolds_number_runs_without_blow_up() {
 fn high_reynolds_number_runs_to_five_seconds() {
     high_reynolds_number_to("5", "0.5");
 }
+
+#[test]
+fn turbulent_channel_same_bits_on_one_and_two_threads_for_both_schemes() {
+    for scheme in ["weak2", "kick-drift-kick"] {
+        let set = format!("integrator.scheme=\"{scheme}\"");
+        let loaded = load(&[
+            "scene.nx=20",
+            "time.end=0.01",
+            "time.output_every=0.005",
+            "output.average_from=0",
+            &set,
+        ]);
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| channel::integrate(&loaded, false))
+        };
+        let (a, b) = (run(1), run(2));
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&a.frames.velocity),
+            bits(&b.frames.velocity),
+            "{scheme}"
+        );
+        assert_eq!(
+            bits(&a.frames.position),
+            bits(&b.frames.position),
+            "{scheme}"
+        );
+        assert_eq!(bits(&a.frames.nu_t), bits(&b.frames.nu_t), "{scheme}");
+    }
+}
