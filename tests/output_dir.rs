@@ -195,3 +195,34 @@ fn an_interrupt_stops_cleanly_and_leaves_the_previous_result_untouched() {
     assert_eq!(snapshot(&out), before);
     no_leftovers(dir.path());
 }
+
+#[test]
+fn a_result_written_meanwhile_by_another_run_is_not_replaced() {
+    // Two runs into the same new --out: the first to finish takes it; the second keeps its
+    // result beside it and says where.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut slow = laminar(&["--set", "time.end=500", "--set", "time.output_times=[500]"]);
+    let slow = slow
+        .arg("--out")
+        .arg(&out)
+        .env("LANGEVIN_SPH_TEST_PAUSE_BEFORE_COMMIT", "3")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(short(&out, &[]).status.success());
+    let before = snapshot(&out);
+    let o = slow.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("another run wrote a result there"), "{err}");
+    assert_eq!(snapshot(&out), before);
+    let kept: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("out.") && !n.ends_with(".failed"))
+        .collect();
+    assert_eq!(kept.len(), 1, "{kept:?}");
+    assert!(dir.path().join(&kept[0]).join("summary.json").exists());
+}

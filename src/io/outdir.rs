@@ -16,6 +16,8 @@ pub struct Staging {
     /// Ancestors this run created for the staging directory, deepest first: removed
     /// again (when empty) if the run leaves nothing.
     created: Vec<PathBuf>,
+    /// Whether a result in the target may be replaced (`--force`).
+    force: bool,
     done: bool,
 }
 
@@ -88,6 +90,7 @@ impl Staging {
             target: target.to_path_buf(),
             staging,
             created,
+            force,
             done: false,
         })
     }
@@ -105,6 +108,21 @@ impl Staging {
     pub fn commit(mut self) -> Result<PathBuf> {
         let old = sibling(&self.target, "old");
         let had = self.target.exists();
+        // Another run may have written the target since `prepare`: without --force, keep
+        // both results rather than replace that one.
+        let holds = std::fs::read_dir(&self.target).is_ok_and(|mut d| d.next().is_some());
+        if holds && !self.force {
+            let mut keep = self.target.clone().into_os_string();
+            keep.push(format!(".{}", std::process::id()));
+            let keep = PathBuf::from(keep);
+            std::fs::rename(&self.staging, &keep)?;
+            self.done = true;
+            bail!(
+                "--out {}: another run wrote a result there while this one ran; this run's result is in {}",
+                self.target.display(),
+                keep.display()
+            );
+        }
         if had {
             std::fs::rename(&self.target, &old).with_context(|| {
                 format!("moving the previous result {} aside", self.target.display())
