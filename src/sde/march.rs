@@ -23,6 +23,16 @@ pub fn march<E>(
     Ok(n)
 }
 
+/// The steps [`march`] takes to reach every output time from 0 with steps of at most `dt`
+/// (what `check` reports and a progress bar counts).
+pub fn step_count(outputs: &[f64], dt: f64) -> u64 {
+    let mut t = 0.0;
+    outputs
+        .iter()
+        .map(|&t_out| march::<()>(&mut t, t_out, dt, |_, _| Ok(())).expect("no error"))
+        .sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::march;

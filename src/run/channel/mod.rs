@@ -58,15 +58,6 @@ pub fn step_size(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
         .unwrap_or_else(|| spec.integrator.cfl * scene.base_step())
 }
 
-/// The steps [`march`] takes to reach every output time with steps of at most `dt`.
-pub fn step_count(outputs: &[f64], dt: f64) -> u64 {
-    let mut t = 0.0;
-    let mut n = 0;
-    for &t_out in outputs {
-        n += march::<()>(&mut t, t_out, dt, |_, _| Ok(())).expect("no error");
-    }
-    n
-}
 
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let spec = &loaded.spec;
@@ -85,7 +76,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
         "scheme": spec.scheme().name(),
         "dt": dt,
         "dt_limit": p.stable_step_limit(spec.scheme()),
-        "steps": step_count(&spec.time.outputs(), dt),
+        "steps": crate::sde::march::step_count(&spec.time.outputs(), dt),
         "passes": passes,
     });
     if let Some(t) = &p.turbulent {
@@ -146,7 +137,7 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
         .count();
     let bins = Bins::new(&p);
     let turbulent = p.turbulent.is_some();
-    let pb = super::progress::bar(step_count(&outputs, dt_max), progress);
+    let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
     let mut frames = Frames {
         time: Vec::new(),
         position: Vec::new(),

@@ -65,7 +65,7 @@ pub(crate) fn default_dt(loaded: &Loaded, sc: &Homogeneous) -> f64 {
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let sc = Homogeneous::from_spec(&loaded.spec);
     let dt = default_dt(loaded, &sc);
-    let steps = crate::run::channel::step_count(&loaded.spec.time.outputs(), dt);
+    let steps = crate::sde::march::step_count(&loaded.spec.time.outputs(), dt);
     json!({"scene": sc, "dt": dt, "steps": steps, "scheme": loaded.spec.scheme().name(),
            "omega_dt": sc.omega * dt, "shear_dt": sc.shear_rate * dt})
 }
