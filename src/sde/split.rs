@@ -78,12 +78,8 @@ impl KickDriftKick {
         // velocity of the step.
         self.predicted.clear();
         self.predicted.extend_from_slice(y);
-        if sys.has_diffusion() {
-            let Some(rng) = rng else {
-                return Err(StepError::new(
-                    "a system with diffusion needs a random stream",
-                ));
-            };
+        // `Integrator::step` has refused a noisy system without a stream.
+        if let Some(rng) = rng.filter(|_| sys.has_diffusion()) {
             sys.ornstein_uhlenbeck(t, dt, y, rng)?;
             for (m, v) in self.predicted[vel.clone()].iter_mut().zip(&y[vel.clone()]) {
                 *m = 0.5 * (*m + v);
