@@ -224,6 +224,15 @@ fn staged<T>(
     }
 }
 
+/// `out/<ensemble name>`, with `suffix` as its extension (c0-check, sweep).
+fn default_out(ensemble: &Path, suffix: Option<&str>) -> PathBuf {
+    let stem = ensemble
+        .file_stem()
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    let dir = PathBuf::from("out").join(stem);
+    suffix.map_or(dir.clone(), |x| dir.with_extension(x))
+}
+
 impl RunArgs {
     /// Set up the thread pool and resolve the output directory: `--out`, or
     /// `out/<ensemble name>` with `suffix` as its extension.
@@ -236,14 +245,10 @@ impl RunArgs {
                 .num_threads(n)
                 .build_global()?;
         }
-        let out = self.out.clone().unwrap_or_else(|| {
-            let stem = ensemble
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "run".into());
-            let dir = PathBuf::from("out").join(stem);
-            suffix.map_or(dir.clone(), |x| dir.with_extension(x))
-        });
+        let out = self
+            .out
+            .clone()
+            .unwrap_or_else(|| default_out(ensemble, suffix));
         Ok(RunOptions {
             out,
             progress: !self.quiet,
@@ -312,13 +317,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             submit,
         } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
-            let out = out.unwrap_or_else(|| {
-                let stem = spec
-                    .ensemble
-                    .file_stem()
-                    .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-                PathBuf::from("out").join(stem)
-            });
+            let out = out.unwrap_or_else(|| default_out(&spec.ensemble, None));
             let dir = run::slurm::write(&run::slurm::Plan {
                 loaded: &loaded,
                 ensemble: &spec.ensemble,

@@ -58,7 +58,6 @@ pub fn step_size(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
         .unwrap_or_else(|| spec.integrator.cfl * scene.base_step())
 }
 
-
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let spec = &loaded.spec;
     let p = Poiseuille::from_spec(spec);
