@@ -30,17 +30,7 @@ fn fails(args: &[&str], out: &Path) -> String {
 
 /// `run` the default ensemble with `--set` overrides and `extra` flags into `out`.
 fn run_default(sets: &[&str], extra: &[&str], out: &Path) -> std::process::Output {
-    let mut c = bin();
-    c.arg("run").arg(ensemble());
-    for s in sets {
-        c.args(["--set", s]);
-    }
-    c.args(extra)
-        .arg("--quiet")
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap()
+    common::run_cli("poiseuille-laminar.toml", sets, extra, out)
 }
 
 fn read_summary(out: &Path) -> serde_json::Value {
@@ -301,12 +291,9 @@ fn output_contract() {
 fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep");
-    let o = bin()
-        .arg("sweep")
-        .arg(common::repo().join("ensembles/frozen-ou.toml"))
+    let o = common::command("sweep", "frozen-ou.toml", &["time.end=10"])
         .args(["--schemes", "exponential,euler-maruyama"])
         .args(["--dt", "5,0.5", "--particles", "300", "--members", "4,8"])
-        .args(["--set", "time.end=10"])
         .arg("--out")
         .arg(&out)
         .output()
@@ -339,16 +326,14 @@ fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
 fn channel_sweep_runs_each_scheme_at_fractions_of_its_own_stable_step() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep");
-    let o = bin()
-        .arg("sweep")
-        .arg(ensemble())
+    let sets = ["time.end=100", "time.output_times=[100]"];
+    let o = common::command("sweep", "poiseuille-laminar.toml", &sets)
         .args([
             "--schemes",
             "kick-drift-kick,weak2,exponential",
             "--nx",
             "10",
         ])
-        .args(["--set", "time.end=100", "--set", "time.output_times=[100]"])
         .arg("--out")
         .arg(&out)
         .output()

@@ -19,15 +19,11 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
         .status
         .success());
     let out = dir.path().join("merged");
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
-    c.arg("slurm")
-        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
         .args(["--shards", "3", "--sbatch-arg=--time=00:10:00", "--out"])
-        .arg(&out);
-    for s in sets {
-        c.args(["--set", s]);
-    }
-    let o = c.output().unwrap();
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let scripts = dir.path().join("merged.slurm");
     let shard = std::fs::read_to_string(scripts.join("shard.sbatch")).unwrap();
@@ -58,9 +54,7 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     common::same_result(&one, &out);
     // A second `slurm` for the same result is refused before writing anything.
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"))
-        .arg("slurm")
-        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+    let o = common::command("slurm", "homogeneous-shear.toml", &[])
         .args(["--shards", "3", "--out"])
         .arg(&out)
         .output()
@@ -105,9 +99,7 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
         .status
         .success());
     let out = dir.path().join("merged");
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
-    c.arg("slurm")
-        .arg(common::repo().join("ensembles/homogeneous-shear.toml"))
+    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
         .args([
             "--shards",
             "4",
@@ -115,11 +107,9 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
             "--submit",
             "--out",
         ])
-        .arg(&out);
-    for s in sets {
-        c.args(["--set", s]);
-    }
-    let o = c.output().unwrap();
+        .arg(&out)
+        .output()
+        .unwrap();
     let said = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(
         o.status.success(),

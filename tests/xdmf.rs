@@ -59,13 +59,7 @@ fn check(dir: &Path, members: usize) -> usize {
 }
 
 fn run(file: &str, sets: &[&str], out: &Path) {
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
-    c.arg("run")
-        .arg(common::repo().join("ensembles").join(file));
-    for s in sets {
-        c.args(["--set", s]);
-    }
-    let o = c.arg("--quiet").arg("--out").arg(out).output().unwrap();
+    let o = common::run_cli(file, sets, &[], out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 

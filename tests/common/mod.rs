@@ -56,6 +56,16 @@ pub fn mean_var(y: &[f64]) -> (f64, f64) {
     (m, v)
 }
 
+/// `langevin-sph <command> ensembles/<file>` with `--set` overrides, to add to and run.
+pub fn command(command: &str, file: &str, sets: &[&str]) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
+    c.arg(command).arg(repo().join("ensembles").join(file));
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c
+}
+
 /// `langevin-sph run ensembles/<file>` with `--set` overrides and `extra` arguments, into
 /// `out`, quietly; returns the finished process.
 pub fn run_cli(
@@ -64,12 +74,8 @@ pub fn run_cli(
     extra: &[&str],
     out: &std::path::Path,
 ) -> std::process::Output {
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_langevin-sph"));
-    c.arg("run").arg(repo().join("ensembles").join(file));
-    for s in sets {
-        c.args(["--set", s]);
-    }
-    c.args(extra)
+    command("run", file, sets)
+        .args(extra)
         .arg("--quiet")
         .arg("--out")
         .arg(out)
