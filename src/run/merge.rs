@@ -64,11 +64,6 @@ fn read(dir: &Path) -> Result<Shard> {
             summary["status"]
         );
     }
-    let particles = config
-        .get("scene")
-        .and_then(|s| s.get("particles"))
-        .and_then(Value::as_integer)
-        .unwrap_or(0) as usize;
     let mut members = Vec::with_capacity(m);
     for i in 0..m {
         let states = (0..nt)
@@ -88,15 +83,6 @@ fn read(dir: &Path) -> Result<Shard> {
             .ok()
             .map(|d| d.read_raw::<f64>())
             .transpose()?;
-        if velocities
-            .as_ref()
-            .is_some_and(|v| v.len() % (3 * particles.max(1)) != 0)
-        {
-            bail!(
-                "{shown}: member {} has a velocity record of the wrong size",
-                first + i
-            );
-        }
         members.push(MemberResult {
             states,
             velocities,
