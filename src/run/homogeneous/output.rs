@@ -410,14 +410,17 @@ fn plot_k(r: &HomogeneousRun, s: &Stats, path: &std::path::Path) -> Result<()> {
             moments,
         ]
     } else {
+        // The model as crosses under the moments' dots, so that where all three agree
+        // (decaying isotropic turbulence) each stays visible.
         vec![
             ens,
-            moments,
-            Series::line(
+            Series::markers(
                 format!("eddy-viscosity model (C_mu = {})", r.closure.c_mu),
                 eddy,
                 2,
-            ),
+            )
+            .shaped(Shape::Cross),
+            moments,
         ]
     };
     plot(
