@@ -134,9 +134,13 @@ enum Command {
 /// when interrupted (130 SIGINT, 143 SIGTERM: nothing written).
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Err(e) = run::interrupt::install() {
-        eprintln!("error: cannot install the SIGINT/SIGTERM handler: {e}");
-        return ExitCode::from(2);
+    // `check` computes nothing worth stopping cleanly for: signals keep their default.
+    let stepping = !matches!(cli.command, Command::Check { .. });
+    if stepping {
+        if let Err(e) = run::interrupt::install() {
+            eprintln!("error: cannot install the SIGINT/SIGTERM handler: {e}");
+            return ExitCode::from(2);
+        }
     }
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,

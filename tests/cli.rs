@@ -519,6 +519,11 @@ fn turbulent_channel_refuses_what_it_cannot_run() {
                 "scene.nx <= ",
             ],
         ),
+        (
+            // Too slow for any wall function: the 1-D reference has no log layer.
+            &["scene.reynolds=3"],
+            &["scene.reynolds", "Re_tau = 2.4", "Re_tau >= 120"],
+        ),
         (&["integrator.dt=2.5e-3"], &["integrator.dt", "stable step"]),
         (
             &["integrator.scheme=\"exponential\""],

@@ -137,16 +137,38 @@ fn check_all(root: &Path) -> (usize, usize) {
     (ok, refused)
 }
 
+/// [`check_all`] within `secs` seconds: a mutation that hangs (a bisection that cannot
+/// converge, a step count walked one step at a time) fails the test instead of the CI run.
+fn check_all_within(root: &Path, secs: u64, what: &str) -> (usize, usize) {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let r = root.to_path_buf();
+    std::thread::spawn(move || {
+        let _ = tx.send(std::panic::catch_unwind(|| check_all(&r)));
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(secs)) {
+        Ok(Ok(counts)) => counts,
+        Ok(Err(p)) => std::panic::resume_unwind(p),
+        Err(_) => panic!("{what}: loading and describing took more than {secs} s"),
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 100, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 100,
+        // The same cases on every run (CI included); the scan of every mutation is the
+        // ignored test `every_mutation_is_checked_quickly`.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261215),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn mutated_examples_never_panic_and_refuse_on_one_line(
         file in 0usize..64, op in 0usize..3, key in 0usize..64, value in 0usize..12
     ) {
         let files = examples();
         let root = scratch();
-        mutate(root.path(), &files[file % files.len()], op, key, value);
-        let (ok, refused) = check_all(root.path());
+        let target = mutate(root.path(), &files[file % files.len()], op, key, value);
+        let what = format!("{} (op {op}, key {key}, value {value})", target.display());
+        let (ok, refused) = check_all_within(root.path(), 30, &what);
         prop_assert!(ok + refused > 0);
     }
 }
@@ -191,4 +213,26 @@ fn the_binary_exits_2_with_one_line_on_mutated_examples() {
         refused > 10,
         "only {refused} refusals: the mutations do not bite"
     );
+}
+
+/// Every mutation of every example (about 3,600), each within 5 s: the exhaustive form of
+/// the property test (about 6 minutes).
+#[test]
+#[ignore = "long: every mutation of every example, about 6 minutes"]
+fn every_mutation_is_checked_quickly() {
+    for f in examples() {
+        let t: Table = std::fs::read_to_string(&f).unwrap().parse().unwrap();
+        let mut keys = Vec::new();
+        paths(&t, "", &mut keys);
+        for (key, name) in keys.iter().enumerate() {
+            for op in 0..3 {
+                for value in 0..if op == 2 { 12 } else { 1 } {
+                    let root = scratch();
+                    mutate(root.path(), &f, op, key, value);
+                    let what = format!("{}: {name} (op {op}, value {value})", f.display());
+                    check_all_within(root.path(), 5, &what);
+                }
+            }
+        }
+    }
 }

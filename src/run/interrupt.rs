@@ -1,8 +1,9 @@
 //! SIGINT and SIGTERM: the handler only sets a flag (no I/O in a handler); the step loops
 //! look at it and stop at the next step, and the command line then discards the run's
-//! staging directory and exits with `128 + signal`.
+//! staging directory and exits with `128 + signal`. A second signal acts at once (the
+//! default action), for a user who does not want to wait for the step to end.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 
 static FLAG: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
@@ -11,10 +12,15 @@ fn flag() -> &'static Arc<AtomicUsize> {
     FLAG.get_or_init(|| Arc::new(AtomicUsize::new(0)))
 }
 
-/// Route SIGINT and SIGTERM to the flag (idempotent).
+/// Route SIGINT and SIGTERM to the flag; the second one of either terminates at once.
+/// Call once.
 pub fn install() -> std::io::Result<()> {
     use signal_hook::consts::{SIGINT, SIGTERM};
+    let seen = Arc::new(AtomicBool::new(false));
     for sig in [SIGINT, SIGTERM] {
+        // Registered first, so it sees `seen` as the previous signal left it.
+        signal_hook::flag::register_conditional_default(sig, Arc::clone(&seen))?;
+        signal_hook::flag::register(sig, Arc::clone(&seen))?;
         signal_hook::flag::register_usize(sig, Arc::clone(flag()), sig as usize)?;
     }
     Ok(())

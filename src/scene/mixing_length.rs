@@ -95,6 +95,11 @@ impl MixingLengthChannel {
             .collect();
         ys.extend((1..=NODES).map(|i| kink + (self.half - kink) * i as f64 / NODES as f64));
         ys.retain(|&y| y <= self.half);
+        if ys.is_empty() {
+            // `delta` beyond the half height (Re_tau < 50): no log layer to tabulate;
+            // `Poiseuille::check` refuses such a channel.
+            ys.push(self.half);
+        }
         let mut u = self.u_star * self.law.u_plus(DELTA_PLUS);
         let mut table = Vec::with_capacity(ys.len());
         table.push((ys[0], u));

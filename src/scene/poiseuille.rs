@@ -189,6 +189,16 @@ impl Poiseuille {
         if yp < MIN_FIRST_LAYER_Y_PLUS {
             let nx_max = (re_tau / MIN_FIRST_LAYER_Y_PLUS).floor() as usize;
             let delta_mm = t.reference.delta() * 1e3;
+            if nx_max < 4 {
+                return Err((
+                    "scene.reynolds".into(),
+                    format!("{:.4e} (Re_tau = {re_tau:.1})", self.reynolds),
+                    format!(
+                        "a flow turbulent enough for the wall function: Re_tau >= {} (a first layer at y+ >= {MIN_FIRST_LAYER_Y_PLUS} with scene.nx >= 4); raise scene.reynolds or scene.body_force",
+                        4.0 * MIN_FIRST_LAYER_Y_PLUS
+                    ),
+                ));
+            }
             return Err((
                 "scene.nx".into(),
                 format!("{} (first fluid layer at y+ = {yp:.1}, Re_tau = {re_tau:.0}, delta = 50 nu/u* = {delta_mm:.2} mm)", self.nx),

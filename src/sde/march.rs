@@ -27,15 +27,38 @@ pub fn march<E>(
 /// (what `check` reports and a progress bar counts).
 pub fn step_count(outputs: &[f64], dt: f64) -> u64 {
     let mut t = 0.0;
-    outputs
-        .iter()
-        .map(|&t_out| march::<()>(&mut t, t_out, dt, |_, _| Ok(())).expect("no error"))
-        .sum()
+    let mut total = 0u64;
+    for &t_out in outputs {
+        let estimate = (t_out - t) / dt;
+        if !estimate.is_finite() || estimate > 1e7 {
+            // Too many to walk (what `check` prints for a run of years): the count the
+            // loop would give to within the rounding of `t`.
+            total =
+                total.saturating_add((estimate.max(0.0) - 1e-9).ceil().min(u64::MAX as f64) as u64);
+            t = t_out;
+        } else {
+            total += march::<()>(&mut t, t_out, dt, |_, _| Ok(())).expect("no error");
+        }
+    }
+    total
 }
 
 #[cfg(test)]
 mod tests {
     use super::march;
+
+    /// Beyond 10^7 steps the count is arithmetic (what `check` prints for a run of years,
+    /// at once); below, the loop's own count, which the arithmetic matches to one step.
+    #[test]
+    fn step_count_is_immediate_for_huge_runs() {
+        use super::step_count;
+        assert_eq!(step_count(&[1.0, 2.0], 0.3), 8);
+        // Walked: the rounding of `t` over 10^7 additions costs one extra short step.
+        assert_eq!(step_count(&[1.0], 1e-7), 10_000_001);
+        assert_eq!(step_count(&[1.0], 0.99e-7), 10_101_011);
+        assert_eq!(step_count(&[1.0], 1e-9), 1_000_000_000);
+        assert_eq!(step_count(&[1e300], 1e-300), u64::MAX);
+    }
 
     #[test]
     fn lands_exactly_on_output_times() {
