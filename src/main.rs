@@ -122,6 +122,23 @@ enum Command {
         #[arg(long)]
         submit: bool,
     },
+    /// Continue a stopped run from its checkpoint (<out>.checkpoint.h5), or extend a
+    /// finished one kept with output.checkpoint_every (<out>/checkpoint.h5) with
+    /// `--set time.end=...`: the same bits as one uninterrupted run.
+    Resume {
+        /// The run's output directory (its --out).
+        out: PathBuf,
+        /// Change a time.* key (extend the run); the rest of the ensemble is the
+        /// checkpoint's (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Validate a spec and print the resolved configuration.
     Check {
         #[command(flatten)]
@@ -228,6 +245,17 @@ fn staged<T>(
     }
 }
 
+/// Remove a stopped run's checkpoint once its run has completed.
+fn remove_stale(checkpoint: &Path) -> anyhow::Result<()> {
+    match std::fs::remove_file(checkpoint) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(anyhow::anyhow!(
+            "the run completed, but its old checkpoint {} could not be removed: {e}",
+            checkpoint.display()
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// `out/<ensemble name>`, with `suffix` as its extension (c0-check, sweep).
 fn default_out(ensemble: &Path, suffix: Option<&str>) -> PathBuf {
     let stem = ensemble
@@ -256,6 +284,7 @@ impl RunArgs {
         Ok(RunOptions {
             out,
             progress: !self.quiet,
+            checkpoint: None,
         })
     }
 }
@@ -352,6 +381,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             let opts = RunOptions {
                 out: out.clone(),
                 progress: false,
+                checkpoint: None,
             };
             let summary = staged(&out, force, |dir| run::merge::run(&shards, &opts.at(dir)))?;
             eprintln!("wrote {}", out.display());
@@ -360,11 +390,60 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run { spec, common } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
-            let opts = common.options(&spec.ensemble, None)?;
+            let mut opts = common.options(&spec.ensemble, None)?;
+            let checkpoint = langevin_sph::io::outdir::checkpoint_path(&opts.out);
+            if checkpoint.exists() && !common.force {
+                anyhow::bail!(
+                    "--out {}: a stopped run's checkpoint {} is beside it; continue it with `langevin-sph resume {}`, or add --force to start over",
+                    opts.out.display(),
+                    checkpoint.display(),
+                    opts.out.display()
+                );
+            }
+            opts.checkpoint = Some(checkpoint.clone());
             let summary = staged(&opts.out.clone(), common.force, |dir| {
                 run::run(&loaded, &opts.at(dir))
             })?;
+            remove_stale(&checkpoint)?;
             eprintln!("wrote {}", opts.out.display());
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+            Ok(())
+        }
+        Command::Resume {
+            out,
+            set,
+            threads,
+            quiet,
+        } => {
+            let common = RunArgs {
+                out: Some(out.clone()),
+                threads,
+                quiet,
+                force: false,
+            };
+            let stopped = langevin_sph::io::outdir::checkpoint_path(&out);
+            let finished = out.join("checkpoint.h5");
+            let (path, extend) = if stopped.exists() {
+                (stopped.clone(), false)
+            } else if finished.exists() {
+                (finished, true)
+            } else {
+                anyhow::bail!(
+                    "resume {}: no checkpoint: neither {} (a run stopped by SIGINT/SIGTERM, or one with output.checkpoint_every) nor {} (a finished run with output.checkpoint_every)",
+                    out.display(),
+                    stopped.display(),
+                    finished.display()
+                );
+            };
+            let (loaded, members) = run::homogeneous::checkpoint::resumable(&path, &set, extend)?;
+            let mut opts = common.options(&out, None)?;
+            opts.checkpoint = Some(stopped.clone());
+            // Extending a finished run replaces it whole, once the extension completes.
+            let summary = staged(&out, extend, |dir| {
+                run::homogeneous::resume(&loaded, Some(members), &opts.at(dir))
+            })?;
+            remove_stale(&stopped)?;
+            eprintln!("wrote {}", out.display());
             println!("{}", serde_json::to_string_pretty(&summary)?);
             Ok(())
         }

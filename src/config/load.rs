@@ -175,6 +175,28 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
             }
         }
     }
+    finish(root, path)
+}
+
+/// Load a resolved configuration (a run's or checkpoint's `config`, its card already
+/// merged, so not read again) with overrides; errors name `origin`.
+pub fn load_text(text: &str, origin: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
+    let mut root: Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ConfigError::Key {
+            file: origin.to_path_buf(),
+            key: "(file)".into(),
+            message: format!("its configuration does not parse: {}", e.message()),
+        })?;
+    // `model.card` stays (as in the run it came from) but is not read: its keys are merged.
+    for s in sets {
+        apply_set(&mut root, s)?;
+    }
+    finish(root, origin)
+}
+
+/// Deserialise and validate the merged table.
+fn finish(root: Table, path: &Path) -> Result<Loaded, ConfigError> {
     // SPH numerics left the model card: say where they went.
     for key in ["viscous_form", "wall_beta_max"] {
         if root.get("model").and_then(|m| m.get(key)).is_some() {

@@ -10,5 +10,5 @@ mod load;
 mod spec;
 pub mod validate;
 
-pub use load::{load, Loaded};
+pub use load::{load, load_text, Loaded};
 pub use spec::*;

@@ -318,6 +318,10 @@ pub struct OutputSpec {
     /// (channel) Profiles are averaged over the outputs at or after this time (s);
     /// default: the second half of the run.
     pub average_from: Option<f64>,
+    /// Simulated time between checkpoints (`<out>.checkpoint.h5`, docs/output.md): taken
+    /// at the first output time at or after each multiple. Also keeps the final state in
+    /// the result, so that `resume` can extend a finished run.
+    pub checkpoint_every: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -330,6 +334,7 @@ impl Default for OutputSpec {
             plot: true,
             particles: true,
             average_from: None,
+            checkpoint_every: None,
         }
     }
 }

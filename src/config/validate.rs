@@ -125,6 +125,17 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             ));
         }
     }
+    c.positive("output.checkpoint_every", spec.output.checkpoint_every)?;
+    if spec.output.checkpoint_every.is_some() {
+        let langevin_ensemble = spec.scene.kind != SceneKind::Poiseuille
+            && spec.model.variant != Variant::EddyViscosity;
+        if !langevin_ensemble {
+            return Err(c.key(
+                "output.checkpoint_every",
+                "checkpoints are built for the Langevin homogeneous ensembles only; the channel and the eddy-viscosity model are not checkpointed yet",
+            ));
+        }
+    }
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
     let e = &spec.ensemble;

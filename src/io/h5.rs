@@ -7,6 +7,7 @@ use std::path::Path;
 pub enum Data {
     F64(Vec<f64>),
     U8(Vec<u8>),
+    U64(Vec<u64>),
 }
 
 /// One dataset: `path` like `/members/0/velocity`, C-order `shape`.
@@ -35,11 +36,21 @@ impl Dataset {
         d.check();
         d
     }
+    pub fn u64(path: impl Into<String>, shape: Vec<usize>, data: Vec<u64>) -> Self {
+        let d = Self {
+            path: path.into(),
+            shape,
+            data: Data::U64(data),
+        };
+        d.check();
+        d
+    }
     fn check(&self) {
         let n: usize = self.shape.iter().product();
         let len = match &self.data {
             Data::F64(v) => v.len(),
             Data::U8(v) => v.len(),
+            Data::U64(v) => v.len(),
         };
         assert_eq!(
             n, len,
@@ -127,6 +138,11 @@ impl RunFile {
                     .write_raw(v.as_slice())?,
                 Data::U8(v) => g
                     .new_dataset::<u8>()
+                    .shape(d.shape.clone())
+                    .create(name)?
+                    .write_raw(v.as_slice())?,
+                Data::U64(v) => g
+                    .new_dataset::<u64>()
                     .shape(d.shape.clone())
                     .create(name)?
                     .write_raw(v.as_slice())?,

@@ -29,6 +29,16 @@ fn sibling(target: &Path, tag: &str) -> PathBuf {
     target.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
+/// `<target>.checkpoint.h5`, beside the target: a run's checkpoint, which outlives the
+/// staging directory when the run is stopped.
+pub fn checkpoint_path(target: &Path) -> PathBuf {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    target.with_file_name(format!("{name}.checkpoint.h5"))
+}
+
 impl Staging {
     /// Check `target` and create the staging directory beside it. Refused: a file in the
     /// way, a parent that cannot be created or written, and (without `force`) a target

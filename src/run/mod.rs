@@ -18,6 +18,9 @@ use std::path::PathBuf;
 pub struct RunOptions {
     pub out: PathBuf,
     pub progress: bool,
+    /// Where the run keeps its checkpoint (`<target>.checkpoint.h5` of `run` and
+    /// `resume`; none for sweeps and c0-check).
+    pub checkpoint: Option<PathBuf>,
 }
 
 impl RunOptions {
@@ -26,6 +29,7 @@ impl RunOptions {
         Self {
             out: dir.to_path_buf(),
             progress: self.progress,
+            checkpoint: self.checkpoint.clone(),
         }
     }
 }

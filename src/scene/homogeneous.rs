@@ -130,6 +130,17 @@ impl LangevinMember {
     }
 
     /// `R* = E R_n E^T + Sigma` over `h` from the first stage's coefficients.
+    /// The eps that the member's eps equation carries from step to step (NaN before the
+    /// first step, and unused without an eps equation): with `u'`, the random stream and
+    /// the clock, all a checkpoint needs.
+    pub fn carried_eps(&self) -> f64 {
+        self.step.eps
+    }
+
+    pub fn set_carried_eps(&mut self, eps: f64) {
+        self.step.eps = eps;
+    }
+
     fn predicted_stress(&self, h: f64) -> M3 {
         let st = &self.step;
         if h == 0.0 {

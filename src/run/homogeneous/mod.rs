@@ -1,11 +1,14 @@
 //! The homogeneous driver: M seeded members of N particles in parallel (rayon), statistics
 //! across members with standard errors, against the exact moment equations.
 
+pub mod checkpoint;
 mod eddy;
+pub mod member;
 mod output;
 mod stats;
 
-pub use output::{run, write, STATE_LEN};
+pub use member::MemberRun;
+pub use output::{resume, run, write, STATE_LEN};
 pub use stats::{Stats, TimeAverage};
 
 use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
@@ -13,13 +16,10 @@ use crate::closure::{Closure, M3};
 use crate::config::{Loaded, Variant};
 use crate::ensemble::member_streams;
 use crate::error::RunFailure;
-use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
+use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::linear::euler_spectral_radius;
-use crate::sde::{march, Integrator, Scheme, SdeSystem, Stage};
+use crate::sde::Scheme;
 use anyhow::{bail, Result};
-use rand::Rng;
-use rand::RngExt;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde_json::json;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -240,8 +240,50 @@ impl Setup {
     }
 }
 
+/// Where a run keeps its checkpoints, and the members it resumes from.
+#[derive(Default)]
+pub struct Resumable<'a> {
+    /// `<out>.checkpoint.h5`: written every `output.checkpoint_every` and on SIGINT/SIGTERM.
+    pub checkpoint: Option<&'a std::path::Path>,
+    /// The final state of a completed run (`<out>/checkpoint.h5`), with checkpoint_every.
+    pub final_checkpoint: Option<&'a std::path::Path>,
+    /// The members of a checkpoint (`langevin-sph resume`), instead of a fresh start.
+    pub from: Option<Vec<MemberRun>>,
+}
+
 /// Integrate every member (no output written).
 pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
+    integrate_with(loaded, progress, Resumable::default())
+}
+
+/// The output counts at which a checkpoint is taken: the first output at or after each
+/// multiple of `every`, and the last.
+fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
+    let mut stops = Vec::new();
+    if let Some(every) = every {
+        let mut next = every;
+        for (i, &t) in times.iter().enumerate() {
+            if t >= next * (1.0 - 1e-12) {
+                stops.push(i + 1);
+                while next <= t * (1.0 + 1e-12) {
+                    next += every;
+                }
+            }
+        }
+    }
+    if stops.last() != Some(&times.len()) {
+        stops.push(times.len());
+    }
+    stops
+}
+
+/// Integrate every member in segments between checkpoints (members in parallel within a
+/// segment): the segments end at output times, so they do not change a single step.
+pub fn integrate_with(
+    loaded: &Loaded,
+    progress: bool,
+    resume: Resumable,
+) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
     if spec.model.variant == Variant::EddyViscosity {
         let sc = Homogeneous::from_spec(spec);
@@ -250,16 +292,15 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
         return eddy::integrate_eddy(loaded, sc, closure, spec.time.outputs(), dt);
     }
     let setup = setup(loaded)?;
-    let (closure, mf, sc, dt, times) = (
-        &setup.closure,
-        setup.mf,
-        &setup.scene,
-        setup.dt,
-        &setup.times,
-    );
+    let ctx = member::Context {
+        closure: &setup.closure,
+        mf: setup.mf,
+        scene: &setup.scene,
+        scheme: spec.scheme(),
+        dt: setup.dt,
+        times: &setup.times,
+    };
     let m = spec.ensemble.members;
-    let pb = super::progress::bar(m as u64, progress);
-    let done = AtomicU64::new(0);
     let store = if spec.output.particles {
         spec.ensemble.store_members
     } else {
@@ -267,105 +308,86 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     };
     let start = Instant::now();
     let first = spec.ensemble.first_member;
-    let members: Vec<MemberResult> = member_streams(spec.ensemble.seed, first, m)
-        .into_par_iter()
-        .enumerate()
-        .map(|(i, mut rng)| {
-            let idx = first + i;
+    let mut runs: Vec<MemberRun> = match resume.from {
+        Some(runs) => runs,
+        None => member_streams(spec.ensemble.seed, first, m)
+            .into_par_iter()
+            .enumerate()
             // The stored members are the first `store_members` of the whole ensemble, by
             // index, so that shards store what one run would.
-            let r = run_member(
-                closure,
-                mf,
-                sc,
-                spec.scheme(),
-                dt,
-                times,
-                idx,
-                idx < store,
-                &mut rng,
-            );
+            .map(|(i, rng)| MemberRun::start(first + i, ctx.scene, rng, first + i < store))
+            .collect(),
+    };
+    let stops = checkpoint_stops(ctx.times, spec.output.checkpoint_every);
+    let pb = super::progress::bar((m * stops.len()) as u64, progress);
+    let done = AtomicU64::new(0);
+    for &n in &stops {
+        if runs.iter().all(|r| r.reached(n)) {
+            continue; // a resumed run's checkpoints already taken
+        }
+        runs.par_iter_mut().for_each(|r| {
+            r.advance(&ctx, n);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if d.is_multiple_of(8) {
                 pb.set_position(d);
             }
-            r
-        })
-        .collect();
+        });
+        if let Some(signal) = crate::run::interrupt::requested() {
+            pb.finish_and_clear();
+            return Err(interrupted(loaded, &runs, resume.checkpoint, signal));
+        }
+        if runs.iter().any(|r| r.failure.is_some()) {
+            break;
+        }
+        let target = if n == ctx.times.len() {
+            resume
+                .final_checkpoint
+                .filter(|_| spec.output.checkpoint_every.is_some())
+        } else {
+            resume.checkpoint
+        };
+        if let Some(path) = target {
+            checkpoint::write(path, loaded, &runs)?;
+        }
+    }
     pb.finish_and_clear();
+    let members = runs.into_iter().map(MemberRun::result).collect();
     Ok(setup.with_members(members, start.elapsed().as_secs_f64()))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_member<R: Rng>(
-    closure: &Closure,
-    mf: moments::MeanField,
-    sc: &Homogeneous,
-    scheme: Scheme,
-    dt: f64,
-    times: &[f64],
-    idx: usize,
-    store: bool,
-    rng: &mut R,
-) -> MemberResult {
-    let mut sys = LangevinMember::new(closure.clone(), mf, sc.particles);
-    let sd = (2.0 / 3.0 * sc.k).sqrt();
-    let mut y: Vec<f64> = (0..3 * sc.particles)
-        .map(|_| sd * rng.sample::<f64, _>(StandardNormal))
-        .collect();
-    let mut integ = Integrator::new(scheme, y.len());
-    let mut states = Vec::with_capacity(times.len());
-    let mut vel = store.then(Vec::new);
-    let (mut t, mut step) = (0.0f64, 0u64);
-    for &tt in times {
-        let marched = march(&mut t, tt, dt, |t, h| {
-            crate::run::interrupt::check().map_err(|message| RunFailure {
-                step,
-                time: t,
-                member: idx,
-                message,
-            })?;
-            step += 1;
-            integ
-                .step(&mut sys, t, h, &mut y, Some(&mut *rng))
-                .map_err(|e| RunFailure {
-                    step,
-                    time: t + h,
-                    member: idx,
-                    message: e.message,
-                })
-        });
-        if let Err(f) = marched {
-            return MemberResult {
-                states,
-                velocities: vel,
-                steps: step - 1,
-                failure: Some(f),
-            };
+/// A run stopped by `signal`: every member's state into the checkpoint, and the message.
+fn interrupted(
+    loaded: &Loaded,
+    runs: &[MemberRun],
+    checkpoint: Option<&std::path::Path>,
+    signal: i32,
+) -> anyhow::Error {
+    let (lo, hi) = runs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+        (lo.min(r.t), hi.max(r.t))
+    });
+    let name = crate::run::interrupt::name(signal);
+    let at = format!(
+        "members at t = {} to {} s",
+        crate::io::plot::short(lo),
+        crate::io::plot::short(hi)
+    );
+    match checkpoint.map(|p| (p, checkpoint::write(p, loaded, runs))) {
+        Some((p, Ok(()))) => {
+            let name_of = p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let target = p.with_file_name(name_of.trim_end_matches(".checkpoint.h5"));
+            anyhow::anyhow!(
+                "interrupted by {name} ({at}); every member's state is in {}: `langevin-sph resume {}` continues the run",
+                p.display(),
+                target.display()
+            )
         }
-        let failure = sys.prepare(t, &y, Stage::Start).err().map(|e| RunFailure {
-            step,
-            time: t,
-            member: idx,
-            message: e.message,
-        });
-        if failure.is_some() {
-            return MemberResult {
-                states,
-                velocities: vel,
-                steps: step,
-                failure,
-            };
-        }
-        states.push(sys.state);
-        if let Some(v) = vel.as_mut() {
-            v.extend_from_slice(&y);
-        }
-    }
-    MemberResult {
-        states,
-        velocities: vel,
-        steps: step,
-        failure: None,
+        Some((p, Err(e))) => anyhow::anyhow!(
+            "interrupted by {name} ({at}); the checkpoint {} could not be written: {e:#}",
+            p.display()
+        ),
+        None => anyhow::anyhow!("interrupted by {name} ({at})"),
     }
 }

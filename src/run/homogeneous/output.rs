@@ -1,7 +1,7 @@
 //! Writing a homogeneous run: `run.h5`, `summary.json`, `reynolds_stress.png`.
 
 use super::stats::max_z;
-use super::{integrate, stationary, HomogeneousRun, Stats};
+use super::{stationary, HomogeneousRun, Stats};
 use crate::closure::{anisotropy, M3};
 use crate::config::Loaded;
 use crate::error::RunFailure;
@@ -20,7 +20,29 @@ fn flat(v: &[M3]) -> Vec<f64> {
 
 /// Run, then write `run.h5`, `summary.json` and `reynolds_stress.png`.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
-    write(loaded, integrate(loaded, opts.progress)?, opts)
+    resume(loaded, None, opts)
+}
+
+/// Run from these members (a checkpoint's), or from the start, keeping checkpoints where
+/// `opts` says; the final state goes into the result as `checkpoint.h5` when the spec asks
+/// for checkpoints.
+pub fn resume(
+    loaded: &Loaded,
+    from: Option<Vec<super::MemberRun>>,
+    opts: &RunOptions,
+) -> Result<serde_json::Value> {
+    std::fs::create_dir_all(&opts.out)?;
+    let final_checkpoint = opts.out.join("checkpoint.h5");
+    let how = super::Resumable {
+        checkpoint: opts.checkpoint.as_deref(),
+        final_checkpoint: Some(&final_checkpoint),
+        from,
+    };
+    write(
+        loaded,
+        super::integrate_with(loaded, opts.progress, how)?,
+        opts,
+    )
 }
 
 /// Write a run (integrated here, or merged from shards): `run.h5`, `summary.json`, plots.

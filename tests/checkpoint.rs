@@ -1,0 +1,171 @@
+//! Checkpoint and resume of a homogeneous Langevin ensemble: a run stopped by SIGTERM
+//! midway, or killed by SIGKILL after a checkpoint, and resumed (on another thread count)
+//! gives the same bits as one uninterrupted run; a finished run kept with
+//! `output.checkpoint_every` is extended by `resume --set time.end=...` to the same bits as
+//! a run to the later end. And what resume refuses.
+
+mod common;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// Homogeneous shear, small enough for CI (about 2-4 s a run here), long enough to stop.
+const SETS: &[&str] = &[
+    "scene.particles=4000",
+    "ensemble.members=24",
+    "ensemble.store_members=2",
+    "output.checkpoint_every=2",
+    "output.plot=false",
+];
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_langevin-sph"))
+}
+
+fn run(out: &Path, extra: &[&str], threads: &str) -> Output {
+    let mut sets: Vec<&str> = SETS.to_vec();
+    sets.extend(extra);
+    common::run_cli("homogeneous-shear.toml", &sets, &["--threads", threads], out)
+}
+
+fn resume(out: &Path, sets: &[&str], threads: &str) -> Output {
+    let mut c = bin();
+    c.arg("resume").arg(out).args(["--quiet", "--threads", threads]);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c.output().unwrap()
+}
+
+fn ok(o: &Output, what: &str) {
+    assert!(
+        o.status.success(),
+        "{what}: {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn checkpoint_of(out: &Path) -> std::path::PathBuf {
+    out.with_file_name(format!(
+        "{}.checkpoint.h5",
+        out.file_name().unwrap().to_string_lossy()
+    ))
+}
+
+/// Start a run, wait for its first checkpoint, then send `signal` (after `delay`).
+fn stopped_run(out: &Path, signal: &str, delay: Duration) -> Output {
+    let mut sets: Vec<String> = SETS.iter().map(|s| s.to_string()).collect();
+    sets.push("time.end=40".into());
+    let mut c = common::command(
+        "run",
+        "homogeneous-shear.toml",
+        &sets.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let child = c
+        .args(["--quiet", "--threads", "2", "--out"])
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ck = checkpoint_of(out);
+    let start = Instant::now();
+    while !ck.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no checkpoint after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(delay);
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args([signal, &pid])
+        .status()
+        .unwrap()
+        .success());
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn sigterm_midway_then_resume_gives_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
+    ok(&run(&full, &["time.end=40"], "2"), "uninterrupted run");
+    assert!(full.join("checkpoint.h5").exists(), "the final state is kept");
+    assert!(!checkpoint_of(&full).exists(), "no stale checkpoint beside a result");
+
+    let o = stopped_run(&cut, "-TERM", Duration::from_millis(300));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    assert!(err.contains("interrupted by SIGTERM"), "{err}");
+    assert!(err.contains("langevin-sph resume"), "{err}");
+    assert!(!cut.exists(), "nothing but the checkpoint is written");
+    assert!(checkpoint_of(&cut).exists());
+    // A fresh run into the same --out would lose the checkpoint: refused.
+    let again = run(&cut, &["time.end=40"], "2");
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("resume"));
+
+    ok(&resume(&cut, &[], "1"), "resume on one thread");
+    assert!(!checkpoint_of(&cut).exists(), "the checkpoint goes once the run completes");
+    common::same_result(&full, &cut);
+}
+
+#[test]
+fn sigkill_after_a_checkpoint_then_resume_gives_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
+    ok(&run(&full, &["time.end=40"], "1"), "uninterrupted run");
+    let o = stopped_run(&cut, "-KILL", Duration::ZERO);
+    assert_eq!(o.status.code(), None, "killed by the signal");
+    ok(&resume(&cut, &[], "2"), "resume from the periodic checkpoint");
+    common::same_result(&full, &cut);
+}
+
+#[test]
+fn a_finished_run_is_extended_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let (long, short) = (dir.path().join("long"), dir.path().join("short"));
+    ok(&run(&long, &["time.end=30"], "2"), "run to 30");
+    ok(&run(&short, &["time.end=10"], "1"), "run to 10");
+    // Finished: extending needs a later end.
+    let o = resume(&short, &[], "1");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--set time.end"));
+    ok(&resume(&short, &["time.end=30"], "2"), "extend to 30");
+    common::same_result(&long, &short);
+}
+
+#[test]
+fn resume_refuses_what_would_change_the_ensemble() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, none) = (dir.path().join("out"), dir.path().join("none"));
+    let o = resume(&none, &[], "1");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no checkpoint") && err.contains("none.checkpoint.h5"), "{err}");
+
+    ok(&run(&out, &["time.end=4"], "1"), "short run");
+    for (sets, needle) in [
+        (&["model.c1=2.0"][..], "allowed time.* keys"),
+        (&["time.end=2"][..], "time.end >= 4"),
+        (&["time.end=8", "time.output_every=0.4"][..], "the same output times"),
+    ] {
+        let o = resume(&out, sets, "1");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{sets:?}: {err}");
+        assert!(err.contains(needle), "{sets:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    // Checkpoints are built for the Langevin ensembles only: refused up front elsewhere.
+    let o = common::run_cli(
+        "channel-mixing-length.toml",
+        &["output.checkpoint_every=1"],
+        &[],
+        &dir.path().join("channel"),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("output.checkpoint_every"));
+}
