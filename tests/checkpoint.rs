@@ -25,12 +25,19 @@ fn bin() -> Command {
 fn run(out: &Path, extra: &[&str], threads: &str) -> Output {
     let mut sets: Vec<&str> = SETS.to_vec();
     sets.extend(extra);
-    common::run_cli("homogeneous-shear.toml", &sets, &["--threads", threads], out)
+    common::run_cli(
+        "homogeneous-shear.toml",
+        &sets,
+        &["--threads", threads],
+        out,
+    )
 }
 
 fn resume(out: &Path, sets: &[&str], threads: &str) -> Output {
     let mut c = bin();
-    c.arg("resume").arg(out).args(["--quiet", "--threads", threads]);
+    c.arg("resume")
+        .arg(out)
+        .args(["--quiet", "--threads", threads]);
     for s in sets {
         c.args(["--set", s]);
     }
@@ -93,8 +100,14 @@ fn sigterm_midway_then_resume_gives_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
     let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
     ok(&run(&full, &["time.end=40"], "2"), "uninterrupted run");
-    assert!(full.join("checkpoint.h5").exists(), "the final state is kept");
-    assert!(!checkpoint_of(&full).exists(), "no stale checkpoint beside a result");
+    assert!(
+        full.join("checkpoint.h5").exists(),
+        "the final state is kept"
+    );
+    assert!(
+        !checkpoint_of(&full).exists(),
+        "no stale checkpoint beside a result"
+    );
 
     let o = stopped_run(&cut, "-TERM", Duration::from_millis(300));
     let err = String::from_utf8_lossy(&o.stderr);
@@ -109,7 +122,10 @@ fn sigterm_midway_then_resume_gives_the_same_bits() {
     assert!(String::from_utf8_lossy(&again.stderr).contains("resume"));
 
     ok(&resume(&cut, &[], "1"), "resume on one thread");
-    assert!(!checkpoint_of(&cut).exists(), "the checkpoint goes once the run completes");
+    assert!(
+        !checkpoint_of(&cut).exists(),
+        "the checkpoint goes once the run completes"
+    );
     common::same_result(&full, &cut);
 }
 
@@ -120,7 +136,10 @@ fn sigkill_after_a_checkpoint_then_resume_gives_the_same_bits() {
     ok(&run(&full, &["time.end=40"], "1"), "uninterrupted run");
     let o = stopped_run(&cut, "-KILL", Duration::ZERO);
     assert_eq!(o.status.code(), None, "killed by the signal");
-    ok(&resume(&cut, &[], "2"), "resume from the periodic checkpoint");
+    ok(
+        &resume(&cut, &[], "2"),
+        "resume from the periodic checkpoint",
+    );
     common::same_result(&full, &cut);
 }
 
@@ -145,13 +164,19 @@ fn resume_refuses_what_would_change_the_ensemble() {
     let o = resume(&none, &[], "1");
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("no checkpoint") && err.contains("none.checkpoint.h5"), "{err}");
+    assert!(
+        err.contains("no checkpoint") && err.contains("none.checkpoint.h5"),
+        "{err}"
+    );
 
     ok(&run(&out, &["time.end=4"], "1"), "short run");
     for (sets, needle) in [
         (&["model.c1=2.0"][..], "allowed time.* keys"),
         (&["time.end=2"][..], "time.end >= 4"),
-        (&["time.end=8", "time.output_every=0.4"][..], "the same output times"),
+        (
+            &["time.end=8", "time.output_every=0.4"][..],
+            "the same output times",
+        ),
     ] {
         let o = resume(&out, sets, "1");
         let err = String::from_utf8_lossy(&o.stderr);

@@ -1,7 +1,7 @@
 //! `langevin-sph slurm`: the scripts it writes, run as Slurm would run them (each array
 //! task with its `SLURM_ARRAY_TASK_ID`, then the merge), give the bits of one run of the
 //! whole ensemble; and the scripts say what a user would check before submitting.
-//! (No Slurm is installed here: the test plays the scheduler's part.)
+//! The first two play the scheduler's part; the last runs a real one-node Slurm.
 
 mod common;
 
@@ -65,10 +65,9 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
 
 /// The same against a real Slurm: a one-node cluster (`.ci/slurm-up`, stopped again by its
 /// pid files if this test started it), `langevin-sph slurm --submit`, then waiting for the
-/// merged result. Run by hand where the Debian packages `slurm-wlm` and `munge` are
-/// installed (measured here: 9 s from a cold start); not yet in `.ci/run`.
+/// merged result. Needs the Debian packages `slurm-wlm` and `munge`, which `.ci/run`
+/// installs (measured here: 9 s from a cold start); skipped without them outside CI.
 #[test]
-#[ignore = "needs slurm-wlm and munge: cargo test --release --test slurm -- --ignored"]
 fn a_real_slurm_runs_the_array_and_then_the_merge() {
     let have = std::process::Command::new("sh")
         .args([
@@ -78,6 +77,12 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
         .output()
         .map(|o| o.status.success())
         .unwrap_or(false);
+    if !have && std::env::var_os("CI").is_none() {
+        // A user's machine without Slurm (the README's set-up needs only HDF5); CI
+        // installs it (.ci/run), and there its absence fails the test.
+        eprintln!("skipped: Slurm is not installed (apt-get install -y slurm-wlm munge)");
+        return;
+    }
     assert!(
         have,
         "Slurm is not installed: apt-get install -y slurm-wlm munge"
@@ -134,4 +139,89 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
         "no merged result after 180 s: {said}"
     );
     common::same_result(&one, &out);
+}
+
+/// A shard stopped by the scheduler (SIGTERM at its time limit) and requeued: the array
+/// task's script resumes it from its checkpoint, and the merge has the bits of one run.
+#[test]
+fn a_stopped_and_requeued_shard_resumes_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets = [
+        "scene.particles=4000",
+        "time.end=40",
+        "ensemble.members=6",
+        "ensemble.store_members=1",
+        "output.checkpoint_every=2",
+        "output.plot=false",
+    ];
+    let one = dir.path().join("one");
+    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
+        .status
+        .success());
+    let out = dir.path().join("merged");
+    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
+        .args(["--shards", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scripts = dir.path().join("merged.slurm");
+    let task = |i: usize| {
+        let mut c = std::process::Command::new("bash");
+        c.arg(scripts.join("shard.sbatch"))
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_CPUS_PER_TASK", "2");
+        c
+    };
+    // Task 0 is stopped after its first checkpoint, as Slurm stops a job at its limit.
+    let child = task(0)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ck = dir.path().join("merged.shards/shard-0.checkpoint.h5");
+    let start = std::time::Instant::now();
+    while !ck.exists() {
+        assert!(start.elapsed().as_secs() < 60, "no checkpoint after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    // The script `exec`s the binary: the task's pid is the run's.
+    assert!(std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Requeued: tasks 0 (resumes) and 1, then task 1 again (already complete: skipped).
+    for i in [0, 1, 1] {
+        let o = task(i).output().unwrap();
+        assert!(
+            o.status.success(),
+            "task {i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert!(!ck.exists(), "the checkpoint goes once the shard completes");
+    let o = std::process::Command::new("bash")
+        .arg(scripts.join("merge.sbatch"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::same_result(&one, &out);
+    // Scripts for the same result again: the old shards would be reused, so refused.
+    std::fs::remove_dir_all(&out).unwrap();
+    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
+        .args(["--shards", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("earlier submission"));
 }

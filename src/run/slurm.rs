@@ -62,6 +62,15 @@ pub fn write(plan: &Plan) -> Result<PathBuf> {
     }
     let scripts = with_suffix(&out, ".slurm");
     let shards_dir = with_suffix(&out, ".shards");
+    // A requeued task skips a complete shard and resumes a stopped one: shards of an
+    // earlier submission would be taken for this one's.
+    if std::fs::read_dir(&shards_dir).is_ok_and(|mut d| d.next().is_some()) {
+        bail!(
+            "--out {}: {} holds the shards of an earlier submission, which this one's tasks would reuse; remove it first",
+            plan.out.display(),
+            shards_dir.display()
+        );
+    }
     let bin = std::env::current_exe().context("locating the langevin-sph binary")?;
     let ensemble = abs(plan.ensemble)?;
     let name = spec.name.clone().unwrap_or_else(|| "langevin-sph".into());
@@ -82,13 +91,26 @@ pub fn write(plan: &Plan) -> Result<PathBuf> {
 #SBATCH --job-name={name}-shard
 #SBATCH --array=0-{last}
 #SBATCH --output={scripts}/shard-%a.log
+#SBATCH --open-mode=append
+#SBATCH --requeue
 {extra}set -euo pipefail
 i=${{SLURM_ARRAY_TASK_ID:?run as a Slurm array task (or set SLURM_ARRAY_TASK_ID)}}
 lo=$(( i * {m} / {k} ))
 hi=$(( (i + 1) * {m} / {k} ))
+out={shards}/shard-"$i"
+threads="${{SLURM_CPUS_PER_TASK:-1}}"
+if [ -e "$out.checkpoint.h5" ]; then
+  # Stopped before (time limit, pre-emption, scancel --signal=TERM) and requeued or
+  # resubmitted: continue from the checkpoint, to the bits of an uninterrupted shard.
+  exec {bin} resume "$out" --threads "$threads" --quiet
+fi
+if [ -e "$out/summary.json" ] && grep -q '"status": "ok"' "$out/summary.json"; then
+  echo "shard $i: already complete in $out"
+  exit 0
+fi
 exec {bin} run {ensq}{sets} \
   --set ensemble.first_member=$(( {first} + lo )) --set ensemble.members=$(( hi - lo )) \
-  --threads "${{SLURM_CPUS_PER_TASK:-1}}" --quiet --force --out {shards}/shard-"$i"
+  --threads "$threads" --quiet --force --out "$out"
 "#,
         ens = ensemble.display(),
         last = k - 1,
