@@ -435,12 +435,12 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
                     finished.display()
                 );
             };
-            let (loaded, members) = run::homogeneous::checkpoint::resumable(&path, &set, extend)?;
+            let (loaded, state) = run::resumable(&path, &set, extend)?;
             let mut opts = common.options(&out, None)?;
             opts.checkpoint = Some(stopped.clone());
             // Extending a finished run replaces it whole, once the extension completes.
             let summary = staged(&out, extend, |dir| {
-                run::homogeneous::resume(&loaded, Some(members), &opts.at(dir))
+                run::resume(&loaded, state, &opts.at(dir))
             })?;
             remove_stale(&stopped)?;
             eprintln!("wrote {}", out.display());

@@ -184,13 +184,94 @@ fn resume_refuses_what_would_change_the_ensemble() {
         assert!(err.contains(needle), "{sets:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
     }
-    // Checkpoints are built for the Langevin ensembles only: refused up front elsewhere.
+    // The homogeneous eddy-viscosity ODE is not checkpointed: refused up front.
+    let o = common::run_cli(
+        "homogeneous-shear.toml",
+        &[
+            "output.checkpoint_every=1",
+            "model.variant=\"eddy-viscosity\"",
+        ],
+        &[],
+        &dir.path().join("eddy"),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("output.checkpoint_every"), "{err}");
+}
+
+/// The laminar channel on kick-drift-kick (whose cached forces the checkpoint keeps):
+/// stopped by SIGTERM after its first checkpoint, resumed on one thread, the same bits
+/// (and the same number of force evaluations) as an uninterrupted run on two.
+#[test]
+fn a_channel_stopped_by_sigterm_resumes_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
+    let sets = ["output.checkpoint_every=100", "output.plot=false"];
+    let o = common::run_cli("poiseuille-laminar.toml", &sets, &["--threads", "2"], &full);
+    ok(&o, "uninterrupted channel");
+    let child = common::command("run", "poiseuille-laminar.toml", &sets)
+        .args(["--quiet", "--threads", "2", "--out"])
+        .arg(&cut)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ck = checkpoint_of(&cut);
+    let start = Instant::now();
+    while !ck.exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    assert!(err.contains("langevin-sph resume"), "{err}");
+    ok(&resume(&cut, &[], "1"), "resume the channel");
+    common::same_result(&full, &cut);
+    let evaluations = |d: &Path| -> serde_json::Value {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        v["drift_evaluations"].clone()
+    };
+    assert_eq!(evaluations(&full), evaluations(&cut));
+}
+
+/// The turbulent channel (mixing-length model, Heun) run to 0.1 s and extended to 0.2 s:
+/// the bits of a run to 0.2 s.
+#[test]
+fn a_turbulent_channel_is_extended_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let (long, short) = (dir.path().join("long"), dir.path().join("short"));
+    let sets = |end: &'static str| {
+        vec![
+            "scene.nx=20",
+            end,
+            "time.output_every=0.025",
+            "output.average_from=0.05",
+            "output.checkpoint_every=0.05",
+            "output.plot=false",
+        ]
+    };
     let o = common::run_cli(
         "channel-mixing-length.toml",
-        &["output.checkpoint_every=1"],
-        &[],
-        &dir.path().join("channel"),
+        &sets("time.end=0.2"),
+        &["--threads", "1"],
+        &long,
     );
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("output.checkpoint_every"));
+    ok(&o, "to 0.2 s");
+    let o = common::run_cli(
+        "channel-mixing-length.toml",
+        &sets("time.end=0.1"),
+        &["--threads", "2"],
+        &short,
+    );
+    ok(&o, "to 0.1 s");
+    ok(&resume(&short, &["time.end=0.2"], "2"), "extend to 0.2 s");
+    common::same_result(&long, &short);
 }

@@ -127,12 +127,12 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
     }
     c.positive("output.checkpoint_every", spec.output.checkpoint_every)?;
     if spec.output.checkpoint_every.is_some() {
-        let langevin_ensemble = spec.scene.kind != SceneKind::Poiseuille
-            && spec.model.variant != Variant::EddyViscosity;
-        if !langevin_ensemble {
+        let ode = spec.scene.kind != SceneKind::Poiseuille
+            && spec.model.variant == Variant::EddyViscosity;
+        if ode {
             return Err(c.key(
                 "output.checkpoint_every",
-                "checkpoints are built for the Langevin homogeneous ensembles only; the channel and the eddy-viscosity model are not checkpointed yet",
+                "the homogeneous eddy-viscosity model is an ODE of milliseconds and is not checkpointed; checkpoints are for the Langevin ensembles and the channels",
             ));
         }
     }

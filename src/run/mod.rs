@@ -50,3 +50,115 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
         _ => homogeneous::describe(loaded),
     }
 }
+
+/// The output counts at which a checkpoint is taken: the first output at or after each
+/// multiple of `every`, and the last.
+pub fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
+    let mut stops = Vec::new();
+    if let Some(every) = every {
+        let mut next = every;
+        for (i, &t) in times.iter().enumerate() {
+            if t >= next * (1.0 - 1e-12) {
+                stops.push(i + 1);
+                while next <= t * (1.0 + 1e-12) {
+                    next += every;
+                }
+            }
+        }
+    }
+    if stops.last() != Some(&times.len()) {
+        stops.push(times.len());
+    }
+    stops
+}
+
+/// The run's `--out` of the checkpoint `<out>.checkpoint.h5`.
+pub fn checkpoint_target(checkpoint: &std::path::Path) -> PathBuf {
+    let name = checkpoint
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    checkpoint.with_file_name(name.trim_end_matches(".checkpoint.h5"))
+}
+
+/// What a checkpoint resumes.
+pub enum Resumed {
+    Homogeneous(Vec<homogeneous::MemberRun>),
+    Channel(Box<channel::checkpoint::ChannelState>),
+}
+
+/// The configuration and state to resume from the checkpoint at `path`, with `sets`
+/// (time.* keys, output.checkpoint_every, output.plot) applied and checked: the outputs
+/// already recorded must stay where they are, and a finished run (`extend`) must be given
+/// a later `time.end`.
+pub fn resumable(
+    path: &std::path::Path,
+    sets: &[String],
+    extend: bool,
+) -> Result<(Loaded, Resumed)> {
+    use anyhow::{anyhow, bail};
+    const MAY_CHANGE: [&str; 2] = ["output.checkpoint_every", "output.plot"];
+    for s in sets {
+        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        if !(key.starts_with("time.") || MAY_CHANGE.contains(&key)) {
+            bail!(
+                "resume --set {s}: allowed time.* keys, {} (a resumed run is the same ensemble; start a new run to change {key})",
+                MAY_CHANGE.join(", ")
+            );
+        }
+    }
+    let shown = path.display().to_string();
+    let file = hdf5::File::open(path).map_err(|e| anyhow!("{shown}: cannot open: {e}"))?;
+    let attr = |k: &str| -> Result<String> {
+        let v: hdf5::types::VarLenUnicode = file
+            .attr(k)
+            .and_then(|a| a.read_scalar())
+            .map_err(|_| anyhow!("{shown}: not a langevin-sph checkpoint (no attribute `{k}`)"))?;
+        Ok(v.as_str().to_string())
+    };
+    if attr("kind")? != homogeneous::checkpoint::KIND {
+        bail!("{shown}: not a langevin-sph checkpoint");
+    }
+    let loaded = crate::config::load_text(&attr("config")?, path, sets)?;
+    let done: Vec<f64> = file
+        .dataset("times")
+        .and_then(|d| d.read_raw::<f64>())
+        .map_err(|e| anyhow!("{shown}: times: {e}"))?;
+    let outputs = loaded.spec.time.outputs();
+    let n = done.len();
+    if outputs.len() < n || outputs[..n] != done[..] {
+        let last = done.last().copied().unwrap_or(0.0);
+        bail!(
+            "{shown}: the outputs up to t = {last} are recorded; `time.*` must keep them (time.end >= {last}, the same output times)"
+        );
+    }
+    if extend && outputs.len() == n {
+        bail!(
+            "{shown}: the run is finished at time.end = {}; extend it with --set time.end=... (later, on the output grid)",
+            loaded.spec.time.end
+        );
+    }
+    let state = if attr("scene")? == "poiseuille" {
+        Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
+    } else {
+        drop(file);
+        let members = homogeneous::checkpoint::read(path)?.members;
+        if members.len() != loaded.spec.ensemble.members {
+            bail!(
+                "{shown}: holds {} members, its configuration {}",
+                members.len(),
+                loaded.spec.ensemble.members
+            );
+        }
+        Resumed::Homogeneous(members)
+    };
+    Ok((loaded, state))
+}
+
+/// Continue a checkpoint's run and write its outputs into `opts.out`.
+pub fn resume(loaded: &Loaded, state: Resumed, opts: &RunOptions) -> Result<serde_json::Value> {
+    match state {
+        Resumed::Homogeneous(m) => homogeneous::resume(loaded, Some(m), opts),
+        Resumed::Channel(c) => channel::resume(loaded, Some(*c), opts),
+    }
+}

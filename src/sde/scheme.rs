@@ -89,6 +89,15 @@ impl Integrator {
     }
 
     /// One step from `t` to `t + dt`. `rng` may be `None` only for systems without diffusion.
+    /// Kick–drift–kick's first-same-as-last cache: the state and its rates.
+    pub fn split_cache(&self) -> (&[f64], &[f64]) {
+        self.kdk.cache()
+    }
+
+    pub fn restore_split_cache(&mut self, cached_y: Vec<f64>, rates: Vec<f64>) {
+        self.kdk.restore(cached_y, rates);
+    }
+
     pub fn step<S: SdeSystem, R: Rng + ?Sized>(
         &mut self,
         sys: &mut S,

@@ -47,6 +47,17 @@ pub(super) struct KickDriftKick {
 }
 
 impl KickDriftKick {
+    /// The state the cached rates belong to, and those rates (empty before a step): what a
+    /// checkpoint keeps so that a resumed run evaluates the forces exactly as often.
+    pub(super) fn cache(&self) -> (&[f64], &[f64]) {
+        (&self.cached_y, &self.rates)
+    }
+
+    pub(super) fn restore(&mut self, cached_y: Vec<f64>, rates: Vec<f64>) {
+        self.cached_y = cached_y;
+        self.rates = rates;
+    }
+
     pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
         &mut self,
         sys: &mut S,

@@ -1,6 +1,7 @@
 //! The channel driver: SPH plane Poiseuille flow, laminar (Fig. 1, against the Morris
 //! series) or turbulent with the mixing-length model (Fig. 2, against the 1-D solution).
 
+pub mod checkpoint;
 pub mod plots;
 pub mod profiles;
 
@@ -28,6 +29,7 @@ pub struct ProfileError {
 }
 
 /// Frames stored at the output times.
+#[derive(Default)]
 pub struct Frames {
     pub time: Vec<f64>,
     pub position: Vec<f64>,
@@ -114,18 +116,36 @@ fn profile_error<const D: usize>(
     }
 }
 
+/// Where a channel run keeps its checkpoints, and the state it resumes from.
+#[derive(Default)]
+pub struct Resumable<'a> {
+    pub checkpoint: Option<&'a std::path::Path>,
+    pub final_checkpoint: Option<&'a std::path::Path>,
+    pub from: Option<checkpoint::ChannelState>,
+}
+
 /// Integrate the channel scene (no output written).
 pub fn integrate(loaded: &Loaded, progress: bool) -> ChannelRun {
+    integrate_with(loaded, progress, Resumable::default())
+}
+
+/// Integrate, keeping checkpoints where `how` says, from its state if it has one.
+pub fn integrate_with(loaded: &Loaded, progress: bool, how: Resumable) -> ChannelRun {
     let p = Poiseuille::from_spec(&loaded.spec);
     match p.dimension {
-        3 => integrate_d::<3>(loaded, p, progress),
-        _ => integrate_d::<2>(loaded, p, progress),
+        3 => integrate_d::<3>(loaded, p, progress, how),
+        _ => integrate_d::<2>(loaded, p, progress, how),
     }
 }
 
-fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -> ChannelRun {
+fn integrate_d<const D: usize>(
+    loaded: &Loaded,
+    p: Poiseuille,
+    progress: bool,
+    how: Resumable,
+) -> ChannelRun {
     let spec = &loaded.spec;
-    let (mut sys, mut y) = p.build::<D>();
+    let (mut sys, y0) = p.build::<D>();
     let dt_max = step_size(spec, &p);
     let outputs = spec.time.outputs();
     let mut integ = Integrator::new(spec.scheme(), sys.dim());
@@ -137,20 +157,39 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
     let bins = Bins::new(&p);
     let turbulent = p.turbulent.is_some();
     let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
-    let mut frames = Frames {
-        time: Vec::new(),
-        position: Vec::new(),
-        velocity: Vec::new(),
-        nu_t: Vec::new(),
-    };
-    let mut errors = Vec::new();
-    let mut profiles = Vec::new();
-    let mut last_good = y.clone();
-    let (mut t, mut steps) = (0.0f64, 0u64);
+    let mut st = how.from.unwrap_or_else(|| checkpoint::ChannelState {
+        y: y0,
+        ..Default::default()
+    });
+    if !st.cached_y.is_empty() {
+        integ.restore_split_cache(
+            std::mem::take(&mut st.cached_y),
+            std::mem::take(&mut st.rates),
+        );
+    }
+    sys.evaluations = st.evaluations;
+    let stops = super::checkpoint_stops(&outputs, spec.output.checkpoint_every);
+    let mut last_good = st.y.clone();
     let mut failure = None;
     let start = Instant::now();
-    for &t_out in &outputs {
-        let marched = march(&mut t, t_out, dt_max, |t, dt| {
+    let (mut t, mut steps, mut y) = (st.t, st.steps, std::mem::take(&mut st.y));
+    pb.set_position(steps);
+    let keep = |integ: &Integrator,
+                sys: &SphSystem<D>,
+                st: &mut checkpoint::ChannelState,
+                y: &[f64],
+                t: f64,
+                steps: u64| {
+        let (cy, r) = integ.split_cache();
+        st.t = t;
+        st.steps = steps;
+        st.evaluations = sys.evaluations;
+        st.y = y.to_vec();
+        st.cached_y = cy.to_vec();
+        st.rates = r.to_vec();
+    };
+    for (i, &t_out) in outputs.iter().enumerate().skip(st.frames.time.len()) {
+        let marched = march::<RunFailure>(&mut t, t_out, dt_max, |t, dt| {
             super::interrupt::check().map_err(|message| RunFailure {
                 step: steps,
                 time: t,
@@ -173,30 +212,71 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
             }
             Ok(())
         });
-        if let Err(f) = marched {
+        if let Err(mut f) = marched {
+            if super::interrupt::requested().is_some() {
+                // Stopped at the start of a step: the state is whole.
+                if let Some(path) = how.checkpoint {
+                    keep(&integ, &sys, &mut st, &y, t, steps);
+                    f.message = match checkpoint::write(path, loaded, &st, bins.count) {
+                        Ok(()) => format!(
+                            "{}; the state is in {}: `langevin-sph resume {}` continues the run",
+                            f.message,
+                            path.display(),
+                            super::checkpoint_target(path).display()
+                        ),
+                        Err(e) => {
+                            format!("{}; the checkpoint could not be written: {e:#}", f.message)
+                        }
+                    };
+                }
+            }
             failure = Some((f, last_good.clone(), t));
             break;
         }
         let (pos, vel, _) = sys.unpack(&y);
-        frames.time.push(t);
-        frames.position.extend(pos.iter().flatten());
-        frames.velocity.extend(vel.iter().flatten());
+        st.frames.time.push(t);
+        st.frames.position.extend(pos.iter().flatten());
+        st.frames.velocity.extend(vel.iter().flatten());
         if turbulent {
             // The per-particle fields of this state, not of the last stage.
             sys.field_passes(&y);
-            frames.nu_t.extend_from_slice(&sys.fields.nu_t);
+            st.frames.nu_t.extend_from_slice(&sys.fields.nu_t);
         } else {
-            errors.push(profile_error(&p, &sys, &y, t));
+            st.errors.push(profile_error(&p, &sys, &y, t));
         }
-        profiles.push(profiles::sample(&p, &bins, &sys, &y, t));
+        st.profiles.push(profiles::sample(&p, &bins, &sys, &y, t));
+        if stops.contains(&(i + 1)) {
+            let target = if i + 1 == outputs.len() {
+                how.final_checkpoint
+                    .filter(|_| spec.output.checkpoint_every.is_some())
+            } else {
+                how.checkpoint
+            };
+            if let Some(path) = target {
+                keep(&integ, &sys, &mut st, &y, t, steps);
+                if let Err(e) = checkpoint::write(path, loaded, &st, bins.count) {
+                    failure = Some((
+                        RunFailure {
+                            step: steps,
+                            time: t,
+                            member: 0,
+                            message: format!("{e:#}"),
+                        },
+                        y.clone(),
+                        t,
+                    ));
+                    break;
+                }
+            }
+        }
     }
     pb.finish_and_clear();
     ChannelRun {
         kind: sys.kind.iter().map(|k| *k as u8).collect(),
         scene: p,
-        frames,
-        errors,
-        profiles,
+        frames: st.frames,
+        errors: st.errors,
+        profiles: st.profiles,
         steps,
         dt: dt_max,
         drift_evaluations: sys.evaluations,
@@ -236,8 +316,25 @@ pub fn wall_units(r: &ChannelRun, spec: &EnsembleSpec) -> Option<profiles::WallU
 
 /// Run, then write `run.h5`, `summary.json` and the plots.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
+    resume(loaded, None, opts)
+}
+
+/// Run from `from` (a checkpoint's state) or from the start, keeping checkpoints where
+/// `opts` says, then write the outputs.
+pub fn resume(
+    loaded: &Loaded,
+    from: Option<checkpoint::ChannelState>,
+    opts: &RunOptions,
+) -> Result<serde_json::Value> {
     let spec = &loaded.spec;
-    let r = integrate(loaded, opts.progress);
+    std::fs::create_dir_all(&opts.out)?;
+    let final_checkpoint = opts.out.join("checkpoint.h5");
+    let how = Resumable {
+        checkpoint: opts.checkpoint.as_deref(),
+        final_checkpoint: Some(&final_checkpoint),
+        from,
+    };
+    let r = integrate_with(loaded, opts.progress, how);
     let d = r.scene.dimension;
     let n = r.kind.len();
     let t_count = r.frames.time.len();

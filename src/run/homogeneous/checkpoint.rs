@@ -14,7 +14,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use std::path::Path;
 
 /// Marks the file as a checkpoint (root attribute `kind`).
-const KIND: &str = "langevin-sph checkpoint";
+pub const KIND: &str = "langevin-sph checkpoint";
 
 fn rng_state(g: &Xoshiro256PlusPlus) -> [u64; 4] {
     let v = serde_json::to_value(g).expect("the generator serialises");
@@ -30,7 +30,7 @@ pub fn write(path: &Path, loaded: &Loaded, runs: &[MemberRun]) -> Result<()> {
     let m = runs.len();
     let n3 = runs.first().map_or(0, |r| r.y.len());
     let nt = runs.iter().map(|r| r.states.len()).max().unwrap_or(0);
-    let mut f = RunFile::new(&loaded.resolved, "checkpoint", loaded.spec.ensemble.seed);
+    let mut f = RunFile::new(&loaded.resolved, "homogeneous", loaded.spec.ensemble.seed);
     f.string_attrs.push(("kind".into(), KIND.into()));
     f.u64_attrs.push((
         "first_member".into(),
@@ -197,48 +197,4 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
         times,
         members,
     })
-}
-
-/// The configuration and members to resume from the checkpoint at `path`, with `sets`
-/// (time.* keys, output.checkpoint_every, output.plot) applied and checked: the outputs
-/// already recorded must stay where they are, and a finished run (`extend`) must be given
-/// a later `time.end`.
-pub fn resumable(path: &Path, sets: &[String], extend: bool) -> Result<(Loaded, Vec<MemberRun>)> {
-    const MAY_CHANGE: [&str; 2] = ["output.checkpoint_every", "output.plot"];
-    for s in sets {
-        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
-        if !(key.starts_with("time.") || MAY_CHANGE.contains(&key)) {
-            bail!(
-                "resume --set {s}: allowed time.* keys, {} (a resumed run is the same ensemble; start a new run to change {key})",
-                MAY_CHANGE.join(", ")
-            );
-        }
-    }
-    let ck = read(path)?;
-    let loaded = crate::config::load_text(&ck.config, path, sets)?;
-    let outputs = loaded.spec.time.outputs();
-    let done = ck.times.len();
-    if outputs.len() < done || outputs[..done] != ck.times[..] {
-        let last = ck.times.last().copied().unwrap_or(0.0);
-        bail!(
-            "{}: the outputs up to t = {last} are recorded; `time.*` must keep them (time.end >= {last}, the same output times)",
-            path.display()
-        );
-    }
-    if extend && outputs.len() == done {
-        bail!(
-            "{}: the run is finished at time.end = {}; extend it with --set time.end=... (later, on the output grid)",
-            path.display(),
-            loaded.spec.time.end
-        );
-    }
-    if ck.members.len() != loaded.spec.ensemble.members {
-        bail!(
-            "{}: holds {} members, its configuration {}",
-            path.display(),
-            ck.members.len(),
-            loaded.spec.ensemble.members
-        );
-    }
-    Ok((loaded, ck.members))
 }

@@ -256,27 +256,6 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
     integrate_with(loaded, progress, Resumable::default())
 }
 
-/// The output counts at which a checkpoint is taken: the first output at or after each
-/// multiple of `every`, and the last.
-fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
-    let mut stops = Vec::new();
-    if let Some(every) = every {
-        let mut next = every;
-        for (i, &t) in times.iter().enumerate() {
-            if t >= next * (1.0 - 1e-12) {
-                stops.push(i + 1);
-                while next <= t * (1.0 + 1e-12) {
-                    next += every;
-                }
-            }
-        }
-    }
-    if stops.last() != Some(&times.len()) {
-        stops.push(times.len());
-    }
-    stops
-}
-
 /// Integrate every member in segments between checkpoints (members in parallel within a
 /// segment): the segments end at output times, so they do not change a single step.
 pub fn integrate_with(
@@ -318,7 +297,7 @@ pub fn integrate_with(
             .map(|(i, rng)| MemberRun::start(first + i, ctx.scene, rng, first + i < store))
             .collect(),
     };
-    let stops = checkpoint_stops(ctx.times, spec.output.checkpoint_every);
+    let stops = crate::run::checkpoint_stops(ctx.times, spec.output.checkpoint_every);
     let pb = super::progress::bar((m * stops.len()) as u64, progress);
     let done = AtomicU64::new(0);
     for &n in &stops {
@@ -373,11 +352,7 @@ fn interrupted(
     );
     match checkpoint.map(|p| (p, checkpoint::write(p, loaded, runs))) {
         Some((p, Ok(()))) => {
-            let name_of = p
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let target = p.with_file_name(name_of.trim_end_matches(".checkpoint.h5"));
+            let target = crate::run::checkpoint_target(p);
             anyhow::anyhow!(
                 "interrupted by {name} ({at}); every member's state is in {}: `langevin-sph resume {}` continues the run",
                 p.display(),

@@ -1,0 +1,145 @@
+//! The checkpoint of a channel run (one deterministic member): the SPH state, the clock,
+//! kick–drift–kick's cached forces, and everything recorded at the outputs so far, in one
+//! HDF5 file written atomically (docs/output.md).
+
+use super::profiles::ProfileFrame;
+use super::{Frames, ProfileError};
+use crate::config::Loaded;
+use crate::io::h5::{Dataset, RunFile};
+use anyhow::{anyhow, bail, Result};
+use std::path::Path;
+
+/// A channel run between two steps.
+#[derive(Default)]
+pub struct ChannelState {
+    pub t: f64,
+    pub steps: u64,
+    pub evaluations: u64,
+    pub y: Vec<f64>,
+    pub cached_y: Vec<f64>,
+    pub rates: Vec<f64>,
+    pub frames: Frames,
+    pub errors: Vec<ProfileError>,
+    pub profiles: Vec<ProfileFrame>,
+}
+
+/// Values per profile frame: time, u*, bulk (4), then six profiles of `nb` bins.
+fn frame_len(nb: usize) -> usize {
+    4 + 6 * nb
+}
+
+pub fn write(path: &Path, loaded: &Loaded, s: &ChannelState, bins: usize) -> Result<()> {
+    let mut f = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
+    f.string_attrs.push((
+        "kind".into(),
+        crate::run::homogeneous::checkpoint::KIND.into(),
+    ));
+    let nt = s.frames.time.len();
+    f.push(Dataset::f64("/times", vec![nt], s.frames.time.clone()));
+    f.push(Dataset::f64("/channel/t", vec![1], vec![s.t]));
+    f.push(Dataset::u64(
+        "/channel/steps",
+        vec![2],
+        vec![s.steps, s.evaluations],
+    ));
+    for (name, v) in [
+        ("y", &s.y),
+        ("cached_y", &s.cached_y),
+        ("rates", &s.rates),
+        ("frames/position", &s.frames.position),
+        ("frames/velocity", &s.frames.velocity),
+        ("frames/nu_t", &s.frames.nu_t),
+    ] {
+        f.push(Dataset::f64(
+            format!("/channel/{name}"),
+            vec![v.len()],
+            v.clone(),
+        ));
+    }
+    f.push(Dataset::f64(
+        "/channel/errors",
+        vec![s.errors.len(), 3],
+        s.errors
+            .iter()
+            .flat_map(|e| [e.time, e.rel_l2, e.rel_max])
+            .collect(),
+    ));
+    let mut pf = Vec::with_capacity(s.profiles.len() * frame_len(bins));
+    for p in &s.profiles {
+        pf.extend([p.time, p.u_star[0], p.u_star[1], p.bulk]);
+        for v in [&p.u, &p.u_ref, &p.nu_t, &p.viscous, &p.eddy, &p.total] {
+            assert_eq!(v.len(), bins, "a profile of {} bins", v.len());
+            pf.extend_from_slice(v);
+        }
+    }
+    f.push(Dataset::f64(
+        "/channel/profiles",
+        vec![s.profiles.len(), frame_len(bins)],
+        pf,
+    ));
+    f.write(path)
+        .map_err(|e| anyhow!("writing the checkpoint {}: {e:#}", path.display()))
+}
+
+pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
+    let f64s = |p: &str| -> Result<Vec<f64>> {
+        file.dataset(p)
+            .and_then(|d| d.read_raw::<f64>())
+            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
+    };
+    let steps = file
+        .dataset("channel/steps")
+        .and_then(|d| d.read_raw::<u64>())
+        .map_err(|e| anyhow!("{shown}: channel/steps: {e}"))?;
+    let t = f64s("channel/t")?;
+    if steps.len() != 2 || t.len() != 1 {
+        bail!("{shown}: a damaged checkpoint (channel/steps, channel/t)");
+    }
+    let errors = f64s("channel/errors")?
+        .chunks_exact(3)
+        .map(|e| ProfileError {
+            time: e[0],
+            rel_l2: e[1],
+            rel_max: e[2],
+        })
+        .collect();
+    let pd = file
+        .dataset("channel/profiles")
+        .map_err(|e| anyhow!("{shown}: channel/profiles: {e}"))?;
+    let width = pd.shape().get(1).copied().unwrap_or(4);
+    let nb = width.saturating_sub(4) / 6;
+    let profiles = pd
+        .read_raw::<f64>()?
+        .chunks_exact(width.max(1))
+        .map(|c| {
+            let v = |k: usize| c[4 + k * nb..4 + (k + 1) * nb].to_vec();
+            ProfileFrame {
+                time: c[0],
+                u_star: [c[1], c[2]],
+                bulk: c[3],
+                u: v(0),
+                u_ref: v(1),
+                nu_t: v(2),
+                viscous: v(3),
+                eddy: v(4),
+                total: v(5),
+            }
+        })
+        .collect();
+    Ok(ChannelState {
+        t: t[0],
+        steps: steps[0],
+        evaluations: steps[1],
+        y: f64s("channel/y")?,
+        cached_y: f64s("channel/cached_y")?,
+        rates: f64s("channel/rates")?,
+        frames: Frames {
+            time: f64s("times")?,
+            position: f64s("channel/frames/position")?,
+            velocity: f64s("channel/frames/velocity")?,
+            nu_t: f64s("channel/frames/nu_t")?,
+        },
+        errors,
+        profiles,
+    })
+}
