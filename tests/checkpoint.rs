@@ -60,16 +60,16 @@ fn checkpoint_of(out: &Path) -> std::path::PathBuf {
     ))
 }
 
-/// Start a run, wait for its first checkpoint, then send `signal` (after `delay`).
-fn stopped_run(out: &Path, signal: &str, delay: Duration) -> Output {
-    let mut sets: Vec<String> = SETS.iter().map(|s| s.to_string()).collect();
-    sets.push("time.end=40".into());
-    let mut c = common::command(
-        "run",
-        "homogeneous-shear.toml",
-        &sets.iter().map(String::as_str).collect::<Vec<_>>(),
-    );
-    let child = c
+/// Start `run ensembles/<file>` into `out` on two threads, wait for its first
+/// checkpoint, then send `signal` (after `delay`).
+fn stop_after_checkpoint(
+    file: &str,
+    sets: &[&str],
+    out: &Path,
+    signal: &str,
+    delay: Duration,
+) -> Output {
+    let child = common::command("run", file, sets)
         .args(["--quiet", "--threads", "2", "--out"])
         .arg(out)
         .stdout(Stdio::null())
@@ -93,6 +93,13 @@ fn stopped_run(out: &Path, signal: &str, delay: Duration) -> Output {
         .unwrap()
         .success());
     child.wait_with_output().unwrap()
+}
+
+/// The homogeneous run of [`SETS`] to t = 40, stopped after its first checkpoint.
+fn stopped_run(out: &Path, signal: &str, delay: Duration) -> Output {
+    let mut sets = SETS.to_vec();
+    sets.push("time.end=40");
+    stop_after_checkpoint("homogeneous-shear.toml", &sets, out, signal, delay)
 }
 
 #[test]
@@ -209,25 +216,13 @@ fn a_channel_stopped_by_sigterm_resumes_to_the_same_bits() {
     let sets = ["output.checkpoint_every=100", "output.plot=false"];
     let o = common::run_cli("poiseuille-laminar.toml", &sets, &["--threads", "2"], &full);
     ok(&o, "uninterrupted channel");
-    let child = common::command("run", "poiseuille-laminar.toml", &sets)
-        .args(["--quiet", "--threads", "2", "--out"])
-        .arg(&cut)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let ck = checkpoint_of(&cut);
-    let start = Instant::now();
-    while !ck.exists() {
-        assert!(start.elapsed() < Duration::from_secs(60), "no checkpoint");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(300));
-    Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = stop_after_checkpoint(
+        "poiseuille-laminar.toml",
+        &sets,
+        &cut,
+        "-TERM",
+        Duration::from_millis(300),
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(143), "{err}");
     assert!(err.contains("langevin-sph resume"), "{err}");

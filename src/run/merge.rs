@@ -67,16 +67,7 @@ fn read(dir: &Path) -> Result<Shard> {
     let mut members = Vec::with_capacity(m);
     for i in 0..m {
         let states = (0..nt)
-            .map(|t| {
-                let s = &data[(i * nt + t) * STATE_LEN..(i * nt + t + 1) * STATE_LEN];
-                MemberState {
-                    r: std::array::from_fn(|a| std::array::from_fn(|b| s[3 * a + b])),
-                    k: s[9],
-                    eps: s[10],
-                    production: s[11],
-                    c0: s[12],
-                }
-            })
+            .map(|t| MemberState::unpack(&data[(i * nt + t) * STATE_LEN..]))
             .collect();
         let velocities = f
             .dataset(&format!("members/{}/velocity", first + i))

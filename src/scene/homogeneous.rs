@@ -70,6 +70,39 @@ pub struct MemberState {
     pub c0: f64,
 }
 
+impl MemberState {
+    /// As stored in `/per_member/state` and checkpoints: `r_ij` (9), k, eps, P, C0.
+    pub fn pack(&self) -> [f64; 13] {
+        let r = self.r;
+        [
+            r[0][0],
+            r[0][1],
+            r[0][2],
+            r[1][0],
+            r[1][1],
+            r[1][2],
+            r[2][0],
+            r[2][1],
+            r[2][2],
+            self.k,
+            self.eps,
+            self.production,
+            self.c0,
+        ]
+    }
+
+    /// The inverse of [`MemberState::pack`] (`s` holds at least 13 values).
+    pub fn unpack(s: &[f64]) -> Self {
+        Self {
+            r: std::array::from_fn(|a| std::array::from_fn(|b| s[3 * a + b])),
+            k: s[9],
+            eps: s[10],
+            production: s[11],
+            c0: s[12],
+        }
+    }
+}
+
 /// One ensemble member: N particles, mean fields from its own particles.
 pub struct LangevinMember {
     pub closure: Closure,

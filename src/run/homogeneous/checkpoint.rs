@@ -79,15 +79,8 @@ pub fn write(path: &Path, loaded: &Loaded, runs: &[MemberRun]) -> Result<()> {
     let mut states = vec![f64::NAN; m * nt * STATE_LEN];
     for (i, r) in runs.iter().enumerate() {
         for (t, st) in r.states.iter().enumerate() {
-            let s = &mut states[(i * nt + t) * STATE_LEN..(i * nt + t + 1) * STATE_LEN];
-            for (k, x) in
-                st.r.iter()
-                    .flatten()
-                    .chain(&[st.k, st.eps, st.production, st.c0])
-                    .enumerate()
-            {
-                s[k] = *x;
-            }
+            states[(i * nt + t) * STATE_LEN..(i * nt + t + 1) * STATE_LEN]
+                .copy_from_slice(&st.pack());
         }
         if let Some(v) = &r.velocities {
             f.push(Dataset::f64(
@@ -164,16 +157,7 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
     let mut members = Vec::with_capacity(m);
     for i in 0..m {
         let recorded = (0..outputs[i] as usize)
-            .map(|k| {
-                let s = &states[(i * nt + k) * STATE_LEN..(i * nt + k + 1) * STATE_LEN];
-                MemberState {
-                    r: std::array::from_fn(|a| std::array::from_fn(|b| s[3 * a + b])),
-                    k: s[9],
-                    eps: s[10],
-                    production: s[11],
-                    c0: s[12],
-                }
-            })
+            .map(|k| MemberState::unpack(&states[(i * nt + k) * STATE_LEN..]))
             .collect();
         let stored =
             f.link_exists("stored") && f.group("stored")?.link_exists(&index[i].to_string());

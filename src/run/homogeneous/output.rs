@@ -97,8 +97,7 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
     let mut per = Vec::with_capacity(ms * nt * STATE_LEN);
     for mem in &r.members {
         for st in &mem.states {
-            per.extend(st.r.iter().flatten());
-            per.extend([st.k, st.eps, st.production, st.c0]);
+            per.extend(st.pack());
         }
     }
     file.push(Dataset::f64(
