@@ -97,22 +97,28 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
         String::from_utf8_lossy(&up.stdout)
     );
     let started = String::from_utf8_lossy(&up.stdout).contains("started");
-    let dir = tempfile::tempdir().unwrap();
-    let sets = ["scene.particles=300", "time.end=4", "ensemble.members=8"];
-    let one = dir.path().join("one");
-    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
-        .status
-        .success());
-    let out = dir.path().join("merged");
-    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
+    let result = std::panic::catch_unwind(real_slurm_cases);
+    if started {
+        let _ = std::process::Command::new("bash")
+            .arg(common::repo().join(".ci/slurm-down"))
+            .status();
+    }
+    if let Err(p) = result {
+        std::panic::resume_unwind(p);
+    }
+}
+
+/// Submit `langevin-sph slurm --submit` for `sets` into `out`; returns the array's job id.
+fn submit(sets: &[&str], shards: &str, out: &std::path::Path) -> String {
+    let o = common::command("slurm", "homogeneous-shear.toml", sets)
         .args([
             "--shards",
-            "4",
+            shards,
             "--sbatch-arg=--cpus-per-task=1",
             "--submit",
             "--out",
         ])
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
     let said = String::from_utf8_lossy(&o.stdout).into_owned();
@@ -121,23 +127,84 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
         "{said}{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(
-        said.contains("shards: job") && said.contains("merge:  job"),
-        "{said}"
-    );
+    assert!(said.contains("merge:  job"), "{said}");
+    said.split("shards: job ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no job id in: {said}"))
+        .to_string()
+}
+
+fn wait_for(path: &std::path::Path, secs: u64) -> bool {
     let start = std::time::Instant::now();
-    while !out.join("summary.json").exists() && start.elapsed().as_secs() < 180 {
-        std::thread::sleep(std::time::Duration::from_millis(500));
+    while !path.exists() && start.elapsed().as_secs() < secs {
+        std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    if started {
-        let _ = std::process::Command::new("bash")
-            .arg(common::repo().join(".ci/slurm-down"))
-            .status();
+    path.exists()
+}
+
+fn scontrol(args: &[&str]) -> bool {
+    std::process::Command::new("scontrol")
+        .args(args)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// The cases against the running Slurm: a 4-shard array and its merge; then a 2-shard
+/// array whose task 0 is requeued while it runs (`scontrol requeue`: Slurm stops it with
+/// SIGTERM, the run writes its checkpoint, and the task starts again and resumes it),
+/// and the merge after it. Both: the bits of one run.
+fn real_slurm_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets = ["scene.particles=300", "time.end=4", "ensemble.members=8"];
+    let one = dir.path().join("one");
+    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
+        .status
+        .success());
+    let out = dir.path().join("merged");
+    submit(&sets, "4", &out);
+    assert!(
+        wait_for(&out.join("summary.json"), 180),
+        "no merged result after 180 s"
+    );
+    common::same_result(&one, &out);
+
+    // Requeued while running: about 8 s a shard here, its first checkpoint after 0.4 s.
+    let sets = [
+        "scene.particles=40000",
+        "time.end=40",
+        "ensemble.members=6",
+        "output.checkpoint_every=2",
+        "output.plot=false",
+    ];
+    let one = dir.path().join("one-requeue");
+    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
+        .status
+        .success());
+    let out = dir.path().join("requeued");
+    let job = submit(&sets, "2", &out);
+    let task = format!("{job}_0");
+    let ck = dir.path().join("requeued.shards/shard-0.checkpoint.h5");
+    assert!(wait_for(&ck, 120), "task 0 wrote no checkpoint");
+    assert!(scontrol(&["requeue", &task]), "scontrol requeue {task}");
+    // A requeued job waits for a begin time (about 2 minutes); start it now once it is
+    // pending again.
+    let start = std::time::Instant::now();
+    while !out.join("summary.json").exists() && start.elapsed().as_secs() < 240 {
+        scontrol(&["update", &format!("JobId={task}"), "StartTime=now"]);
+        std::thread::sleep(std::time::Duration::from_secs(1));
     }
+    let log =
+        std::fs::read_to_string(dir.path().join("requeued.slurm/shard-0.log")).unwrap_or_default();
     assert!(
         out.join("summary.json").exists(),
-        "no merged result after 180 s: {said}"
+        "no merged result 240 s after the requeue; task 0's log:\n{log}"
     );
+    assert!(
+        log.contains("interrupted by SIGTERM"),
+        "task 0 was not stopped: {log}"
+    );
+    assert!(!ck.exists(), "the checkpoint goes once the shard completes");
     common::same_result(&one, &out);
 }
 
