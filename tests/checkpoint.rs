@@ -270,3 +270,45 @@ fn a_turbulent_channel_is_extended_to_the_same_bits() {
     ok(&resume(&short, &["time.end=0.2"], "2"), "extend to 0.2 s");
     common::same_result(&long, &short);
 }
+
+/// Decaying isotropic turbulence with its eps equation (the eps a member carries from step
+/// to step is part of its checkpoint) and frozen-ou (a consistent C0 frozen at its fixed
+/// point), each run half-way and extended: the bits of a run to the end.
+#[test]
+fn runs_with_an_eps_equation_and_frozen_coefficients_extend_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, half, end) in [
+        ("decaying-isotropic.toml", "time.end=2.5", "time.end=5"),
+        ("frozen-ou.toml", "time.end=10", "time.end=20"),
+    ] {
+        let sets = |t: &'static str| {
+            vec![
+                "scene.particles=2000",
+                "ensemble.members=8",
+                "output.checkpoint_every=1",
+                "output.plot=false",
+                t,
+            ]
+        };
+        let mut long_sets = sets(end);
+        if file == "decaying-isotropic.toml" {
+            long_sets.push("scene.epsilon_equation=true");
+        }
+        let mut short_sets = sets(half);
+        short_sets.extend(long_sets.get(5).copied());
+        let (long, short) = (
+            dir.path().join(format!("{file}-long")),
+            dir.path().join(format!("{file}-short")),
+        );
+        ok(
+            &common::run_cli(file, &long_sets, &["--threads", "2"], &long),
+            file,
+        );
+        ok(
+            &common::run_cli(file, &short_sets, &["--threads", "1"], &short),
+            file,
+        );
+        ok(&resume(&short, &[end], "2"), file);
+        common::same_result(&long, &short);
+    }
+}
