@@ -148,7 +148,7 @@ enum Command {
 
 /// Exit codes: 0 done; 2 refused before computing (bad input, bad `--out`); 3 the run
 /// stopped (blow-up: diagnostics and the last good state are written); 128 + the signal
-/// when interrupted (130 SIGINT, 143 SIGTERM: nothing written).
+/// when interrupted (130 SIGINT, 143 SIGTERM: `--out` unchanged, the checkpoint beside it).
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // `check` computes nothing worth stopping cleanly for: signals keep their default.
