@@ -39,6 +39,37 @@ pub fn checkpoint_path(target: &Path) -> PathBuf {
     target.with_file_name(format!("{name}.checkpoint.h5"))
 }
 
+/// Remove the staging directories `.NAME.partial-PID` of runs of this target whose process
+/// is gone (killed by SIGKILL or a node failure: their state, if any, is in the checkpoint),
+/// so that they do not pile up hidden beside the results. A live run's is left alone.
+fn remove_dead_stagings(target: &Path) {
+    let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+        return;
+    };
+    let parent = if parent.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        parent
+    };
+    let prefix = format!(".{}.partial-", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file
+            .strip_prefix(&prefix)
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let alive = Path::new("/proc").join(pid.to_string()).exists();
+        if !alive && pid != std::process::id() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 impl Staging {
     /// Check `target` and create the staging directory beside it. Refused: a file in the
     /// way, a parent that cannot be created or written, and (without `force`) a target
@@ -85,6 +116,7 @@ impl Staging {
                 crate::error::plain_io(&e)
             )
         })?;
+        remove_dead_stagings(target);
         let staging = sibling(target, "partial");
         if staging.exists() {
             std::fs::remove_dir_all(&staging).ok();
