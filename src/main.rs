@@ -438,10 +438,10 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             let (loaded, state) = run::resumable(&path, &set, extend)?;
             let mut opts = common.options(&out, None)?;
             opts.checkpoint = Some(stopped.clone());
-            // Extending a finished run replaces it whole, once the extension completes.
-            let summary = staged(&out, extend, |dir| {
-                run::resume(&loaded, state, &opts.at(dir))
-            })?;
+            // The result replaces what is in `out` whole once it completes: the finished
+            // run it extends, or the previous result a `run --force` was replacing when it
+            // was stopped (a run without --force never starts into a result).
+            let summary = staged(&out, true, |dir| run::resume(&loaded, state, &opts.at(dir)))?;
             remove_stale(&stopped)?;
             eprintln!("wrote {}", out.display());
             println!("{}", serde_json::to_string_pretty(&summary)?);

@@ -68,8 +68,10 @@ fn stop_after_checkpoint(
     out: &Path,
     signal: &str,
     delay: Duration,
+    extra: &[&str],
 ) -> Output {
     let child = common::command("run", file, sets)
+        .args(extra)
         .args(["--quiet", "--threads", "2", "--out"])
         .arg(out)
         .stdout(Stdio::null())
@@ -99,7 +101,7 @@ fn stop_after_checkpoint(
 fn stopped_run(out: &Path, signal: &str, delay: Duration) -> Output {
     let mut sets = SETS.to_vec();
     sets.push("time.end=40");
-    stop_after_checkpoint("homogeneous-shear.toml", &sets, out, signal, delay)
+    stop_after_checkpoint("homogeneous-shear.toml", &sets, out, signal, delay, &[])
 }
 
 #[test]
@@ -222,6 +224,7 @@ fn a_channel_stopped_by_sigterm_resumes_to_the_same_bits() {
         &cut,
         "-TERM",
         Duration::from_millis(300),
+        &[],
     );
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(143), "{err}");
@@ -311,4 +314,34 @@ fn runs_with_an_eps_equation_and_frozen_coefficients_extend_to_the_same_bits() {
         ok(&resume(&short, &[end], "2"), file);
         common::same_result(&long, &short);
     }
+}
+
+/// `run --force` over a previous result, stopped: the previous result stays until the
+/// resumed run completes, which then replaces it whole.
+#[test]
+fn a_stopped_forced_rerun_resumes_over_the_previous_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, out) = (dir.path().join("full"), dir.path().join("out"));
+    ok(&run(&full, &["time.end=40"], "2"), "uninterrupted run");
+    ok(&run(&out, &["time.end=4"], "2"), "the previous result");
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    let mut sets = SETS.to_vec();
+    sets.push("time.end=40");
+    let o = stop_after_checkpoint(
+        "homogeneous-shear.toml",
+        &sets,
+        &out,
+        "-TERM",
+        Duration::from_millis(200),
+        &["--force"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    ok(&resume(&out, &[], "1"), "resume over the previous result");
+    common::same_result(&full, &out);
 }
