@@ -60,9 +60,8 @@ pub fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
         for (i, &t) in times.iter().enumerate() {
             if t >= next * (1.0 - 1e-12) {
                 stops.push(i + 1);
-                while next <= t * (1.0 + 1e-12) {
-                    next += every;
-                }
+                // The first multiple beyond t, at once (a loop would take t / every turns).
+                next = ((t * (1.0 + 1e-12) / every).floor() + 1.0) * every;
             }
         }
     }
@@ -70,6 +69,20 @@ pub fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
         stops.push(times.len());
     }
     stops
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn checkpoint_stops_are_the_first_outputs_at_or_after_each_multiple() {
+        use super::checkpoint_stops;
+        let times = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+        assert_eq!(checkpoint_stops(&times, None), vec![6]);
+        assert_eq!(checkpoint_stops(&times, Some(1.0)), vec![2, 4, 6]);
+        assert_eq!(checkpoint_stops(&times, Some(0.7)), vec![2, 3, 5, 6]);
+        // Every output, and immediately, for an interval far below the outputs'.
+        assert_eq!(checkpoint_stops(&[1e3, 2e3], Some(1e-12)), vec![1, 2]);
+    }
 }
 
 /// The run's `--out` of the checkpoint `<out>.checkpoint.h5`.

@@ -162,7 +162,6 @@ impl LangevinMember {
         }
     }
 
-    /// `R* = E R_n E^T + Sigma` over `h` from the first stage's coefficients.
     /// The eps that the member's eps equation carries from step to step (NaN before the
     /// first step, and unused without an eps equation): with `u'`, the random stream and
     /// the clock, all a checkpoint needs.
@@ -174,6 +173,7 @@ impl LangevinMember {
         self.step.eps = eps;
     }
 
+    /// `R* = E R_n E^T + Sigma` over `h` from the first stage's coefficients.
     fn predicted_stress(&self, h: f64) -> M3 {
         let st = &self.step;
         if h == 0.0 {

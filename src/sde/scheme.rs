@@ -88,7 +88,6 @@ impl Integrator {
         }
     }
 
-    /// One step from `t` to `t + dt`. `rng` may be `None` only for systems without diffusion.
     /// Kick–drift–kick's first-same-as-last cache: the state and its rates.
     pub fn split_cache(&self) -> (&[f64], &[f64]) {
         self.kdk.cache()
@@ -98,6 +97,7 @@ impl Integrator {
         self.kdk.restore(cached_y, rates);
     }
 
+    /// One step from `t` to `t + dt`. `rng` may be `None` only for systems without diffusion.
     pub fn step<S: SdeSystem, R: Rng + ?Sized>(
         &mut self,
         sys: &mut S,
