@@ -53,12 +53,7 @@ fn ok(o: &Output, what: &str) {
     );
 }
 
-fn checkpoint_of(out: &Path) -> std::path::PathBuf {
-    out.with_file_name(format!(
-        "{}.checkpoint.h5",
-        out.file_name().unwrap().to_string_lossy()
-    ))
-}
+use langevin_sph::io::outdir::checkpoint_path as checkpoint_of;
 
 /// Start `run ensembles/<file>` into `out` on two threads, wait for its first
 /// checkpoint, then send `signal` (after `delay`).
@@ -145,10 +140,22 @@ fn sigkill_after_a_checkpoint_then_resume_gives_the_same_bits() {
     ok(&run(&full, &["time.end=40"], "1"), "uninterrupted run");
     let o = stopped_run(&cut, "-KILL", Duration::ZERO);
     assert_eq!(o.status.code(), None, "killed by the signal");
+    // The killed run's hidden staging directory, which the resume removes.
+    let hidden = || {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter(|e| {
+                let e = e.as_ref().unwrap();
+                e.file_name().to_string_lossy().starts_with(".cut.partial-")
+            })
+            .count()
+    };
+    assert_eq!(hidden(), 1, "the killed run's staging directory");
     ok(
         &resume(&cut, &[], "2"),
         "resume from the periodic checkpoint",
     );
+    assert_eq!(hidden(), 0, "the dead run's staging directory is removed");
     common::same_result(&full, &cut);
 }
 
@@ -284,21 +291,17 @@ fn runs_with_an_eps_equation_and_frozen_coefficients_extend_to_the_same_bits() {
         ("decaying-isotropic.toml", "time.end=2.5", "time.end=5"),
         ("frozen-ou.toml", "time.end=10", "time.end=20"),
     ] {
-        let sets = |t: &'static str| {
-            vec![
-                "scene.particles=2000",
-                "ensemble.members=8",
-                "output.checkpoint_every=1",
-                "output.plot=false",
-                t,
-            ]
-        };
-        let mut long_sets = sets(end);
+        let mut sets = vec![
+            "scene.particles=2000",
+            "ensemble.members=8",
+            "output.checkpoint_every=1",
+            "output.plot=false",
+        ];
         if file == "decaying-isotropic.toml" {
-            long_sets.push("scene.epsilon_equation=true");
+            sets.push("scene.epsilon_equation=true");
         }
-        let mut short_sets = sets(half);
-        short_sets.extend(long_sets.get(5).copied());
+        let with_end = |end: &'static str| [sets.as_slice(), &[end]].concat();
+        let (long_sets, short_sets) = (with_end(end), with_end(half));
         let (long, short) = (
             dir.path().join(format!("{file}-long")),
             dir.path().join(format!("{file}-short")),

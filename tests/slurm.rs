@@ -5,6 +5,28 @@
 
 mod common;
 
+/// `bash <scripts>/<name>` as Slurm would start it: array task `task` (if any).
+fn script(scripts: &std::path::Path, name: &str, task: Option<usize>) -> std::process::Command {
+    let mut c = std::process::Command::new("bash");
+    c.arg(scripts.join(name));
+    if let Some(i) = task {
+        c.env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_CPUS_PER_TASK", "1");
+    }
+    c
+}
+
+/// Run it to success; its stdout.
+fn script_ok(scripts: &std::path::Path, name: &str, task: Option<usize>) -> String {
+    let o = script(scripts, name, task).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{name} {task:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 #[test]
 fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -35,23 +57,9 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
     // The scheduler's part: every array task (7 members in shards of 2, 2 and 3), then the
     // merge.
     for i in 0..3 {
-        let o = std::process::Command::new("bash")
-            .arg(scripts.join("shard.sbatch"))
-            .env("SLURM_ARRAY_TASK_ID", i.to_string())
-            .env("SLURM_CPUS_PER_TASK", "1")
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "task {i}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        script_ok(&scripts, "shard.sbatch", Some(i));
     }
-    let o = std::process::Command::new("bash")
-        .arg(scripts.join("merge.sbatch"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    script_ok(&scripts, "merge.sbatch", None);
     common::same_result(&one, &out);
     // A second `slurm` for the same result is refused before writing anything.
     let o = common::command("slurm", "homogeneous-shear.toml", &[])
@@ -66,7 +74,8 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
 /// The same against a real Slurm: a one-node cluster (`.ci/slurm-up`, stopped again by its
 /// pid files if this test started it), `langevin-sph slurm --submit`, then waiting for the
 /// merged result. Needs the Debian packages `slurm-wlm` and `munge`, which `.ci/run`
-/// installs (measured here: 9 s from a cold start); skipped without them outside CI.
+/// installs (measured here: 35 s from a cold start, both cases); skipped without them
+/// outside CI.
 #[test]
 fn a_real_slurm_runs_the_array_and_then_the_merge() {
     let have = std::process::Command::new("sh")
@@ -233,25 +242,14 @@ fn a_stopped_and_requeued_shard_resumes_to_the_same_bits() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let scripts = dir.path().join("merged.slurm");
-    let task = |i: usize| {
-        let mut c = std::process::Command::new("bash");
-        c.arg(scripts.join("shard.sbatch"))
-            .env("SLURM_ARRAY_TASK_ID", i.to_string())
-            .env("SLURM_CPUS_PER_TASK", "2");
-        c
-    };
     // Task 0 is stopped after its first checkpoint, as Slurm stops a job at its limit.
-    let child = task(0)
+    let child = script(&scripts, "shard.sbatch", Some(0))
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     let ck = dir.path().join("merged.shards/shard-0.checkpoint.h5");
-    let start = std::time::Instant::now();
-    while !ck.exists() {
-        assert!(start.elapsed().as_secs() < 60, "no checkpoint after 60 s");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    assert!(wait_for(&ck, 60), "no checkpoint after 60 s");
     std::thread::sleep(std::time::Duration::from_millis(200));
     // The script `exec`s the binary: the task's pid is the run's.
     assert!(std::process::Command::new("kill")
@@ -266,21 +264,13 @@ fn a_stopped_and_requeued_shard_resumes_to_the_same_bits() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // Requeued: tasks 0 (resumes) and 1, then task 1 again (already complete: skipped).
-    for i in [0, 1, 1] {
-        let o = task(i).output().unwrap();
-        assert!(
-            o.status.success(),
-            "task {i}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
+    // Requeued: task 0 resumes, task 1 runs, then task 1 again is skipped as complete.
+    script_ok(&scripts, "shard.sbatch", Some(0));
     assert!(!ck.exists(), "the checkpoint goes once the shard completes");
-    let o = std::process::Command::new("bash")
-        .arg(scripts.join("merge.sbatch"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    script_ok(&scripts, "shard.sbatch", Some(1));
+    let again = script_ok(&scripts, "shard.sbatch", Some(1));
+    assert!(again.contains("shard 1: already complete"), "{again}");
+    script_ok(&scripts, "merge.sbatch", None);
     common::same_result(&one, &out);
     // Scripts for the same result again: the old shards would be reused, so refused.
     std::fs::remove_dir_all(&out).unwrap();

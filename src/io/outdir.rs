@@ -39,6 +39,15 @@ pub fn checkpoint_path(target: &Path) -> PathBuf {
     target.with_file_name(format!("{name}.checkpoint.h5"))
 }
 
+/// The run's `--out` of the checkpoint `<out>.checkpoint.h5`.
+pub fn checkpoint_target(checkpoint: &Path) -> PathBuf {
+    let name = checkpoint
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    checkpoint.with_file_name(name.trim_end_matches(".checkpoint.h5"))
+}
+
 /// Remove the staging directories `.NAME.partial-PID` of runs of this target whose process
 /// is gone (killed by SIGKILL or a node failure: their state, if any, is in the checkpoint),
 /// so that they do not pile up hidden beside the results. A live run's is left alone.

@@ -71,29 +71,6 @@ pub fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
     stops
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn checkpoint_stops_are_the_first_outputs_at_or_after_each_multiple() {
-        use super::checkpoint_stops;
-        let times = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
-        assert_eq!(checkpoint_stops(&times, None), vec![6]);
-        assert_eq!(checkpoint_stops(&times, Some(1.0)), vec![2, 4, 6]);
-        assert_eq!(checkpoint_stops(&times, Some(0.7)), vec![2, 3, 5, 6]);
-        // Every output, and immediately, for an interval far below the outputs'.
-        assert_eq!(checkpoint_stops(&[1e3, 2e3], Some(1e-12)), vec![1, 2]);
-    }
-}
-
-/// The run's `--out` of the checkpoint `<out>.checkpoint.h5`.
-pub fn checkpoint_target(checkpoint: &std::path::Path) -> PathBuf {
-    let name = checkpoint
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    checkpoint.with_file_name(name.trim_end_matches(".checkpoint.h5"))
-}
-
 /// What a checkpoint resumes.
 pub enum Resumed {
     Homogeneous(Vec<homogeneous::MemberRun>),
@@ -173,5 +150,19 @@ pub fn resume(loaded: &Loaded, state: Resumed, opts: &RunOptions) -> Result<serd
     match state {
         Resumed::Homogeneous(m) => homogeneous::resume(loaded, Some(m), opts),
         Resumed::Channel(c) => channel::resume(loaded, Some(*c), opts),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn checkpoint_stops_are_the_first_outputs_at_or_after_each_multiple() {
+        use super::checkpoint_stops;
+        let times = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+        assert_eq!(checkpoint_stops(&times, None), vec![6]);
+        assert_eq!(checkpoint_stops(&times, Some(1.0)), vec![2, 4, 6]);
+        assert_eq!(checkpoint_stops(&times, Some(0.7)), vec![2, 3, 5, 6]);
+        // Every output, and immediately, for an interval far below the outputs'.
+        assert_eq!(checkpoint_stops(&[1e3, 2e3], Some(1e-12)), vec![1, 2]);
     }
 }

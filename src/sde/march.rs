@@ -55,7 +55,13 @@ mod tests {
         assert_eq!(step_count(&[1.0, 2.0], 0.3), 8);
         // Walked: the rounding of `t` over 10^7 additions costs one extra short step.
         assert_eq!(step_count(&[1.0], 1e-7), 10_000_001);
-        assert_eq!(step_count(&[1.0], 0.99e-7), 10_101_011);
+        // Arithmetic just past the switch, against the loop itself.
+        let mut t = 0.0;
+        let walked = march::<()>(&mut t, 1.0, 0.99e-7, |_, _| Ok(())).unwrap();
+        assert!(
+            step_count(&[1.0], 0.99e-7).abs_diff(walked) <= 1,
+            "{walked}"
+        );
         assert_eq!(step_count(&[1.0], 1e-9), 1_000_000_000);
         assert_eq!(step_count(&[1e300], 1e-300), u64::MAX);
     }

@@ -222,7 +222,7 @@ fn integrate_d<const D: usize>(
                             "{}; the state is in {}: `langevin-sph resume {}` continues the run",
                             f.message,
                             path.display(),
-                            super::checkpoint_target(path).display()
+                            crate::io::outdir::checkpoint_target(path).display()
                         ),
                         Err(e) => {
                             format!("{}; the checkpoint could not be written: {e:#}", f.message)

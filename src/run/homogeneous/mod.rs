@@ -352,7 +352,7 @@ fn interrupted(
     );
     match checkpoint.map(|p| (p, checkpoint::write(p, loaded, runs))) {
         Some((p, Ok(()))) => {
-            let target = crate::run::checkpoint_target(p);
+            let target = crate::io::outdir::checkpoint_target(p);
             anyhow::anyhow!(
                 "interrupted by {name} ({at}); every member's state is in {}: `langevin-sph resume {}` continues the run",
                 p.display(),
