@@ -1,7 +1,8 @@
-//! The cost of checkpoints: for a homogeneous ensemble (64 members x 10^4 particles,
-//! homogeneous shear) and the laminar channel, the run with a checkpoint at every output
-//! against the run without, side by side (best of three each): the time one checkpoint
-//! adds, against one step's time, and the checkpoint's size per particle.
+//! The cost of checkpoints against one step's time, and their size per particle: for a
+//! homogeneous ensemble (64 members x 10^4 particles, homogeneous shear) the run with a
+//! checkpoint at every output against the run without, side by side; for the laminar
+//! channel, whose checkpoint costs less than the spread of whole runs, the write of its
+//! final state timed alone. Best of three each.
 //!
 //! `cargo bench --bench checkpoint`
 
@@ -24,20 +25,12 @@ fn best(mut run: impl FnMut() -> u64) -> (f64, u64) {
     (t, steps)
 }
 
-fn report(
-    name: &str,
-    particles: usize,
-    checkpoints: usize,
-    plain: (f64, u64),
-    with: (f64, u64),
-    file: &Path,
-) {
+/// One row: `steps` steps of `step` seconds each, a checkpoint of `per` seconds in `file`.
+fn report(name: &str, particles: usize, steps: u64, step: f64, per: f64, file: &Path) {
     let size = std::fs::metadata(file).map_or(0, |m| m.len());
-    let step = plain.0 / plain.1 as f64;
-    let per = (with.0 - plain.0) / checkpoints as f64;
     println!(
         "{name:<28} {particles:>9} {:>6} {:>10.4} {:>11.4} {:>8.1} {:>10.1} {:>9.1}",
-        plain.1,
+        steps,
         step * 1e3,
         per * 1e3,
         per / step,
@@ -50,7 +43,7 @@ fn main() {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     println!(
-        "threads: {}; best of {REPEATS} each, the two runs of a case side by side",
+        "threads: {}; best of {REPEATS} each; homogeneous: runs with and without side by side; channel: the write timed alone",
         rayon::current_num_threads()
     );
     println!(
@@ -85,7 +78,16 @@ fn main() {
             .unwrap()
             .steps
     });
-    report("homogeneous-shear 64 x 1e4", 640_000, 19, plain, with, &ck);
+    // The time a checkpoint adds: the difference of the two runs over 19 checkpoints.
+    let per = (with.0 - plain.0) / 19.0;
+    report(
+        "homogeneous-shear 64 x 1e4",
+        640_000,
+        plain.1,
+        plain.0 / plain.1 as f64,
+        per,
+        &ck,
+    );
 
     // Laminar channel: a checkpoint costs less than the run-to-run spread of a whole run,
     // so it is timed directly: the state of the finished run, written as a checkpoint.
@@ -116,9 +118,9 @@ fn main() {
     report(
         "poiseuille-laminar (direct)",
         n,
-        1,
-        (run.0 - 0.0, run.1),
-        (run.0 + write, run.1),
+        run.1,
+        run.0 / run.1 as f64,
+        write,
         &ck,
     );
 }

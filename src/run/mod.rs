@@ -71,6 +71,56 @@ pub fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
     stops
 }
 
+/// Where a run keeps its checkpoints, and the state `S` it resumes from.
+pub struct Resumable<'a, S> {
+    /// `<out>.checkpoint.h5`: written every `output.checkpoint_every` and on SIGINT/SIGTERM.
+    pub checkpoint: Option<&'a std::path::Path>,
+    /// The final state of a completed run (`<out>/checkpoint.h5`), with checkpoint_every.
+    pub final_checkpoint: Option<&'a std::path::Path>,
+    /// A checkpoint's state (`langevin-sph resume`), instead of a fresh start.
+    pub from: Option<S>,
+}
+
+impl<S> Default for Resumable<'_, S> {
+    fn default() -> Self {
+        Self {
+            checkpoint: None,
+            final_checkpoint: None,
+            from: None,
+        }
+    }
+}
+
+impl<'a, S> Resumable<'a, S> {
+    /// The checkpoints of `run` and `resume` into `opts.out`, from `from`.
+    pub fn of(
+        opts: &'a RunOptions,
+        final_checkpoint: &'a std::path::Path,
+        from: Option<S>,
+    ) -> Self {
+        Self {
+            checkpoint: opts.checkpoint.as_deref(),
+            final_checkpoint: Some(final_checkpoint),
+            from,
+        }
+    }
+
+    /// Where to write the checkpoint at stop `n` of `last` outputs: the final state goes
+    /// into the result only when the spec asks for checkpoints.
+    pub fn at_stop(
+        &self,
+        n: usize,
+        last: usize,
+        every: Option<f64>,
+    ) -> Option<&'a std::path::Path> {
+        if n == last {
+            self.final_checkpoint.filter(|_| every.is_some())
+        } else {
+            self.checkpoint
+        }
+    }
+}
+
 /// What a checkpoint resumes.
 pub enum Resumed {
     Homogeneous(Vec<homogeneous::MemberRun>),
@@ -131,8 +181,7 @@ pub fn resumable(
     let state = if attr("scene")? == "poiseuille" {
         Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
     } else {
-        drop(file);
-        let members = homogeneous::checkpoint::read(path)?.members;
+        let members = homogeneous::checkpoint::read(&file, &shown)?;
         if members.len() != loaded.spec.ensemble.members {
             bail!(
                 "{shown}: holds {} members, its configuration {}",

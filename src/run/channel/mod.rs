@@ -117,12 +117,7 @@ fn profile_error<const D: usize>(
 }
 
 /// Where a channel run keeps its checkpoints, and the state it resumes from.
-#[derive(Default)]
-pub struct Resumable<'a> {
-    pub checkpoint: Option<&'a std::path::Path>,
-    pub final_checkpoint: Option<&'a std::path::Path>,
-    pub from: Option<checkpoint::ChannelState>,
-}
+pub type Resumable<'a> = super::Resumable<'a, checkpoint::ChannelState>;
 
 /// Integrate the channel scene (no output written).
 pub fn integrate(loaded: &Loaded, progress: bool) -> ChannelRun {
@@ -142,7 +137,7 @@ fn integrate_d<const D: usize>(
     loaded: &Loaded,
     p: Poiseuille,
     progress: bool,
-    how: Resumable,
+    mut how: Resumable,
 ) -> ChannelRun {
     let spec = &loaded.spec;
     let (mut sys, y0) = p.build::<D>();
@@ -157,7 +152,7 @@ fn integrate_d<const D: usize>(
     let bins = Bins::new(&p);
     let turbulent = p.turbulent.is_some();
     let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
-    let mut st = how.from.unwrap_or_else(|| checkpoint::ChannelState {
+    let mut st = how.from.take().unwrap_or_else(|| checkpoint::ChannelState {
         y: y0,
         ..Default::default()
     });
@@ -246,13 +241,7 @@ fn integrate_d<const D: usize>(
         }
         st.profiles.push(profiles::sample(&p, &bins, &sys, &y, t));
         if stops.contains(&(i + 1)) {
-            let target = if i + 1 == outputs.len() {
-                how.final_checkpoint
-                    .filter(|_| spec.output.checkpoint_every.is_some())
-            } else {
-                how.checkpoint
-            };
-            if let Some(path) = target {
+            if let Some(path) = how.at_stop(i + 1, outputs.len(), spec.output.checkpoint_every) {
                 keep(&integ, &sys, &mut st, &y, t, steps);
                 if let Err(e) = checkpoint::write(path, loaded, &st, bins.count) {
                     failure = Some((
@@ -329,11 +318,7 @@ pub fn resume(
     let spec = &loaded.spec;
     std::fs::create_dir_all(&opts.out)?;
     let final_checkpoint = opts.out.join("checkpoint.h5");
-    let how = Resumable {
-        checkpoint: opts.checkpoint.as_deref(),
-        final_checkpoint: Some(&final_checkpoint),
-        from,
-    };
+    let how = Resumable::of(opts, &final_checkpoint, from);
     let r = integrate_with(loaded, opts.progress, how);
     let d = r.scene.dimension;
     let n = r.kind.len();

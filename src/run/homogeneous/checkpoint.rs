@@ -9,7 +9,6 @@ use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
 use crate::scene::homogeneous::MemberState;
 use anyhow::{anyhow, bail, Context, Result};
-use hdf5::types::VarLenUnicode;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::path::Path;
 
@@ -99,28 +98,9 @@ pub fn write(path: &Path, loaded: &Loaded, runs: &[MemberRun]) -> Result<()> {
         .with_context(|| format!("writing the checkpoint {}", path.display()))
 }
 
-/// A checkpoint read back: its configuration, output times reached and members.
-pub struct Checkpoint {
-    pub config: String,
-    pub times: Vec<f64>,
-    pub members: Vec<MemberRun>,
-}
-
-/// Read the checkpoint at `path`.
-pub fn read(path: &Path) -> Result<Checkpoint> {
-    let shown = path.display();
-    let f = hdf5::File::open(path).map_err(|e| anyhow!("{shown}: cannot open: {e}"))?;
-    let attr = |k: &str| -> Result<String> {
-        let v: VarLenUnicode = f
-            .attr(k)
-            .and_then(|a| a.read_scalar())
-            .map_err(|_| anyhow!("{shown}: not a langevin-sph checkpoint (no attribute `{k}`)"))?;
-        Ok(v.as_str().to_string())
-    };
-    if attr("kind")? != KIND {
-        bail!("{shown}: not a langevin-sph checkpoint");
-    }
-    let config = attr("config")?;
+/// The members of the checkpoint `file` (opened, its kind and configuration checked by
+/// [`crate::run::resumable`]); `shown` names it in errors.
+pub fn read(f: &hdf5::File, shown: &str) -> Result<Vec<MemberRun>> {
     let u64s = |p: &str| -> Result<Vec<u64>> {
         f.dataset(p)
             .and_then(|d| d.read_raw::<u64>())
@@ -176,9 +156,5 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
             failure: None,
         });
     }
-    Ok(Checkpoint {
-        config,
-        times,
-        members,
-    })
+    Ok(members)
 }

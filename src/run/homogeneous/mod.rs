@@ -240,16 +240,8 @@ impl Setup {
     }
 }
 
-/// Where a run keeps its checkpoints, and the members it resumes from.
-#[derive(Default)]
-pub struct Resumable<'a> {
-    /// `<out>.checkpoint.h5`: written every `output.checkpoint_every` and on SIGINT/SIGTERM.
-    pub checkpoint: Option<&'a std::path::Path>,
-    /// The final state of a completed run (`<out>/checkpoint.h5`), with checkpoint_every.
-    pub final_checkpoint: Option<&'a std::path::Path>,
-    /// The members of a checkpoint (`langevin-sph resume`), instead of a fresh start.
-    pub from: Option<Vec<MemberRun>>,
-}
+/// Where a homogeneous run keeps its checkpoints, and the members it resumes from.
+pub type Resumable<'a> = crate::run::Resumable<'a, Vec<MemberRun>>;
 
 /// Integrate every member (no output written).
 pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
@@ -261,7 +253,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
 pub fn integrate_with(
     loaded: &Loaded,
     progress: bool,
-    resume: Resumable,
+    mut resume: Resumable,
 ) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
     if spec.model.variant == Variant::EddyViscosity {
@@ -287,7 +279,7 @@ pub fn integrate_with(
     };
     let start = Instant::now();
     let first = spec.ensemble.first_member;
-    let mut runs: Vec<MemberRun> = match resume.from {
+    let mut runs: Vec<MemberRun> = match resume.from.take() {
         Some(runs) => runs,
         None => member_streams(spec.ensemble.seed, first, m)
             .into_par_iter()
@@ -318,14 +310,7 @@ pub fn integrate_with(
         if runs.iter().any(|r| r.failure.is_some()) {
             break;
         }
-        let target = if n == ctx.times.len() {
-            resume
-                .final_checkpoint
-                .filter(|_| spec.output.checkpoint_every.is_some())
-        } else {
-            resume.checkpoint
-        };
-        if let Some(path) = target {
+        if let Some(path) = resume.at_stop(n, ctx.times.len(), spec.output.checkpoint_every) {
             checkpoint::write(path, loaded, &runs)?;
         }
     }

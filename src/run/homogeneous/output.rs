@@ -33,11 +33,7 @@ pub fn resume(
 ) -> Result<serde_json::Value> {
     std::fs::create_dir_all(&opts.out)?;
     let final_checkpoint = opts.out.join("checkpoint.h5");
-    let how = super::Resumable {
-        checkpoint: opts.checkpoint.as_deref(),
-        final_checkpoint: Some(&final_checkpoint),
-        from,
-    };
+    let how = super::Resumable::of(opts, &final_checkpoint, from);
     write(
         loaded,
         super::integrate_with(loaded, opts.progress, how)?,
