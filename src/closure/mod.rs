@@ -193,6 +193,8 @@ mod tests {
             wall_function: None,
             ceps1: None,
             ceps2: None,
+            k_from: None,
+            mean: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

@@ -234,6 +234,55 @@ pub struct ModelSpec {
     pub wall_function: Option<crate::sph::turbulence::WallFunction>,
     pub ceps1: Option<f64>,
     pub ceps2: Option<f64>,
+    /// (GLM channel) Where k comes from: `"mixing-length"` (eq. 17, the paper) or
+    /// `"particles"` (half the trace of the particles' own Reynolds stress).
+    pub k_from: Option<KFrom>,
+    /// (GLM channel) The mean operator that gives `<u>`, `<p>`, `grad <u>` and the
+    /// Reynolds stress at a particle: `"kernel"` (eq. 16, the paper) or `"slab"`.
+    pub mean: Option<MeanKind>,
+}
+
+/// `model.k_from`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum KFrom {
+    /// Eq. 17 with docs/theory.md's correction: `nu_T = L_m^2 sqrt(2 S_ij S_ij)`,
+    /// `eps = nu_T 2 S_ij S_ij`, `k = sqrt(nu_T eps / C_mu)`.
+    #[default]
+    MixingLength,
+    /// `k = <u'_i u'_i>/2` from the particles (the mean operator's), eps still eq. 17.
+    Particles,
+}
+
+impl KFrom {
+    pub fn name(self) -> &'static str {
+        match self {
+            KFrom::MixingLength => "mixing-length",
+            KFrom::Particles => "particles",
+        }
+    }
+}
+
+/// `model.mean`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeanKind {
+    /// Eq. 16 over the member's own neighbours (Shepard-normalised): the paper's "kind of
+    /// LES filter".
+    #[default]
+    Kernel,
+    /// Bins along the homogeneous direction x across all members, interpolated to each
+    /// particle's height: the usual mean of particle PDF methods in statistically 1-D flow.
+    Slab,
+}
+
+impl MeanKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            MeanKind::Kernel => "kernel",
+            MeanKind::Slab => "slab",
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -368,6 +417,15 @@ impl EnsembleSpec {
             _ if self.no_linear_part().is_some() => Scheme::Weak2,
             _ => Scheme::Exponential,
         })
+    }
+
+    /// Whether this is the GLM on SPH particles: a channel with a Langevin variant.
+    pub fn glm_channel(&self) -> bool {
+        self.scene.kind == SceneKind::Poiseuille
+            && matches!(
+                self.model.variant,
+                Variant::Slm | Variant::LrrIp | Variant::UserG
+            )
     }
 
     /// Why the kick–drift–kick splitting cannot serve this system, if it cannot: it needs

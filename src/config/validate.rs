@@ -135,6 +135,12 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 "the homogeneous eddy-viscosity model is an ODE of milliseconds and is not checkpointed; checkpoints are for the Langevin ensembles and the channels",
             ));
         }
+        if spec.glm_channel() {
+            return Err(c.key(
+                "output.checkpoint_every",
+                "not yet for the GLM on SPH particles (its members' states and streams are not written to a checkpoint yet); checkpoints serve the homogeneous ensembles and the laminar and eddy-viscosity channels",
+            ));
+        }
     }
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
@@ -249,16 +255,51 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     "give either scene.reynolds or scene.body_force, not both",
                 ));
             }
-            let turbulent = m.variant == Variant::EddyViscosity;
-            if !matches!(m.variant, Variant::Laminar | Variant::EddyViscosity) {
-                return Err(c.range(
-                    "model.variant",
-                    m.variant.name(),
-                    "\"laminar\" or \"eddy-viscosity\" for scene kind `poiseuille` (the Langevin models on SPH particles are not built yet)",
-                ));
+            let turbulent = m.variant != Variant::Laminar;
+            let glm = spec.glm_channel();
+            if glm {
+                if spec.scheme() != crate::sde::Scheme::KickDriftKick {
+                    return Err(c.range(
+                        "integrator.scheme",
+                        format!("\"{}\"", spec.scheme().name()),
+                        "\"kick-drift-kick\" (the default) for the GLM on SPH particles: its O step is the exact Ornstein–Uhlenbeck step of each particle's fluctuation with its own G; the other schemes have no such step for a particle system",
+                    ));
+                }
+                if m.wall_function == Some(crate::sph::turbulence::WallFunction::Paper) {
+                    return Err(c.range(
+                        "model.wall_function",
+                        "\"paper\"",
+                        "\"stress\" for the GLM on SPH particles (the paper's boundary particles are built for the eddy-viscosity channel only)",
+                    ));
+                }
+                if m.nu_t.is_some() {
+                    return Err(c.key(
+                        "model.nu_t",
+                        "not used by the GLM on SPH particles: nu_T of eq. 17 is always the mixing length's",
+                    ));
+                }
+                if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
+                    return Err(c.range(
+                        "model.c0",
+                        "\"consistent\"",
+                        "a number for SLM (consistent for any C0)",
+                    ));
+                }
+                if m.variant == Variant::UserG && m.g.is_none() {
+                    return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
+                }
+            } else {
+                for (key, given) in [
+                    ("model.k_from", m.k_from.is_some()),
+                    ("model.mean", m.mean.is_some()),
+                ] {
+                    if given {
+                        return Err(c.key(key, "only used by the GLM on SPH particles (model.variant = \"slm\", \"lrr-ip\" or \"user-g\")"));
+                    }
+                }
             }
             if turbulent {
-                if m.nu_t == Some(NuTSource::KEpsilon) {
+                if !glm && m.nu_t == Some(NuTSource::KEpsilon) {
                     return Err(c.range(
                         "model.nu_t",
                         "\"k-epsilon\"",
@@ -287,6 +328,14 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                         "2 for the turbulent channel (3-D is not validated)",
                     ));
                 }
+                if !glm && m.wall_function == Some(crate::sph::turbulence::WallFunction::Reflection)
+                {
+                    return Err(c.range(
+                        "model.wall_function",
+                        "\"reflection\"",
+                        "\"stress\" or \"paper\" for the eddy-viscosity channel (the reflection acts on the fluctuations the GLM's particles carry)",
+                    ));
+                }
             } else {
                 for (key, given) in [
                     ("model.kappa", m.kappa.is_some()),
@@ -295,7 +344,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("scene.pair_viscosity", s.pair_viscosity.is_some()),
                 ] {
                     if given {
-                        return Err(c.key(key, "only used by the turbulent channel (model.variant = \"eddy-viscosity\")"));
+                        return Err(c.key(key, "only used by the turbulent channels (model.variant = \"eddy-viscosity\", \"slm\", \"lrr-ip\" or \"user-g\")"));
                     }
                 }
                 if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
@@ -306,7 +355,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
             }
-            if e.members != 1 {
+            if e.members != 1 && !glm {
                 let which = if turbulent {
                     "the eddy-viscosity model"
                 } else {
@@ -344,6 +393,17 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         }
         kind => {
             c.unused("homogeneous", &channel_keys)?;
+            for (key, given) in [
+                ("model.k_from", m.k_from.is_some()),
+                ("model.mean", m.mean.is_some()),
+            ] {
+                if given {
+                    return Err(c.key(
+                        key,
+                        "only used by the GLM on SPH particles (scene kind `poiseuille`)",
+                    ));
+                }
+            }
             c.count("scene.particles", s.particles, 1, 100_000_000)?;
             c.positive("scene.k", s.k)?;
             c.positive("scene.omega", s.omega)?;

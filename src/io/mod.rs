@@ -2,6 +2,7 @@
 //! temporary name beside its target and renamed, so a stopped run leaves no truncated file.
 
 pub mod atomic;
+pub mod dns;
 pub mod h5;
 pub mod outdir;
 pub mod plot;

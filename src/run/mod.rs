@@ -2,6 +2,7 @@
 
 pub mod c0check;
 pub mod channel;
+pub mod glm;
 pub mod homogeneous;
 pub mod interrupt;
 pub mod merge;
@@ -38,6 +39,7 @@ impl RunOptions {
 /// Returns the summary.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     match loaded.spec.scene.kind {
+        crate::config::SceneKind::Poiseuille if loaded.spec.glm_channel() => glm::run(loaded, opts),
         crate::config::SceneKind::Poiseuille => channel::run(loaded, opts),
         _ => homogeneous::run(loaded, opts),
     }
@@ -46,6 +48,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
 /// Resolved derived quantities, for `check`.
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     match loaded.spec.scene.kind {
+        crate::config::SceneKind::Poiseuille if loaded.spec.glm_channel() => glm::describe(loaded),
         crate::config::SceneKind::Poiseuille => channel::describe(loaded),
         _ => homogeneous::describe(loaded),
     }

@@ -9,6 +9,7 @@ use crate::closure::wall::LogLaw;
 use crate::config::{EnsembleSpec, InitialProfile, Variant, ViscousForm};
 use crate::scene::mixing_length::MixingLengthChannel;
 use crate::sde::Scheme;
+use crate::sph::langevin::LangevinModel;
 use crate::sph::turbulence::{EddyViscosityModel, PairViscosity, WallFunction};
 use crate::sph::{Kernel, KernelKind, ParticleKind, SphParams, SphSystem, Tait, Wall};
 use std::f64::consts::PI;
@@ -66,6 +67,10 @@ pub struct Poiseuille {
     pub background_pressure: f64,
     /// delta of the delta-SPH density diffusion.
     pub density_diffusion: f64,
+    /// The GLM on the particles (`model.variant` slm, lrr-ip or user-g): the paper's
+    /// second attempt (Fig. 3).
+    #[serde(skip)]
+    pub langevin: Option<LangevinModel>,
 }
 
 impl Poiseuille {
@@ -82,7 +87,20 @@ impl Poiseuille {
         let h = h_over_dx * dx;
         let depth = s.depth.unwrap_or_else(|| (4.0 * h / dx).ceil() * dx);
         let viscosity = s.viscosity.unwrap_or(1e-6);
-        let turbulent_model = m.variant == Variant::EddyViscosity;
+        let turbulent_model = m.variant != Variant::Laminar;
+        let langevin =
+            matches!(m.variant, Variant::Slm | Variant::LrrIp | Variant::UserG).then(|| {
+                LangevinModel {
+                    closure: crate::closure::Closure::from_spec(m),
+                    mixing: MixingLength {
+                        kappa: m.kappa.unwrap_or(crate::closure::wall::KAPPA),
+                        cap: m.mixing_length_cap.unwrap_or(0.2) * half,
+                    },
+                    k_from: m.k_from.unwrap_or_default(),
+                    mean: m.mean.unwrap_or_default(),
+                    reflect_at: 0.25 * width / nx as f64,
+                }
+            });
         let (body_force, reynolds, turbulent) = if turbulent_model {
             let law = LogLaw::new(
                 m.kappa.unwrap_or(crate::closure::wall::KAPPA),
@@ -101,9 +119,15 @@ impl Poiseuille {
                     re.unwrap_or(64_000.0),
                 ),
             };
-            let nu_t_max = (1..=1000)
-                .map(|i| reference.nu_t(half * i as f64 / 1000.0))
-                .fold(0.0, f64::max);
+            // The GLM's particles carry the turbulent stress themselves: no nu_T in the
+            // viscous term.
+            let nu_t_max = if langevin.is_some() {
+                0.0
+            } else {
+                (1..=1000)
+                    .map(|i| reference.nu_t(half * i as f64 / 1000.0))
+                    .fold(0.0, f64::max)
+            };
             let u_centre = reference.velocity(half);
             let re = reference.reynolds();
             let t = TurbulentChannel {
@@ -175,6 +199,7 @@ impl Poiseuille {
                 0.0
             }),
             turbulent,
+            langevin,
         }
     }
 
@@ -400,7 +425,13 @@ impl Poiseuille {
                 u
             })
             .collect();
-        let sys = SphSystem::new(params, &pos, kind, self.eddy_viscosity());
+        let sys = SphSystem::new(
+            params,
+            &pos,
+            kind,
+            self.eddy_viscosity(),
+            self.langevin.clone(),
+        );
         let y = sys.pack(&pos, &vel, &vec![self.density; n]);
         (sys, y)
     }

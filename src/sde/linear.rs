@@ -190,9 +190,95 @@ impl LinearStep {
     }
 }
 
+/// The exact step of one particle's velocity fluctuation, `du' = A u' dt + sqrt(q) dW`
+/// with frozen `A` (3 x 3) and isotropic noise rate `q`: `(exp(A dt), L)` with `L L^T` the
+/// step's covariance. The same scaling and squaring as [`LinearStep::new`], on the stack:
+/// what the kick–drift–kick O step calls once per SPH particle and step.
+pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
+    type M = [[f64; 3]; 3];
+    fn mul(x: &M, y: &M) -> M {
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| x[i][k] * y[k][j]).sum()))
+    }
+    fn tr(x: &M) -> M {
+        std::array::from_fn(|i| std::array::from_fn(|j| x[j][i]))
+    }
+    let norm = a
+        .iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+        * dt;
+    let s = if norm > 0.25 {
+        (norm / 0.25).log2().ceil() as i32
+    } else {
+        0
+    };
+    let tau = dt / 2f64.powi(s);
+    let at: M = a.map(|r| r.map(|v| v * tau));
+    let id: M = std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j))));
+    let mut e = id;
+    let mut sigma: M = id.map(|r| r.map(|v| v * q * tau));
+    let mut term = id;
+    let mut sterm = sigma;
+    for n in 1..30 {
+        term = mul(&term, &at).map(|r| r.map(|v| v / n as f64));
+        let (l1, l2) = (mul(a, &sterm), mul(&sterm, &tr(a)));
+        sterm = std::array::from_fn(|i| {
+            std::array::from_fn(|j| (l1[i][j] + l2[i][j]) * tau / (n + 1) as f64)
+        });
+        let mut small = true;
+        for i in 0..3 {
+            for j in 0..3 {
+                e[i][j] += term[i][j];
+                sigma[i][j] += sterm[i][j];
+                small &= term[i][j].abs() < 1e-18
+                    && sterm[i][j].abs() <= 1e-18 * sigma[i][j].abs().max(1e-300);
+            }
+        }
+        if small {
+            break;
+        }
+    }
+    for _ in 0..s {
+        let ese = mul(&mul(&e, &sigma), &tr(&e));
+        for i in 0..3 {
+            for j in 0..3 {
+                sigma[i][j] += ese[i][j];
+            }
+        }
+        e = mul(&e, &e);
+    }
+    let flat: Vec<f64> = (0..9)
+        .map(|k| 0.5 * (sigma[k / 3][k % 3] + sigma[k % 3][k / 3]))
+        .collect();
+    let l = cholesky_psd(3, &flat);
+    (
+        e,
+        std::array::from_fn(|i| std::array::from_fn(|j| l[i * 3 + j])),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn particle_ou_step_matches_the_general_block_step() {
+        // An LRR-IP G in shear, at a small and a large step.
+        let a = [[-0.9, 0.36, 0.0], [0.0, -0.9, 0.0], [0.0, 0.0, -0.9]];
+        for dt in [1e-3, 0.7, 40.0] {
+            let (e, l) = ou_step3(&a, 0.8, dt);
+            let flat: Vec<f64> = a.iter().flatten().copied().collect();
+            let q = [0.8, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.8];
+            let st = LinearStep::new(3, &flat, &q, dt);
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert!((e[i][j] - st.e[i * 3 + j]).abs() < 1e-14, "{dt}: E");
+                    let llt: f64 = (0..3).map(|k| l[i][k] * l[j][k]).sum();
+                    assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
+                }
+            }
+        }
+    }
 
     #[test]
     fn scalar_ou_is_exact_for_any_step() {

@@ -2,6 +2,7 @@
 
 pub mod eos;
 pub mod kernel;
+pub mod langevin;
 pub mod neighbours;
 pub mod operators;
 pub mod system;

@@ -7,11 +7,21 @@
 //! force (eq. 1), viscous term (eq. 2/5 or Morris) with the per-particle viscosity
 //! `nu + nu_T`, the wall model and the body force. A laminar system lists only the
 //! pressure and pair passes. Dummy wall particles are fixed (zero drift).
+//!
+//! With the GLM on the particles ([`LangevinModel`]) the state carries, in a 2-D scene,
+//! each particle's out-of-plane fluctuation `w'` after the densities; the field passes
+//! add the mean fields (`<u>`, `<p>`, `grad <u>`, the Reynolds stress) and the closure's
+//! coefficients, the pressure force uses `<p>`, the viscous term the molecular viscosity
+//! (the Reynolds stress is carried by the particles' motion), and the exact
+//! Ornstein–Uhlenbeck step of `u - <u>` with each particle's own G is the O of
+//! kick–drift–kick.
 
+use super::langevin::{LangevinFields, LangevinModel, SlabMean};
 use super::operators::*;
 use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
-use crate::config::ViscousForm;
+use crate::closure::M3;
+use crate::config::{MeanKind, ViscousForm};
 use crate::sde::{SdeSystem, Split, StepError};
 use rayon::prelude::*;
 
@@ -57,15 +67,26 @@ pub enum Pass {
     VelocityGradient,
     /// The closure's eddy viscosity at each fluid particle (eq. 6).
     EddyViscosity,
+    /// GLM: the mean fields at each fluid particle (eq. 16 over its neighbours, or the
+    /// slab profile): `<u>`, `<p>`, `grad <u>` (eq. 7 of `<u>`) and the Reynolds stress.
+    MeanFields,
+    /// GLM: k, eps (eq. 17), C0 (eq. 14) and G (eq. 12) at each fluid particle.
+    LangevinCoefficients,
     /// Continuity, pressure force, viscous term, wall model and body force (eqs. 1-5).
     PairForces,
 }
 
 impl Pass {
     /// The passes of a system, in order: a laminar one has no gradient and no nu_T.
-    pub fn list(eddy_viscosity: bool) -> Vec<Pass> {
+    pub fn list(eddy_viscosity: bool, langevin: bool) -> Vec<Pass> {
         let mut p = vec![Pass::DensityPressure];
-        if eddy_viscosity {
+        if langevin {
+            p.extend([
+                Pass::MeanFields,
+                Pass::WallFriction,
+                Pass::LangevinCoefficients,
+            ]);
+        } else if eddy_viscosity {
             p.extend([
                 Pass::WallFriction,
                 Pass::VelocityGradient,
@@ -82,6 +103,8 @@ impl Pass {
             Pass::WallFriction => "wall-friction",
             Pass::VelocityGradient => "velocity-gradient",
             Pass::EddyViscosity => "eddy-viscosity",
+            Pass::MeanFields => "mean-fields",
+            Pass::LangevinCoefficients => "langevin-coefficients",
             Pass::PairForces => "pair-forces",
         }
     }
@@ -117,16 +140,30 @@ pub struct SphSystem<const D: usize> {
     pairs_valid: bool,
     /// Drift evaluations so far (neighbour-search builds).
     pub evaluations: u64,
+    /// The GLM, when the particles carry it.
+    pub langevin: Option<LangevinModel>,
+    /// Its per-particle fields (empty without it).
+    pub lfields: LangevinFields,
+    /// The slab mean profile across members, set by the runner before each step
+    /// (`model.mean = "slab"`).
+    pub slab: Option<SlabMean>,
+    /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
+    extra: usize,
+    normals: Vec<f64>,
+    /// A closure failure found in a field pass (C0 < 0), reported by the next
+    /// `prepare` or `after_step`.
+    pending: Option<String>,
 }
 
 impl<const D: usize> SphSystem<D> {
     /// `positions` of all particles (fluid and wall), their kinds; `turbulence` adds the
-    /// eddy-viscosity passes.
+    /// eddy-viscosity passes (with `langevin`, only its wall law: no nu_T).
     pub fn new(
         p: SphParams<D>,
         positions: &[[f64; D]],
         kind: Vec<ParticleKind>,
         turbulence: Option<EddyViscosityModel>,
+        langevin: Option<LangevinModel>,
     ) -> Self {
         let wall_of = positions
             .iter()
@@ -153,7 +190,7 @@ impl<const D: usize> SphSystem<D> {
         let eta2 = p.eta_over_h * p.eta_over_h * h * h;
         let cells = CellList::new(p.kernel.support(), p.lo, p.period);
         let n = kind.len();
-        let passes = Pass::list(turbulence.is_some());
+        let passes = Pass::list(turbulence.is_some(), langevin.is_some());
         let mut fields = TurbulenceFields::default();
         let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
         if turbulence.is_some() {
@@ -183,6 +220,16 @@ impl<const D: usize> SphSystem<D> {
             record_pairs: false,
             pairs_valid: false,
             evaluations: 0,
+            extra: if langevin.is_some() && D == 2 { n } else { 0 },
+            lfields: if langevin.is_some() {
+                LangevinFields::new(n)
+            } else {
+                LangevinFields::default()
+            },
+            langevin,
+            slab: None,
+            normals: Vec::new(),
+            pending: None,
         }
     }
 
@@ -190,12 +237,13 @@ impl<const D: usize> SphSystem<D> {
         self.kind.len()
     }
 
-    /// Pack positions, velocities and densities into a state vector.
+    /// Pack positions, velocities and densities into a state vector (`w' = 0`).
     pub fn pack(&self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) -> Vec<f64> {
         let mut y = Vec::with_capacity(self.dim());
         y.extend(pos.iter().flatten());
         y.extend(vel.iter().flatten());
         y.extend_from_slice(rho);
+        y.resize(self.dim(), 0.0);
         y
     }
 
@@ -204,7 +252,24 @@ impl<const D: usize> SphSystem<D> {
         let n = self.n();
         let (x, rest) = y.split_at(n * D);
         let (u, rho) = rest.split_at(n * D);
-        (as_vectors(x), as_vectors(u), rho)
+        (as_vectors(x), as_vectors(u), &rho[..n])
+    }
+
+    /// The out-of-plane fluctuation `w'` of each particle (GLM in 2-D; empty otherwise).
+    pub fn w_prime<'y>(&self, y: &'y [f64]) -> &'y [f64] {
+        &y[y.len() - self.extra..]
+    }
+
+    /// The velocity of particle `i` as three components: `(u, v, w')` in 2-D.
+    #[inline]
+    pub fn velocity3(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
+        std::array::from_fn(|c| {
+            if c < D {
+                vel[i][c]
+            } else {
+                w.get(i).copied().unwrap_or(0.0)
+            }
+        })
     }
 
     /// Total viscosity `nu + nu_T` of particle `a`.
@@ -299,6 +364,8 @@ impl<const D: usize> SphSystem<D> {
                             let t = &self.tangent[a];
                             (std::array::from_fn(|i| g * t[i]), nu_a)
                         }
+                        // Pressure only: the reflection at y_p carries the wall stress.
+                        Some((_, WallFunction::Reflection)) => ([0.0; D], nu_a),
                         Some((tm, WallFunction::Paper)) => {
                             let (ub, nu_b) = self.paper_boundary(tm, a);
                             let du = std::array::from_fn(|i| ua[i] - ub[i]);
@@ -377,6 +444,8 @@ impl<const D: usize> SphSystem<D> {
         let (nu, law, support) = (self.p.nu, tm.law, self.p.kernel.support());
         let walls = &self.p.walls;
         let kind = &self.kind;
+        // Under the GLM the log law sees the particle's mean velocity, not its own.
+        let mean_u = self.langevin.as_ref().map(|_| &self.lfields.mean_u);
         self.wall
             .par_iter_mut()
             .zip(self.fields.u_star.par_iter_mut())
@@ -396,7 +465,10 @@ impl<const D: usize> SphSystem<D> {
                 if wall.1 >= support {
                     return;
                 }
-                let mut ut = vel[i];
+                let mut ut = match mean_u {
+                    Some(m) => std::array::from_fn(|c| m[i][c]),
+                    None => vel[i],
+                };
                 ut[walls[wall.0 as usize].axis] = 0.0;
                 let speed = ut.iter().map(|c| c * c).sum::<f64>().sqrt();
                 *t = if speed > 0.0 {
@@ -427,7 +499,9 @@ impl<const D: usize> SphSystem<D> {
                     match (this.kind[b], tm.wall_function) {
                         (ParticleKind::Fluid, _) => Some((m, vel[b])),
                         // The stress wall function takes near-wall nu_T from the log law.
-                        (ParticleKind::Wall, WallFunction::Stress) => None,
+                        (ParticleKind::Wall, WallFunction::Stress | WallFunction::Reflection) => {
+                            None
+                        }
                         (ParticleKind::Wall, WallFunction::Paper) => {
                             Some((m, this.paper_boundary(tm, a).0))
                         }
@@ -471,6 +545,250 @@ impl<const D: usize> SphSystem<D> {
         }
     }
 
+    /// Pass [`Pass::MeanFields`] with the kernel mean (eq. 16, Shepard-normalised over the
+    /// fluid neighbours including the particle itself): `<u>` and `<p>`, then the
+    /// corrected eq. 7 of `<u>` and the kernel mean of `(u_b - <u>_b)(u_b - <u>_b)^T`.
+    /// The particle's own weight in its mean (`W(0)` against the sum, about 1/20 at
+    /// `h = 1.5 dx` in 2-D) damps its fluctuation about that mean by the same fraction.
+    fn kernel_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        let this = &*self;
+        let m = self.p.mass;
+        let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
+        let first: Vec<([f64; 3], f64)> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                if !fluid(a) {
+                    return ([0.0; 3], this.pressure[a]);
+                }
+                let (mut su, mut sp, mut sw) = ([0.0; 3], 0.0, 0.0);
+                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+                    if !fluid(b) {
+                        return;
+                    }
+                    let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
+                    for c in 0..D.min(2) {
+                        su[c] += wt * vel[b][c];
+                    }
+                    if D == 3 {
+                        su[2] += wt * vel[b][D - 1];
+                    }
+                    sp += wt * this.pressure[b];
+                    sw += wt;
+                });
+                (su.map(|v| v / sw), sp / sw)
+            })
+            .collect();
+        let mean: Vec<[f64; 3]> = first.iter().map(|f| f.0).collect();
+        let second: Vec<(M3, M3)> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                if !fluid(a) {
+                    return ([[0.0; 3]; 3], [[0.0; 3]; 3]);
+                }
+                let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c.min(2)]) };
+                let g = corrected_gradient_at(
+                    &this.cells,
+                    &this.p.kernel,
+                    pos,
+                    rho,
+                    a,
+                    &mean_d(a),
+                    |b| fluid(b).then(|| (m, mean_d(b))),
+                );
+                let mut g3 = [[0.0; 3]; 3];
+                for i in 0..D {
+                    for j in 0..D {
+                        g3[i][j] = g[i][j];
+                    }
+                }
+                let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
+                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+                    if !fluid(b) {
+                        return;
+                    }
+                    let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
+                    let ub = this.velocity3(vel, w, b);
+                    let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            r[i][j] += wt * f[i] * f[j];
+                        }
+                    }
+                    sw += wt;
+                });
+                (g3, r.map(|row| row.map(|v| v / sw)))
+            })
+            .collect();
+        for (a, ((u, p), (g, r))) in first.into_iter().zip(second).enumerate() {
+            if self.kind[a] == ParticleKind::Fluid {
+                self.pressure[a] = p;
+            }
+            self.lfields.mean_u[a] = u;
+            self.lfields.grad[a] = g;
+            self.lfields.stress[a] = r;
+        }
+    }
+
+    /// Pass [`Pass::MeanFields`] with the slab profile the runner set: `<u>`, `d<u>/dy`
+    /// and the stress at each particle's height; `<p>` is still the kernel mean (a slab
+    /// pressure has no gradient along x and would leave the particles without the
+    /// SPH pressure that keeps them apart).
+    fn slab_means(&mut self, pos: &[[f64; D]], rho: &[f64]) {
+        let slab = self
+            .slab
+            .as_ref()
+            .expect("the runner sets the slab mean before a step");
+        let m = self.p.mass;
+        let this = &*self;
+        let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
+        let out: Vec<(f64, [f64; 3], M3, M3)> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                if !fluid(a) {
+                    return (this.pressure[a], [0.0; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
+                }
+                let (mut sp, mut sw) = (0.0, 0.0);
+                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+                    if fluid(b) {
+                        let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
+                        sp += wt * this.pressure[b];
+                        sw += wt;
+                    }
+                });
+                let (u, dudy, r) = slab.at(pos[a][1]);
+                let mut g = [[0.0; 3]; 3];
+                g[0][1] = dudy;
+                (sp / sw, [u, 0.0, 0.0], g, r)
+            })
+            .collect();
+        for (a, (p, u, g, r)) in out.into_iter().enumerate() {
+            if self.kind[a] == ParticleKind::Fluid {
+                self.pressure[a] = p;
+            }
+            self.lfields.mean_u[a] = u;
+            self.lfields.grad[a] = g;
+            self.lfields.stress[a] = r;
+        }
+    }
+
+    /// The slab mean's fields at the current positions, without `<p>` (what the O step
+    /// refreshes when the runner has set a new slab profile).
+    fn slab_fields_only(&mut self, pos: &[[f64; D]]) {
+        let Some(slab) = self.slab.as_ref() else {
+            return;
+        };
+        for a in 0..self.kind.len() {
+            if self.kind[a] == ParticleKind::Fluid {
+                let (u, dudy, r) = slab.at(pos[a][1]);
+                self.lfields.mean_u[a] = [u, 0.0, 0.0];
+                self.lfields.grad[a] = [[0.0, dudy, 0.0], [0.0; 3], [0.0; 3]];
+                self.lfields.stress[a] = r;
+            }
+        }
+    }
+
+    /// Pass [`Pass::LangevinCoefficients`]: k, eps, C0 and G at each fluid particle; near
+    /// a wall under the stress wall function, the gradient is the log law's `u*/(kappa z)`
+    /// (as for the eddy viscosity). A negative C0 is kept for the next `prepare` or
+    /// `after_step` to report.
+    fn langevin_coefficients(&mut self) {
+        let (Some(lm), Some(tm)) = (self.langevin.as_ref(), self.turbulence.as_ref()) else {
+            return;
+        };
+        let this = &*self;
+        let out: Vec<Result<(M3, super::langevin::Coefficients), String>> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                if this.kind[a] != ParticleKind::Fluid {
+                    return Ok(([[0.0; 3]; 3], Default::default()));
+                }
+                let (w, z) = this.wall[a];
+                let mut g = this.lfields.grad[a];
+                if this.is_near_wall(a) {
+                    let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
+                    g = [[0.0; 3]; 3];
+                    g[0][1] = sign * us / (tm.law.kappa * z);
+                }
+                lm.coefficients(&g, z, &this.lfields.stress[a])
+                    .map(|c| (g, c))
+                    .map_err(|e| format!("fluid particle {a} at y = {:.4e} m: {e}", z))
+            })
+            .collect();
+        for (a, r) in out.into_iter().enumerate() {
+            match r {
+                Ok((g, c)) => {
+                    self.lfields.grad[a] = g;
+                    self.lfields.coef[a] = c;
+                }
+                Err(e) => {
+                    self.pending.get_or_insert(e);
+                }
+            }
+        }
+    }
+
+    /// GLM: the particles below the plane `y_p` of their nearer wall are put back above it
+    /// (mirrored), and those moving towards the wall reflected: with the stress wall
+    /// function specularly (`v' -> -v'`), with [`WallFunction::Reflection`] by
+    /// [`super::turbulence::reflect`] with `alpha = 2 u*^2 / <v'^2>_p` (u* from the log law
+    /// at the particle's mean velocity, `<v'^2>` the mean operator's). Kick–drift–kick's
+    /// cached forces stay those of the unreflected positions for the (few) particles moved.
+    fn reflect(&mut self, y: &mut [f64]) -> Result<(), StepError> {
+        let (Some(lm), Some(tm)) = (self.langevin.as_ref(), self.turbulence.as_ref()) else {
+            return Ok(());
+        };
+        let n = self.n();
+        let y_p = lm.reflect_at;
+        let (x, rest) = y.split_at_mut(n * D);
+        let pos = as_vectors_mut::<D>(x);
+        let vel = as_vectors_mut::<D>(&mut rest[..n * D]);
+        for i in 0..n {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let Some((w, d)) = self
+                .p
+                .walls
+                .iter()
+                .map(|w| (w, w.distance(&pos[i])))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+            else {
+                continue;
+            };
+            if d >= y_p {
+                continue;
+            }
+            pos[i][w.axis] += w.inward * 2.0 * (y_p - d);
+            let mean_n = self.lfields.mean_u[i][w.axis.min(2)];
+            let v_in = w.inward * (vel[i][w.axis] - mean_n);
+            if v_in >= 0.0 {
+                continue;
+            }
+            let alpha = match tm.wall_function {
+                WallFunction::Reflection => {
+                    let us = self.fields.u_star[i];
+                    let vv = self.lfields.stress[i][w.axis.min(2)][w.axis.min(2)];
+                    if vv.is_nan() || vv <= 0.0 || us.is_nan() {
+                        return Err(StepError::new(format!(
+                            "fluid particle {i} crossed the reflection plane y_p = {y_p:.3e} m with <v'^2>_p = {vv:.3e} and u* = {us:.3e}: the reflection coefficient 2 u*^2/<v'^2>_p is undefined"
+                        )));
+                    }
+                    2.0 * us * us / vv
+                }
+                _ => 0.0,
+            };
+            let t = self.tangent[i];
+            let (_, v_out) = super::turbulence::reflect(0.0, v_in, alpha);
+            vel[i][w.axis] = mean_n + w.inward * v_out;
+            for k in 0..D {
+                if k != w.axis {
+                    vel[i][k] += alpha * v_in * t[k];
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Run the field passes at state `y` (the pair pass aside): the per-particle fields
     /// of [`Self::fields`] are then those of `y`.
     pub fn field_passes(&mut self, y: &[f64]) {
@@ -478,6 +796,7 @@ impl<const D: usize> SphSystem<D> {
         let (x, rest) = y.split_at(n * D);
         let (u, rho) = rest.split_at(n * D);
         let (pos, vel) = (as_vectors::<D>(x), as_vectors::<D>(u));
+        let (rho, w) = rho.split_at(n);
         for k in 0..self.passes.len() {
             match self.passes[k] {
                 Pass::DensityPressure => {
@@ -492,6 +811,11 @@ impl<const D: usize> SphSystem<D> {
                 Pass::WallFriction => self.wall_friction(pos, vel),
                 Pass::VelocityGradient => self.velocity_gradient(pos, vel, rho),
                 Pass::EddyViscosity => self.eddy_viscosity(),
+                Pass::MeanFields => match self.langevin.as_ref().map(|l| l.mean) {
+                    Some(MeanKind::Slab) => self.slab_means(pos, rho),
+                    _ => self.kernel_means(pos, vel, rho, w),
+                },
+                Pass::LangevinCoefficients => self.langevin_coefficients(),
                 Pass::PairForces => {}
             }
         }
@@ -500,7 +824,94 @@ impl<const D: usize> SphSystem<D> {
 
 impl<const D: usize> SdeSystem for SphSystem<D> {
     fn dim(&self) -> usize {
-        self.n() * (2 * D + 1)
+        self.n() * (2 * D + 1) + self.extra
+    }
+
+    fn has_diffusion(&self) -> bool {
+        self.langevin.is_some()
+    }
+
+    fn prepare(&mut self, _t: f64, _y: &[f64], _stage: crate::sde::Stage) -> Result<(), StepError> {
+        match self.pending.take() {
+            Some(e) => Err(StepError::new(e)),
+            None => Ok(()),
+        }
+    }
+
+    /// The exact step of each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
+    /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
+    /// evaluation (the slab profile refreshed to this step's): the O of BAOAB. Three
+    /// normals per fluid particle, drawn in particle order from the member's stream.
+    fn ornstein_uhlenbeck<R: rand::Rng + ?Sized>(
+        &mut self,
+        _t: f64,
+        dt: f64,
+        y: &mut [f64],
+        rng: &mut R,
+    ) -> Result<(), StepError> {
+        use rand::RngExt;
+        if self.langevin.is_none() {
+            return Err(StepError::new("this SPH system has no Langevin model"));
+        }
+        let n = self.n();
+        if self.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab) {
+            let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
+            self.slab_fields_only(&pos);
+            self.langevin_coefficients();
+            if let Some(e) = self.pending.take() {
+                return Err(StepError::new(e));
+            }
+        }
+        self.normals.resize(3 * n, 0.0);
+        for (i, k) in self.kind.iter().enumerate() {
+            if *k == ParticleKind::Fluid {
+                for c in 0..3 {
+                    self.normals[3 * i + c] = rng.sample(rand_distr::StandardNormal);
+                }
+            }
+        }
+        let (_, rest) = y.split_at_mut(n * D);
+        let (u, rest) = rest.split_at_mut(n * D);
+        let wp = &mut rest[n..];
+        let this = &*self;
+        let new: Vec<[f64; 3]> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                if this.kind[i] != ParticleKind::Fluid {
+                    return [0.0; 3];
+                }
+                let c = &this.lfields.coef[i];
+                let mean = &this.lfields.mean_u[i];
+                let ui: [f64; 3] = std::array::from_fn(|k| {
+                    if k < D {
+                        u[i * D + k]
+                    } else {
+                        wp.get(i).copied().unwrap_or(0.0)
+                    }
+                });
+                let f: [f64; 3] = std::array::from_fn(|k| ui[k] - mean[k]);
+                let (e, l) = crate::sde::linear::ou_step3(&c.g, c.c0 * c.eps, dt);
+                let xi = &this.normals[3 * i..3 * i + 3];
+                std::array::from_fn(|k| {
+                    mean[k]
+                        + (0..3)
+                            .map(|j| e[k][j] * f[j] + l[k][j] * xi[j])
+                            .sum::<f64>()
+                })
+            })
+            .collect();
+        for (i, v) in new.iter().enumerate() {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            for k in 0..D {
+                u[i * D + k] = v[k];
+            }
+            if D == 2 {
+                wp[i] = v[2];
+            }
+        }
+        Ok(())
     }
 
     fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
@@ -510,6 +921,9 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let (pos, vel, rho) = self.unpack(y);
         let (ax, rest) = a.split_at_mut(n * D);
         let (au, arho) = rest.split_at_mut(n * D);
+        // w' changes only in the O step.
+        let (arho, aw) = arho.split_at_mut(n);
+        aw.iter_mut().for_each(|v| *v = 0.0);
         // dx/dt = u for fluid; walls are fixed.
         ax.copy_from_slice(&y[n * D..2 * n * D]);
         let record = self.record_pairs;
@@ -573,6 +987,8 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         self.record_pairs = true;
         let (ox, rest) = out.split_at_mut(n * D);
         let (ou, orho) = rest.split_at_mut(n * D);
+        let (orho, ow) = orho.split_at_mut(n);
+        ow.iter_mut().for_each(|v| *v = 0.0);
         ox.copy_from_slice(&y[n * D..2 * n * D]);
         ou.iter_mut().for_each(|v| *v = 0.0);
         let this = &*self;
@@ -585,7 +1001,11 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     }
 
     fn after_step(&mut self, _t: f64, y: &mut [f64]) -> Result<(), StepError> {
+        if let Some(e) = self.pending.take() {
+            return Err(StepError::new(e));
+        }
         let n = self.n();
+        self.reflect(y)?;
         let (x, rest) = y.split_at_mut(n * D);
         let pos = as_vectors_mut::<D>(x);
         for (i, xi) in pos.iter_mut().enumerate() {
@@ -612,6 +1032,13 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             }
         }
         let (u, rho) = rest.split_at(n * D);
+        let (rho, w) = rho.split_at(n);
+        if let Some(i) = w.iter().position(|v| !v.is_finite()) {
+            return Err(StepError::new(format!(
+                "particle {i}: non-finite out-of-plane fluctuation w' = {}",
+                w[i]
+            )));
+        }
         for (i, v) in as_vectors::<D>(u).iter().enumerate() {
             if v.iter().any(|c| !c.is_finite()) {
                 return Err(StepError::new(format!(

@@ -22,6 +22,11 @@ pub enum WallFunction {
     /// in the viscous term and in eq. 7; `u*` from the log law at the interacting fluid
     /// particle.
     Paper,
+    /// GLM only: the wall condition of particle PDF methods for a log-law boundary
+    /// (Dreeben & Pope 1997): a particle crossing the plane `y_p` is reflected back with
+    /// `v' -> -v'`, `u' -> u' + alpha v'`, `alpha = 2 u*^2 / <v'^2>_p`, which removes
+    /// `u*^2` of streamwise momentum flux; the boundary pairs then carry pressure only.
+    Reflection,
 }
 
 impl WallFunction {
@@ -29,8 +34,19 @@ impl WallFunction {
         match self {
             WallFunction::Stress => "stress",
             WallFunction::Paper => "paper",
+            WallFunction::Reflection => "reflection",
         }
     }
+}
+
+/// The reflection of one particle's fluctuation at the plane `y_p` (Dreeben & Pope 1997):
+/// `v_in` the wall-normal fluctuation towards the wall (in the wall's inward frame, so
+/// negative), returns `(u' + alpha v_in, -v_in)` with `alpha = 2 u*^2 / <v'^2>_p`. For a
+/// joint Gaussian `(u', v')` with stress `<u'v'> = -u*^2`, the outgoing particles carry
+/// the same Gaussian (a test reflects samples and compares the moments), and the flux of
+/// streamwise momentum into the wall is `u*^2`.
+pub fn reflect(u: f64, v_in: f64, alpha: f64) -> (f64, f64) {
+    (u + alpha * v_in, -v_in)
 }
 
 /// How a pair's viscosity is formed from the two particles' total viscosities.
@@ -117,6 +133,62 @@ pub struct TurbulenceFields {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reflection_keeps_the_log_layer_gaussian_and_removes_u_star_squared() {
+        // (u', v') Gaussian with <u'u'> = a, <v'v'> = b, <u'v'> = -us2. The particles that
+        // cross towards the wall have v' < 0; after reflection (u' + alpha v', -v') those
+        // leaving must carry the same joint distribution as the ones that would leave
+        // (v' > 0) in the undisturbed flow. Compare the moments of the half-spaces.
+        use rand::{RngExt, SeedableRng};
+        let (a, b, us2): (f64, f64, f64) = (4.0, 1.2, 1.0);
+        let alpha = 2.0 * us2 / b;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let n = 400_000;
+        let (mut out, mut want) = ([0.0f64; 4], [0.0f64; 4]);
+        let mut flux = 0.0;
+        for _ in 0..n {
+            let (x, y): (f64, f64) = (
+                rng.sample(rand_distr::StandardNormal),
+                rng.sample(rand_distr::StandardNormal),
+            );
+            // Components with the covariance [[b, -us2], [-us2, a]] of (v', u').
+            let v = b.sqrt() * x;
+            let u = -us2 / b * v + (a - us2 * us2 / b).sqrt() * y;
+            // Weight by |v| (the crossing rate of a flux through the plane).
+            if v < 0.0 {
+                let (u2, v2) = reflect(u, v, alpha);
+                let w = -v;
+                out[0] += w * u2;
+                out[1] += w * u2 * u2;
+                out[2] += w * u2 * v2;
+                out[3] += w * v2 * v2;
+                // Streamwise momentum removed per unit time: the flux of u through the
+                // plane, in minus out.
+                flux += w * (u - u2);
+            } else {
+                let w = v;
+                want[0] += w * u;
+                want[1] += w * u * u;
+                want[2] += w * u * v;
+                want[3] += w * v * v;
+            }
+        }
+        let norm = |m: [f64; 4]| m.map(|v| v / n as f64);
+        let (o, w) = (norm(out), norm(want));
+        for k in 0..4 {
+            // Sampling error of these weighted moments is about 1 % at this n.
+            assert!(
+                (o[k] - w[k]).abs() < 0.02 * w[1].abs().max(1.0),
+                "moment {k}: {} against {}",
+                o[k],
+                w[k]
+            );
+        }
+        // Flux: <|v| alpha |v|> over v < 0 per particle = alpha <v'^2>/2 = u*^2.
+        let f = flux / n as f64;
+        assert!((f - us2).abs() < 0.01 * us2, "flux {f}");
+    }
 
     #[test]
     fn logarithmic_mean_is_exact_for_the_log_layer() {

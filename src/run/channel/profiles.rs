@@ -42,7 +42,7 @@ impl Bins {
             .map(|b| (b as f64 + 0.5) * self.width)
             .collect()
     }
-    fn of(&self, y: f64) -> usize {
+    pub fn of(&self, y: f64) -> usize {
         ((y / self.width).floor().max(0.0) as usize).min(self.count - 1)
     }
 }

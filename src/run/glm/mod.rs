@@ -1,0 +1,575 @@
+//! The GLM channel driver (the paper's Fig. 3): `ensemble.members` seeded members of the
+//! SPH channel, each fluid particle carrying the Generalized Langevin Model, stepped
+//! together by kick–drift–kick with each particle's exact Ornstein–Uhlenbeck step in the
+//! middle. Every member draws its normals from its own stream (`ensemble::member_stream`),
+//! so a member's path does not depend on what else runs, with the kernel mean; the slab
+//! mean couples the members through the profile they share, computed before each step.
+
+pub mod plots;
+pub mod stats;
+
+use super::RunOptions;
+use crate::config::{Loaded, MeanKind};
+use crate::error::RunFailure;
+use crate::io::{Dataset, RunFile};
+use crate::run::channel::profiles::Bins;
+use crate::scene::poiseuille::Poiseuille;
+use crate::sde::{march, Integrator, SdeSystem};
+use crate::sph::{ParticleKind, SphSystem};
+use anyhow::Result;
+use rand::RngExt;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use serde_json::json;
+use stats::MemberProfile;
+use std::time::Instant;
+
+/// One member: its SPH system, integrator, state and stream.
+struct Member<const D: usize> {
+    index: usize,
+    sys: SphSystem<D>,
+    integ: Integrator,
+    y: Vec<f64>,
+    rng: Xoshiro256PlusPlus,
+    last_good: Vec<f64>,
+}
+
+/// A stored member's frames: its index, positions `[T][N][D]`, velocities, `w'` `[T][N]`.
+pub type StoredMember = (usize, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The result of a GLM channel ensemble.
+pub struct GlmRun {
+    pub scene: Poiseuille,
+    pub kind: Vec<u8>,
+    /// Output times reached.
+    pub time: Vec<f64>,
+    /// Per output, per member.
+    pub profiles: Vec<Vec<MemberProfile>>,
+    pub stored: Vec<StoredMember>,
+    pub steps: u64,
+    pub dt: f64,
+    pub wall_seconds: f64,
+    pub fluid: usize,
+    pub failure: Option<(RunFailure, Vec<f64>, f64)>,
+}
+
+/// Initial fluctuations: at each fluid particle a Gaussian with the closure's local
+/// equilibrium stress at the 1-D solution's gradient and eq. 17's k, drawn from the
+/// member's stream (three normals per fluid particle, in particle order).
+fn initial_fluctuations<const D: usize>(
+    p: &Poiseuille,
+    sys: &SphSystem<D>,
+    y: &mut [f64],
+    rng: &mut Xoshiro256PlusPlus,
+) {
+    let lm = p.langevin.as_ref().expect("a GLM scene");
+    let t = p.turbulent.as_ref().expect("a turbulent scene");
+    let n = sys.n();
+    let half = 0.5 * p.width;
+    for i in 0..n {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let yi = y[i * D + 1];
+        let z = yi.min(p.width - yi);
+        let sign = if yi < half { 1.0 } else { -1.0 };
+        let dudy = sign * t.reference.gradient(z);
+        let k = lm.k_mixing_length(dudy, z);
+        let r = lm.equilibrium_stress(k, dudy);
+        let flat: Vec<f64> = r.iter().flatten().copied().collect();
+        let l = crate::sde::linear::cholesky_psd(3, &flat);
+        let xi: [f64; 3] = std::array::from_fn(|_| rng.sample(rand_distr::StandardNormal));
+        let f: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| l[a * 3 + b] * xi[b]).sum());
+        for c in 0..D {
+            y[n * D + i * D + c] += f[c];
+        }
+        if D == 2 {
+            let m = y.len() - n + i;
+            y[m] = f[2];
+        }
+    }
+}
+
+pub fn describe(loaded: &Loaded) -> serde_json::Value {
+    let mut v = crate::run::channel::describe(loaded);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let lm = p.langevin.as_ref().expect("a GLM scene");
+    v["glm"] = json!({
+        "variant": loaded.spec.model.variant.name(),
+        "mean": lm.mean.name(),
+        "k_from": lm.k_from.name(),
+        "members": loaded.spec.ensemble.members,
+        "random_numbers_per_step": 3 * p.nx * p.nx * loaded.spec.ensemble.members,
+    });
+    v
+}
+
+/// Integrate the ensemble (no output written).
+pub fn integrate(loaded: &Loaded, progress: bool) -> GlmRun {
+    let p = Poiseuille::from_spec(&loaded.spec);
+    integrate_d::<2>(loaded, p, progress)
+}
+
+fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -> GlmRun {
+    let spec = &loaded.spec;
+    let e = &spec.ensemble;
+    let dt_max = crate::run::channel::step_size(spec, &p);
+    let outputs = spec.time.outputs();
+    let bins = Bins::new(&p);
+    let slab = p.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab);
+    let mut members: Vec<Member<D>> =
+        crate::ensemble::member_streams(e.seed, e.first_member, e.members)
+            .into_iter()
+            .enumerate()
+            .map(|(k, mut rng)| {
+                let (sys, mut y) = p.build::<D>();
+                initial_fluctuations(&p, &sys, &mut y, &mut rng);
+                let integ = Integrator::new(spec.scheme(), sys.dim());
+                Member {
+                    index: e.first_member + k,
+                    last_good: y.clone(),
+                    sys,
+                    integ,
+                    y,
+                    rng,
+                }
+            })
+            .collect();
+    let kind: Vec<u8> = members[0].sys.kind.iter().map(|k| *k as u8).collect();
+    let fluid = kind.iter().filter(|k| **k == 0).count();
+    let store: Vec<usize> = (0..members.len())
+        .filter(|&k| members[k].index < e.store_members && spec.output.particles)
+        .collect();
+    let mut stored: Vec<StoredMember> = store
+        .iter()
+        .map(|&k| (members[k].index, Vec::new(), Vec::new(), Vec::new()))
+        .collect();
+    let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
+    let (mut t, mut steps) = (0.0, 0u64);
+    let mut time = Vec::new();
+    let mut profiles = Vec::new();
+    let mut failure = None;
+    let start = Instant::now();
+    for &t_out in &outputs {
+        let marched = march::<RunFailure>(&mut t, t_out, dt_max, |t, dt| {
+            super::interrupt::check().map_err(|message| RunFailure {
+                step: steps,
+                time: t,
+                member: members[0].index,
+                message,
+            })?;
+            if slab {
+                let views: Vec<(&SphSystem<D>, &[f64])> =
+                    members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
+                let s = stats::slab_mean(&bins, &views);
+                for m in &mut members {
+                    m.sys.slab = Some(s.clone());
+                }
+            }
+            let results: Vec<Result<(), (usize, String)>> = members
+                .par_iter_mut()
+                .map(|m| {
+                    m.last_good.copy_from_slice(&m.y);
+                    m.integ
+                        .step(&mut m.sys, t, dt, &mut m.y, Some(&mut m.rng))
+                        .map_err(|err| (m.index, err.message))
+                })
+                .collect();
+            steps += 1;
+            if let Some(Err((member, message))) = results.into_iter().find(|r| r.is_err()) {
+                return Err(RunFailure {
+                    step: steps,
+                    time: t + dt,
+                    member,
+                    message,
+                });
+            }
+            if steps.is_multiple_of(16) {
+                pb.set_position(steps);
+                pb.set_message(format!("t = {:.3} s", t + dt));
+            }
+            Ok(())
+        });
+        if let Err(f) = marched {
+            let k = members
+                .iter()
+                .position(|m| m.index == f.member)
+                .unwrap_or(0);
+            failure = Some((f, members[k].last_good.clone(), t));
+            break;
+        }
+        let views: Vec<(&SphSystem<D>, &[f64])> =
+            members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
+        let u_ens = stats::ensemble_u(&bins, &views);
+        profiles.push(
+            members
+                .iter()
+                .map(|m| stats::member_profile(&bins, &m.sys, &m.y, &u_ens))
+                .collect(),
+        );
+        time.push(t);
+        for (s, &k) in stored.iter_mut().zip(&store) {
+            let m = &members[k];
+            let (pos, vel, _) = m.sys.unpack(&m.y);
+            s.1.extend(pos.iter().flatten());
+            s.2.extend(vel.iter().flatten());
+            s.3.extend_from_slice(m.sys.w_prime(&m.y));
+        }
+    }
+    pb.finish_and_clear();
+    GlmRun {
+        scene: p,
+        kind,
+        time,
+        profiles,
+        stored,
+        steps,
+        dt: dt_max,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        fluid,
+        failure,
+    }
+}
+
+/// Averaged quantities of a finished run, for the summary, the file and the plots.
+pub struct Averages {
+    pub from: f64,
+    pub to: f64,
+    pub outputs: usize,
+    /// Per member, time-averaged.
+    pub members: Vec<MemberProfile>,
+}
+
+pub fn averages(r: &GlmRun, loaded: &Loaded) -> Option<Averages> {
+    let spec = &loaded.spec;
+    let from = spec.output.average_from.unwrap_or(0.5 * spec.time.end);
+    let idx: Vec<usize> = (0..r.time.len())
+        .filter(|&k| r.time[k] >= from - 1e-9 * spec.time.end)
+        .collect();
+    let idx = if idx.is_empty() {
+        r.time.len().checked_sub(1).into_iter().collect()
+    } else {
+        idx
+    };
+    let frames: Vec<&Vec<MemberProfile>> = idx.iter().map(|&k| &r.profiles[k]).collect();
+    if frames.is_empty() {
+        return None;
+    }
+    Some(Averages {
+        from: r.time[idx[0]],
+        to: r.time[*idx.last().expect("non-empty")],
+        outputs: idx.len(),
+        members: stats::time_average(&frames),
+    })
+}
+
+/// Run, then write `run.h5`, `summary.json` and the plots.
+pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
+    let spec = &loaded.spec;
+    let r = integrate(loaded, opts.progress);
+    let d = r.scene.dimension;
+    let n = r.kind.len();
+    let bins = Bins::new(&r.scene);
+    let nb = bins.count;
+    let nt = r.time.len();
+    let m = spec.ensemble.members;
+    std::fs::create_dir_all(&opts.out)?;
+    let mut file = RunFile::new(&loaded.resolved, "poiseuille", spec.ensemble.seed);
+    file.push(Dataset::u8("/particles/kind", vec![n], r.kind.clone()));
+    for (index, pos, vel, w) in &r.stored {
+        let g = format!("/members/{index}");
+        file.push(Dataset::f64(format!("{g}/time"), vec![nt], r.time.clone()));
+        file.push(Dataset::f64(
+            format!("{g}/position"),
+            vec![nt, n, d],
+            pos.clone(),
+        ));
+        file.push(Dataset::f64(
+            format!("{g}/velocity"),
+            vec![nt, n, d],
+            vel.clone(),
+        ));
+        if !w.is_empty() {
+            file.push(Dataset::f64(format!("{g}/w_prime"), vec![nt, n], w.clone()));
+        }
+    }
+    file.push(Dataset::f64("/profiles/y", vec![nb], bins.centres()));
+    file.push(Dataset::f64("/profiles/time", vec![nt], r.time.clone()));
+    let nu = r.scene.viscosity;
+    // Per output: means and SEs across members.
+    let per_output = |get: &dyn Fn(&MemberProfile, usize) -> f64| -> (Vec<f64>, Vec<f64>) {
+        let (mut mean, mut se) = (Vec::new(), Vec::new());
+        for f in &r.profiles {
+            let refs: Vec<&MemberProfile> = f.iter().collect();
+            let (a, b) = stats::across(&refs, nb, get);
+            mean.extend(a);
+            se.extend(b);
+        }
+        (mean, se)
+    };
+    for (name, get) in stats::scalars() {
+        let (mean, se) = per_output(&get);
+        file.push(Dataset::f64(
+            format!("/profiles/{name}"),
+            vec![nt, nb],
+            mean,
+        ));
+        file.push(Dataset::f64(
+            format!("/profiles/{name}_stderr"),
+            vec![nt, nb],
+            se,
+        ));
+    }
+    let stress_of = |frames: &[&MemberProfile]| -> (Vec<f64>, Vec<f64>) {
+        let (mut mean, mut se) = (vec![0.0; nb * 9], vec![0.0; nb * 9]);
+        for b in 0..nb {
+            for c in 0..9 {
+                let x: Vec<f64> = frames.iter().map(|p| p.stress[b][c / 3][c % 3]).collect();
+                let (a, s) = crate::ensemble::mean_se(&x);
+                mean[b * 9 + c] = a;
+                se[b * 9 + c] = s;
+            }
+        }
+        (mean, se)
+    };
+    let (mut rs, mut rs_se) = (Vec::new(), Vec::new());
+    let (mut visc, mut total) = (Vec::new(), Vec::new());
+    for f in &r.profiles {
+        let refs: Vec<&MemberProfile> = f.iter().collect();
+        let (a, b) = stress_of(&refs);
+        rs.extend(a);
+        rs_se.extend(b);
+        let (u, _) = stats::across(&refs, nb, |p, b| p.u[b]);
+        let (uv, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
+        let v: Vec<f64> = stats::gradient(&u, bins.width)
+            .iter()
+            .map(|g| nu * g)
+            .collect();
+        total.extend(v.iter().zip(&uv).map(|(a, b)| a + b));
+        visc.extend(v);
+    }
+    file.push(Dataset::f64(
+        "/profiles/reynolds_stress",
+        vec![nt, nb, 3, 3],
+        rs,
+    ));
+    file.push(Dataset::f64(
+        "/profiles/reynolds_stress_stderr",
+        vec![nt, nb, 3, 3],
+        rs_se,
+    ));
+    file.push(Dataset::f64(
+        "/profiles/shear_stress/viscous",
+        vec![nt, nb],
+        visc,
+    ));
+    file.push(Dataset::f64(
+        "/profiles/shear_stress/total",
+        vec![nt, nb],
+        total,
+    ));
+    let avg = averages(&r, loaded);
+    let mut summary = json!({
+        "status": if r.failure.is_some() { "failed" } else { "ok" },
+        "failure": r.failure.as_ref().map(|f| f.0.to_string()),
+        "scene": "poiseuille",
+        "variant": spec.model.variant.name(),
+        "mean": r.scene.langevin.as_ref().map(|l| l.mean.name()),
+        "k_from": r.scene.langevin.as_ref().map(|l| l.k_from.name()),
+        "members": m,
+        "first_member": spec.ensemble.first_member,
+        "dimension": d,
+        "particles": n,
+        "fluid_particles": r.fluid,
+        "steps": r.steps,
+        "dt": r.dt,
+        "scheme": spec.scheme().name(),
+        "wall_seconds": r.wall_seconds,
+        "threads": rayon::current_num_threads(),
+        "particle_steps_per_second": (r.fluid * m) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12),
+        "reynolds_target": r.scene.reynolds,
+    });
+    if let Some(a) = &avg {
+        let refs: Vec<&MemberProfile> = a.members.iter().collect();
+        for (name, get) in stats::scalars() {
+            let (mean, se) = stats::across(&refs, nb, get);
+            file.push(Dataset::f64(
+                format!("/profiles/average/{name}"),
+                vec![nb],
+                mean,
+            ));
+            file.push(Dataset::f64(
+                format!("/profiles/average/{name}_stderr"),
+                vec![nb],
+                se,
+            ));
+        }
+        let (ra, rse) = stress_of(&refs);
+        file.push(Dataset::f64(
+            "/profiles/average/reynolds_stress",
+            vec![nb, 3, 3],
+            ra,
+        ));
+        file.push(Dataset::f64(
+            "/profiles/average/reynolds_stress_stderr",
+            vec![nb, 3, 3],
+            rse,
+        ));
+        let s = summarise(&r, &bins, a);
+        file.push(Dataset::f64(
+            "/profiles/average/shear_stress/viscous",
+            vec![nb],
+            s.viscous.clone(),
+        ));
+        file.push(Dataset::f64(
+            "/profiles/average/shear_stress/total",
+            vec![nb],
+            s.total.clone(),
+        ));
+        file.push(Dataset::f64(
+            "/profiles/average/time_range",
+            vec![2],
+            vec![a.from, a.to],
+        ));
+        if r.failure.is_none() {
+            summary["u_star"] = json!({
+                "lower": s.u_star[0], "upper": s.u_star[1],
+                "force_balance": s.u_star_force_balance,
+                "reference_1d": r.scene.turbulent.as_ref().map(|t| t.reference.u_star),
+            });
+            summary["re_bulk"] = json!(s.re_bulk);
+            summary["re_tau"] = json!(s.re_tau);
+            summary["error_vs_1d"] = json!(s.error_vs_1d);
+            summary["log_law_slope"] = json!({"glm": s.log_slope, "reference_1d": s.log_slope_1d,
+                "range_y_plus": [100.0, 0.2 * s.re_tau]});
+            summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
+            summary["shear_stress_budget_error"] = json!(s.budget_error);
+            summary["averaged_outputs"] = json!(a.outputs);
+            summary["average_time_range"] = json!([a.from, a.to]);
+        }
+        if spec.output.plot {
+            plots::all(&r, &bins, a, &s, &opts.out)?;
+        }
+    }
+    if let Some(t) = &r.scene.turbulent {
+        let ref_y: Vec<f64> = (0..=400)
+            .map(|j| r.scene.width * j as f64 / 400.0)
+            .collect();
+        file.push(Dataset::f64(
+            "/reference/profile_u",
+            vec![ref_y.len()],
+            ref_y.iter().map(|&y| t.reference.velocity(y)).collect(),
+        ));
+        file.push(Dataset::f64(
+            "/reference/profile_y",
+            vec![ref_y.len()],
+            ref_y,
+        ));
+    }
+    if let Some((f, state, t)) = &r.failure {
+        file.push(Dataset::f64("/last_good/time", vec![1], vec![*t]));
+        file.push(Dataset::u64(
+            "/last_good/member",
+            vec![1],
+            vec![f.member as u64],
+        ));
+        file.push(Dataset::f64(
+            "/last_good/position",
+            vec![n, d],
+            state[..n * d].to_vec(),
+        ));
+        file.push(Dataset::f64(
+            "/last_good/velocity",
+            vec![n, d],
+            state[n * d..2 * n * d].to_vec(),
+        ));
+    }
+    file.write(&opts.out.join("run.h5"))?;
+    crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
+    if let Some((f, _, _)) = r.failure {
+        return Err(f.into());
+    }
+    Ok(summary)
+}
+
+/// The wall-unit diagnostics and the shear-stress budget of the averaged profiles.
+pub struct Summary {
+    pub u: Vec<f64>,
+    pub u_se: Vec<f64>,
+    pub viscous: Vec<f64>,
+    pub turbulent: Vec<f64>,
+    pub total: Vec<f64>,
+    pub u_star: [f64; 2],
+    pub u_star_force_balance: f64,
+    pub re_bulk: f64,
+    pub re_tau: f64,
+    pub error_vs_1d: f64,
+    pub log_slope: Option<f64>,
+    pub log_slope_1d: Option<f64>,
+    /// Mean over the lower-half bins with `y+ >= 100` of `-<u'v'> / (u*^2 (1 - y/e))`.
+    pub turbulent_share: f64,
+    /// Largest `|total - u*^2 (1 - y/e)| / u*^2` over the bins with `y+ >= 100`, with
+    /// `u* = sqrt(F e)`.
+    pub budget_error: f64,
+}
+
+pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
+    let nb = bins.count;
+    let refs: Vec<&MemberProfile> = a.members.iter().collect();
+    let (u, u_se) = stats::across(&refs, nb, |p, b| p.u[b]);
+    let (turbulent, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
+    let nu = r.scene.viscosity;
+    let viscous: Vec<f64> = stats::gradient(&u, bins.width)
+        .iter()
+        .map(|g| nu * g)
+        .collect();
+    let total: Vec<f64> = viscous.iter().zip(&turbulent).map(|(a, b)| a + b).collect();
+    let mm = a.members.len().max(1) as f64;
+    let u_star = [0, 1].map(|w| a.members.iter().map(|p| p.u_star[w]).sum::<f64>() / mm);
+    let bulk = a.members.iter().map(|p| p.bulk).sum::<f64>() / mm;
+    let half = 0.5 * r.scene.width;
+    let fb = (r.scene.body_force * half).sqrt();
+    let t = r.scene.turbulent.as_ref().expect("turbulent");
+    let rf = &t.reference;
+    let centres = bins.centres();
+    let u_ref: Vec<f64> = centres.iter().map(|&y| rf.velocity(y)).collect();
+    let error_vs_1d = crate::run::channel::profiles::error_vs_reference(&r.scene, bins, &u, &u_ref);
+    let us = 0.5 * (u_star[0] + u_star[1]);
+    let re_tau = us * half / nu;
+    let lower: Vec<usize> = (0..nb).filter(|&b| centres[b] < half).collect();
+    let yp: Vec<f64> = lower.iter().map(|&b| centres[b] * u_star[0] / nu).collect();
+    let up: Vec<f64> = lower.iter().map(|&b| u[b] / u_star[0]).collect();
+    let yp1: Vec<f64> = lower.iter().map(|&b| centres[b] * rf.u_star / nu).collect();
+    let up1: Vec<f64> = lower
+        .iter()
+        .map(|&b| rf.velocity(centres[b]) / rf.u_star)
+        .collect();
+    let hi = 0.2 * rf.re_tau();
+    let outer: Vec<usize> = (0..nb)
+        .filter(|&b| centres[b].min(r.scene.width - centres[b]) * fb / nu >= 100.0)
+        .collect();
+    let share = outer
+        .iter()
+        .filter(|&&b| centres[b] < half)
+        .map(|&b| turbulent[b] / (fb * fb * (1.0 - centres[b] / half)))
+        .collect::<Vec<_>>();
+    Summary {
+        turbulent_share: share.iter().sum::<f64>() / share.len().max(1) as f64,
+        budget_error: outer
+            .iter()
+            .map(|&b| (total[b] - fb * fb * (1.0 - centres[b] / half)).abs() / (fb * fb))
+            .fold(0.0, f64::max),
+        u,
+        u_se,
+        viscous,
+        turbulent,
+        total,
+        u_star,
+        u_star_force_balance: fb,
+        re_bulk: bulk * half / nu,
+        re_tau,
+        error_vs_1d,
+        log_slope: crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi),
+        log_slope_1d: crate::scene::mixing_length::log_slope(&yp1, &up1, 100.0, hi),
+    }
+}

@@ -1,0 +1,219 @@
+//! The GLM channel's plots: `profiles.png` (the paper's Fig. 3: U+ against y+ with the
+//! log law, the 1-D mixing-length solution and the DNS), `reynolds_stress.png` (the
+//! particles' stresses in wall units with 3-SE bars, the eddy-viscosity model's `2k/3`
+//! and `nu_T dU/dy`, the DNS) and `shear_stress.png` (the budget against `u*^2 (1 - y/e)`).
+
+use super::{Averages, GlmRun, Summary};
+use crate::io::plot::{plot, Figure, Legend, Series, Shape};
+use crate::run::channel::profiles::Bins;
+use anyhow::Result;
+use std::path::Path;
+
+pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Result<()> {
+    let t = r.scene.turbulent.as_ref().expect("turbulent scene");
+    let rf = &t.reference;
+    let nu = rf.nu;
+    let us = s.u_star_force_balance;
+    let half = 0.5 * r.scene.width;
+    let centres = bins.centres();
+    let lower: Vec<usize> = (0..bins.count).filter(|&b| centres[b] < half).collect();
+    let m = a.members.len();
+    let variant = r
+        .scene
+        .langevin
+        .as_ref()
+        .map(|l| format!("{} mean, k from {}", l.mean.name(), l.k_from.name()))
+        .unwrap_or_default();
+    let se_note = if m > 1 {
+        format!("bars: 3 SE over {m} members")
+    } else {
+        "one member: no SE".into()
+    };
+    let dns = crate::io::dns::channel_590();
+    // Fig. 3.
+    let mut glm = Series::markers(
+        format!("GLM on SPH, t = {:.2} to {:.2} s ({se_note})", a.from, a.to),
+        lower
+            .iter()
+            .map(|&b| (centres[b] * us / nu, s.u[b] / us))
+            .collect(),
+        0,
+    );
+    if m > 1 {
+        glm.y_err = lower.iter().map(|&b| 3.0 * s.u_se[b] / us).collect();
+    }
+    let y_lo = 0.5 * centres[0] * us / nu;
+    let y_hi = half * us / nu;
+    let log_y = |j: usize| y_lo * (y_hi / y_lo).powf(j as f64 / 300.0);
+    let one_d = Series::line(
+        "eddy viscosity: 1-D mixing-length solution",
+        (0..=300)
+            .map(log_y)
+            .filter(|&yp| yp * nu / rf.u_star >= rf.delta())
+            .map(|yp| (yp, rf.velocity(yp * nu / us) / us))
+            .collect(),
+        1,
+    );
+    let log_law = Series::line(
+        format!("log law ln(y+)/{} + {}", rf.law.kappa, rf.law.b),
+        (0..=300)
+            .map(log_y)
+            .map(|yp| (yp, rf.law.u_plus(yp)))
+            .collect(),
+        2,
+    );
+    let dns_u = Series::line(
+        format!(
+            "DNS, Re_tau = {:.0} (Moser, Kim & Mansour)",
+            crate::io::dns::RE_TAU
+        ),
+        dns.iter()
+            .filter(|p| p.y_plus >= y_lo)
+            .map(|p| (p.y_plus, p.u_plus))
+            .collect(),
+        7,
+    );
+    let title = format!(
+        "GLM channel ({variant}), Re = {:.0}: U+ against y+ (u* = sqrt(F e) = {us:.4} m/s)",
+        r.scene.reynolds
+    );
+    plot(
+        &out.join("profiles.png"),
+        &Figure {
+            title: &title,
+            x_label: "y+ = y u*/nu (lower half)",
+            y_label: "U+ = U/u*",
+            log_x: true,
+            log_y: false,
+            legend: Legend::Right,
+        },
+        &[log_law, one_d, dns_u, glm],
+    )?;
+    // Reynolds stresses in wall units against y/e (lower half).
+    let u2 = us * us;
+    let refs: Vec<&super::MemberProfile> = a.members.iter().collect();
+    let mut series = Vec::new();
+    let comps: [(&str, usize, usize, f64, Shape); 4] = [
+        ("<u'u'>+", 0, 0, 1.0, Shape::Circle),
+        ("<v'v'>+", 1, 1, 1.0, Shape::Triangle),
+        ("<w'w'>+", 2, 2, 1.0, Shape::Square),
+        ("-<u'v'>+", 0, 1, -1.0, Shape::Diamond),
+    ];
+    for (c, &(name, i, j, sign, shape)) in comps.iter().enumerate() {
+        let (mean, se) = super::stats::across(&refs, bins.count, |p, b| sign * p.stress[b][i][j]);
+        let mut sr = Series::markers(
+            format!("GLM {name}"),
+            lower
+                .iter()
+                .map(|&b| (centres[b] / half, mean[b] / u2))
+                .collect(),
+            c,
+        )
+        .shaped(shape);
+        if m > 1 {
+            sr.y_err = lower.iter().map(|&b| 3.0 * se[b] / u2).collect();
+        }
+        series.push(sr);
+        series.push(Series::line(
+            format!("DNS {name}"),
+            dns.iter()
+                .map(|p| {
+                    let v = match c {
+                        0 => p.uu,
+                        1 => p.vv,
+                        2 => p.ww,
+                        _ => -p.uv,
+                    };
+                    (p.y_over_e, v)
+                })
+                .collect(),
+            c,
+        ));
+    }
+    // The eddy-viscosity model's stresses from the 1-D solution: 2k/3 (eq. 17's k) and
+    // nu_T dU/dy.
+    let lm = r.scene.langevin.as_ref().expect("GLM");
+    let ys: Vec<f64> = (1..=200)
+        .map(|j| rf.delta().max(0.5 * centres[0]) + (half - rf.delta()) * j as f64 / 200.0)
+        .filter(|&y| y < half)
+        .collect();
+    series.push(Series::line(
+        "eddy viscosity 2k/3 (eq. 17)",
+        ys.iter()
+            .map(|&y| {
+                (
+                    y / half,
+                    2.0 / 3.0 * lm.k_mixing_length(rf.gradient(y), y) / u2,
+                )
+            })
+            .collect(),
+        6,
+    ));
+    series.push(Series::line(
+        "eddy viscosity nu_T dU/dy",
+        ys.iter()
+            .map(|&y| (y / half, rf.nu_t(y) * rf.gradient(y) / u2))
+            .collect(),
+        5,
+    ));
+    plot(
+        &out.join("reynolds_stress.png"),
+        &Figure {
+            title: &format!("GLM channel ({variant}): Reynolds stresses / u*^2 ({se_note}; lines of a colour: DNS)"),
+            x_label: "y / e (lower half)",
+            y_label: "stress / u*^2",
+            log_x: false,
+            log_y: false,
+            legend: Legend::Right,
+        },
+        &series,
+    )?;
+    // The shear-stress budget.
+    let w = r.scene.width;
+    plot(
+        &out.join("shear_stress.png"),
+        &Figure {
+            title: "GLM channel: shear stress / u*^2 (time-averaged bin means)",
+            x_label: "height y (mm)",
+            y_label: "stress / u*^2",
+            log_x: false,
+            log_y: false,
+            legend: Legend::Right,
+        },
+        &[
+            Series::line(
+                "force balance u*^2 (1 - y/e)",
+                vec![(0.0, 1.0), (w * 1e3, -1.0)],
+                6,
+            ),
+            Series::line(
+                "total -<u'v'> + nu dU/dy (line)",
+                centres
+                    .iter()
+                    .zip(&s.total)
+                    .map(|(y, v)| (y * 1e3, v / u2))
+                    .collect(),
+                0,
+            ),
+            Series::markers(
+                "turbulent -<u'v'>",
+                centres
+                    .iter()
+                    .zip(&s.turbulent)
+                    .map(|(y, v)| (y * 1e3, v / u2))
+                    .collect(),
+                1,
+            ),
+            Series::markers(
+                "viscous nu dU/dy",
+                centres
+                    .iter()
+                    .zip(&s.viscous)
+                    .map(|(y, v)| (y * 1e3, v / u2))
+                    .collect(),
+                2,
+            )
+            .shaped(Shape::Triangle),
+        ],
+    )
+}

@@ -1,0 +1,215 @@
+//! The GLM on SPH particles in the channel (issue 8): the particles' O step against the
+//! stationary covariance of the Langevin equation (a Lyapunov equation), the same bits
+//! for any thread count and for a member alone or among others, and the refusals.
+
+mod common;
+
+use common::{load, repo};
+use langevin_sph::closure::moments::lyapunov;
+use langevin_sph::scene::poiseuille::Poiseuille;
+use langevin_sph::sde::SdeSystem;
+use langevin_sph::sph::langevin::Coefficients;
+use langevin_sph::sph::ParticleKind;
+use rand::SeedableRng;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_langevin-sph"))
+}
+
+/// Every fluid particle of the paper's channel carries the same frozen LRR-IP G in shear;
+/// repeated O steps (no SPH forces) must bring `(u', v', w')` to the covariance `R` of
+/// `G R + R G^T + C0 eps I = 0`, for a step far below and one far above `1/omega`.
+#[test]
+fn particle_ou_steps_reach_the_lyapunov_covariance() {
+    let loaded = load("channel-glm.toml", &["model.c0=0.9333333333"]);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let (mut sys, y0) = p.build::<2>();
+    let lm = p.langevin.clone().unwrap();
+    let (s, omega) = (40.0, 12.0);
+    let grad = [[0.0, s, 0.0], [0.0; 3], [0.0; 3]];
+    let (k, c0) = (0.01, 0.9333333333);
+    let g = lm.closure.g(omega, &grad, c0);
+    let eps = omega * k;
+    let q = [
+        [c0 * eps, 0.0, 0.0],
+        [0.0, c0 * eps, 0.0],
+        [0.0, 0.0, c0 * eps],
+    ];
+    let want = lyapunov(&g, &q).unwrap();
+    let n = sys.n();
+    let fluid: Vec<usize> = (0..n)
+        .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
+        .collect();
+    for dt in [2e-3, 0.5] {
+        let mut y = y0.clone();
+        for &i in &fluid {
+            sys.lfields.mean_u[i] = [y[n * 2 + 2 * i], 0.0, 0.0];
+            sys.lfields.coef[i] = Coefficients { k, eps, c0, g };
+        }
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        // Relax for 10/omega, then sample every 1/omega (nearly independent samples).
+        let relax = ((10.0 / omega) / dt).ceil() as usize;
+        let every = ((1.0 / omega) / dt).ceil() as usize;
+        let mut samples: Vec<[f64; 3]> = Vec::new();
+        for step in 0..relax + 40 * every {
+            sys.ornstein_uhlenbeck(0.0, dt, &mut y, &mut rng).unwrap();
+            if step >= relax && (step - relax).is_multiple_of(every) {
+                let w = &y[y.len() - n..];
+                for &i in &fluid {
+                    let m = sys.lfields.mean_u[i];
+                    samples.push([y[n * 2 + 2 * i] - m[0], y[n * 2 + 2 * i + 1], w[i]]);
+                }
+            }
+        }
+        let ns = samples.len() as f64;
+        for a in 0..3 {
+            for b in 0..3 {
+                let x: Vec<f64> = samples.iter().map(|v| v[a] * v[b]).collect();
+                let mean = x.iter().sum::<f64>() / ns;
+                let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (ns - 1.0);
+                // Samples 1/omega apart are correlated (about e^-0.9): allow 4 SE of
+                // independent samples times sqrt((1 + r)/(1 - r)) ~ 2.
+                let se = 2.0 * (var / ns).sqrt();
+                assert!(
+                    (mean - want[a][b]).abs() < 4.0 * se + 1e-12,
+                    "dt = {dt}: R[{a}][{b}] = {mean:.5e}, Lyapunov {:.5e}, SE {se:.2e}",
+                    want[a][b]
+                );
+            }
+        }
+        // The shear correlation is really there (the test can fail): LRR-IP's G alone,
+        // without transport, makes <u'v'> positive.
+        assert!(want[0][1] > 0.0);
+    }
+}
+
+fn run(out: &std::path::Path, sets: &[&str], threads: usize) -> std::process::Output {
+    let mut c = bin();
+    c.arg("run")
+        .arg(repo().join("ensembles/channel-glm.toml"))
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .arg("--threads")
+        .arg(threads.to_string());
+    for s in sets {
+        c.arg("--set").arg(s);
+    }
+    c.output().unwrap()
+}
+
+fn dataset(path: &std::path::Path, name: &str) -> Vec<f64> {
+    hdf5::File::open(path.join("run.h5"))
+        .unwrap()
+        .dataset(name)
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap()
+}
+
+#[test]
+fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = [
+        "time.end=0.004",
+        "time.output_every=0.002",
+        "model.c0=0.9333333333",
+        "ensemble.members=2",
+        "ensemble.store_members=2",
+        "output.plot=false",
+    ];
+    let one = dir.path().join("one");
+    let two = dir.path().join("two");
+    assert!(run(&one, &short, 1).status.success());
+    assert!(run(&two, &short, 2).status.success());
+    for name in [
+        "/members/0/velocity",
+        "/members/1/velocity",
+        "/members/1/w_prime",
+        "/profiles/reynolds_stress",
+    ] {
+        let (a, b) = (dataset(&one, name), dataset(&two, name));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{name} differs between 1 and 2 threads"
+        );
+    }
+    // Member 1 alone (kernel mean: members do not interact) has the same bits.
+    let alone = dir.path().join("alone");
+    let mut sets = short.to_vec();
+    sets.extend(["ensemble.first_member=1", "ensemble.members=1"]);
+    let o = run(&alone, &sets, 2);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (
+        dataset(&two, "/members/1/velocity"),
+        dataset(&alone, "/members/1/velocity"),
+    );
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    // And the members differ from each other (their own streams).
+    assert_ne!(dataset(&two, "/members/0/velocity"), a);
+}
+
+#[test]
+fn a_negative_c0_stops_the_run_where_and_when_it_happens() {
+    // The kernel mean's stress over some 20 neighbours is too noisy for eq. 14 with the
+    // particles' own production: the first step finds a particle with P/eps < -4/3.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c0");
+    let o = run(
+        &out,
+        &[
+            "time.end=0.01",
+            "time.output_every=0.005",
+            "output.plot=false",
+        ],
+        2,
+    );
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("run stopped at step 1")
+            && err.contains("fluid particle")
+            && err.contains("C0 = -"),
+        "{err}"
+    );
+    assert!(dataset(&out, "/last_good/velocity")
+        .iter()
+        .all(|v| v.is_finite()));
+}
+
+#[test]
+fn what_cannot_serve_the_glm_is_refused_before_the_run() {
+    for (set, says) in [
+        ("integrator.scheme=weak2", "kick-drift-kick"),
+        ("integrator.scheme=exponential", "exponential"),
+        ("model.wall_function=paper", "stress"),
+        ("output.checkpoint_every=0.5", "not yet for the GLM"),
+        ("model.nu_t=mixing-length", "not used by the GLM"),
+    ] {
+        let o = bin()
+            .arg("check")
+            .arg(repo().join("ensembles/channel-glm.toml"))
+            .args(["--set", set])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(says), "{set}: {err}");
+    }
+    let o = bin()
+        .arg("check")
+        .arg(repo().join("ensembles/channel-mixing-length.toml"))
+        .args(["--set", "model.wall_function=reflection"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("reflection"));
+    let o = bin()
+        .arg("check")
+        .arg(repo().join("ensembles/channel-mixing-length.toml"))
+        .args(["--set", "model.mean=slab"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
