@@ -274,6 +274,11 @@ pub enum MeanKind {
     /// Bins along the homogeneous direction x across all members, interpolated to each
     /// particle's height: the usual mean of particle PDF methods in statistically 1-D flow.
     Slab,
+    /// The kernel over the neighbours of all members at once (the members share the
+    /// domain; each keeps its own SPH density and pressure), linearly corrected: a
+    /// kernel-weighted least-squares fit `<u> + grad<u> (x_b - x_a)` whose residuals give
+    /// the Reynolds stress. The paper's "better Reynolds average".
+    EnsembleKernel,
 }
 
 impl MeanKind {
@@ -281,6 +286,7 @@ impl MeanKind {
         match self {
             MeanKind::Kernel => "kernel",
             MeanKind::Slab => "slab",
+            MeanKind::EnsembleKernel => "ensemble-kernel",
         }
     }
 }

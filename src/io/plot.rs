@@ -263,10 +263,15 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart;
-            let lin = |v: &f64| linear_label(*v);
+            // A tick the axis arithmetic put at -2.2e-16 is 0: snap values within 1e-9 of
+            // the axis span of zero.
+            let (bx0, bx1, by0, by1) = bounds(series);
+            let snap = |v: f64, span: f64| if v.abs() < 1e-9 * span.abs() { 0.0 } else { v };
+            let linx = move |v: &f64| linear_label(snap(*v, bx1 - bx0));
+            let liny = move |v: &f64| linear_label(snap(*v, by1 - by0));
             // Log axes carry their own key points (log_ticks): label every one.
-            let xf: &dyn Fn(&f64) -> String = &lin;
-            let yf: &dyn Fn(&f64) -> String = &lin;
+            let xf: &dyn Fn(&f64) -> String = &linx;
+            let yf: &dyn Fn(&f64) -> String = &liny;
             chart
                 .configure_mesh()
                 .x_label_formatter(xf)

@@ -17,6 +17,8 @@ pub struct MixingLengthChannel {
     /// Mixing-length cap as a fraction of `e` (0.2 in the paper).
     pub cap: f64,
     pub law: LogLaw,
+    /// A factor on the mixing length (1: eqs. 5-6; the GLM's implied closure has its own).
+    pub length_scale: f64,
     /// `(y, U)` at the quadrature nodes from `delta` to `e`.
     #[serde(skip)]
     table: Vec<(f64, f64)>,
@@ -40,12 +42,26 @@ fn simpson(a: f64, b: f64, n: usize, f: impl Fn(f64) -> f64) -> f64 {
 
 impl MixingLengthChannel {
     pub fn new(half: f64, nu: f64, u_star: f64, cap: f64, law: LogLaw) -> Self {
+        Self::scaled(half, nu, u_star, cap, law, 1.0)
+    }
+
+    /// The same channel with `L_m` multiplied by `length_scale` (the wall function keeps
+    /// the log law `law`).
+    pub fn scaled(
+        half: f64,
+        nu: f64,
+        u_star: f64,
+        cap: f64,
+        law: LogLaw,
+        length_scale: f64,
+    ) -> Self {
         let mut c = Self {
             half,
             nu,
             u_star,
             cap,
             law,
+            length_scale,
             table: Vec::new(),
         };
         c.tabulate();
@@ -59,7 +75,7 @@ impl MixingLengthChannel {
 
     /// `L_m` at distance `z` from the nearer wall.
     pub fn mixing_length(&self, z: f64) -> f64 {
-        self.law.kappa * z.min(self.cap * self.half)
+        self.length_scale * self.law.kappa * z.min(self.cap * self.half)
     }
 
     /// `dU/dy` at distance `z` from the lower wall (lower half).

@@ -160,6 +160,146 @@ impl SlabMean {
     }
 }
 
+/// Every member's fluid particles in one cell list, for the ensemble-kernel mean: their
+/// positions, velocities (three components, `w'` in 2-D) and volumes `m/rho`, as they were
+/// at the start of the step.
+pub struct EnsembleCloud<const D: usize> {
+    pub cells: super::CellList<D>,
+    pub vel: Vec<[f64; 3]>,
+    pub volume: Vec<f64>,
+}
+
+/// What the ensemble-kernel fit gives at a point: `<u>`, `grad <u>` (3 x 3, the in-plane
+/// part filled) and the residual stress.
+pub struct LocalFit {
+    pub mean: [f64; 3],
+    pub grad: M3,
+    pub stress: M3,
+}
+
+impl<const D: usize> EnsembleCloud<D> {
+    /// The kernel-weighted least-squares fit of `u = c + G (x_b - p)` over the cloud's
+    /// neighbours of `p` (`G` only over the in-plane directions; `w'` about zero in 2-D),
+    /// and the weighted residual covariance scaled by `n_eff/(n_eff - (D + 1))`,
+    /// `n_eff = (sum w)^2 / sum w^2` (the bias of residuals about a fitted line). `None`
+    /// when the neighbours do not determine the fit.
+    pub fn fit(&self, kernel: &super::Kernel, p: &[f64; D], u_ref: &[f64; 3]) -> Option<LocalFit> {
+        let n = D + 1;
+        // Normal equations: rows/cols (1, dx_0 .. dx_{D-1}).
+        let mut a = [[0.0f64; 4]; 4];
+        let mut rhs = [[0.0f64; 4]; 3];
+        let mut uu = [[0.0f64; 3]; 3];
+        let (mut s0, mut s00) = (0.0, 0.0);
+        self.cells.for_each_neighbour(p, |b, r, r2| {
+            let w = self.volume[b] * kernel.w(r2.sqrt());
+            if w <= 0.0 {
+                return;
+            }
+            // r = p - x_b, so x_b - p = -r.
+            let mut phi = [1.0, 0.0, 0.0, 0.0];
+            for d in 0..D {
+                phi[d + 1] = -r[d];
+            }
+            let du: [f64; 3] = std::array::from_fn(|c| self.vel[b][c] - u_ref[c]);
+            for i in 0..n {
+                for j in 0..n {
+                    a[i][j] += w * phi[i] * phi[j];
+                }
+                for c in 0..3 {
+                    rhs[c][i] += w * du[c] * phi[i];
+                }
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    uu[i][j] += w * du[i] * du[j];
+                }
+            }
+            s0 += w;
+            s00 += w * w;
+        });
+        let coef = solve(n, &a, &rhs)?;
+        // In 2-D the out-of-plane w' has mean 0 by symmetry: fit nothing for it.
+        let fitted = if D == 2 { 2 } else { 3 };
+        let mut mean = [0.0; 3];
+        let mut grad = [[0.0; 3]; 3];
+        let mut stress = [[0.0; 3]; 3];
+        for c in 0..3 {
+            if c < fitted {
+                mean[c] = u_ref[c] + coef[c][0];
+                for d in 0..D {
+                    grad[c][d] = coef[c][d + 1];
+                }
+            }
+        }
+        // Residual sum of squares: sum w e e^T = UU - coef . rhs^T for a fitted
+        // component (the residuals are orthogonal to the regressors); a component not
+        // fitted (w' in 2-D, `u_ref` 0 for it) is its own residual.
+        let dot = |c: usize, d: usize| (0..n).map(|k| coef[c][k] * rhs[d][k]).sum::<f64>();
+        for i in 0..3 {
+            for j in 0..3 {
+                let v = uu[i][j]
+                    - if i < fitted {
+                        dot(i, j)
+                    } else if j < fitted {
+                        dot(j, i)
+                    } else {
+                        0.0
+                    };
+                stress[i][j] = v / s0;
+            }
+        }
+        let n_eff = s0 * s0 / s00;
+        if n_eff <= n as f64 + 1.0 {
+            return None;
+        }
+        let scale = n_eff / (n_eff - n as f64);
+        for i in 0..3 {
+            for j in 0..3 {
+                stress[i][j] *= scale;
+            }
+        }
+        Some(LocalFit { mean, grad, stress })
+    }
+}
+
+/// Solve the `n x n` system `a x = rhs[c]` for three right-hand sides (Gaussian
+/// elimination with partial pivoting); `None` when nearly singular.
+fn solve(n: usize, a: &[[f64; 4]; 4], rhs: &[[f64; 4]; 3]) -> Option<[[f64; 4]; 3]> {
+    let mut m = *a;
+    let mut b = *rhs;
+    let scale = (0..n).map(|i| m[i][i].abs()).fold(0.0, f64::max);
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
+        if m[piv][col].abs() <= 1e-12 * scale {
+            return None;
+        }
+        m.swap(col, piv);
+        for c in 0..3 {
+            b[c].swap(col, piv);
+        }
+        for row in col + 1..n {
+            let f = m[row][col] / m[col][col];
+            for k in col..n {
+                m[row][k] -= f * m[col][k];
+            }
+            for c in 0..3 {
+                b[c][row] -= f * b[c][col];
+            }
+        }
+    }
+    let mut x = [[0.0; 4]; 3];
+    for c in 0..3 {
+        for i in (0..n).rev() {
+            let mut v = b[c][i];
+            for k in i + 1..n {
+                v -= m[i][k] * x[c][k];
+            }
+            x[c][i] = v / m[i][i];
+        }
+    }
+    Some(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -222,6 +362,90 @@ mod tests {
         r[0][1] = 50.0;
         r[1][0] = 50.0;
         assert!(m.coefficients(&g, 0.003, &r).unwrap_err().contains("C0"));
+    }
+
+    #[test]
+    fn ensemble_fit_is_exact_for_a_linear_field_and_unbiased_for_its_noise() {
+        use crate::sph::{CellList, Kernel, KernelKind};
+        use rand::{RngExt, SeedableRng};
+        // A lattice of 8 members' particles (jittered), u = 1 + 30 y, v = 0, plus
+        // Gaussian noise of variance 0.01 on u, 0.004 on v, 0.002 on w.
+        let dx = 0.0025;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.5 * dx, 2);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let (mut pos, mut vel) = (Vec::new(), Vec::new());
+        for _m in 0..8 {
+            for i in 0..20 {
+                for j in 0..20 {
+                    let jx: f64 = rng.random::<f64>() - 0.5;
+                    let jy: f64 = rng.random::<f64>() - 0.5;
+                    let p = [
+                        (i as f64 + 0.5 + 0.3 * jx) * dx,
+                        (j as f64 + 0.5 + 0.3 * jy) * dx,
+                    ];
+                    let n: [f64; 3] =
+                        std::array::from_fn(|_| rng.sample(rand_distr::StandardNormal));
+                    vel.push([1.0 + 30.0 * p[1] + 0.1 * n[0], 0.063 * n[1], 0.0447 * n[2]]);
+                    pos.push(p);
+                }
+            }
+        }
+        let mut cells = CellList::new(
+            kernel.support(),
+            [0.0; 2],
+            [Some(20.0 * dx), Some(20.0 * dx)],
+        );
+        cells.build(&pos);
+        let exact: Vec<[f64; 3]> = pos.iter().map(|p| [1.0 + 30.0 * p[1], 0.0, 0.0]).collect();
+        let cloud = EnsembleCloud {
+            cells,
+            vel: exact.clone(),
+            volume: vec![dx * dx; pos.len()],
+        };
+        // Away from the periodic seam in y (u jumps there): exact mean and gradient.
+        let p = [0.025, 0.025];
+        let f = cloud.fit(&kernel, &p, &[0.3, 0.1, 0.0]).unwrap();
+        assert!(
+            (f.mean[0] - (1.0 + 30.0 * 0.025)).abs() < 1e-12,
+            "{:?}",
+            f.mean
+        );
+        assert!((f.grad[0][1] - 30.0).abs() < 1e-9 && f.grad[0][0].abs() < 1e-9);
+        assert!(
+            f.stress.iter().flatten().all(|v| v.abs() < 1e-12),
+            "{:?}",
+            f.stress
+        );
+        // With the noise: the residual stress estimates the noise covariance; average
+        // over points so that 4 SE is about 1 %.
+        let noisy = EnsembleCloud {
+            vel: vel.clone(),
+            ..cloud
+        };
+        let (mut sum, mut sum2, mut npts) = ([0.0f64; 3], [0.0f64; 3], 0.0);
+        for i in 4..16 {
+            for j in 4..16 {
+                let p = [(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx];
+                let f = noisy.fit(&kernel, &p, &[1.0, 0.0, 0.0]).unwrap();
+                for c in 0..3 {
+                    sum[c] += f.stress[c][c];
+                    sum2[c] += f.stress[c][c].powi(2);
+                }
+                npts += 1.0;
+            }
+        }
+        for (c, want) in [0.01, 0.063f64.powi(2), 0.0447f64.powi(2)]
+            .iter()
+            .enumerate()
+        {
+            let mean = sum[c] / npts;
+            // Neighbouring points share particles: the SE of independent points, times 3.
+            let se = 3.0 * ((sum2[c] / npts - mean * mean) / npts).sqrt();
+            assert!(
+                (mean - want).abs() < 4.0 * se,
+                "component {c}: {mean} against {want} (SE {se})"
+            );
+        }
     }
 
     #[test]

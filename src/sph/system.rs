@@ -16,7 +16,7 @@
 //! Ornstein–Uhlenbeck step of `u - <u>` with each particle's own G is the O of
 //! kick–drift–kick.
 
-use super::langevin::{LangevinFields, LangevinModel, SlabMean};
+use super::langevin::{EnsembleCloud, LangevinFields, LangevinModel, SlabMean};
 use super::operators::*;
 use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
@@ -147,6 +147,9 @@ pub struct SphSystem<const D: usize> {
     /// The slab mean profile across members, set by the runner before each step
     /// (`model.mean = "slab"`).
     pub slab: Option<SlabMean>,
+    /// Every member's fluid particles at the start of the step, set by the runner
+    /// (`model.mean = "ensemble-kernel"`).
+    pub cloud: Option<std::sync::Arc<EnsembleCloud<D>>>,
     /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
     extra: usize,
     normals: Vec<f64>,
@@ -228,6 +231,7 @@ impl<const D: usize> SphSystem<D> {
             },
             langevin,
             slab: None,
+            cloud: None,
             normals: Vec::new(),
             pending: None,
         }
@@ -671,6 +675,88 @@ impl<const D: usize> SphSystem<D> {
         }
     }
 
+    /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel
+    /// mean, `<u>`, `grad <u>` and the stress from the least-squares fit over every
+    /// member's neighbours ([`EnsembleCloud::fit`]) as they stood at the step's start.
+    fn ensemble_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        let cloud = self
+            .cloud
+            .clone()
+            .expect("the runner sets the ensemble cloud before a step");
+        let m = self.p.mass;
+        let this = &*self;
+        let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
+        let out: Vec<Result<(f64, super::langevin::LocalFit), String>> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                let empty = super::langevin::LocalFit {
+                    mean: [0.0; 3],
+                    grad: [[0.0; 3]; 3],
+                    stress: [[0.0; 3]; 3],
+                };
+                if !fluid(a) {
+                    return Ok((this.pressure[a], empty));
+                }
+                let (mut sp, mut sw) = (0.0, 0.0);
+                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+                    if fluid(b) {
+                        let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
+                        sp += wt * this.pressure[b];
+                        sw += wt;
+                    }
+                });
+                let mut u_ref = this.velocity3(vel, w, a);
+                if D == 2 {
+                    u_ref[2] = 0.0;
+                }
+                cloud
+                    .fit(&this.p.kernel, &pos[a], &u_ref)
+                    .map(|f| (sp / sw, f))
+                    .ok_or_else(|| {
+                        format!(
+                            "fluid particle {a} at {:?}: the ensemble kernel's neighbours do not determine the local fit",
+                            pos[a]
+                        )
+                    })
+            })
+            .collect();
+        for (a, r) in out.into_iter().enumerate() {
+            match r {
+                Ok((p, f)) => {
+                    if self.kind[a] == ParticleKind::Fluid {
+                        self.pressure[a] = p;
+                    }
+                    self.lfields.mean_u[a] = f.mean;
+                    self.lfields.grad[a] = f.grad;
+                    self.lfields.stress[a] = f.stress;
+                }
+                Err(e) => {
+                    self.pending.get_or_insert(e);
+                }
+            }
+        }
+    }
+
+    /// Every member's fluid particles, for [`Self::cloud`]: positions, three-component
+    /// velocities and volumes of each member state in `members`, in order.
+    pub fn ensemble_cloud(&self, members: &[&[f64]]) -> EnsembleCloud<D> {
+        let mut cells = CellList::new(self.p.kernel.support(), self.p.lo, self.p.period);
+        let (mut pos, mut vel, mut volume) = (Vec::new(), Vec::new(), Vec::new());
+        for y in members {
+            let (x, u, rho) = self.unpack(y);
+            let w = self.w_prime(y);
+            for i in 0..self.n() {
+                if self.kind[i] == ParticleKind::Fluid {
+                    pos.push(x[i]);
+                    vel.push(self.velocity3(u, w, i));
+                    volume.push(self.p.mass / rho[i]);
+                }
+            }
+        }
+        cells.build(&pos);
+        EnsembleCloud { cells, vel, volume }
+    }
+
     /// The slab mean's fields at the current positions, without `<p>` (what the O step
     /// refreshes when the runner has set a new slab profile).
     fn slab_fields_only(&mut self, pos: &[[f64; D]]) {
@@ -813,6 +899,7 @@ impl<const D: usize> SphSystem<D> {
                 Pass::EddyViscosity => self.eddy_viscosity(),
                 Pass::MeanFields => match self.langevin.as_ref().map(|l| l.mean) {
                     Some(MeanKind::Slab) => self.slab_means(pos, rho),
+                    Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
                     _ => self.kernel_means(pos, vel, rho, w),
                 },
                 Pass::LangevinCoefficients => self.langevin_coefficients(),

@@ -6,6 +6,7 @@
 //! mean couples the members through the profile they share, computed before each step.
 
 pub mod plots;
+pub mod reference;
 pub mod stats;
 
 use super::RunOptions;
@@ -116,7 +117,9 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
     let dt_max = crate::run::channel::step_size(spec, &p);
     let outputs = spec.time.outputs();
     let bins = Bins::new(&p);
-    let slab = p.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab);
+    let mean = p.langevin.as_ref().map(|l| l.mean);
+    let slab = mean == Some(MeanKind::Slab);
+    let ensemble_kernel = mean == Some(MeanKind::EnsembleKernel);
     let mut members: Vec<Member<D>> =
         crate::ensemble::member_streams(e.seed, e.first_member, e.members)
             .into_iter()
@@ -164,6 +167,13 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
                 let s = stats::slab_mean(&bins, &views);
                 for m in &mut members {
                     m.sys.slab = Some(s.clone());
+                }
+            }
+            if ensemble_kernel {
+                let states: Vec<&[f64]> = members.iter().map(|m| m.y.as_slice()).collect();
+                let cloud = std::sync::Arc::new(members[0].sys.ensemble_cloud(&states));
+                for m in &mut members {
+                    m.sys.cloud = Some(cloud.clone());
                 }
             }
             let results: Vec<Result<(), (usize, String)>> = members
@@ -369,6 +379,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         total,
     ));
     let avg = averages(&r, loaded);
+    let implied = reference::implied(&r.scene.langevin.as_ref().expect("GLM").closure)?;
     let mut summary = json!({
         "status": if r.failure.is_some() { "failed" } else { "ok" },
         "failure": r.failure.as_ref().map(|f| f.0.to_string()),
@@ -443,18 +454,42 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
             summary["log_law_slope"] = json!({"glm": s.log_slope, "reference_1d": s.log_slope_1d,
                 "range_y_plus": [100.0, 0.2 * s.re_tau]});
             summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
+            summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, loaded));
+            summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
             summary["shear_stress_budget_error"] = json!(s.budget_error);
             summary["averaged_outputs"] = json!(a.outputs);
             summary["average_time_range"] = json!([a.from, a.to]);
         }
+        if let Some(t) = &r.scene.turbulent {
+            let glm_1d = reference::channel(&t.reference, &implied);
+            let u_1d: Vec<f64> = bins.centres().iter().map(|&y| glm_1d.velocity(y)).collect();
+            summary["glm_implied_1d"] = json!({
+                "length_scale": implied.length_scale,
+                "c0": implied.c0,
+                "stress_over_k": implied.stress_over_k,
+                "error_vs_glm_implied_1d": crate::run::channel::profiles::error_vs_reference(&r.scene, &bins, &s.u, &u_1d),
+                "u_centre": glm_1d.velocity(0.5 * r.scene.width),
+            });
+        }
         if spec.output.plot {
-            plots::all(&r, &bins, a, &s, &opts.out)?;
+            plots::all(&r, &bins, a, &s, &implied, &opts.out)?;
         }
     }
     if let Some(t) = &r.scene.turbulent {
         let ref_y: Vec<f64> = (0..=400)
             .map(|j| r.scene.width * j as f64 / 400.0)
             .collect();
+        let glm_1d = reference::channel(&t.reference, &implied);
+        file.push(Dataset::f64(
+            "/reference/glm_implied/profile_u",
+            vec![ref_y.len()],
+            ref_y.iter().map(|&y| glm_1d.velocity(y)).collect(),
+        ));
+        file.push(Dataset::f64(
+            "/reference/glm_implied/stress_over_k",
+            vec![3, 3],
+            implied.stress_over_k.iter().flatten().copied().collect(),
+        ));
         file.push(Dataset::f64(
             "/reference/profile_u",
             vec![ref_y.len()],
@@ -490,6 +525,110 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         return Err(f.into());
     }
     Ok(summary)
+}
+
+/// How much the instantaneous mean profile fluctuates about its time average, over the
+/// averaged outputs and the bins with `y+ >= 100`, in units of `u* = sqrt(F e)`: a single
+/// member's bin means (what one realisation's mean operator sees) and the ensemble's.
+pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, loaded: &Loaded) -> serde_json::Value {
+    let Some(a) = averages(r, loaded) else {
+        return json!(null);
+    };
+    let nb = bins.count;
+    let half = 0.5 * r.scene.width;
+    let us = (r.scene.body_force * half).sqrt();
+    let nu = r.scene.viscosity;
+    let centres = bins.centres();
+    let outer: Vec<usize> = (0..nb)
+        .filter(|&b| centres[b].min(r.scene.width - centres[b]) * us / nu >= 100.0)
+        .collect();
+    let frames: Vec<&Vec<MemberProfile>> = r
+        .time
+        .iter()
+        .zip(&r.profiles)
+        .filter(|(t, _)| **t >= a.from && **t <= a.to)
+        .map(|(_, f)| f)
+        .collect();
+    let refs: Vec<&MemberProfile> = a.members.iter().collect();
+    let (avg, _) = stats::across(&refs, nb, |p, b| p.u[b]);
+    let (mut s_member, mut s_ens, mut n_member, mut n_ens) = (0.0, 0.0, 0usize, 0usize);
+    for f in &frames {
+        let fr: Vec<&MemberProfile> = f.iter().collect();
+        let (ens, _) = stats::across(&fr, nb, |p, b| p.u[b]);
+        for &b in &outer {
+            s_ens += (ens[b] - avg[b]).powi(2);
+            n_ens += 1;
+            for (m, p) in f.iter().enumerate() {
+                s_member += (p.u[b] - a.members[m].u[b]).powi(2);
+                n_member += 1;
+            }
+        }
+    }
+    json!({
+        "member": (s_member / n_member.max(1) as f64).sqrt() / us,
+        "ensemble": (s_ens / n_ens.max(1) as f64).sqrt() / us,
+        "members": a.members.len(),
+        "outputs": frames.len(),
+    })
+}
+
+/// Lateral dispersion of the stored members' particles that start the averaging window
+/// at `0.2 e < z < 0.8 e`: `<(y_end - y_start)^2> / (2 T)`, against the diffusivity the
+/// Langevin equation gives free particles, `<v'v'> T_L` with `T_L = -1/G_22` (averaged
+/// over those bins): how far SPH lets the particles carry their fluctuations.
+pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
+    let Some((_, pos, _, _)) = r.stored.first() else {
+        return json!(null);
+    };
+    let (Some(i0), Some(i1)) = (
+        r.time.iter().position(|&t| t >= a.from),
+        r.time.iter().rposition(|&t| t <= a.to),
+    ) else {
+        return json!(null);
+    };
+    if i1 <= i0 {
+        return json!(null);
+    }
+    let (n, d) = (r.kind.len(), r.scene.dimension);
+    let half = 0.5 * r.scene.width;
+    let in_band = |y: f64| {
+        let z = y.min(r.scene.width - y);
+        z > 0.2 * half && z < 0.8 * half
+    };
+    let (mut s, mut cnt) = (0.0, 0usize);
+    for i in (0..n).filter(|&i| r.kind[i] == 0) {
+        let (y0, y1) = (pos[(i0 * n + i) * d + 1], pos[(i1 * n + i) * d + 1]);
+        if in_band(y0) {
+            s += (y1 - y0).powi(2);
+            cnt += 1;
+        }
+    }
+    let span = r.time[i1] - r.time[i0];
+    let measured = s / cnt.max(1) as f64 / (2.0 * span);
+    let lm = r.scene.langevin.as_ref().expect("GLM");
+    let refs: Vec<&MemberProfile> = a.members.iter().collect();
+    let nb = bins.count;
+    let (vv, _) = stats::across(&refs, nb, |p, b| p.stress[b][1][1]);
+    let (k, _) = stats::across(&refs, nb, |p, b| p.k_closure[b]);
+    let (eps, _) = stats::across(&refs, nb, |p, b| p.eps[b]);
+    let (c0, _) = stats::across(&refs, nb, |p, b| p.c0[b]);
+    let band: Vec<usize> = (0..nb).filter(|&b| in_band(bins.centres()[b])).collect();
+    let free = band
+        .iter()
+        .map(|&b| {
+            let omega = eps[b] / k[b];
+            let g = lm.closure.g(omega, &[[0.0; 3]; 3], c0[b]);
+            vv[b] * (-1.0 / g[1][1])
+        })
+        .sum::<f64>()
+        / band.len().max(1) as f64;
+    json!({
+        "measured": measured,
+        "free_langevin": free,
+        "ratio": measured / free,
+        "particles": cnt,
+        "seconds": span,
+    })
 }
 
 /// The wall-unit diagnostics and the shear-stress budget of the averaged profiles.

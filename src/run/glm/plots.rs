@@ -9,7 +9,14 @@ use crate::run::channel::profiles::Bins;
 use anyhow::Result;
 use std::path::Path;
 
-pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Result<()> {
+pub fn all(
+    r: &GlmRun,
+    bins: &Bins,
+    a: &Averages,
+    s: &Summary,
+    implied: &super::reference::Implied,
+    out: &Path,
+) -> Result<()> {
     let t = r.scene.turbulent.as_ref().expect("turbulent scene");
     let rf = &t.reference;
     let nu = rf.nu;
@@ -25,14 +32,14 @@ pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Re
         .map(|l| format!("{} mean, k from {}", l.mean.name(), l.k_from.name()))
         .unwrap_or_default();
     let se_note = if m > 1 {
-        format!("bars: 3 SE over {m} members")
+        format!("bars 3 SE, {m} members")
     } else {
-        "one member: no SE".into()
+        "1 member, no SE".into()
     };
     let dns = crate::io::dns::channel_590();
     // Fig. 3.
     let mut glm = Series::markers(
-        format!("GLM on SPH, t = {:.2} to {:.2} s ({se_note})", a.from, a.to),
+        format!("GLM, t = {:.2}-{:.2} s ({se_note})", a.from, a.to),
         lower
             .iter()
             .map(|&b| (centres[b] * us / nu, s.u[b] / us))
@@ -45,8 +52,18 @@ pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Re
     let y_lo = 0.5 * centres[0] * us / nu;
     let y_hi = half * us / nu;
     let log_y = |j: usize| y_lo * (y_hi / y_lo).powf(j as f64 / 300.0);
+    let glm_1d = super::reference::channel(rf, implied);
+    let implied_line = Series::line(
+        format!("GLM closure in 1-D (L_m x {:.3})", implied.length_scale),
+        (0..=300)
+            .map(log_y)
+            .filter(|&yp| yp * nu / rf.u_star >= rf.delta())
+            .map(|yp| (yp, glm_1d.velocity(yp * nu / us) / us))
+            .collect(),
+        3,
+    );
     let one_d = Series::line(
-        "eddy viscosity: 1-D mixing-length solution",
+        "eddy viscosity: mixing length in 1-D",
         (0..=300)
             .map(log_y)
             .filter(|&yp| yp * nu / rf.u_star >= rf.delta())
@@ -63,20 +80,14 @@ pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Re
         2,
     );
     let dns_u = Series::line(
-        format!(
-            "DNS, Re_tau = {:.0} (Moser, Kim & Mansour)",
-            crate::io::dns::RE_TAU
-        ),
+        format!("DNS Re_tau = {:.0} (MKM 1999)", crate::io::dns::RE_TAU),
         dns.iter()
             .filter(|p| p.y_plus >= y_lo)
             .map(|p| (p.y_plus, p.u_plus))
             .collect(),
         7,
     );
-    let title = format!(
-        "GLM channel ({variant}), Re = {:.0}: U+ against y+ (u* = sqrt(F e) = {us:.4} m/s)",
-        r.scene.reynolds
-    );
+    let title = format!("GLM channel, {variant}: U+ with u* = sqrt(F e)");
     plot(
         &out.join("profiles.png"),
         &Figure {
@@ -87,7 +98,7 @@ pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Re
             log_y: false,
             legend: Legend::Right,
         },
-        &[log_law, one_d, dns_u, glm],
+        &[log_law, one_d, implied_line, dns_u, glm],
     )?;
     // Reynolds stresses in wall units against y/e (lower half).
     let u2 = us * us;
@@ -159,7 +170,7 @@ pub fn all(r: &GlmRun, bins: &Bins, a: &Averages, s: &Summary, out: &Path) -> Re
     plot(
         &out.join("reynolds_stress.png"),
         &Figure {
-            title: &format!("GLM channel ({variant}): Reynolds stresses / u*^2 ({se_note}; lines of a colour: DNS)"),
+            title: &format!("GLM channel, {variant}: stresses / u*^2 (lines: DNS)"),
             x_label: "y / e (lower half)",
             y_label: "stress / u*^2",
             log_x: false,

@@ -1,0 +1,96 @@
+//! The one-point closure the GLM implies, with the same k and eps (eq. 17), solved in 1-D
+//! (issue 8, item 6). Frozen at one height, the particles' fluctuation obeys the
+//! homogeneous-shear Langevin equation `du' = (G - grad U) u' dt + sqrt(C0 eps) dW` with
+//! `omega = eps/k = sqrt(C_mu) S` (eq. 17); its stationary covariance (a Lyapunov
+//! equation, faer) is `R = k r` with `r` fixed by the constants alone. So the closure's
+//! shear stress is `-<u'v'> = c k = (c / sqrt(C_mu)) L_m^2 S^2`, `c = -r_12`: a mixing
+//! length scaled by `sqrt(c / sqrt(C_mu))`. That is what the particles would carry if their
+//! motion transported the fluctuation as the homogeneous equation's `-grad U u'` term does.
+
+use crate::closure::{Closure, M3};
+use crate::scene::homogeneous::Homogeneous;
+use crate::scene::mixing_length::MixingLengthChannel;
+use anyhow::Result;
+
+/// The implied closure: `r = R / k` and the mixing-length scale.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Implied {
+    pub stress_over_k: M3,
+    pub c0: f64,
+    pub length_scale: f64,
+}
+
+pub fn implied(closure: &Closure) -> Result<Implied> {
+    let c_mu = closure.c_mu;
+    let sc = Homogeneous {
+        kind: "homogeneous-shear",
+        particles: 1,
+        k: 1.0,
+        omega: c_mu.sqrt(),
+        shear_rate: 1.0,
+        frozen: true,
+        epsilon_equation: None,
+    };
+    let (r, c0) = crate::run::homogeneous::stationary(closure, &sc)?;
+    Ok(Implied {
+        stress_over_k: r,
+        c0,
+        length_scale: (-r[0][1] / c_mu.sqrt()).max(0.0).sqrt(),
+    })
+}
+
+/// The 1-D channel of the implied closure at the scene's friction velocity.
+pub fn channel(reference: &MixingLengthChannel, imp: &Implied) -> MixingLengthChannel {
+    MixingLengthChannel::scaled(
+        reference.half,
+        reference.nu,
+        reference.u_star,
+        reference.cap,
+        reference.law,
+        imp.length_scale,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closure::C0Mode;
+    use crate::config::Variant;
+
+    #[test]
+    fn lrr_ip_in_frozen_shear_matches_its_closed_form() {
+        // A = -a I - b e_x e_y (a = C1 omega/2, b = (1 - C2) S), q = C0 eps: the
+        // stationary <v'v'> = <w'w'> = q/(2a), <u'v'> = -b q/(4 a^2),
+        // <u'u'> = q/(2a) + b^2 q/(4 a^3), with S/omega = 1/sqrt(C_mu).
+        let fixed = Closure {
+            variant: Variant::LrrIp,
+            c0: C0Mode::Fixed(2.0 / 3.0 * 1.4),
+            c1: 1.8,
+            c2: 0.6,
+            c_mu: 0.09,
+            g_user: None,
+        };
+        let imp = implied(&fixed).unwrap();
+        let (omega, s): (f64, f64) = (0.3, 1.0);
+        let (a, b, q) = (0.9 * omega, 0.4 * s, 2.0 / 3.0 * 1.4 * omega);
+        let r = imp.stress_over_k;
+        let want = [
+            (r[1][1], q / (2.0 * a)),
+            (r[2][2], q / (2.0 * a)),
+            (r[0][1], -b * q / (4.0 * a * a)),
+            (r[0][0], q / (2.0 * a) + b * b * q / (4.0 * a.powi(3))),
+        ];
+        for (got, w) in want {
+            assert!((got - w).abs() < 1e-9, "{got} against {w}");
+        }
+        assert!((imp.length_scale - (-r[0][1] / 0.3).sqrt()).abs() < 1e-12);
+        // Consistent: C0 is eq. 14 at the solution's own P/eps.
+        let cons = implied(&Closure {
+            c0: C0Mode::Consistent,
+            ..fixed
+        })
+        .unwrap();
+        let p_over_eps = -cons.stress_over_k[0][1] * s / omega;
+        assert!((cons.c0 - 2.0 / 3.0 * (0.8 + 0.6 * p_over_eps)).abs() < 1e-9);
+    }
+}
