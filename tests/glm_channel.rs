@@ -148,6 +148,35 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     // And the members differ from each other (their own streams).
     assert_ne!(dataset(&two, "/members/0/velocity"), a);
+    // The coupled means step all members together: still the same bits on 1 and 2
+    // threads, and a member's path now depends on the others.
+    for mean in ["slab", "ensemble-kernel"] {
+        let mut sets = short.to_vec();
+        let m = format!("model.mean={mean}");
+        sets.push(&m);
+        let (p1, p2) = (
+            dir.path().join(format!("{mean}1")),
+            dir.path().join(format!("{mean}2")),
+        );
+        let o = run(&p1, &sets, 1);
+        assert!(
+            o.status.success(),
+            "{mean}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(run(&p2, &sets, 2).status.success());
+        for name in ["/members/1/velocity", "/profiles/reynolds_stress"] {
+            let (a, b) = (dataset(&p1, name), dataset(&p2, name));
+            assert!(
+                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{mean}: {name} differs between 1 and 2 threads"
+            );
+        }
+        assert_ne!(
+            dataset(&p1, "/members/1/velocity"),
+            dataset(&two, "/members/1/velocity")
+        );
+    }
 }
 
 #[test]

@@ -379,7 +379,8 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
         total,
     ));
     let avg = averages(&r, loaded);
-    let implied = reference::implied(&r.scene.langevin.as_ref().expect("GLM").closure)?;
+    let lm = r.scene.langevin.as_ref().expect("GLM");
+    let implied = reference::implied(&lm.closure, lm.k_from)?;
     let mut summary = json!({
         "status": if r.failure.is_some() { "failed" } else { "ok" },
         "failure": r.failure.as_ref().map(|f| f.0.to_string()),
@@ -465,6 +466,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
             let u_1d: Vec<f64> = bins.centres().iter().map(|&y| glm_1d.velocity(y)).collect();
             summary["glm_implied_1d"] = json!({
                 "length_scale": implied.length_scale,
+                "s_over_omega": implied.s_over_omega,
                 "c0": implied.c0,
                 "stress_over_k": implied.stress_over_k,
                 "error_vs_glm_implied_1d": crate::run::channel::profiles::error_vs_reference(&r.scene, &bins, &s.u, &u_1d),

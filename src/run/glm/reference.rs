@@ -8,6 +8,7 @@
 //! motion transported the fluctuation as the homogeneous equation's `-grad U u'` term does.
 
 use crate::closure::{Closure, M3};
+use crate::config::KFrom;
 use crate::scene::homogeneous::Homogeneous;
 use crate::scene::mixing_length::MixingLengthChannel;
 use anyhow::Result;
@@ -17,25 +18,58 @@ use anyhow::Result;
 pub struct Implied {
     pub stress_over_k: M3,
     pub c0: f64,
+    /// `S/omega` at which the stress is stationary.
+    pub s_over_omega: f64,
     pub length_scale: f64,
 }
 
-pub fn implied(closure: &Closure) -> Result<Implied> {
-    let c_mu = closure.c_mu;
-    let sc = Homogeneous {
-        kind: "homogeneous-shear",
-        particles: 1,
-        k: 1.0,
-        omega: c_mu.sqrt(),
-        shear_rate: 1.0,
-        frozen: true,
-        epsilon_equation: None,
+/// The implied closure for k from eq. 17 (`S/omega = 1/sqrt(C_mu)`) or from the particles
+/// themselves (`model.k_from = "particles"`: `S/omega = x` such that the stationary
+/// `tr R / 2 = k`, found by bisection). With `k = eps/omega = x L_m^2 S^2` the shear stress
+/// is `-r_12 x L_m^2 S^2`: the mixing-length factor is `sqrt(-r_12 x)`.
+pub fn implied(closure: &Closure, k_from: KFrom) -> Result<Implied> {
+    let at = |x: f64| -> Result<(M3, f64)> {
+        let sc = Homogeneous {
+            kind: "homogeneous-shear",
+            particles: 1,
+            k: 1.0,
+            omega: 1.0 / x,
+            shear_rate: 1.0,
+            frozen: true,
+            epsilon_equation: None,
+        };
+        crate::run::homogeneous::stationary(closure, &sc)
     };
-    let (r, c0) = crate::run::homogeneous::stationary(closure, &sc)?;
+    let x = match k_from {
+        KFrom::MixingLength => 1.0 / closure.c_mu.sqrt(),
+        KFrom::Particles => {
+            let excess = |x: f64| -> Result<f64> {
+                let (r, _) = at(x)?;
+                Ok(0.5 * (r[0][0] + r[1][1] + r[2][2]) - 1.0)
+            };
+            let (mut lo, mut hi) = (1e-3, 1e3);
+            if excess(lo)? > 0.0 || excess(hi)? < 0.0 {
+                anyhow::bail!(
+                    "the closure has no self-consistent k in shear (tr R/2 = k for no S/omega in [1e-3, 1e3])"
+                );
+            }
+            for _ in 0..200 {
+                let mid = (lo * hi).sqrt();
+                if excess(mid)? > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            (lo * hi).sqrt()
+        }
+    };
+    let (r, c0) = at(x)?;
     Ok(Implied {
         stress_over_k: r,
         c0,
-        length_scale: (-r[0][1] / c_mu.sqrt()).max(0.0).sqrt(),
+        s_over_omega: x,
+        length_scale: (-r[0][1] * x).max(0.0).sqrt(),
     })
 }
 
@@ -70,7 +104,7 @@ mod tests {
             c_mu: 0.09,
             g_user: None,
         };
-        let imp = implied(&fixed).unwrap();
+        let imp = implied(&fixed, KFrom::MixingLength).unwrap();
         let (omega, s): (f64, f64) = (0.3, 1.0);
         let (a, b, q) = (0.9 * omega, 0.4 * s, 2.0 / 3.0 * 1.4 * omega);
         let r = imp.stress_over_k;
@@ -85,12 +119,33 @@ mod tests {
         }
         assert!((imp.length_scale - (-r[0][1] / 0.3).sqrt()).abs() < 1e-12);
         // Consistent: C0 is eq. 14 at the solution's own P/eps.
-        let cons = implied(&Closure {
-            c0: C0Mode::Consistent,
-            ..fixed
-        })
+        let cons = implied(
+            &Closure {
+                c0: C0Mode::Consistent,
+                ..fixed.clone()
+            },
+            KFrom::MixingLength,
+        )
         .unwrap();
         let p_over_eps = -cons.stress_over_k[0][1] * s / omega;
         assert!((cons.c0 - 2.0 / 3.0 * (0.8 + 0.6 * p_over_eps)).abs() < 1e-9);
+        // k from the particles with C0 at P = eps: the self-consistent state has P = eps,
+        // so the implied closure is the mixing length itself (docs/theory.md).
+        let own = implied(&fixed, KFrom::Particles).unwrap();
+        let r = own.stress_over_k;
+        assert!((0.5 * (r[0][0] + r[1][1] + r[2][2]) - 1.0).abs() < 1e-9);
+        assert!(
+            (own.length_scale - 1.0).abs() < 1e-6,
+            "{}",
+            own.length_scale
+        );
+        // The closed form: tr R/2 = 1 at x^2 = (2 - 3 C0/C1) C1^3 / (2 (1 - C2)^2 C0).
+        let x2 = (2.0 - 3.0 * 0.9333333333333333 / 1.8) * 1.8f64.powi(3)
+            / (2.0 * 0.16 * 0.9333333333333333);
+        assert!(
+            (own.s_over_omega - x2.sqrt()).abs() < 1e-6,
+            "{}",
+            own.s_over_omega
+        );
     }
 }
