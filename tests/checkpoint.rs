@@ -348,3 +348,51 @@ fn a_stopped_forced_rerun_resumes_over_the_previous_result() {
     ok(&resume(&out, &[], "1"), "resume over the previous result");
     common::same_result(&full, &out);
 }
+
+/// The GLM channel (2 members, kernel and slab means): stopped by SIGTERM after its first
+/// checkpoint and resumed on one thread, then extended, gives the bits of uninterrupted
+/// runs on two.
+#[test]
+fn a_glm_channel_stopped_by_sigterm_resumes_and_extends_to_the_same_bits() {
+    for mean in ["kernel", "slab"] {
+        let dir = tempfile::tempdir().unwrap();
+        let m = format!("model.mean={mean}");
+        let sets = [
+            "time.end=0.02",
+            "time.output_every=0.004",
+            "output.checkpoint_every=0.004",
+            "ensemble.members=2",
+            "ensemble.store_members=2",
+            "output.plot=false",
+            m.as_str(),
+        ];
+        let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
+        ok(
+            &common::run_cli("channel-glm.toml", &sets, &["--threads", "2"], &full),
+            "uninterrupted GLM run",
+        );
+        let o = stop_after_checkpoint(
+            "channel-glm.toml",
+            &sets,
+            &cut,
+            "-TERM",
+            Duration::from_millis(200),
+            &[],
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(143), "{mean}: {err}");
+        assert!(err.contains("every member's state is in"), "{mean}: {err}");
+        ok(&resume(&cut, &[], "1"), "resume");
+        common::same_result(&full, &cut);
+        // Extended from its kept final state to a later end: the bits of a longer run.
+        let longer = dir.path().join("longer");
+        let mut more = sets.to_vec();
+        more[0] = "time.end=0.024";
+        ok(
+            &common::run_cli("channel-glm.toml", &more, &["--threads", "2"], &longer),
+            "longer run",
+        );
+        ok(&resume(&full, &["time.end=0.024"], "2"), "extension");
+        common::same_result(&longer, &full);
+    }
+}

@@ -213,7 +213,6 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         ("integrator.scheme=weak2", "kick-drift-kick"),
         ("integrator.scheme=exponential", "exponential"),
         ("model.wall_function=paper", "stress"),
-        ("output.checkpoint_every=0.5", "not yet for the GLM"),
         ("model.nu_t=mixing-length", "not used by the GLM"),
     ] {
         let o = bin()

@@ -135,12 +135,6 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 "the homogeneous eddy-viscosity model is an ODE of milliseconds and is not checkpointed; checkpoints are for the Langevin ensembles and the channels",
             ));
         }
-        if spec.glm_channel() {
-            return Err(c.key(
-                "output.checkpoint_every",
-                "not yet for the GLM on SPH particles (its members' states and streams are not written to a checkpoint yet); checkpoints serve the homogeneous ensembles and the laminar and eddy-viscosity channels",
-            ));
-        }
     }
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;

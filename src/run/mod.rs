@@ -128,6 +128,7 @@ impl<'a, S> Resumable<'a, S> {
 pub enum Resumed {
     Homogeneous(Vec<homogeneous::MemberRun>),
     Channel(Box<channel::checkpoint::ChannelState>),
+    Glm(Box<glm::checkpoint::GlmState>),
 }
 
 /// The configuration and state to resume from the checkpoint at `path`, with `sets`
@@ -181,7 +182,21 @@ pub fn resumable(
             loaded.spec.time.end
         );
     }
-    let state = if attr("scene")? == "poiseuille" {
+    let state = if loaded.spec.glm_channel() {
+        let nb = crate::run::channel::profiles::Bins::new(
+            &crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec),
+        )
+        .count;
+        let st = glm::checkpoint::read(&file, &shown, nb)?;
+        let want: Vec<usize> = (0..loaded.spec.ensemble.members)
+            .map(|k| loaded.spec.ensemble.first_member + k)
+            .collect();
+        let have: Vec<usize> = st.members.iter().map(|m| m.index).collect();
+        if have != want {
+            bail!("{shown}: holds members {have:?}, its configuration {want:?}");
+        }
+        Resumed::Glm(Box::new(st))
+    } else if attr("scene")? == "poiseuille" {
         Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
     } else {
         let members = homogeneous::checkpoint::read(&file, &shown)?;
@@ -202,6 +217,7 @@ pub fn resume(loaded: &Loaded, state: Resumed, opts: &RunOptions) -> Result<serd
     match state {
         Resumed::Homogeneous(m) => homogeneous::resume(loaded, Some(m), opts),
         Resumed::Channel(c) => channel::resume(loaded, Some(*c), opts),
+        Resumed::Glm(g) => glm::resume(loaded, Some(*g), opts),
     }
 }
 

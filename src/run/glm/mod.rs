@@ -5,6 +5,7 @@
 //! so a member's path does not depend on what else runs, with the kernel mean; the slab
 //! mean couples the members through the profile they share, computed before each step.
 
+pub mod checkpoint;
 pub mod plots;
 pub mod reference;
 pub mod stats;
@@ -105,13 +106,58 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     v
 }
 
+/// Where a GLM run keeps its checkpoints, and the state it resumes from.
+pub type Resumable<'a> = super::Resumable<'a, checkpoint::GlmState>;
+
 /// Integrate the ensemble (no output written).
 pub fn integrate(loaded: &Loaded, progress: bool) -> GlmRun {
-    let p = Poiseuille::from_spec(&loaded.spec);
-    integrate_d::<2>(loaded, p, progress)
+    integrate_with(loaded, progress, Resumable::default())
 }
 
-fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -> GlmRun {
+/// Integrate, keeping checkpoints where `how` says, from its state if it has one.
+pub fn integrate_with(loaded: &Loaded, progress: bool, how: Resumable) -> GlmRun {
+    let p = Poiseuille::from_spec(&loaded.spec);
+    integrate_d::<2>(loaded, p, progress, how)
+}
+
+/// The ensemble's state between steps, for a checkpoint.
+fn snapshot<const D: usize>(
+    members: &[Member<D>],
+    t: f64,
+    steps: u64,
+    time: &[f64],
+    profiles: &[Vec<MemberProfile>],
+    stored: &[StoredMember],
+) -> checkpoint::GlmState {
+    checkpoint::GlmState {
+        t,
+        steps,
+        members: members
+            .iter()
+            .map(|m| {
+                let (cy, r) = m.integ.split_cache();
+                checkpoint::MemberState {
+                    index: m.index,
+                    y: m.y.clone(),
+                    rng: m.rng.clone(),
+                    cached_y: cy.to_vec(),
+                    rates: r.to_vec(),
+                    carried: m.sys.carried(),
+                }
+            })
+            .collect(),
+        time: time.to_vec(),
+        profiles: profiles.to_vec(),
+        stored: stored.to_vec(),
+    }
+}
+
+fn integrate_d<const D: usize>(
+    loaded: &Loaded,
+    p: Poiseuille,
+    progress: bool,
+    mut how: Resumable,
+) -> GlmRun {
     let spec = &loaded.spec;
     let e = &spec.ensemble;
     let dt_max = crate::run::channel::step_size(spec, &p);
@@ -152,8 +198,27 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
     let mut time = Vec::new();
     let mut profiles = Vec::new();
     let mut failure = None;
+    if let Some(st) = how.from.take() {
+        // The members' states from the checkpoint (`run::resumable` checked the
+        // configuration and the outputs).
+        for (m, s) in members.iter_mut().zip(st.members) {
+            assert_eq!(m.index, s.index, "a checkpoint of other members");
+            m.y = s.y;
+            m.last_good.clone_from(&m.y);
+            m.rng = s.rng;
+            if !s.cached_y.is_empty() {
+                m.integ.restore_split_cache(s.cached_y, s.rates);
+            }
+            if let Err(e) = m.sys.restore_carried(&s.carried) {
+                panic!("a checkpoint of another system: {e}");
+            }
+        }
+        (t, steps, time, profiles, stored) = (st.t, st.steps, st.time, st.profiles, st.stored);
+    }
+    pb.set_position(steps);
+    let stops = super::checkpoint_stops(&outputs, spec.output.checkpoint_every);
     let start = Instant::now();
-    for &t_out in &outputs {
+    for (i, &t_out) in outputs.iter().enumerate().skip(time.len()) {
         let marched = march::<RunFailure>(&mut t, t_out, dt_max, |t, dt| {
             super::interrupt::check().map_err(|message| RunFailure {
                 step: steps,
@@ -200,7 +265,22 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
             }
             Ok(())
         });
-        if let Err(f) = marched {
+        if let Err(mut f) = marched {
+            if super::interrupt::requested().is_some() {
+                // Stopped at the start of a step: every member's state is whole.
+                if let Some(path) = how.checkpoint {
+                    let st = snapshot(&members, t, steps, &time, &profiles, &stored);
+                    f.message = match checkpoint::write(path, loaded, &st, bins.count) {
+                        Ok(()) => format!(
+                            "{}; every member's state is in {}: `langevin-sph resume {}` continues the run",
+                            f.message,
+                            path.display(),
+                            crate::io::outdir::checkpoint_target(path).display()
+                        ),
+                        Err(e) => format!("{}; the checkpoint could not be written: {e:#}", f.message),
+                    };
+                }
+            }
             let k = members
                 .iter()
                 .position(|m| m.index == f.member)
@@ -224,6 +304,24 @@ fn integrate_d<const D: usize>(loaded: &Loaded, p: Poiseuille, progress: bool) -
             s.1.extend(pos.iter().flatten());
             s.2.extend(vel.iter().flatten());
             s.3.extend_from_slice(m.sys.w_prime(&m.y));
+        }
+        if stops.contains(&(i + 1)) {
+            if let Some(path) = how.at_stop(i + 1, outputs.len(), spec.output.checkpoint_every) {
+                let st = snapshot(&members, t, steps, &time, &profiles, &stored);
+                if let Err(e) = checkpoint::write(path, loaded, &st, bins.count) {
+                    failure = Some((
+                        RunFailure {
+                            step: steps,
+                            time: t,
+                            member: members[0].index,
+                            message: format!("{e:#}"),
+                        },
+                        members[0].y.clone(),
+                        t,
+                    ));
+                    break;
+                }
+            }
         }
     }
     pb.finish_and_clear();
@@ -275,8 +373,21 @@ pub fn averages(r: &GlmRun, loaded: &Loaded) -> Option<Averages> {
 
 /// Run, then write `run.h5`, `summary.json` and the plots.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
+    resume(loaded, None, opts)
+}
+
+/// Run from `from` (a checkpoint's state) or from the start, keeping checkpoints where
+/// `opts` says, then write the outputs.
+pub fn resume(
+    loaded: &Loaded,
+    from: Option<checkpoint::GlmState>,
+    opts: &RunOptions,
+) -> Result<serde_json::Value> {
     let spec = &loaded.spec;
-    let r = integrate(loaded, opts.progress);
+    std::fs::create_dir_all(&opts.out)?;
+    let final_checkpoint = opts.out.join("checkpoint.h5");
+    let how = Resumable::of(opts, &final_checkpoint, from);
+    let r = integrate_with(loaded, opts.progress, how);
     let d = r.scene.dimension;
     let n = r.kind.len();
     let bins = Bins::new(&r.scene);

@@ -15,12 +15,12 @@ use std::path::Path;
 /// Marks the file as a checkpoint (root attribute `kind`).
 pub const KIND: &str = "langevin-sph checkpoint";
 
-fn rng_state(g: &Xoshiro256PlusPlus) -> [u64; 4] {
+pub(crate) fn rng_state(g: &Xoshiro256PlusPlus) -> [u64; 4] {
     let v = serde_json::to_value(g).expect("the generator serialises");
     serde_json::from_value(v["s"].clone()).expect("xoshiro256++ holds four words")
 }
 
-fn rng_from(s: [u64; 4]) -> Result<Xoshiro256PlusPlus> {
+pub(crate) fn rng_from(s: [u64; 4]) -> Result<Xoshiro256PlusPlus> {
     Ok(serde_json::from_value(serde_json::json!({ "s": s }))?)
 }
 

@@ -1,0 +1,228 @@
+//! The checkpoint of a GLM channel ensemble: every member's SPH state, random-stream
+//! position, kick–drift–kick cache and the fields its next step uses before any new
+//! evaluation ([`SphSystem::carried`](crate::sph::SphSystem::carried)), the clock, and
+//! everything recorded at the outputs so far, in one HDF5 file written atomically.
+
+use super::stats::MemberProfile;
+use super::StoredMember;
+use crate::config::Loaded;
+use crate::io::h5::{Dataset, RunFile};
+use crate::run::homogeneous::checkpoint::{rng_from, rng_state, KIND};
+use anyhow::{anyhow, bail, Result};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::path::Path;
+
+/// One member between two steps.
+pub struct MemberState {
+    pub index: usize,
+    pub y: Vec<f64>,
+    pub rng: Xoshiro256PlusPlus,
+    pub cached_y: Vec<f64>,
+    pub rates: Vec<f64>,
+    pub carried: Vec<f64>,
+}
+
+/// A GLM ensemble between two steps.
+#[derive(Default)]
+pub struct GlmState {
+    pub t: f64,
+    pub steps: u64,
+    pub members: Vec<MemberState>,
+    pub time: Vec<f64>,
+    pub profiles: Vec<Vec<MemberProfile>>,
+    pub stored: Vec<StoredMember>,
+}
+
+/// Values per member and output of a profile: u, the stress (9), k, eps, C0 per bin, then
+/// u* (2) and the bulk velocity.
+fn profile_len(nb: usize) -> usize {
+    13 * nb + 3
+}
+
+fn matrix(path: &str, rows: &[&Vec<f64>]) -> Dataset {
+    let w = rows.first().map_or(0, |r| r.len());
+    assert!(rows.iter().all(|r| r.len() == w), "{path}: ragged rows");
+    Dataset::f64(
+        path,
+        vec![rows.len(), w],
+        rows.iter().flat_map(|r| r.iter().copied()).collect(),
+    )
+}
+
+pub fn write(path: &Path, loaded: &Loaded, s: &GlmState, nb: usize) -> Result<()> {
+    let mut f = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
+    f.string_attrs.push(("kind".into(), KIND.into()));
+    f.string_attrs.push(("driver".into(), "glm".into()));
+    f.push(Dataset::f64("/times", vec![s.time.len()], s.time.clone()));
+    f.push(Dataset::f64("/glm/t", vec![1], vec![s.t]));
+    f.push(Dataset::u64("/glm/steps", vec![1], vec![s.steps]));
+    let m = &s.members;
+    f.push(Dataset::u64(
+        "/glm/index",
+        vec![m.len()],
+        m.iter().map(|x| x.index as u64).collect(),
+    ));
+    f.push(Dataset::u64(
+        "/glm/rng",
+        vec![m.len(), 4],
+        m.iter().flat_map(|x| rng_state(&x.rng)).collect(),
+    ));
+    f.push(matrix(
+        "/glm/y",
+        &m.iter().map(|x| &x.y).collect::<Vec<_>>(),
+    ));
+    f.push(matrix(
+        "/glm/cached_y",
+        &m.iter().map(|x| &x.cached_y).collect::<Vec<_>>(),
+    ));
+    f.push(matrix(
+        "/glm/rates",
+        &m.iter().map(|x| &x.rates).collect::<Vec<_>>(),
+    ));
+    f.push(matrix(
+        "/glm/carried",
+        &m.iter().map(|x| &x.carried).collect::<Vec<_>>(),
+    ));
+    let mut pf = Vec::with_capacity(s.profiles.len() * m.len() * profile_len(nb));
+    for frame in &s.profiles {
+        for p in frame {
+            pf.extend_from_slice(&p.u);
+            pf.extend(p.stress.iter().flat_map(|r| r.iter().flatten().copied()));
+            pf.extend_from_slice(&p.k_closure);
+            pf.extend_from_slice(&p.eps);
+            pf.extend_from_slice(&p.c0);
+            pf.extend(p.u_star);
+            pf.push(p.bulk);
+        }
+    }
+    f.push(Dataset::f64(
+        "/glm/profiles",
+        vec![s.profiles.len(), m.len(), profile_len(nb)],
+        pf,
+    ));
+    f.push(Dataset::u64(
+        "/glm/stored/index",
+        vec![s.stored.len()],
+        s.stored.iter().map(|x| x.0 as u64).collect(),
+    ));
+    for (k, name) in [(1, "position"), (2, "velocity"), (3, "w_prime")] {
+        let rows: Vec<&Vec<f64>> = s
+            .stored
+            .iter()
+            .map(|x| match k {
+                1 => &x.1,
+                2 => &x.2,
+                _ => &x.3,
+            })
+            .collect();
+        f.push(matrix(&format!("/glm/stored/{name}"), &rows));
+    }
+    f.write(path)
+        .map_err(|e| anyhow!("writing the checkpoint {}: {e:#}", path.display()))
+}
+
+pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
+    let f64s = |p: &str| -> Result<(Vec<usize>, Vec<f64>)> {
+        let d = file.dataset(p).map_err(|e| anyhow!("{shown}: {p}: {e}"))?;
+        Ok((
+            d.shape(),
+            d.read_raw::<f64>()
+                .map_err(|e| anyhow!("{shown}: {p}: {e}"))?,
+        ))
+    };
+    let u64s = |p: &str| -> Result<Vec<u64>> {
+        file.dataset(p)
+            .and_then(|d| d.read_raw::<u64>())
+            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
+    };
+    let rows = |p: &str, m: usize| -> Result<Vec<Vec<f64>>> {
+        let (shape, v) = f64s(p)?;
+        let w = shape.get(1).copied().unwrap_or(0);
+        if shape.first() != Some(&m) {
+            bail!("{shown}: {p}: {shape:?} for {m} members");
+        }
+        Ok(if w == 0 {
+            vec![Vec::new(); m]
+        } else {
+            v.chunks_exact(w).map(|c| c.to_vec()).collect()
+        })
+    };
+    let index = u64s("glm/index")?;
+    let m = index.len();
+    let rng = u64s("glm/rng")?;
+    let (y, cached_y, rates, carried) = (
+        rows("glm/y", m)?,
+        rows("glm/cached_y", m)?,
+        rows("glm/rates", m)?,
+        rows("glm/carried", m)?,
+    );
+    let mut members = Vec::with_capacity(m);
+    for k in 0..m {
+        members.push(MemberState {
+            index: index[k] as usize,
+            rng: rng_from([rng[4 * k], rng[4 * k + 1], rng[4 * k + 2], rng[4 * k + 3]])?,
+            y: y[k].clone(),
+            cached_y: cached_y[k].clone(),
+            rates: rates[k].clone(),
+            carried: carried[k].clone(),
+        });
+    }
+    let (shape, pf) = f64s("glm/profiles")?;
+    if shape.len() != 3 || shape[1] != m || shape[2] != profile_len(nb) {
+        bail!(
+            "{shown}: glm/profiles has shape {shape:?}, expected [T, {m}, {}]",
+            profile_len(nb)
+        );
+    }
+    let profiles = pf
+        .chunks_exact(m * profile_len(nb))
+        .map(|frame| {
+            frame
+                .chunks_exact(profile_len(nb))
+                .map(|c| {
+                    let v = |k: usize| c[k * nb..(k + 1) * nb].to_vec();
+                    let st = &c[nb..10 * nb];
+                    MemberProfile {
+                        u: v(0),
+                        stress: st
+                            .chunks_exact(9)
+                            .map(|s| std::array::from_fn(|i| std::array::from_fn(|j| s[3 * i + j])))
+                            .collect(),
+                        k_closure: v(10),
+                        eps: v(11),
+                        c0: v(12),
+                        u_star: [c[13 * nb], c[13 * nb + 1]],
+                        bulk: c[13 * nb + 2],
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let sidx = u64s("glm/stored/index")?;
+    let (sp, sv, sw) = (
+        rows("glm/stored/position", sidx.len())?,
+        rows("glm/stored/velocity", sidx.len())?,
+        rows("glm/stored/w_prime", sidx.len())?,
+    );
+    let stored = (0..sidx.len())
+        .map(|k| {
+            (
+                sidx[k] as usize,
+                sp[k].clone(),
+                sv[k].clone(),
+                sw[k].clone(),
+            )
+        })
+        .collect();
+    let steps = u64s("glm/steps")?;
+    let (_, t) = f64s("glm/t")?;
+    let (_, time) = f64s("times")?;
+    Ok(GlmState {
+        t: t[0],
+        steps: steps[0],
+        members,
+        time,
+        profiles,
+        stored,
+    })
+}
