@@ -190,6 +190,7 @@ fn a_negative_c0_stops_the_run_where_and_when_it_happens() {
         &[
             "time.end=0.01",
             "time.output_every=0.005",
+            "model.c0=consistent",
             "output.plot=false",
         ],
         2,

@@ -272,16 +272,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                         "not used by the GLM on SPH particles: nu_T of eq. 17 is always the mixing length's",
                     ));
                 }
-                if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
-                    return Err(c.range(
-                        "model.c0",
-                        "\"consistent\"",
-                        "a number for SLM (consistent for any C0)",
-                    ));
-                }
-                if m.variant == Variant::UserG && m.g.is_none() {
-                    return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
-                }
+                langevin_constants(&c, m)?;
             } else {
                 for (key, given) in [
                     ("model.k_from", m.k_from.is_some()),
@@ -439,20 +430,26 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
             }
-            if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
-                return Err(c.range(
-                    "model.c0",
-                    "\"consistent\"",
-                    "a number for SLM (consistent for any C0)",
-                ));
-            }
-            if m.variant == Variant::UserG && m.g.is_none() {
-                return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
-            }
+            langevin_constants(&c, m)?;
             if m.variant != Variant::UserG && m.g.is_some() {
                 return Err(c.key("model.g", "only used by variant \"user-g\""));
             }
         }
+    }
+    Ok(())
+}
+
+/// What the Langevin variants need of their constants, on any scene.
+fn langevin_constants(c: &Check, m: &crate::config::ModelSpec) -> Result<(), ConfigError> {
+    if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
+        return Err(c.range(
+            "model.c0",
+            "\"consistent\"",
+            "a number for SLM (consistent for any C0)",
+        ));
+    }
+    if m.variant == Variant::UserG && m.g.is_none() {
+        return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
     }
     Ok(())
 }

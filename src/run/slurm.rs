@@ -37,7 +37,12 @@ pub fn write(plan: &Plan) -> Result<PathBuf> {
     let spec = &plan.loaded.spec;
     let file = plan.ensemble.display();
     if !spec.scene.kind.is_homogeneous() {
-        bail!("{file}: slurm shards homogeneous ensembles; a channel run has one member");
+        if spec.glm_channel() {
+            bail!(
+                "{file}: slurm shards homogeneous ensembles; a GLM channel's shards cannot be merged yet (its Reynolds stresses are taken about the whole ensemble's mean profile, which no shard has): run it as one job, with output.checkpoint_every to survive the time limit"
+            );
+        }
+        bail!("{file}: slurm shards homogeneous ensembles; a laminar or eddy-viscosity channel run has one member");
     }
     let (m, first) = (spec.ensemble.members, spec.ensemble.first_member);
     if plan.shards == 0 || plan.shards > m {

@@ -685,6 +685,20 @@ impl<const D: usize> SphSystem<D> {
         }
     }
 
+    /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid
+    /// particle `a`'s fluid neighbours: what the GLM's pressure force is built on.
+    fn kernel_pressure(&self, pos: &[[f64; D]], rho: &[f64], a: usize) -> f64 {
+        let (mut sp, mut sw) = (0.0, 0.0);
+        self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+            if self.kind[b] == ParticleKind::Fluid {
+                let wt = self.p.mass / rho[b] * self.p.kernel.w(r2.sqrt());
+                sp += wt * self.pressure[b];
+                sw += wt;
+            }
+        });
+        sp / sw
+    }
+
     /// Pass [`Pass::MeanFields`] with the slab profile the runner set: `<u>`, `d<u>/dy`
     /// and the stress at each particle's height; `<p>` is still the kernel mean (a slab
     /// pressure has no gradient along x and would leave the particles without the
@@ -694,7 +708,6 @@ impl<const D: usize> SphSystem<D> {
             .slab
             .as_ref()
             .expect("the runner sets the slab mean before a step");
-        let m = self.p.mass;
         let this = &*self;
         let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
         let out: Vec<(f64, [f64; 3], M3, M3)> = (0..self.n())
@@ -703,18 +716,10 @@ impl<const D: usize> SphSystem<D> {
                 if !fluid(a) {
                     return (this.pressure[a], [0.0; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
                 }
-                let (mut sp, mut sw) = (0.0, 0.0);
-                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
-                    if fluid(b) {
-                        let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
-                        sp += wt * this.pressure[b];
-                        sw += wt;
-                    }
-                });
                 let (u, dudy, r) = slab.at(pos[a][1]);
                 let mut g = [[0.0; 3]; 3];
                 g[0][1] = dudy;
-                (sp / sw, [u, 0.0, 0.0], g, r)
+                (this.kernel_pressure(pos, rho, a), [u, 0.0, 0.0], g, r)
             })
             .collect();
         for (a, (p, u, g, r)) in out.into_iter().enumerate() {
@@ -735,7 +740,6 @@ impl<const D: usize> SphSystem<D> {
             .cloud
             .clone()
             .expect("the runner sets the ensemble cloud before a step");
-        let m = self.p.mass;
         let this = &*self;
         let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
         let out: Vec<Result<(f64, super::langevin::LocalFit), String>> = (0..self.n())
@@ -749,21 +753,14 @@ impl<const D: usize> SphSystem<D> {
                 if !fluid(a) {
                     return Ok((this.pressure[a], empty));
                 }
-                let (mut sp, mut sw) = (0.0, 0.0);
-                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
-                    if fluid(b) {
-                        let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
-                        sp += wt * this.pressure[b];
-                        sw += wt;
-                    }
-                });
+                let p = this.kernel_pressure(pos, rho, a);
                 let mut u_ref = this.velocity3(vel, w, a);
                 if D == 2 {
                     u_ref[2] = 0.0;
                 }
                 cloud
                     .fit(&this.p.kernel, &pos[a], &u_ref)
-                    .map(|f| (sp / sw, f))
+                    .map(|f| (p, f))
                     .ok_or_else(|| {
                         format!(
                             "fluid particle {a} at {:?}: the ensemble kernel's neighbours do not determine the local fit",
