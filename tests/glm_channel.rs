@@ -242,3 +242,34 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A hard case: Re = 10^6 (u* 12 times the paper's, the first layer at y+ = 1740) on the
+/// coarse lattice, 1,200 steps without blow-up, u* from the near-wall particles within
+/// 5 % of sqrt(F e).
+#[test]
+fn the_glm_channel_holds_at_re_one_million() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("hard");
+    let o = run(
+        &out,
+        &[
+            "scene.reynolds=1e6",
+            "scene.nx=20",
+            "time.end=0.02",
+            "time.output_every=0.01",
+            "output.average_from=0.01",
+            "output.plot=false",
+            "ensemble.members=2",
+        ],
+        2,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (lo, fb) = (
+        s["u_star"]["lower"].as_f64().unwrap(),
+        s["u_star"]["force_balance"].as_f64().unwrap(),
+    );
+    assert!((lo / fb - 1.0).abs() < 0.05, "u* {lo} against {fb}");
+    assert!(s["steps"].as_u64().unwrap() > 1000);
+}
