@@ -1,0 +1,67 @@
+//! Cost of the GLM on SPH particles (`ensembles/channel-glm.toml`) for each mean, against
+//! the eddy-viscosity channel on the same scheme (kick–drift–kick) and particles: fluid
+//! particle-steps per second summed over the members, on 2 threads. What the GLM adds to
+//! an SPH step is the mean-fields pass (two kernel sums, or the slab, or the ensemble
+//! kernel's fit over every member's neighbours), the coefficients, one 3 x 3 exact OU
+//! step and three normals per particle.
+//!
+//! `cargo bench --bench glm` (each case to t = 0.05 s).
+
+use langevin_sph::config;
+use langevin_sph::run::{channel, glm};
+use std::path::PathBuf;
+
+fn main() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ensembles");
+    let short = [
+        "time.end=0.05",
+        "time.output_every=0.025",
+        "output.average_from=0.025",
+    ];
+    println!(
+        "machine: {} threads available; figures are for this machine",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    println!(
+        "{:<44} {:>7} {:>7} {:>9} {:>12}",
+        "case", "members", "steps", "wall (s)", "p-steps/s"
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    // The eddy-viscosity channel on kick-drift-kick, one member.
+    let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
+    sets.push("integrator.scheme=\"kick-drift-kick\"".into());
+    let loaded = config::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
+    let r = pool.install(|| channel::integrate(&loaded, false));
+    println!(
+        "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e}",
+        "mixing length, kdk 0.5",
+        1,
+        r.steps,
+        r.wall_seconds,
+        r.fluid as f64 * r.steps as f64 / r.wall_seconds
+    );
+    for (name, mean, members) in [
+        ("GLM, kernel mean", "kernel", 1),
+        ("GLM, kernel mean", "kernel", 4),
+        ("GLM, slab mean", "slab", 4),
+        ("GLM, ensemble kernel", "ensemble-kernel", 4),
+    ] {
+        let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
+        sets.push(format!("model.mean=\"{mean}\""));
+        sets.push(format!("ensemble.members={members}"));
+        let loaded = config::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
+        let r = pool.install(|| glm::integrate(&loaded, false));
+        println!(
+            "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e}{}",
+            name,
+            members,
+            r.steps,
+            r.wall_seconds,
+            (r.fluid * members) as f64 * r.steps as f64 / r.wall_seconds,
+            if r.failure.is_some() { "  FAILED" } else { "" }
+        );
+    }
+}
