@@ -642,7 +642,9 @@ pub fn resume(
 
 /// How much the instantaneous mean profile fluctuates about its time average, over the
 /// averaged outputs and the bins with `y+ >= 100`, in units of `u* = sqrt(F e)`: a single
-/// member's bin means (what one realisation's mean operator sees) and the ensemble's.
+/// member's bin means (what one realisation's mean operator sees) and the ensemble's;
+/// `_detrended` about each bin's least-squares line in time instead (a flow that is still
+/// accelerating would otherwise count its drift as fluctuation).
 pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, loaded: &Loaded) -> serde_json::Value {
     let Some(a) = averages(r, loaded) else {
         return json!(null);
@@ -662,27 +664,59 @@ pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, loaded: &Loaded) -> serde_json:
         .filter(|(t, _)| **t >= a.from && **t <= a.to)
         .map(|(_, f)| f)
         .collect();
-    let refs: Vec<&MemberProfile> = a.members.iter().collect();
-    let (avg, _) = stats::across(&refs, nb, |p, b| p.u[b]);
-    let (mut s_member, mut s_ens, mut n_member, mut n_ens) = (0.0, 0.0, 0usize, 0usize);
-    for f in &frames {
-        let fr: Vec<&MemberProfile> = f.iter().collect();
-        let (ens, _) = stats::across(&fr, nb, |p, b| p.u[b]);
-        for &b in &outer {
-            s_ens += (ens[b] - avg[b]).powi(2);
-            n_ens += 1;
-            for (m, p) in f.iter().enumerate() {
-                s_member += (p.u[b] - a.members[m].u[b]).powi(2);
-                n_member += 1;
-            }
+    let times: Vec<f64> = r
+        .time
+        .iter()
+        .copied()
+        .filter(|t| *t >= a.from && *t <= a.to)
+        .collect();
+    // Per bin: the ensemble's and each member's series over the averaged outputs.
+    let m = a.members.len();
+    let (mut s, mut n) = ([0.0f64; 4], [0usize; 4]);
+    for &b in &outer {
+        let ens: Vec<f64> = frames
+            .iter()
+            .map(|f| f.iter().map(|p| p.u[b]).sum::<f64>() / m as f64)
+            .collect();
+        let mut add = |k: usize, x: &[f64]| {
+            let (about_mean, about_line) = residuals(&times, x);
+            s[k] += about_mean;
+            s[k + 1] += about_line;
+            n[k] += x.len();
+            n[k + 1] += x.len();
+        };
+        add(2, &ens);
+        for k in 0..m {
+            let x: Vec<f64> = frames.iter().map(|f| f[k].u[b]).collect();
+            add(0, &x);
         }
     }
+    let rms = |k: usize| (s[k] / n[k].max(1) as f64).sqrt() / us;
     json!({
-        "member": (s_member / n_member.max(1) as f64).sqrt() / us,
-        "ensemble": (s_ens / n_ens.max(1) as f64).sqrt() / us,
-        "members": a.members.len(),
+        "member": rms(0),
+        "member_detrended": rms(1),
+        "ensemble": rms(2),
+        "ensemble_detrended": rms(3),
+        "members": m,
         "outputs": frames.len(),
     })
+}
+
+/// Sums of squared residuals of `x(t)` about its mean and about its least-squares line
+/// (the flow's drift removed).
+fn residuals(t: &[f64], x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let (tm, xm) = (t.iter().sum::<f64>() / n, x.iter().sum::<f64>() / n);
+    let stt: f64 = t.iter().map(|v| (v - tm).powi(2)).sum();
+    let stx: f64 = t.iter().zip(x).map(|(a, b)| (a - tm) * (b - xm)).sum();
+    let slope = if stt > 0.0 { stx / stt } else { 0.0 };
+    let about_mean = x.iter().map(|v| (v - xm).powi(2)).sum();
+    let about_line = t
+        .iter()
+        .zip(x)
+        .map(|(a, b)| (b - xm - slope * (a - tm)).powi(2))
+        .sum();
+    (about_mean, about_line)
 }
 
 /// Lateral dispersion of the stored members' particles that start the averaging window
@@ -823,5 +857,24 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         error_vs_1d,
         log_slope: crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi),
         log_slope_1d: crate::scene::mixing_length::log_slope(&yp1, &up1, 100.0, hi),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn detrending_removes_a_drift_and_keeps_a_fluctuation() {
+        let t: Vec<f64> = (0..11).map(|i| 0.5 + 0.05 * i as f64).collect();
+        let line: Vec<f64> = t.iter().map(|t| 1.3 + 0.026 * t).collect();
+        let (about_mean, about_line) = super::residuals(&t, &line);
+        assert!(about_line < 1e-28 && about_mean > 1e-5);
+        // An alternating +-a about the line: both see it, the detrended exactly.
+        let wiggle: Vec<f64> = line
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + if i % 2 == 0 { 0.01 } else { -0.01 })
+            .collect();
+        let (_, about_line) = super::residuals(&t, &wiggle);
+        assert!((about_line / 11.0 - 1e-4).abs() < 2e-6, "{about_line}");
     }
 }
