@@ -228,6 +228,19 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
     }
     let o = bin()
         .arg("check")
+        .arg(repo().join("ensembles/channel-glm.toml"))
+        .args([
+            "--set",
+            "model.mean=ensemble-kernel",
+            "--set",
+            "ensemble.members=1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(">= 2 for model.mean"));
+    let o = bin()
+        .arg("check")
         .arg(repo().join("ensembles/channel-mixing-length.toml"))
         .args(["--set", "model.wall_function=reflection"])
         .output()

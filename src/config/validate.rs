@@ -273,6 +273,13 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
                 langevin_constants(&c, m)?;
+                if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
+                    return Err(c.range(
+                        "ensemble.members",
+                        e.members,
+                        ">= 2 for model.mean = \"ensemble-kernel\" (it fits over every member's neighbours; one member's near a wall are too few for the fit, which stopped such a run at t = 0.1 s: use the kernel mean)",
+                    ));
+                }
             } else {
                 for (key, given) in [
                     ("model.k_from", m.k_from.is_some()),
