@@ -339,6 +339,16 @@ impl Poiseuille {
         ((l / self.dx).round() as usize).max(1)
     }
 
+    /// Fluid particles of the lattice [`Self::build`] lays out.
+    pub fn fluid_particles(&self) -> usize {
+        let depth = if self.dimension == 3 {
+            self.count(self.depth)
+        } else {
+            1
+        };
+        self.nx * self.count(self.length) * depth
+    }
+
     /// Dummy-wall layers: enough to fill the kernel support.
     pub fn wall_layers(&self) -> usize {
         (2.0 * self.h / self.dx).ceil() as usize

@@ -622,11 +622,10 @@ impl<const D: usize> SphSystem<D> {
                         return;
                     }
                     let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
-                    for c in 0..D.min(2) {
-                        su[c] += wt * vel[b][c];
-                    }
-                    if D == 3 {
-                        su[2] += wt * vel[b][D - 1];
+                    // The in-plane velocity (`<w> = 0` in 2-D: w' is not averaged).
+                    let ub = this.velocity3(vel, &[], b);
+                    for c in 0..3 {
+                        su[c] += wt * ub[c];
                     }
                     sp += wt * this.pressure[b];
                     sw += wt;
@@ -641,7 +640,7 @@ impl<const D: usize> SphSystem<D> {
                 if !fluid(a) {
                     return ([[0.0; 3]; 3], [[0.0; 3]; 3]);
                 }
-                let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c.min(2)]) };
+                let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c]) };
                 let g = corrected_gradient_at(
                     &this.cells,
                     &this.p.kernel,
@@ -704,32 +703,20 @@ impl<const D: usize> SphSystem<D> {
     /// pressure has no gradient along x and would leave the particles without the
     /// SPH pressure that keeps them apart).
     fn slab_means(&mut self, pos: &[[f64; D]], rho: &[f64]) {
-        let slab = self
-            .slab
-            .as_ref()
-            .expect("the runner sets the slab mean before a step");
+        assert!(
+            self.slab.is_some(),
+            "the runner sets the slab mean before a step"
+        );
         let this = &*self;
-        let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
-        let out: Vec<(f64, [f64; 3], M3, M3)> = (0..self.n())
+        let pressure: Vec<f64> = (0..self.n())
             .into_par_iter()
-            .map(|a| {
-                if !fluid(a) {
-                    return (this.pressure[a], [0.0; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
-                }
-                let (u, dudy, r) = slab.at(pos[a][1]);
-                let mut g = [[0.0; 3]; 3];
-                g[0][1] = dudy;
-                (this.kernel_pressure(pos, rho, a), [u, 0.0, 0.0], g, r)
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this.kernel_pressure(pos, rho, a),
+                ParticleKind::Wall => this.pressure[a],
             })
             .collect();
-        for (a, (p, u, g, r)) in out.into_iter().enumerate() {
-            if self.kind[a] == ParticleKind::Fluid {
-                self.pressure[a] = p;
-            }
-            self.lfields.mean_u[a] = u;
-            self.lfields.grad[a] = g;
-            self.lfields.stress[a] = r;
-        }
+        self.pressure = pressure;
+        self.slab_fields(pos);
     }
 
     /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel
@@ -806,9 +793,9 @@ impl<const D: usize> SphSystem<D> {
         EnsembleCloud { cells, vel, volume }
     }
 
-    /// The slab mean's fields at the current positions, without `<p>` (what the O step
-    /// refreshes when the runner has set a new slab profile).
-    fn slab_fields_only(&mut self, pos: &[[f64; D]]) {
+    /// The slab mean's `<u>`, `d<u>/dy` and stress at each fluid particle's height (what
+    /// the O step also refreshes, the runner having set this step's profile).
+    fn slab_fields(&mut self, pos: &[[f64; D]]) {
         let Some(slab) = self.slab.as_ref() else {
             return;
         };
@@ -992,7 +979,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let n = self.n();
         if self.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab) {
             let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
-            self.slab_fields_only(&pos);
+            self.slab_fields(&pos);
             self.langevin_coefficients();
             if let Some(e) = self.pending.take() {
                 return Err(StepError::new(e));
@@ -1010,6 +997,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let (u, rest) = rest.split_at_mut(n * D);
         let wp = &mut rest[n..];
         let this = &*self;
+        let (uv, wv) = (as_vectors::<D>(u), &*wp);
         let new: Vec<[f64; 3]> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -1018,13 +1006,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 }
                 let c = &this.lfields.coef[i];
                 let mean = &this.lfields.mean_u[i];
-                let ui: [f64; 3] = std::array::from_fn(|k| {
-                    if k < D {
-                        u[i * D + k]
-                    } else {
-                        wp.get(i).copied().unwrap_or(0.0)
-                    }
-                });
+                let ui = this.velocity3(uv, wv, i);
                 let f: [f64; 3] = std::array::from_fn(|k| ui[k] - mean[k]);
                 let (e, l) = crate::sde::linear::ou_step3(&c.g, c.c0 * c.eps, dt);
                 let xi = &this.normals[3 * i..3 * i + 3];

@@ -101,7 +101,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
         "mean": lm.mean.name(),
         "k_from": lm.k_from.name(),
         "members": loaded.spec.ensemble.members,
-        "random_numbers_per_step": 3 * p.nx * p.nx * loaded.spec.ensemble.members,
+        "random_numbers_per_step": 3 * p.fluid_particles() * loaded.spec.ensemble.members,
     });
     v
 }
@@ -290,11 +290,11 @@ fn integrate_d<const D: usize>(
         }
         let views: Vec<(&SphSystem<D>, &[f64])> =
             members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
-        let u_ens = stats::ensemble_u(&bins, &views);
+        let mean = stats::slab_mean(&bins, &views);
         profiles.push(
             members
                 .iter()
-                .map(|m| stats::member_profile(&bins, &m.sys, &m.y, &u_ens))
+                .map(|m| stats::member_profile(&bins, &m.sys, &m.y, &mean))
                 .collect(),
         );
         time.push(t);
@@ -343,7 +343,8 @@ fn integrate_d<const D: usize>(
 pub struct Averages {
     pub from: f64,
     pub to: f64,
-    pub outputs: usize,
+    /// Indices of the averaged outputs.
+    pub outputs: Vec<usize>,
     /// Per member, time-averaged.
     pub members: Vec<MemberProfile>,
 }
@@ -366,8 +367,8 @@ pub fn averages(r: &GlmRun, loaded: &Loaded) -> Option<Averages> {
     Some(Averages {
         from: r.time[idx[0]],
         to: r.time[*idx.last().expect("non-empty")],
-        outputs: idx.len(),
         members: stats::time_average(&frames),
+        outputs: idx,
     })
 }
 
@@ -394,7 +395,6 @@ pub fn resume(
     let nb = bins.count;
     let nt = r.time.len();
     let m = spec.ensemble.members;
-    std::fs::create_dir_all(&opts.out)?;
     let mut file = RunFile::new(&loaded.resolved, "poiseuille", spec.ensemble.seed);
     file.push(Dataset::u8("/particles/kind", vec![n], r.kind.clone()));
     for (index, pos, vel, w) in &r.stored {
@@ -460,14 +460,9 @@ pub fn resume(
         let (a, b) = stress_of(&refs);
         rs.extend(a);
         rs_se.extend(b);
-        let (u, _) = stats::across(&refs, nb, |p, b| p.u[b]);
-        let (uv, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
-        let v: Vec<f64> = stats::gradient(&u, bins.width)
-            .iter()
-            .map(|g| nu * g)
-            .collect();
-        total.extend(v.iter().zip(&uv).map(|(a, b)| a + b));
+        let (v, t) = shear_budget(&refs, &bins, nu);
         visc.extend(v);
+        total.extend(t);
     }
     file.push(Dataset::f64(
         "/profiles/reynolds_stress",
@@ -492,13 +487,15 @@ pub fn resume(
     let avg = averages(&r, loaded);
     let lm = r.scene.langevin.as_ref().expect("GLM");
     let implied = reference::implied(&lm.closure, lm.k_from)?;
+    let turbulent = r.scene.turbulent.as_ref().expect("a turbulent scene");
+    let glm_1d = reference::channel(&turbulent.reference, &implied);
     let mut summary = json!({
         "status": if r.failure.is_some() { "failed" } else { "ok" },
         "failure": r.failure.as_ref().map(|f| f.0.to_string()),
         "scene": "poiseuille",
         "variant": spec.model.variant.name(),
-        "mean": r.scene.langevin.as_ref().map(|l| l.mean.name()),
-        "k_from": r.scene.langevin.as_ref().map(|l| l.k_from.name()),
+        "mean": lm.mean.name(),
+        "k_from": lm.k_from.name(),
         "members": m,
         "first_member": spec.ensemble.first_member,
         "dimension": d,
@@ -566,33 +563,30 @@ pub fn resume(
             summary["log_law_slope"] = json!({"glm": s.log_slope, "reference_1d": s.log_slope_1d,
                 "range_y_plus": [100.0, 0.2 * s.re_tau]});
             summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
-            summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, loaded));
+            summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
             summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
             summary["shear_stress_budget_error"] = json!(s.budget_error);
-            summary["averaged_outputs"] = json!(a.outputs);
+            summary["averaged_outputs"] = json!(a.outputs.len());
             summary["average_time_range"] = json!([a.from, a.to]);
         }
-        if let Some(t) = &r.scene.turbulent {
-            let glm_1d = reference::channel(&t.reference, &implied);
-            let u_1d: Vec<f64> = bins.centres().iter().map(|&y| glm_1d.velocity(y)).collect();
-            summary["glm_implied_1d"] = json!({
-                "length_scale": implied.length_scale,
-                "s_over_omega": implied.s_over_omega,
-                "c0": implied.c0,
-                "stress_over_k": implied.stress_over_k,
-                "error_vs_glm_implied_1d": crate::run::channel::profiles::error_vs_reference(&r.scene, &bins, &s.u, &u_1d),
-                "u_centre": glm_1d.velocity(0.5 * r.scene.width),
-            });
-        }
+        let u_1d: Vec<f64> = bins.centres().iter().map(|&y| glm_1d.velocity(y)).collect();
+        summary["glm_implied_1d"] = json!({
+            "length_scale": implied.length_scale,
+            "s_over_omega": implied.s_over_omega,
+            "c0": implied.c0,
+            "stress_over_k": implied.stress_over_k,
+            "error_vs_glm_implied_1d": crate::run::channel::profiles::error_vs_reference(&r.scene, &bins, &s.u, &u_1d),
+            "u_centre": glm_1d.velocity(0.5 * r.scene.width),
+        });
         if spec.output.plot {
-            plots::all(&r, &bins, a, &s, &implied, &opts.out)?;
+            plots::all(&r, &bins, a, &s, &implied, &glm_1d, &opts.out)?;
         }
     }
-    if let Some(t) = &r.scene.turbulent {
+    {
+        let t = turbulent;
         let ref_y: Vec<f64> = (0..=400)
             .map(|j| r.scene.width * j as f64 / 400.0)
             .collect();
-        let glm_1d = reference::channel(&t.reference, &implied);
         file.push(Dataset::f64(
             "/reference/glm_implied/profile_u",
             vec![ref_y.len()],
@@ -645,10 +639,7 @@ pub fn resume(
 /// member's bin means (what one realisation's mean operator sees) and the ensemble's;
 /// `_detrended` about each bin's least-squares line in time instead (a flow that is still
 /// accelerating would otherwise count its drift as fluctuation).
-pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, loaded: &Loaded) -> serde_json::Value {
-    let Some(a) = averages(r, loaded) else {
-        return json!(null);
-    };
+pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
     let nb = bins.count;
     let half = 0.5 * r.scene.width;
     let us = (r.scene.body_force * half).sqrt();
@@ -657,19 +648,8 @@ pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, loaded: &Loaded) -> serde_json:
     let outer: Vec<usize> = (0..nb)
         .filter(|&b| centres[b].min(r.scene.width - centres[b]) * us / nu >= 100.0)
         .collect();
-    let frames: Vec<&Vec<MemberProfile>> = r
-        .time
-        .iter()
-        .zip(&r.profiles)
-        .filter(|(t, _)| **t >= a.from && **t <= a.to)
-        .map(|(_, f)| f)
-        .collect();
-    let times: Vec<f64> = r
-        .time
-        .iter()
-        .copied()
-        .filter(|t| *t >= a.from && *t <= a.to)
-        .collect();
+    let frames: Vec<&Vec<MemberProfile>> = a.outputs.iter().map(|&k| &r.profiles[k]).collect();
+    let times: Vec<f64> = a.outputs.iter().map(|&k| r.time[k]).collect();
     // Per bin: the ensemble's and each member's series over the averaged outputs.
     let m = a.members.len();
     let (mut s, mut n) = ([0.0f64; 4], [0usize; 4]);
@@ -727,10 +707,7 @@ pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
     let Some((_, pos, _, _)) = r.stored.first() else {
         return json!(null);
     };
-    let (Some(i0), Some(i1)) = (
-        r.time.iter().position(|&t| t >= a.from),
-        r.time.iter().rposition(|&t| t <= a.to),
-    ) else {
+    let (Some(&i0), Some(&i1)) = (a.outputs.first(), a.outputs.last()) else {
         return json!(null);
     };
     if i1 <= i0 {
@@ -778,6 +755,19 @@ pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
     })
 }
 
+/// The viscous stress `nu dU/dy` of the members' mean profile and the total with the
+/// turbulent `-<u'v'>`, per bin.
+fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> (Vec<f64>, Vec<f64>) {
+    let (u, _) = stats::across(members, bins.count, |p, b| p.u[b]);
+    let (uv, _) = stats::across(members, bins.count, |p, b| -p.stress[b][0][1]);
+    let viscous: Vec<f64> = stats::gradient(&u, bins.width)
+        .iter()
+        .map(|g| nu * g)
+        .collect();
+    let total = viscous.iter().zip(&uv).map(|(a, b)| a + b).collect();
+    (viscous, total)
+}
+
 /// The wall-unit diagnostics and the shear-stress budget of the averaged profiles.
 pub struct Summary {
     pub u: Vec<f64>,
@@ -805,11 +795,7 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
     let (u, u_se) = stats::across(&refs, nb, |p, b| p.u[b]);
     let (turbulent, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
     let nu = r.scene.viscosity;
-    let viscous: Vec<f64> = stats::gradient(&u, bins.width)
-        .iter()
-        .map(|g| nu * g)
-        .collect();
-    let total: Vec<f64> = viscous.iter().zip(&turbulent).map(|(a, b)| a + b).collect();
+    let (viscous, total) = shear_budget(&refs, bins, nu);
     let mm = a.members.len().max(1) as f64;
     let u_star = [0, 1].map(|w| a.members.iter().map(|p| p.u_star[w]).sum::<f64>() / mm);
     let bulk = a.members.iter().map(|p| p.bulk).sum::<f64>() / mm;

@@ -15,6 +15,7 @@ pub fn all(
     a: &Averages,
     s: &Summary,
     implied: &super::reference::Implied,
+    glm_1d: &crate::scene::mixing_length::MixingLengthChannel,
     out: &Path,
 ) -> Result<()> {
     let t = r.scene.turbulent.as_ref().expect("turbulent scene");
@@ -52,7 +53,6 @@ pub fn all(
     let y_lo = 0.5 * centres[0] * us / nu;
     let y_hi = half * us / nu;
     let log_y = |j: usize| y_lo * (y_hi / y_lo).powf(j as f64 / 300.0);
-    let glm_1d = super::reference::channel(rf, implied);
     let implied_line = Series::line(
         format!("GLM closure in 1-D (L_m x {:.3})", implied.length_scale),
         (0..=300)

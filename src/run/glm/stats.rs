@@ -24,7 +24,7 @@ pub struct MemberProfile {
 }
 
 /// The per-bin streamwise mean of all members' fluid particles.
-pub fn ensemble_u<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])]) -> Vec<f64> {
+fn ensemble_u<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])]) -> Vec<f64> {
     let mut s = vec![(0.0, 0usize); bins.count];
     for (sys, y) in members {
         let (pos, vel, _) = sys.unpack(y);
@@ -71,7 +71,7 @@ pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])
             if sys.kind[i] != ParticleKind::Fluid {
                 continue;
             }
-            let f = fluctuation(sys, &slab, pos[i][1], &sys.velocity3(vel, w, i));
+            let f = fluctuation(&slab, pos[i][1], &sys.velocity3(vel, w, i));
             let s = &mut sums[bins.of(pos[i][1])];
             add_outer(&mut s.0, &f);
             s.1 += 1;
@@ -84,12 +84,8 @@ pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])
     slab
 }
 
-fn fluctuation<const D: usize>(
-    _sys: &SphSystem<D>,
-    mean: &SlabMean,
-    y: f64,
-    u: &[f64; 3],
-) -> [f64; 3] {
+/// `u` less the mean profile at height `y` (the mean has no cross-stream component).
+fn fluctuation(mean: &SlabMean, y: f64, u: &[f64; 3]) -> [f64; 3] {
     let (um, _, _) = mean.at(y);
     [u[0] - um, u[1], u[2]]
 }
@@ -102,20 +98,15 @@ fn add_outer(r: &mut M3, f: &[f64; 3]) {
     }
 }
 
-/// One member's profile at an output, its fluctuations about the ensemble profile `u_ens`.
+/// One member's profile at an output, its fluctuations about the ensemble's mean profile
+/// ([`slab_mean`] of all members).
 pub fn member_profile<const D: usize>(
     bins: &Bins,
     sys: &SphSystem<D>,
     y: &[f64],
-    u_ens: &[f64],
+    mean: &SlabMean,
 ) -> MemberProfile {
     let nb = bins.count;
-    let mean = SlabMean {
-        bin_width: bins.width,
-        u: u_ens.to_vec(),
-        dudy: vec![0.0; nb],
-        stress: vec![[[0.0; 3]; 3]; nb],
-    };
     let (pos, vel, _) = sys.unpack(y);
     let w = sys.w_prime(y);
     let mut p = MemberProfile {
@@ -140,7 +131,7 @@ pub fn member_profile<const D: usize>(
         p.u[b] += vel[i][0];
         add_outer(
             &mut p.stress[b],
-            &fluctuation(sys, &mean, yi, &sys.velocity3(vel, w, i)),
+            &fluctuation(mean, yi, &sys.velocity3(vel, w, i)),
         );
         let c = &sys.lfields.coef[i];
         p.k_closure[b] += c.k;
