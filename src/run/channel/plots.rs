@@ -4,9 +4,45 @@
 
 use super::profiles::{mean_and_stderr, Bins, ProfileFrame, Quantity};
 use super::ChannelRun;
+use crate::closure::wall::LogLaw;
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
+use crate::scene::mixing_length::MixingLengthChannel;
 use anyhow::Result;
 use std::path::Path;
+
+/// `y+` at 301 points evenly spaced in `ln y+` over `(lo, hi)`.
+fn log_grid((lo, hi): (f64, f64)) -> impl Iterator<Item = f64> {
+    (0..=300).map(move |j| lo * (hi / lo).powf(j as f64 / 300.0))
+}
+
+/// U+ of a 1-D channel against y+ (wall units of `us`) over `y_plus`, from its wall
+/// function's point `delta` on.
+pub fn wall_units_line(
+    name: impl Into<String>,
+    channel: &MixingLengthChannel,
+    us: f64,
+    y_plus: (f64, f64),
+    colour: usize,
+) -> Series {
+    let nu = channel.nu;
+    Series::line(
+        name,
+        log_grid(y_plus)
+            .filter(|&yp| yp * nu / us >= channel.delta())
+            .map(|yp| (yp, channel.velocity(yp * nu / us) / us))
+            .collect(),
+        colour,
+    )
+}
+
+/// The log law `ln(y+)/kappa + B` over `y_plus`.
+pub fn log_law_line(law: &LogLaw, y_plus: (f64, f64), colour: usize) -> Series {
+    Series::line(
+        format!("log law ln(y+)/{} + {}", law.kappa, law.b),
+        log_grid(y_plus).map(|yp| (yp, law.u_plus(yp))).collect(),
+        colour,
+    )
+}
 
 pub fn laminar(r: &ChannelRun, path: &Path) -> Result<()> {
     let d = r.scene.dimension;
@@ -109,27 +145,9 @@ pub fn turbulent(
         0,
     );
     sph.y_err = bars;
-    let y_lo = 0.5 * centres[0] * us / nu;
-    let y_hi = half * us / nu;
-    let pts = 300;
-    let log_y = |j: usize| y_lo * (y_hi / y_lo).powf(j as f64 / pts as f64);
-    let one_d = Series::line(
-        "1-D mixing-length solution",
-        (0..=pts)
-            .map(log_y)
-            .filter(|&yp| yp * nu / us >= rf.delta())
-            .map(|yp| (yp, rf.velocity(yp * nu / us) / us))
-            .collect(),
-        1,
-    );
-    let log_law = Series::line(
-        format!("log law ln(y+)/{} + {}", rf.law.kappa, rf.law.b),
-        (0..=pts)
-            .map(log_y)
-            .map(|yp| (yp, rf.law.u_plus(yp)))
-            .collect(),
-        2,
-    );
+    let y_plus = (0.5 * centres[0] * us / nu, half * us / nu);
+    let one_d = wall_units_line("1-D mixing-length solution", rf, us, y_plus, 1);
+    let log_law = log_law_line(&rf.law, y_plus, 2);
     let title = format!(
         "Turbulent channel, mixing length, Re = {:.0}: U+ against y+ (u* = {:.4} m/s)",
         r.scene.reynolds, us

@@ -5,6 +5,7 @@
 
 use super::{Averages, GlmRun, Summary};
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
+use crate::run::channel::plots::{log_law_line, wall_units_line};
 use crate::run::channel::profiles::Bins;
 use anyhow::Result;
 use std::path::Path;
@@ -50,39 +51,20 @@ pub fn all(
     if m > 1 {
         glm.y_err = lower.iter().map(|&b| 3.0 * s.u_se[b] / us).collect();
     }
-    let y_lo = 0.5 * centres[0] * us / nu;
-    let y_hi = half * us / nu;
-    let log_y = |j: usize| y_lo * (y_hi / y_lo).powf(j as f64 / 300.0);
-    let implied_line = Series::line(
+    let y_plus = (0.5 * centres[0] * us / nu, half * us / nu);
+    let implied_line = wall_units_line(
         format!("GLM closure in 1-D (L_m x {:.3})", implied.length_scale),
-        (0..=300)
-            .map(log_y)
-            .filter(|&yp| yp * nu / rf.u_star >= rf.delta())
-            .map(|yp| (yp, glm_1d.velocity(yp * nu / us) / us))
-            .collect(),
+        glm_1d,
+        us,
+        y_plus,
         3,
     );
-    let one_d = Series::line(
-        "eddy viscosity: mixing length in 1-D",
-        (0..=300)
-            .map(log_y)
-            .filter(|&yp| yp * nu / rf.u_star >= rf.delta())
-            .map(|yp| (yp, rf.velocity(yp * nu / us) / us))
-            .collect(),
-        1,
-    );
-    let log_law = Series::line(
-        format!("log law ln(y+)/{} + {}", rf.law.kappa, rf.law.b),
-        (0..=300)
-            .map(log_y)
-            .map(|yp| (yp, rf.law.u_plus(yp)))
-            .collect(),
-        2,
-    );
+    let one_d = wall_units_line("eddy viscosity: mixing length in 1-D", rf, us, y_plus, 1);
+    let log_law = log_law_line(&rf.law, y_plus, 2);
     let dns_u = Series::line(
         format!("DNS Re_tau = {:.0} (MKM 1999)", crate::io::dns::RE_TAU),
         dns.iter()
-            .filter(|p| p.y_plus >= y_lo)
+            .filter(|p| p.y_plus >= y_plus.0)
             .map(|p| (p.y_plus, p.u_plus))
             .collect(),
         7,
