@@ -181,7 +181,8 @@ impl<const D: usize> EnsembleCloud<D> {
     /// The kernel-weighted least-squares fit of `u = c + G (x_b - p)` over the cloud's
     /// neighbours of `p` (`G` only over the in-plane directions; `w'` about zero in 2-D),
     /// and the weighted residual covariance scaled by `n_eff/(n_eff - (D + 1))`,
-    /// `n_eff = (sum w)^2 / sum w^2` (the bias of residuals about a fitted line). `None`
+    /// `n_eff = (sum w)^2 / sum w^2` (the bias of residuals about a fitted line), except
+    /// `<w'w'>` in 2-D, which is about its known zero mean. `None`
     /// when the neighbours do not determine the fit.
     pub fn fit(&self, kernel: &super::Kernel, p: &[f64; D], u_ref: &[f64; 3]) -> Option<LocalFit> {
         let n = D + 1;
@@ -252,10 +253,15 @@ impl<const D: usize> EnsembleCloud<D> {
         if n_eff <= n as f64 + 1.0 {
             return None;
         }
+        // Residuals about a fitted line are short of the variance by about
+        // (D + 1)/n_eff; a product with a fitted component carries that bias, the
+        // unfitted w' about its known zero mean none.
         let scale = n_eff / (n_eff - n as f64);
         for i in 0..3 {
             for j in 0..3 {
-                stress[i][j] *= scale;
+                if i < fitted || j < fitted {
+                    stress[i][j] *= scale;
+                }
             }
         }
         Some(LocalFit { mean, grad, stress })
@@ -375,8 +381,8 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let (mut pos, mut vel) = (Vec::new(), Vec::new());
         for _m in 0..8 {
-            for i in 0..20 {
-                for j in 0..20 {
+            for i in 0..60 {
+                for j in 0..60 {
                     let jx: f64 = rng.random::<f64>() - 0.5;
                     let jy: f64 = rng.random::<f64>() - 0.5;
                     let p = [
@@ -393,7 +399,7 @@ mod tests {
         let mut cells = CellList::new(
             kernel.support(),
             [0.0; 2],
-            [Some(20.0 * dx), Some(20.0 * dx)],
+            [Some(60.0 * dx), Some(60.0 * dx)],
         );
         cells.build(&pos);
         let exact: Vec<[f64; 3]> = pos.iter().map(|p| [1.0 + 30.0 * p[1], 0.0, 0.0]).collect();
@@ -416,16 +422,18 @@ mod tests {
             "{:?}",
             f.stress
         );
-        // With the noise: the residual stress estimates the noise covariance; average
-        // over points so that 4 SE is about 1 %.
+        // With the noise: the residual stress estimates the noise covariance. Average over
+        // points 6 dx apart (twice the support: no particle in two fits, so the points
+        // are independent and their SE is the plain one).
         let noisy = EnsembleCloud {
             vel: vel.clone(),
             ..cloud
         };
         let (mut sum, mut sum2, mut npts) = ([0.0f64; 3], [0.0f64; 3], 0.0);
-        for i in 4..16 {
-            for j in 4..16 {
-                let p = [(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx];
+        for i in 0..10 {
+            // Rows 1 to 8: clear of the seam in y, where the linear u jumps.
+            for j in 1..9 {
+                let p = [(6.0 * i as f64 + 3.5) * dx, (6.0 * j as f64 + 3.5) * dx];
                 let f = noisy.fit(&kernel, &p, &[1.0, 0.0, 0.0]).unwrap();
                 for c in 0..3 {
                     sum[c] += f.stress[c][c];
@@ -439,8 +447,7 @@ mod tests {
             .enumerate()
         {
             let mean = sum[c] / npts;
-            // Neighbouring points share particles: the SE of independent points, times 3.
-            let se = 3.0 * ((sum2[c] / npts - mean * mean) / npts).sqrt();
+            let se = ((sum2[c] / npts - mean * mean) / (npts - 1.0)).sqrt();
             assert!(
                 (mean - want).abs() < 4.0 * se,
                 "component {c}: {mean} against {want} (SE {se})"
