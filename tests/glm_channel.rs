@@ -48,11 +48,12 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
             sys.lfields.coef[i] = Coefficients { k, eps, c0, g };
         }
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
-        // Relax for 10/omega, then sample every 1/omega (nearly independent samples).
+        // Relax for 10/omega, then sample every 3/omega: second moments decorrelate as
+        // exp(-2 (C1/2) omega t) = 0.004 between samples, so they are independent.
         let relax = ((10.0 / omega) / dt).ceil() as usize;
-        let every = ((1.0 / omega) / dt).ceil() as usize;
+        let every = ((3.0 / omega) / dt).ceil() as usize;
         let mut samples: Vec<[f64; 3]> = Vec::new();
-        for step in 0..relax + 40 * every {
+        for step in 0..relax + 20 * every {
             sys.ornstein_uhlenbeck(0.0, dt, &mut y, &mut rng).unwrap();
             if step >= relax && (step - relax).is_multiple_of(every) {
                 let w = &y[y.len() - n..];
@@ -68,9 +69,8 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
                 let x: Vec<f64> = samples.iter().map(|v| v[a] * v[b]).collect();
                 let mean = x.iter().sum::<f64>() / ns;
                 let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (ns - 1.0);
-                // Samples 1/omega apart are correlated (about e^-0.9): allow 4 SE of
-                // independent samples times sqrt((1 + r)/(1 - r)) ~ 2.
-                let se = 2.0 * (var / ns).sqrt();
+                // Particles and samples are independent: the plain SE.
+                let se = (var / ns).sqrt();
                 assert!(
                     (mean - want[a][b]).abs() < 4.0 * se + 1e-12,
                     "dt = {dt}: R[{a}][{b}] = {mean:.5e}, Lyapunov {:.5e}, SE {se:.2e}",
