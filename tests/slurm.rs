@@ -16,6 +16,27 @@ fn script(scripts: &std::path::Path, name: &str, task: Option<usize>) -> std::pr
     c
 }
 
+/// One uninterrupted run of the homogeneous-shear ensemble with `sets` into `dir/one`,
+/// the bits the shards must give.
+fn reference(dir: &std::path::Path, sets: &[&str]) -> std::path::PathBuf {
+    let one = dir.join("one");
+    assert!(common::run_cli("homogeneous-shear.toml", sets, &[], &one)
+        .status
+        .success());
+    one
+}
+
+/// `langevin-sph slurm ensembles/homogeneous-shear.toml` with `sets` and `args`, writing
+/// for `--out out`.
+fn slurm(sets: &[&str], out: &std::path::Path, args: &[&str]) -> std::process::Output {
+    common::command("slurm", "homogeneous-shear.toml", sets)
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 /// Run it to success; its stdout.
 fn script_ok(scripts: &std::path::Path, name: &str, task: Option<usize>) -> String {
     let o = script(scripts, name, task).output().unwrap();
@@ -36,16 +57,13 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
         "ensemble.members=7",
         "ensemble.store_members=2",
     ];
-    let one = dir.path().join("one");
-    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
-        .status
-        .success());
+    let one = reference(dir.path(), &sets);
     let out = dir.path().join("merged");
-    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
-        .args(["--shards", "3", "--sbatch-arg=--time=00:10:00", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = slurm(
+        &sets,
+        &out,
+        &["--shards", "3", "--sbatch-arg=--time=00:10:00"],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let scripts = dir.path().join("merged.slurm");
     let shard = std::fs::read_to_string(scripts.join("shard.sbatch")).unwrap();
@@ -62,11 +80,7 @@ fn the_array_tasks_and_the_merge_give_the_bits_of_one_run() {
     script_ok(&scripts, "merge.sbatch", None);
     common::same_result(&one, &out);
     // A second `slurm` for the same result is refused before writing anything.
-    let o = common::command("slurm", "homogeneous-shear.toml", &[])
-        .args(["--shards", "3", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = slurm(&[], &out, &["--shards", "3"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("holds a previous result"));
 }
@@ -119,17 +133,16 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
 
 /// Submit `langevin-sph slurm --submit` for `sets` into `out`; returns the array's job id.
 fn submit(sets: &[&str], shards: &str, out: &std::path::Path) -> String {
-    let o = common::command("slurm", "homogeneous-shear.toml", sets)
-        .args([
+    let o = slurm(
+        sets,
+        out,
+        &[
             "--shards",
             shards,
             "--sbatch-arg=--cpus-per-task=1",
             "--submit",
-            "--out",
-        ])
-        .arg(out)
-        .output()
-        .unwrap();
+        ],
+    );
     let said = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(
         o.status.success(),
@@ -166,10 +179,7 @@ fn scontrol(args: &[&str]) -> bool {
 fn real_slurm_cases() {
     let dir = tempfile::tempdir().unwrap();
     let sets = ["scene.particles=300", "time.end=4", "ensemble.members=8"];
-    let one = dir.path().join("one");
-    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
-        .status
-        .success());
+    let one = reference(dir.path(), &sets);
     let out = dir.path().join("merged");
     submit(&sets, "4", &out);
     assert!(
@@ -230,16 +240,9 @@ fn a_stopped_and_requeued_shard_resumes_to_the_same_bits() {
         "output.checkpoint_every=2",
         "output.plot=false",
     ];
-    let one = dir.path().join("one");
-    assert!(common::run_cli("homogeneous-shear.toml", &sets, &[], &one)
-        .status
-        .success());
+    let one = reference(dir.path(), &sets);
     let out = dir.path().join("merged");
-    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
-        .args(["--shards", "2", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = slurm(&sets, &out, &["--shards", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let scripts = dir.path().join("merged.slurm");
     // Task 0 is stopped after its first checkpoint, as Slurm stops a job at its limit.
@@ -274,11 +277,7 @@ fn a_stopped_and_requeued_shard_resumes_to_the_same_bits() {
     common::same_result(&one, &out);
     // Scripts for the same result again: the old shards would be reused, so refused.
     std::fs::remove_dir_all(&out).unwrap();
-    let o = common::command("slurm", "homogeneous-shear.toml", &sets)
-        .args(["--shards", "2", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = slurm(&sets, &out, &["--shards", "2"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("earlier submission"));
 }
