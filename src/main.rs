@@ -90,8 +90,9 @@ enum Command {
         #[command(flatten)]
         common: RunArgs,
     },
-    /// Merge the shards of one homogeneous ensemble (run with ensemble.first_member and
-    /// ensemble.members splitting it) into the result of one run of all its members.
+    /// Merge the shards of one ensemble (homogeneous, or a GLM channel with the kernel
+    /// mean; run with ensemble.first_member and ensemble.members splitting it) into the
+    /// result of one run of all its members.
     Merge {
         /// The shards' output directories.
         #[arg(required = true)]
@@ -103,8 +104,8 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Write (and with --submit, submit) a Slurm job array of a homogeneous ensemble's
-    /// shards and a dependent merge job: scripts in <out>.slurm/, shards in <out>.shards/.
+    /// Write (and with --submit, submit) a Slurm job array of an ensemble's shards
+    /// (homogeneous, or a GLM channel with the kernel mean) and a dependent merge job: scripts in <out>.slurm/, shards in <out>.shards/.
     Slurm {
         #[command(flatten)]
         spec: SpecArgs,

@@ -286,3 +286,84 @@ fn the_glm_channel_holds_at_re_one_million() {
     assert!((lo / fb - 1.0).abs() < 0.05, "u* {lo} against {fb}");
     assert!(s["steps"].as_u64().unwrap() > 1000);
 }
+
+/// The profile statistics come from per-member sums (what a shard keeps, so that shards
+/// merge to the bits of one run); expanded, they must give the Reynolds stress of the
+/// fluctuations about the ensemble's mean profile interpolated to each particle's height,
+/// as computed particle by particle with `SlabMean::at`. Three members with jittered
+/// positions (so particles fall on both sides of their bin centre and across bins) and
+/// random velocities with a mean shear.
+#[test]
+fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
+    use langevin_sph::run::channel::profiles::Bins;
+    use langevin_sph::run::glm::stats;
+    use langevin_sph::sph::langevin::SlabMean;
+    use rand::RngExt;
+    let loaded = load("channel-glm.toml", &["scene.nx=20"]);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let bins = Bins::new(&p);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+    let members: Vec<_> = (0..3)
+        .map(|_| {
+            let (mut sys, mut y) = p.build::<2>();
+            let n = sys.n();
+            for i in 0..n {
+                if sys.kind[i] != ParticleKind::Fluid {
+                    continue;
+                }
+                let yy = &mut y[2 * i + 1];
+                *yy = (*yy + rng.random_range(-0.8..0.8) * bins.width).clamp(0.0, p.width);
+                let h = *yy;
+                y[2 * n + 2 * i] = 1.0 + 5.0 * h + rng.random_range(-0.1..0.1);
+                y[2 * n + 2 * i + 1] = rng.random_range(-0.07..0.07);
+                let m = y.len() - n + i;
+                y[m] = rng.random_range(-0.05..0.05);
+                sys.lfields.coef[i].k = rng.random_range(0.0..1.0);
+            }
+            (sys, y)
+        })
+        .collect();
+    let frame: Vec<_> = members
+        .iter()
+        .map(|(s, y)| stats::member_sums(&bins, s, y))
+        .collect();
+    let got = stats::profiles(&frame);
+    let mean = SlabMean {
+        bin_width: bins.width,
+        u: stats::ensemble_profile(&frame),
+        dudy: vec![0.0; bins.count],
+        stress: vec![[[0.0; 3]; 3]; bins.count],
+    };
+    for ((sys, y), prof) in members.iter().zip(&got) {
+        let (pos, vel, _) = sys.unpack(y);
+        let w = sys.w_prime(y);
+        let mut want = vec![([[0.0f64; 3]; 3], 0.0, 0usize); bins.count];
+        for i in (0..sys.n()).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+            let u = sys.velocity3(vel, w, i);
+            let f = [u[0] - mean.at(pos[i][1]).0, u[1], u[2]];
+            let b = &mut want[bins.of(pos[i][1])];
+            for a in 0..3 {
+                for c in 0..3 {
+                    b.0[a][c] += f[a] * f[c];
+                }
+            }
+            b.1 += sys.lfields.coef[i].k;
+            b.2 += 1;
+        }
+        for (b, (r, k, n)) in want.iter().enumerate() {
+            assert!(*n > 0);
+            let n = *n as f64;
+            assert!((prof.k_closure[b] - k / n).abs() < 1e-14, "bin {b}");
+            for (a, row) in r.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    // Rounding of the expanded sums: u ~ 1.5, u' ~ 0.05.
+                    let (x, z) = (prof.stress[b][a][c], v / n);
+                    assert!(
+                        (x - z).abs() < 1e-12,
+                        "bin {b} R[{a}][{c}]: sums {x:e}, direct {z:e}"
+                    );
+                }
+            }
+        }
+    }
+}

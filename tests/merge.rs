@@ -91,3 +91,52 @@ fn gaps_overlaps_and_other_configurations_are_refused() {
         assert!(!d("out").exists());
     }
 }
+
+/// A GLM channel with the kernel mean (its members independent): shards merge into the
+/// bits of one run, the stored members straddling two shards; with a coupled mean (the
+/// slab) `merge` and `slurm` refuse, saying why.
+#[test]
+fn glm_channel_shards_merge_into_the_bits_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    let base = [
+        "scene.nx=20",
+        "time.end=0.01",
+        "time.output_every=0.002",
+        "output.average_from=0.004",
+        "output.plot=false",
+        "ensemble.store_members=3",
+    ];
+    let run = |out: &Path, extra: &[&str]| {
+        let mut sets: Vec<&str> = base.to_vec();
+        sets.extend(extra);
+        let o = common::run_cli("channel-glm.toml", &sets, &[], out);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&d("one"), &["ensemble.members=5"]);
+    run(&d("a"), &["ensemble.members=2"]);
+    run(&d("b"), &["ensemble.members=3", "ensemble.first_member=2"]);
+    let o = merge(&[&d("b"), &d("a")], &d("merged"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::same_result(&d("one"), &d("merged"));
+
+    let slab = ["model.mean=slab", "ensemble.members=2"];
+    run(&d("s0"), &slab);
+    run(&d("s1"), &[slab[0], slab[1], "ensemble.first_member=2"]);
+    let o = merge(&[&d("s0"), &d("s1")], &d("bad"));
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("model.mean = \"slab\"") && err.contains("as one job"),
+        "{err}"
+    );
+    assert!(!d("bad").exists());
+    let o = common::command("slurm", "channel-glm.toml", &["model.mean=slab"])
+        .args(["--shards", "2", "--out"])
+        .arg(d("slurm-out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("could not be merged"), "{err}");
+}

@@ -29,7 +29,16 @@ fn reference(dir: &std::path::Path, sets: &[&str]) -> std::path::PathBuf {
 /// `langevin-sph slurm ensembles/homogeneous-shear.toml` with `sets` and `args`, writing
 /// for `--out out`.
 fn slurm(sets: &[&str], out: &std::path::Path, args: &[&str]) -> std::process::Output {
-    common::command("slurm", "homogeneous-shear.toml", sets)
+    slurm_of("homogeneous-shear.toml", sets, out, args)
+}
+
+fn slurm_of(
+    file: &str,
+    sets: &[&str],
+    out: &std::path::Path,
+    args: &[&str],
+) -> std::process::Output {
+    common::command("slurm", file, sets)
         .args(args)
         .arg("--out")
         .arg(out)
@@ -133,7 +142,12 @@ fn a_real_slurm_runs_the_array_and_then_the_merge() {
 
 /// Submit `langevin-sph slurm --submit` for `sets` into `out`; returns the array's job id.
 fn submit(sets: &[&str], shards: &str, out: &std::path::Path) -> String {
-    let o = slurm(
+    submit_of("homogeneous-shear.toml", sets, shards, out)
+}
+
+fn submit_of(file: &str, sets: &[&str], shards: &str, out: &std::path::Path) -> String {
+    let o = slurm_of(
+        file,
         sets,
         out,
         &[
@@ -172,7 +186,8 @@ fn scontrol(args: &[&str]) -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
-/// The cases against the running Slurm: a 4-shard array and its merge; then a 2-shard
+/// The cases against the running Slurm: a 4-shard array and its merge, of a homogeneous
+/// ensemble and of a short GLM channel ensemble; then a 2-shard
 /// array whose task 0 is requeued while it runs (`scontrol requeue`: Slurm stops it with
 /// SIGTERM, the run writes its checkpoint, and the task starts again and resumes it),
 /// and the merge after it. Both: the bits of one run.
@@ -185,6 +200,28 @@ fn real_slurm_cases() {
     assert!(
         wait_for(&out.join("summary.json"), 180),
         "no merged result after 180 s"
+    );
+    common::same_result(&one, &out);
+
+    // A short GLM channel ensemble (kernel mean, members independent), 4 shards of 2.
+    let sets = [
+        "scene.nx=20",
+        "time.end=0.01",
+        "time.output_every=0.002",
+        "output.average_from=0.004",
+        "ensemble.members=8",
+        "ensemble.store_members=3",
+        "output.plot=false",
+    ];
+    let one = dir.path().join("one-glm");
+    assert!(common::run_cli("channel-glm.toml", &sets, &[], &one)
+        .status
+        .success());
+    let out = dir.path().join("merged-glm");
+    submit_of("channel-glm.toml", &sets, "4", &out);
+    assert!(
+        wait_for(&out.join("summary.json"), 180),
+        "no merged GLM result after 180 s"
     );
     common::same_result(&one, &out);
 

@@ -1,26 +1,31 @@
-//! `langevin-sph merge SHARD_DIR... --out DIR`: the shards of one homogeneous ensemble
-//! (the same configuration apart from `ensemble.first_member` and `ensemble.members`) into
-//! the result one run of all the members would write. The statistics are recomputed from
-//! every member's own record (`/per_member/state`), in member order, with the same code as
-//! a run, so they are the same bits; the references come from the configuration.
+//! `langevin-sph merge SHARD_DIR... --out DIR`: the shards of one ensemble (the same
+//! configuration apart from `ensemble.first_member` and `ensemble.members`) into the
+//! result one run of all the members would write. The statistics are recomputed from
+//! every member's own record, in member order, with the same code as a run, so they are
+//! the same bits; the references come from the configuration. Homogeneous ensembles keep
+//! each member's state per output (`/per_member/state`), GLM channels each member's
+//! profile sums (`/per_member/sums`); a GLM channel merges only with the kernel mean,
+//! whose members are independent.
 
+use super::glm::{self, stats::MemberSums, GlmRun, StoredMember};
 use super::homogeneous::{self, MemberResult, STATE_LEN};
 use super::RunOptions;
-use crate::config::{EnsembleSpec, Loaded};
+use crate::config::{EnsembleSpec, Loaded, MeanKind};
 use crate::scene::homogeneous::MemberState;
+use crate::scene::poiseuille::Poiseuille;
 use anyhow::{anyhow, bail, Context, Result};
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
-/// One shard as read back from its `run.h5`.
+/// One shard as read back from its `run.h5` and `summary.json`.
 struct Shard {
     dir: PathBuf,
     config: Table,
     first: usize,
     count: usize,
-    members: Vec<MemberResult>,
-    wall_seconds: f64,
+    file: hdf5::File,
+    summary: serde_json::Value,
 }
 
 fn read(dir: &Path) -> Result<Shard> {
@@ -42,18 +47,6 @@ fn read(dir: &Path) -> Result<Shard> {
             .unwrap_or(d) as usize
     };
     let (first, count) = (int("first_member", 0), int("members", 1));
-    let per = f
-        .dataset("per_member/state")
-        .map_err(|_| {
-            anyhow!("{shown}: run.h5 has no /per_member/state (a channel run, or written by an older version): only homogeneous ensembles merge")
-        })?;
-    let shape = per.shape();
-    let data = per.read_raw::<f64>()?;
-    let steps = f.dataset("per_member/steps")?.read_raw::<f64>()?;
-    let (m, nt) = (shape[0], shape[1]);
-    if m != count || shape[2] != STATE_LEN {
-        bail!("{shown}: /per_member/state has shape {shape:?}, expected [{count}, T, {STATE_LEN}]");
-    }
     let summary: serde_json::Value = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
@@ -63,6 +56,29 @@ fn read(dir: &Path) -> Result<Shard> {
             "{shown}: the shard did not complete (status {}); rerun it before merging",
             summary["status"]
         );
+    }
+    Ok(Shard {
+        dir: dir.to_path_buf(),
+        config,
+        first,
+        count,
+        file: f,
+        summary,
+    })
+}
+
+/// A homogeneous shard's members from `/per_member/state`.
+fn homogeneous_members(s: &Shard) -> Result<Vec<MemberResult>> {
+    let (f, shown, count, first) = (&s.file, s.dir.display(), s.count, s.first);
+    let per = f.dataset("per_member/state").map_err(|_| {
+        anyhow!("{shown}: run.h5 has no /per_member/state (written by an older version)")
+    })?;
+    let shape = per.shape();
+    let data = per.read_raw::<f64>()?;
+    let steps = f.dataset("per_member/steps")?.read_raw::<f64>()?;
+    let (m, nt) = (shape[0], shape[1]);
+    if m != count || shape[2] != STATE_LEN {
+        bail!("{shown}: /per_member/state has shape {shape:?}, expected [{count}, T, {STATE_LEN}]");
     }
     let mut members = Vec::with_capacity(m);
     for i in 0..m {
@@ -81,13 +97,106 @@ fn read(dir: &Path) -> Result<Shard> {
             failure: None,
         });
     }
-    Ok(Shard {
-        dir: dir.to_path_buf(),
-        config,
-        first,
-        count,
-        members,
-        wall_seconds: summary["wall_seconds"].as_f64().unwrap_or(0.0),
+    Ok(members)
+}
+
+/// What one GLM shard contributes: per output its members' sums, its stored members.
+struct GlmShard {
+    time: Vec<f64>,
+    sums: Vec<Vec<MemberSums>>,
+    stored: Vec<StoredMember>,
+    kind: Vec<u8>,
+    steps: u64,
+}
+
+fn glm_shard(s: &Shard, nb: usize) -> Result<GlmShard> {
+    let (f, shown, count, first) = (&s.file, s.dir.display(), s.count, s.first);
+    let f64s = |p: &str| -> Result<(Vec<usize>, Vec<f64>)> {
+        let d = f
+            .dataset(p)
+            .map_err(|_| anyhow!("{shown}: run.h5 has no {p} (written by an older version)"))?;
+        Ok((d.shape(), d.read_raw::<f64>()?))
+    };
+    let (shape, data) = f64s("per_member/sums")?;
+    let (_, time) = f64s("profiles/time")?;
+    let (nt, len) = (time.len(), MemberSums::len(nb));
+    if shape != [count, nt, len] {
+        bail!("{shown}: /per_member/sums has shape {shape:?}, expected [{count}, {nt}, {len}]");
+    }
+    let sums = (0..nt)
+        .map(|t| {
+            (0..count)
+                .map(|k| MemberSums::from_flat(nb, &data[(k * nt + t) * len..][..len]))
+                .collect()
+        })
+        .collect();
+    let mut stored = Vec::new();
+    for index in first..first + count {
+        let g = format!("members/{index}");
+        if f.group(&g).is_err() {
+            continue;
+        }
+        let (_, pos) = f64s(&format!("{g}/position"))?;
+        let (_, vel) = f64s(&format!("{g}/velocity"))?;
+        let w = match f.dataset(&format!("{g}/w_prime")) {
+            Ok(d) => d.read_raw::<f64>()?,
+            Err(_) => Vec::new(),
+        };
+        stored.push((index, pos, vel, w));
+    }
+    let kind = f
+        .dataset("particles/kind")
+        .and_then(|d| d.read_raw::<u8>())
+        .map_err(|e| anyhow!("{shown}: /particles/kind: {e}"))?;
+    let steps = s.summary["steps"]
+        .as_u64()
+        .ok_or_else(|| anyhow!("{shown}: summary.json has no step count"))?;
+    Ok(GlmShard {
+        time,
+        sums,
+        stored,
+        kind,
+        steps,
+    })
+}
+
+/// The GLM shards (in member order) as one run of all their members.
+fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
+    let scene = Poiseuille::from_spec(spec);
+    let nb = crate::run::channel::profiles::Bins::new(&scene).count;
+    let parts = shards
+        .iter()
+        .map(|s| glm_shard(s, nb))
+        .collect::<Result<Vec<_>>>()?;
+    let head = &parts[0];
+    for (s, p) in shards.iter().zip(&parts).skip(1) {
+        if p.time != head.time || p.steps != head.steps || p.kind != head.kind {
+            bail!(
+                "{} and {}: the shards reached other output times or step counts (one of them stopped early?)",
+                shards[0].dir.display(),
+                s.dir.display()
+            );
+        }
+    }
+    let sums: Vec<Vec<MemberSums>> = (0..head.time.len())
+        .map(|t| parts.iter().flat_map(|p| p.sums[t].clone()).collect())
+        .collect();
+    let summary = &shards[0].summary;
+    Ok(GlmRun {
+        scene,
+        kind: head.kind.clone(),
+        time: head.time.clone(),
+        profiles: sums.iter().map(|f| glm::stats::profiles(f)).collect(),
+        sums,
+        stored: parts.iter().flat_map(|p| p.stored.clone()).collect(),
+        steps: head.steps,
+        dt: summary["dt"].as_f64().unwrap_or(f64::NAN),
+        wall_seconds: shards
+            .iter()
+            .map(|s| s.summary["wall_seconds"].as_f64().unwrap_or(0.0))
+            .sum(),
+        fluid: summary["fluid_particles"].as_u64().unwrap_or(0) as usize,
+        failure: None,
     })
 }
 
@@ -192,13 +301,48 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
         .context("the shards' configuration")?;
     let path = shards[0].dir.join("run.h5");
     crate::config::validate::validate(&spec, &path)?;
+    if let Some(why) = unmergeable(&spec) {
+        bail!("{}: cannot merge: {why}", path.display());
+    }
     let loaded = Loaded {
         path,
         resolved: toml::to_string(&config)?,
         spec,
     };
-    let wall = shards.iter().map(|s| s.wall_seconds).sum();
-    let members: Vec<MemberResult> = shards.into_iter().flat_map(|s| s.members).collect();
+    if loaded.spec.glm_channel() {
+        let r = merge_glm(&shards, &loaded.spec)?;
+        return glm::write(&loaded, r, opts);
+    }
+    let wall = shards
+        .iter()
+        .map(|s| s.summary["wall_seconds"].as_f64().unwrap_or(0.0))
+        .sum();
+    let members = shards
+        .iter()
+        .map(homogeneous_members)
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     let merged = homogeneous::setup(&loaded)?.with_members(members, wall);
     homogeneous::write(&loaded, merged, opts)
+}
+
+/// Why shards of `spec` cannot be merged into the bits of one run, if they cannot.
+pub fn unmergeable(spec: &EnsembleSpec) -> Option<String> {
+    if spec.scene.kind.is_homogeneous() {
+        return None;
+    }
+    if !spec.glm_channel() {
+        return Some(
+            "a laminar or eddy-viscosity channel has no random stream: its members would all be the same run".into(),
+        );
+    }
+    match spec.model.mean.unwrap_or(MeanKind::Kernel) {
+        MeanKind::Kernel => None,
+        m => Some(format!(
+            "with model.mean = \"{}\" every member's particles feel the mean of all members at every step, so a shard of them is another run; shards need model.mean = \"kernel\" (each member on its own); run it as one job, with output.checkpoint_every to survive the time limit",
+            m.name()
+        )),
+    }
 }

@@ -1,5 +1,5 @@
-//! `langevin-sph slurm ENSEMBLE.toml --shards K`: a Slurm job array for a homogeneous
-//! ensemble, as plain scripts a user can read and edit, in `<out>.slurm/`:
+//! `langevin-sph slurm ENSEMBLE.toml --shards K`: a Slurm job array for an ensemble whose
+//! shards merge (homogeneous, or a GLM channel with the kernel mean), as plain scripts a user can read and edit, in `<out>.slurm/`:
 //! - `shard.sbatch`: one array task per shard, each a `run` of its member range
 //!   (`first_member`, `members` from `SLURM_ARRAY_TASK_ID`) with `--threads` from
 //!   `SLURM_CPUS_PER_TASK`, into `<out>.shards/shard-<i>`;
@@ -36,13 +36,8 @@ pub struct Plan<'a> {
 pub fn write(plan: &Plan) -> Result<PathBuf> {
     let spec = &plan.loaded.spec;
     let file = plan.ensemble.display();
-    if !spec.scene.kind.is_homogeneous() {
-        if spec.glm_channel() {
-            bail!(
-                "{file}: slurm shards homogeneous ensembles; a GLM channel's shards cannot be merged yet (its Reynolds stresses are taken about the whole ensemble's mean profile, which no shard has): run it as one job, with output.checkpoint_every to survive the time limit"
-            );
-        }
-        bail!("{file}: slurm shards homogeneous ensembles; a laminar or eddy-viscosity channel run has one member");
+    if let Some(why) = crate::run::merge::unmergeable(spec) {
+        bail!("{file}: its shards could not be merged: {why}");
     }
     let (m, first) = (spec.ensemble.members, spec.ensemble.first_member);
     if plan.shards == 0 || plan.shards > m {

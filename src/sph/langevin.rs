@@ -141,12 +141,18 @@ pub struct SlabMean {
 }
 
 impl SlabMean {
+    /// The interpolation at height `y` over `nb` bins of width `bin_width`: the lower
+    /// centre `i` and the weight `f` of centre `i + 1` (the value is `(1 - f) a_i + f a_{i+1}`).
+    pub fn node(y: f64, bin_width: f64, nb: usize) -> (usize, f64) {
+        let x = (y / bin_width - 0.5).clamp(0.0, (nb - 1) as f64);
+        let i = (x.floor() as usize).min(nb.saturating_sub(2));
+        (i, x - i as f64)
+    }
+
     /// `(U, dU/dy, R)` at height `y`.
     pub fn at(&self, y: f64) -> (f64, f64, M3) {
         let nb = self.u.len();
-        let x = (y / self.bin_width - 0.5).clamp(0.0, (nb - 1) as f64);
-        let i = (x.floor() as usize).min(nb.saturating_sub(2));
-        let f = x - i as f64;
+        let (i, f) = Self::node(y, self.bin_width, nb);
         let j = (i + 1).min(nb - 1);
         let lerp = |a: f64, b: f64| a + f * (b - a);
         let r = std::array::from_fn(|p| {

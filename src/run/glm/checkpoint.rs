@@ -3,7 +3,7 @@
 //! evaluation ([`SphSystem::carried`](crate::sph::SphSystem::carried)), the clock, and
 //! everything recorded at the outputs so far, in one HDF5 file written atomically.
 
-use super::stats::MemberProfile;
+use super::stats::MemberSums;
 use super::StoredMember;
 use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
@@ -29,14 +29,8 @@ pub struct GlmState {
     pub steps: u64,
     pub members: Vec<MemberState>,
     pub time: Vec<f64>,
-    pub profiles: Vec<Vec<MemberProfile>>,
+    pub sums: Vec<Vec<MemberSums>>,
     pub stored: Vec<StoredMember>,
-}
-
-/// Values per member and output of a profile: u, the stress (9), k, eps, C0 per bin, then
-/// u* (2) and the bulk velocity.
-fn profile_len(nb: usize) -> usize {
-    13 * nb + 3
 }
 
 fn matrix(path: &str, rows: &[&Vec<f64>]) -> Dataset {
@@ -83,22 +77,11 @@ pub fn write(path: &Path, loaded: &Loaded, s: &GlmState, nb: usize) -> Result<()
         "/glm/carried",
         &m.iter().map(|x| &x.carried).collect::<Vec<_>>(),
     ));
-    let mut pf = Vec::with_capacity(s.profiles.len() * m.len() * profile_len(nb));
-    for frame in &s.profiles {
-        for p in frame {
-            pf.extend_from_slice(&p.u);
-            pf.extend(p.stress.iter().flat_map(|r| r.iter().flatten().copied()));
-            pf.extend_from_slice(&p.k_closure);
-            pf.extend_from_slice(&p.eps);
-            pf.extend_from_slice(&p.c0);
-            pf.extend(p.u_star);
-            pf.push(p.bulk);
-        }
-    }
+    let len = MemberSums::len(nb);
     f.push(Dataset::f64(
-        "/glm/profiles",
-        vec![s.profiles.len(), m.len(), profile_len(nb)],
-        pf,
+        "/glm/sums",
+        vec![s.sums.len(), m.len(), len],
+        s.sums.iter().flatten().flat_map(|x| x.flat()).collect(),
     ));
     f.push(Dataset::u64(
         "/glm/stored/index",
@@ -167,34 +150,17 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
             carried: carried[k].clone(),
         });
     }
-    let (shape, pf) = f64s("glm/profiles")?;
-    if shape.len() != 3 || shape[1] != m || shape[2] != profile_len(nb) {
-        bail!(
-            "{shown}: glm/profiles has shape {shape:?}, expected [T, {m}, {}]",
-            profile_len(nb)
-        );
+    let (shape, pf) = f64s("glm/sums")?;
+    let len = MemberSums::len(nb);
+    if shape.len() != 3 || shape[1] != m || shape[2] != len {
+        bail!("{shown}: glm/sums has shape {shape:?}, expected [T, {m}, {len}]");
     }
-    let profiles = pf
-        .chunks_exact(m * profile_len(nb))
+    let sums = pf
+        .chunks_exact(m * len)
         .map(|frame| {
             frame
-                .chunks_exact(profile_len(nb))
-                .map(|c| {
-                    let v = |k: usize| c[k * nb..(k + 1) * nb].to_vec();
-                    let st = &c[nb..10 * nb];
-                    MemberProfile {
-                        u: v(0),
-                        stress: st
-                            .chunks_exact(9)
-                            .map(|s| std::array::from_fn(|i| std::array::from_fn(|j| s[3 * i + j])))
-                            .collect(),
-                        k_closure: v(10),
-                        eps: v(11),
-                        c0: v(12),
-                        u_star: [c[13 * nb], c[13 * nb + 1]],
-                        bulk: c[13 * nb + 2],
-                    }
-                })
+                .chunks_exact(len)
+                .map(|c| MemberSums::from_flat(nb, c))
                 .collect()
         })
         .collect();
@@ -222,7 +188,7 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
         steps: steps[0],
         members,
         time,
-        profiles,
+        sums,
         stored,
     })
 }

@@ -23,7 +23,7 @@ use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use serde_json::json;
-use stats::MemberProfile;
+use stats::{MemberProfile, MemberSums};
 use std::time::Instant;
 
 /// One member: its SPH system, integrator, state and stream.
@@ -45,7 +45,9 @@ pub struct GlmRun {
     pub kind: Vec<u8>,
     /// Output times reached.
     pub time: Vec<f64>,
-    /// Per output, per member.
+    /// Per output, per member: the sums the statistics come from (what a shard keeps).
+    pub sums: Vec<Vec<MemberSums>>,
+    /// Per output, per member: the profiles ([`stats::profiles`] of `sums`).
     pub profiles: Vec<Vec<MemberProfile>>,
     pub stored: Vec<StoredMember>,
     pub steps: u64,
@@ -126,7 +128,7 @@ fn snapshot<const D: usize>(
     t: f64,
     steps: u64,
     time: &[f64],
-    profiles: &[Vec<MemberProfile>],
+    sums: &[Vec<MemberSums>],
     stored: &[StoredMember],
 ) -> checkpoint::GlmState {
     checkpoint::GlmState {
@@ -147,7 +149,7 @@ fn snapshot<const D: usize>(
             })
             .collect(),
         time: time.to_vec(),
-        profiles: profiles.to_vec(),
+        sums: sums.to_vec(),
         stored: stored.to_vec(),
     }
 }
@@ -196,7 +198,7 @@ fn integrate_d<const D: usize>(
     let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
     let (mut t, mut steps) = (0.0, 0u64);
     let mut time = Vec::new();
-    let mut profiles = Vec::new();
+    let mut sums = Vec::new();
     let mut failure = None;
     if let Some(st) = how.from.take() {
         // The members' states from the checkpoint (`run::resumable` checked the
@@ -213,7 +215,7 @@ fn integrate_d<const D: usize>(
                 panic!("a checkpoint of another system: {e}");
             }
         }
-        (t, steps, time, profiles, stored) = (st.t, st.steps, st.time, st.profiles, st.stored);
+        (t, steps, time, sums, stored) = (st.t, st.steps, st.time, st.sums, st.stored);
     }
     pb.set_position(steps);
     let stops = super::checkpoint_stops(&outputs, spec.output.checkpoint_every);
@@ -269,7 +271,7 @@ fn integrate_d<const D: usize>(
             if super::interrupt::requested().is_some() {
                 // Stopped at the start of a step: every member's state is whole.
                 if let Some(path) = how.checkpoint {
-                    let st = snapshot(&members, t, steps, &time, &profiles, &stored);
+                    let st = snapshot(&members, t, steps, &time, &sums, &stored);
                     f.message = match checkpoint::write(path, loaded, &st, bins.count) {
                         Ok(()) => format!(
                             "{}; every member's state is in {}: `langevin-sph resume {}` continues the run",
@@ -288,13 +290,10 @@ fn integrate_d<const D: usize>(
             failure = Some((f, members[k].last_good.clone(), t));
             break;
         }
-        let views: Vec<(&SphSystem<D>, &[f64])> =
-            members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
-        let mean = stats::slab_mean(&bins, &views);
-        profiles.push(
+        sums.push(
             members
                 .iter()
-                .map(|m| stats::member_profile(&bins, &m.sys, &m.y, &mean))
+                .map(|m| stats::member_sums(&bins, &m.sys, &m.y))
                 .collect(),
         );
         time.push(t);
@@ -307,7 +306,7 @@ fn integrate_d<const D: usize>(
         }
         if stops.contains(&(i + 1)) {
             if let Some(path) = how.at_stop(i + 1, outputs.len(), spec.output.checkpoint_every) {
-                let st = snapshot(&members, t, steps, &time, &profiles, &stored);
+                let st = snapshot(&members, t, steps, &time, &sums, &stored);
                 if let Err(e) = checkpoint::write(path, loaded, &st, bins.count) {
                     failure = Some((
                         RunFailure {
@@ -329,7 +328,8 @@ fn integrate_d<const D: usize>(
         scene: p,
         kind,
         time,
-        profiles,
+        profiles: sums.iter().map(|f| stats::profiles(f)).collect(),
+        sums,
         stored,
         steps,
         dt: dt_max,
@@ -384,11 +384,16 @@ pub fn resume(
     from: Option<checkpoint::GlmState>,
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
-    let spec = &loaded.spec;
     std::fs::create_dir_all(&opts.out)?;
     let final_checkpoint = opts.out.join("checkpoint.h5");
     let how = Resumable::of(opts, &final_checkpoint, from);
     let r = integrate_with(loaded, opts.progress, how);
+    write(loaded, r, opts)
+}
+
+/// Write `run.h5`, `summary.json` and the plots of a run (or of its merged shards).
+pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json::Value> {
+    let spec = &loaded.spec;
     let d = r.scene.dimension;
     let n = r.kind.len();
     let bins = Bins::new(&r.scene);
@@ -414,6 +419,15 @@ pub fn resume(
             file.push(Dataset::f64(format!("{g}/w_prime"), vec![nt, n], w.clone()));
         }
     }
+    // Every member's sums, the record shards merge from (member-major).
+    let len = MemberSums::len(nb);
+    file.push(Dataset::f64(
+        "/per_member/sums",
+        vec![m, nt, len],
+        (0..m)
+            .flat_map(|k| r.sums.iter().flat_map(move |f| f[k].flat()))
+            .collect(),
+    ));
     file.push(Dataset::f64("/profiles/y", vec![nb], bins.centres()));
     file.push(Dataset::f64("/profiles/time", vec![nt], r.time.clone()));
     let nu = r.scene.viscosity;

@@ -98,17 +98,135 @@ fn add_outer(r: &mut M3, f: &[f64; 3]) {
     }
 }
 
-/// One member's profile at an output, its fluctuations about the ensemble's mean profile
-/// ([`slab_mean`] of all members).
-pub fn member_profile<const D: usize>(
-    bins: &Bins,
-    sys: &SphSystem<D>,
-    y: &[f64],
-    mean: &SlabMean,
-) -> MemberProfile {
+/// Values per bin of [`MemberSums`]: the count; `sum u_j` (3); `sum u_j u_k` (6: 00, 01, 02,
+/// 11, 12, 22); `sum k`, `sum eps`, `sum C0` of the closure; then for each of the two
+/// interpolation intervals a particle of the bin can fall in (between centres `b - 1, b`
+/// and `b, b + 1`), with `f` its weight on the upper centre: `sum (1-f)^2`, `sum f (1-f)`,
+/// `sum f^2`, `sum (1-f) u_j` (3), `sum f u_j` (3).
+pub const BIN_SUMS: usize = 31;
+/// Values per member and output besides the bins: `sum u*`, count, lower then upper wall;
+/// `sum u`, count over all fluid particles.
+pub const TAIL_SUMS: usize = 6;
+
+/// One member's sums at one output, from which its profile about any mean profile follows
+/// exactly ([`profiles`]): a run and a merge of its shards compute the statistics from
+/// these, in member order, so they are the same bits.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MemberSums {
+    pub bins: Vec<[f64; BIN_SUMS]>,
+    pub tail: [f64; TAIL_SUMS],
+}
+
+impl MemberSums {
+    /// Values per member and output, flattened ([`MemberSums::flat`]).
+    pub fn len(nb: usize) -> usize {
+        BIN_SUMS * nb + TAIL_SUMS
+    }
+
+    pub fn flat(&self) -> impl Iterator<Item = f64> + '_ {
+        self.bins.iter().flatten().chain(&self.tail).copied()
+    }
+
+    /// From [`MemberSums::flat`]'s values for `nb` bins.
+    pub fn from_flat(nb: usize, v: &[f64]) -> Self {
+        assert_eq!(v.len(), Self::len(nb), "member sums of another bin count");
+        Self {
+            bins: v[..BIN_SUMS * nb]
+                .chunks_exact(BIN_SUMS)
+                .map(|c| c.try_into().expect("BIN_SUMS values"))
+                .collect(),
+            tail: v[BIN_SUMS * nb..].try_into().expect("TAIL_SUMS values"),
+        }
+    }
+}
+
+/// Index of `u_j u_k` (`j <= k`) among the six products.
+const fn pair(j: usize, k: usize) -> usize {
+    [[0, 1, 2], [1, 3, 4], [2, 4, 5]][j][k]
+}
+
+/// One member's sums at an output (its fluid particles' velocities, `w'` in 2-D, the
+/// closure's last coefficients and the near-wall `u*`).
+pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -> MemberSums {
     let nb = bins.count;
     let (pos, vel, _) = sys.unpack(y);
     let w = sys.w_prime(y);
+    let mut s = MemberSums {
+        bins: vec![[0.0; BIN_SUMS]; nb],
+        tail: [0.0; TAIL_SUMS],
+    };
+    let half = 0.5 * bins.width * nb as f64;
+    for i in 0..sys.n() {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let yi = pos[i][1];
+        let b = bins.of(yi);
+        let u = sys.velocity3(vel, w, i);
+        let c = &sys.lfields.coef[i];
+        let (node, f) = SlabMean::node(yi, bins.width, nb);
+        // The interval this particle's mean is interpolated in: 0 for (b - 1, b), 1 for (b, b + 1).
+        let side = node + 1 - b;
+        debug_assert!(side <= 1, "bin {b}, node {node}");
+        let r = &mut s.bins[b];
+        r[0] += 1.0;
+        for j in 0..3 {
+            r[1 + j] += u[j];
+            for k in j..3 {
+                r[4 + pair(j, k)] += u[j] * u[k];
+            }
+        }
+        r[10] += c.k;
+        r[11] += c.eps;
+        r[12] += c.c0;
+        let o = 13 + 9 * side;
+        let g = 1.0 - f;
+        r[o] += g * g;
+        r[o + 1] += f * g;
+        r[o + 2] += f * f;
+        for j in 0..3 {
+            r[o + 3 + j] += g * u[j];
+            r[o + 6 + j] += f * u[j];
+        }
+        let us = sys.fields.u_star[i];
+        if !us.is_nan() {
+            let k = 2 * usize::from(yi > half);
+            s.tail[k] += us;
+            s.tail[k + 1] += 1.0;
+        }
+        s.tail[4] += u[0];
+        s.tail[5] += 1.0;
+    }
+    s
+}
+
+/// The ensemble's mean streamwise velocity per bin, from every member's sums in order.
+pub fn ensemble_profile(frame: &[MemberSums]) -> Vec<f64> {
+    let nb = frame.first().map_or(0, |s| s.bins.len());
+    (0..nb)
+        .map(|b| {
+            let (u, n) = frame
+                .iter()
+                .fold((0.0, 0.0), |(u, n), s| (u + s.bins[b][1], n + s.bins[b][0]));
+            if n > 0.0 {
+                u / n
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// Every member's profile at one output: bin means, and the Reynolds stress of the
+/// fluctuations about the ensemble's mean profile interpolated linearly between bin
+/// centres to each particle's own height (as [`SlabMean::at`]), expanded in the sums.
+pub fn profiles(frame: &[MemberSums]) -> Vec<MemberProfile> {
+    let um = ensemble_profile(frame);
+    frame.iter().map(|s| member_profile(s, &um)).collect()
+}
+
+fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
+    let nb = s.bins.len();
     let mut p = MemberProfile {
         u: vec![0.0; nb],
         stress: vec![[[0.0; 3]; 3]; nb],
@@ -117,45 +235,47 @@ pub fn member_profile<const D: usize>(
         c0: vec![0.0; nb],
         ..Default::default()
     };
-    let mut count = vec![0usize; nb];
-    let mut us = [(0.0, 0usize); 2];
-    let (mut bulk, mut nf) = (0.0, 0usize);
-    let half = 0.5 * bins.width * nb as f64;
-    for i in 0..sys.n() {
-        if sys.kind[i] != ParticleKind::Fluid {
-            continue;
+    for (b, r) in s.bins.iter().enumerate() {
+        let n = r[0].max(1.0);
+        p.u[b] = r[1] / n;
+        p.k_closure[b] = r[10] / n;
+        p.eps[b] = r[11] / n;
+        p.c0[b] = r[12] / n;
+        // sum f_0 f_j = sum u_0 u_j - sum U u_j (j > 0), and for j = 0 also + sum U^2,
+        // with U = (1 - f) U_i + f U_{i+1} on each interval.
+        let mut uu = [0.0; 3];
+        let mut u2 = 0.0;
+        for side in 0..2 {
+            let o = 13 + 9 * side;
+            if r[o] == 0.0 && r[o + 1] == 0.0 && r[o + 2] == 0.0 {
+                continue; // no particle on this side (and perhaps no centre there)
+            }
+            let (lo, hi) = (um[b + side - 1], um[b + side]);
+            for (j, x) in uu.iter_mut().enumerate() {
+                *x += lo * r[o + 3 + j] + hi * r[o + 6 + j];
+            }
+            u2 += lo * lo * r[o] + 2.0 * lo * hi * r[o + 1] + hi * hi * r[o + 2];
         }
-        let yi = pos[i][1];
-        let b = bins.of(yi);
-        count[b] += 1;
-        p.u[b] += vel[i][0];
-        add_outer(
-            &mut p.stress[b],
-            &fluctuation(mean, yi, &sys.velocity3(vel, w, i)),
-        );
-        let c = &sys.lfields.coef[i];
-        p.k_closure[b] += c.k;
-        p.eps[b] += c.eps;
-        p.c0[b] += c.c0;
-        let s = sys.fields.u_star[i];
-        if !s.is_nan() {
-            let k = usize::from(yi > half);
-            us[k].0 += s;
-            us[k].1 += 1;
+        let mut m = [[0.0; 3]; 3];
+        for j in 0..3 {
+            for k in j..3 {
+                let mut v = r[4 + pair(j, k)];
+                if j == 0 {
+                    v -= uu[k];
+                    if k == 0 {
+                        v += u2 - uu[0];
+                    }
+                }
+                m[j][k] = v / n;
+                m[k][j] = m[j][k];
+            }
         }
-        bulk += vel[i][0];
-        nf += 1;
+        p.stress[b] = m;
     }
-    for b in 0..nb {
-        let n = count[b].max(1) as f64;
-        p.u[b] /= n;
-        p.k_closure[b] /= n;
-        p.eps[b] /= n;
-        p.c0[b] /= n;
-        p.stress[b] = p.stress[b].map(|r| r.map(|v| v / n));
-    }
-    p.u_star = us.map(|(s, n)| if n > 0 { s / n as f64 } else { f64::NAN });
-    p.bulk = bulk / nf.max(1) as f64;
+    let t = &s.tail;
+    let mean = |sum: f64, n: f64| if n > 0.0 { sum / n } else { f64::NAN };
+    p.u_star = [mean(t[0], t[1]), mean(t[2], t[3])];
+    p.bulk = t[4] / t[5].max(1.0);
     p
 }
 
