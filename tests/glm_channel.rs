@@ -215,6 +215,7 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         ("integrator.scheme=exponential", "exponential"),
         ("model.wall_function=paper", "stress"),
         ("model.nu_t=mixing-length", "not used by the GLM"),
+        ("model.pressure=slab", "model.mean = \"slab\" too"),
     ] {
         let o = bin()
             .arg("check")
@@ -254,6 +255,14 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
+    let o = bin()
+        .arg("check")
+        .arg(repo().join("ensembles/channel-mixing-length.toml"))
+        .args(["--set", "model.pressure=slab"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("model.pressure"));
 }
 
 /// A hard case: Re = 10^6 (u* 12 times the paper's, the first layer at y+ = 1740) on the
@@ -333,6 +342,7 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
         u: stats::ensemble_profile(&frame),
         dudy: vec![0.0; bins.count],
         stress: vec![[[0.0; 3]; 3]; bins.count],
+        accel_y: Vec::new(),
     };
     for ((sys, y), prof) in members.iter().zip(&got) {
         let (pos, vel, _) = sys.unpack(y);
@@ -366,4 +376,113 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
             }
         }
     }
+}
+
+/// The slab's mean pressure (`model.pressure = "slab"`): the initial lattice (one row on
+/// each bin centre) is the uniform density and feels nothing; a row moved half a bin up
+/// leaves its own centre half empty and the next one half over-full, and the particles
+/// around them are pushed from the denser side, with `c^2 d(rho/rho_0)/dy / (rho/rho_0)`.
+#[test]
+fn the_slab_pressure_is_zero_on_the_lattice_and_pushes_from_dense_to_sparse() {
+    use langevin_sph::run::channel::profiles::Bins;
+    use langevin_sph::run::glm::stats;
+    let loaded = load(
+        "channel-glm.toml",
+        &["scene.nx=20", "model.mean=slab", "model.pressure=slab"],
+    );
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let bins = Bins::new(&p);
+    let (sys, mut y) = p.build::<2>();
+    let c = 0.5;
+    // Zero to rounding (the lattice rows sit on the centres to ~1e-16 m).
+    let tiny = 1e-10 * c * c / bins.width;
+    let zero = stats::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
+    assert!(zero.iter().all(|a| a.abs() < tiny), "{zero:?}");
+    let row = 7;
+    let centre = (row as f64 + 0.5) * bins.width;
+    for i in 0..sys.n() {
+        if sys.kind[i] == ParticleKind::Fluid && (y[2 * i + 1] - centre).abs() < 1e-9 {
+            y[2 * i + 1] += 0.5 * bins.width;
+        }
+    }
+    let a = stats::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
+    // Relative densities ... 1, 0.5 (row 7), 1.5 (row 8), 1 ...
+    let w = bins.width;
+    let want = |b: usize, lo: f64, mid: f64, hi: f64| (b, -c * c * (hi - lo) / (2.0 * w) / mid);
+    for (b, v) in [
+        want(6, 1.0, 1.0, 0.5),
+        want(7, 1.0, 0.5, 1.5),
+        want(8, 0.5, 1.5, 1.0),
+        want(9, 1.5, 1.0, 1.0),
+    ] {
+        assert!(
+            (a[b] - v).abs() < 1e-6 * v.abs(),
+            "bin {b}: {} against {v}",
+            a[b]
+        );
+    }
+    assert!(a[6] > 0.0 && a[7] < 0.0 && a[9] > 0.0);
+    assert!(a
+        .iter()
+        .enumerate()
+        .all(|(b, v)| (6..=9).contains(&b) || v.abs() < tiny));
+}
+
+/// Eq. 15 builds `-<u'v'>` only through the particles' motion across the mean gradient.
+/// With the slab's mean pressure (no pressure between particles: the particles are
+/// samples of the PDF, as in particle PDF methods) they keep the stress the Langevin
+/// equation gives at the local mean gradient: the stationary covariance of their own G and
+/// `C0 eps` (a Lyapunov equation, `r_12 k` with eq. 17's k), within 4 SE across members
+/// of the time-averaged stress, pooled over the bins off the walls. With eq. 15's SPH
+/// pressure the same run carries almost none (its measured defect, docs/validation.md).
+/// 8 members, nx = 20, t = 0.05 to 0.1 s (about 20 of the log layer's 1/omega).
+#[test]
+fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
+    let dir = tempfile::tempdir().unwrap();
+    let ratio = |pressure: &str| -> (f64, f64) {
+        let out = dir.path().join(pressure);
+        let p = format!("model.pressure={pressure}");
+        let o = run(
+            &out,
+            &[
+                "model.mean=slab",
+                &p,
+                "model.wall_function=reflection",
+                "ensemble.members=8",
+                "scene.nx=20",
+                "time.end=0.1",
+                "time.output_every=0.01",
+                "output.average_from=0.05",
+                "output.plot=false",
+            ],
+            2,
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let y = dataset(&out, "/profiles/y");
+        let uv = dataset(&out, "/profiles/average/shear_stress/turbulent");
+        let se = dataset(&out, "/profiles/average/shear_stress/turbulent_stderr");
+        let k = dataset(&out, "/profiles/average/k_closure");
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let r12 = s["glm_implied_1d"]["stress_over_k"][0][1].as_f64().unwrap();
+        let nb = y.len();
+        let (mut t, mut e, mut v) = (0.0, 0.0, 0.0);
+        for b in 1..nb - 1 {
+            let sign = if y[b] < 0.05 { 1.0 } else { -1.0 };
+            t += sign * uv[b];
+            e += -r12 * k[b];
+            v += se[b] * se[b];
+        }
+        (t / e, v.sqrt() / e)
+    };
+    let (r, se) = ratio("slab");
+    eprintln!("slab pressure: -<u'v'> / (r_12 k) = {r:.3} +- {se:.3}");
+    assert!(
+        (r - 1.0).abs() < 4.0 * se,
+        "slab pressure: -<u'v'> / (Lyapunov r_12 k) = {r:.3} +- {se:.3}"
+    );
+    let (r, se) = ratio("kernel");
+    eprintln!("SPH pressure: -<u'v'> / (r_12 k) = {r:.3} +- {se:.3}");
+    assert!(r < 0.2, "SPH pressure: {r:.3} +- {se:.3}");
 }

@@ -195,6 +195,7 @@ mod tests {
             ceps2: None,
             k_from: None,
             mean: None,
+            pressure: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

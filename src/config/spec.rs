@@ -240,6 +240,33 @@ pub struct ModelSpec {
     /// (GLM channel) The mean operator that gives `<u>`, `<p>`, `grad <u>` and the
     /// Reynolds stress at a particle: `"kernel"` (eq. 16, the paper) or `"slab"`.
     pub mean: Option<MeanKind>,
+    /// (GLM channel) The pressure force: `"kernel"` (eq. 15 with the kernel-averaged
+    /// `<p>`, the paper) or `"slab"` (the mean-field pressure of the slab, needs
+    /// `mean = "slab"`).
+    pub pressure: Option<PressureKind>,
+}
+
+/// `model.pressure`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureKind {
+    /// Eq. 15: the SPH pressure force of the kernel-averaged `<p>` of the member's own
+    /// particles (it keeps each member's particles apart, as in any SPH run).
+    #[default]
+    Kernel,
+    /// The mean pressure of particle PDF methods: the members' fluid-particle count per
+    /// bin gives the mean density, the equation of state its pressure, and every particle
+    /// feels `-(1/rho) dP/dy` at its height; no pressure acts between particles.
+    Slab,
+}
+
+impl PressureKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PressureKind::Kernel => "kernel",
+            PressureKind::Slab => "slab",
+        }
+    }
 }
 
 /// `model.k_from`.

@@ -273,6 +273,18 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
                 langevin_constants(&c, m)?;
+                if m.pressure == Some(crate::config::PressureKind::Slab)
+                    && m.mean != Some(crate::config::MeanKind::Slab)
+                {
+                    return Err(c.range(
+                        "model.pressure",
+                        "\"slab\"",
+                        &format!(
+                            "\"kernel\" with model.mean = \"{}\" (the slab pressure is built on the slab profile: set model.mean = \"slab\" too)",
+                            m.mean.unwrap_or_default().name()
+                        ),
+                    ));
+                }
                 if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
                     return Err(c.range(
                         "ensemble.members",
@@ -284,6 +296,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 for (key, given) in [
                     ("model.k_from", m.k_from.is_some()),
                     ("model.mean", m.mean.is_some()),
+                    ("model.pressure", m.pressure.is_some()),
                 ] {
                     if given {
                         return Err(c.key(key, "only used by the GLM on SPH particles (model.variant = \"slm\", \"lrr-ip\" or \"user-g\")"));
@@ -388,6 +401,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             for (key, given) in [
                 ("model.k_from", m.k_from.is_some()),
                 ("model.mean", m.mean.is_some()),
+                ("model.pressure", m.pressure.is_some()),
             ] {
                 if given {
                     return Err(c.key(

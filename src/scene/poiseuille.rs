@@ -98,6 +98,7 @@ impl Poiseuille {
                     },
                     k_from: m.k_from.unwrap_or_default(),
                     mean: m.mean.unwrap_or_default(),
+                    pressure: m.pressure.unwrap_or_default(),
                     reflect_at: 0.25 * width / nx as f64,
                 }
             });

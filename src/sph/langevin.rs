@@ -11,7 +11,7 @@
 
 use crate::closure::point::{strain_magnitude, MixingLength};
 use crate::closure::{production, Closure, M3};
-use crate::config::{KFrom, MeanKind};
+use crate::config::{KFrom, MeanKind, PressureKind};
 
 /// The GLM acting on SPH particles.
 #[derive(Clone, Debug)]
@@ -21,6 +21,7 @@ pub struct LangevinModel {
     pub mixing: MixingLength,
     pub k_from: KFrom,
     pub mean: MeanKind,
+    pub pressure: PressureKind,
     /// Distance `y_p` of the reflection plane from each wall (m): a quarter of the
     /// particle spacing, below the first fluid layer (at half a spacing).
     pub reflect_at: f64,
@@ -138,6 +139,9 @@ pub struct SlabMean {
     pub u: Vec<f64>,
     pub dudy: Vec<f64>,
     pub stress: Vec<M3>,
+    /// `-(1/rho) dP/dy` of the mean pressure at the centres (`model.pressure = "slab"`;
+    /// empty otherwise).
+    pub accel_y: Vec<f64>,
 }
 
 impl SlabMean {
@@ -147,6 +151,14 @@ impl SlabMean {
         let x = (y / bin_width - 0.5).clamp(0.0, (nb - 1) as f64);
         let i = (x.floor() as usize).min(nb.saturating_sub(2));
         (i, x - i as f64)
+    }
+
+    /// The mean pressure's acceleration `-(1/rho) dP/dy` at height `y`.
+    pub fn accel_at(&self, y: f64) -> f64 {
+        let nb = self.accel_y.len();
+        let (i, f) = Self::node(y, self.bin_width, nb);
+        let j = (i + 1).min(nb - 1);
+        self.accel_y[i] + f * (self.accel_y[j] - self.accel_y[i])
     }
 
     /// `(U, dU/dy, R)` at height `y`.
@@ -334,6 +346,7 @@ mod tests {
             },
             k_from: KFrom::MixingLength,
             mean: MeanKind::Kernel,
+            pressure: PressureKind::Kernel,
             reflect_at: 0.0,
         }
     }
@@ -468,6 +481,7 @@ mod tests {
             u: vec![1.0, 3.0, 5.0],
             dudy: vec![2.0, 2.0, 2.0],
             stress: vec![I3; 3],
+            accel_y: Vec::new(),
         };
         assert_eq!(s.at(1.0).0, 2.0);
         assert_eq!(s.at(0.1).0, 1.0);

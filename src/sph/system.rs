@@ -707,16 +707,26 @@ impl<const D: usize> SphSystem<D> {
             self.slab.is_some(),
             "the runner sets the slab mean before a step"
         );
-        let this = &*self;
-        let pressure: Vec<f64> = (0..self.n())
-            .into_par_iter()
-            .map(|a| match this.kind[a] {
-                ParticleKind::Fluid => this.kernel_pressure(pos, rho, a),
-                ParticleKind::Wall => this.pressure[a],
-            })
-            .collect();
-        self.pressure = pressure;
+        if self.slab_pressure() {
+            // No pressure between particles: the mean pressure acts in `drift`.
+            self.pressure.iter_mut().for_each(|p| *p = 0.0);
+        } else {
+            let this = &*self;
+            let pressure: Vec<f64> = (0..self.n())
+                .into_par_iter()
+                .map(|a| match this.kind[a] {
+                    ParticleKind::Fluid => this.kernel_pressure(pos, rho, a),
+                    ParticleKind::Wall => this.pressure[a],
+                })
+                .collect();
+            self.pressure = pressure;
+        }
         self.slab_fields(pos);
+    }
+
+    /// Whether the pressure force is the slab's mean pressure (`model.pressure = "slab"`).
+    fn slab_pressure(&self) -> bool {
+        self.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab)
     }
 
     /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel
@@ -1079,6 +1089,18 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         }
         self.pairs = pairs;
         self.pairs_valid = record;
+        if self.slab_pressure() {
+            // The particles are samples of the flow's PDF, not fluid volumes: their SPH
+            // density would only wander (continuity of random velocities), and no force
+            // reads it; each keeps rho_0, and the mean pressure of the slab acts instead.
+            let slab = self.slab.as_ref().expect("the runner sets the slab mean");
+            for (i, acc) in as_vectors_mut::<D>(au).iter_mut().enumerate() {
+                if self.kind[i] == ParticleKind::Fluid {
+                    acc[1] += slab.accel_at(pos[i][1]);
+                    arho[i] = 0.0;
+                }
+            }
+        }
     }
 
     /// Positions first, then velocities (dummy wall particles have zero velocity and
@@ -1110,10 +1132,12 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         ox.copy_from_slice(&y[n * D..2 * n * D]);
         ou.iter_mut().for_each(|v| *v = 0.0);
         let this = &*self;
+        // With the slab's mean pressure no force reads the density: it stays rho_0.
+        let frozen = self.slab_pressure();
         orho.par_iter_mut().enumerate().for_each(|(i, d)| {
             *d = match this.kind[i] {
-                ParticleKind::Fluid => this.density_rate(i, pos, vel, rho),
-                ParticleKind::Wall => 0.0,
+                ParticleKind::Fluid if !frozen => this.density_rate(i, pos, vel, rho),
+                _ => 0.0,
             }
         });
     }

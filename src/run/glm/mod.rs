@@ -101,6 +101,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     v["glm"] = json!({
         "variant": loaded.spec.model.variant.name(),
         "mean": lm.mean.name(),
+        "pressure": lm.pressure.name(),
         "k_from": lm.k_from.name(),
         "members": loaded.spec.ensemble.members,
         "random_numbers_per_step": 3 * p.fluid_particles() * loaded.spec.ensemble.members,
@@ -168,6 +169,11 @@ fn integrate_d<const D: usize>(
     let mean = p.langevin.as_ref().map(|l| l.mean);
     let slab = mean == Some(MeanKind::Slab);
     let ensemble_kernel = mean == Some(MeanKind::EnsembleKernel);
+    let slab_pressure =
+        p.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab);
+    // The mean pressure's sound speed: 10 u*, so that it holds the mean density uniform
+    // to <v'v'>/c^2 (about 2 %) and its fastest wave (two bins) is far inside the step.
+    let mean_sound = 10.0 * (p.body_force * 0.5 * p.width).sqrt();
     let mut members: Vec<Member<D>> =
         crate::ensemble::member_streams(e.seed, e.first_member, e.members)
             .into_iter()
@@ -231,7 +237,10 @@ fn integrate_d<const D: usize>(
             if slab {
                 let views: Vec<(&SphSystem<D>, &[f64])> =
                     members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
-                let s = stats::slab_mean(&bins, &views);
+                let mut s = stats::slab_mean(&bins, &views);
+                if slab_pressure {
+                    s.accel_y = stats::slab_pressure_acceleration(&bins, &views, mean_sound);
+                }
                 for m in &mut members {
                     m.sys.slab = Some(s.clone());
                 }
@@ -509,6 +518,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "scene": "poiseuille",
         "variant": spec.model.variant.name(),
         "mean": lm.mean.name(),
+        "pressure": lm.pressure.name(),
         "k_from": lm.k_from.name(),
         "members": m,
         "first_member": spec.ensemble.first_member,

@@ -31,7 +31,17 @@ pub fn all(
         .scene
         .langevin
         .as_ref()
-        .map(|l| format!("{} mean, k from {}", l.mean.name(), l.k_from.name()))
+        .map(|l| {
+            let pressure = match l.pressure {
+                crate::config::PressureKind::Slab => ", slab pressure",
+                crate::config::PressureKind::Kernel => "",
+            };
+            format!(
+                "{} mean{pressure}, k from {}",
+                l.mean.name(),
+                l.k_from.name()
+            )
+        })
         .unwrap_or_default();
     let se_note = if m > 1 {
         format!("bars 3 SE, {m} members")

@@ -62,6 +62,7 @@ pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])
         dudy: gradient(&u, bins.width),
         u,
         stress: vec![[[0.0; 3]; 3]; bins.count],
+        accel_y: Vec::new(),
     };
     let mut sums = vec![([[0.0; 3]; 3], 0usize); bins.count];
     for (sys, y) in members {
@@ -82,6 +83,42 @@ pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])
         .map(|(r, n)| r.map(|row| row.map(|v| v / (*n).max(1) as f64)))
         .collect();
     slab
+}
+
+/// The mean-field pressure of the slab (`model.pressure = "slab"`): every member's fluid
+/// particles deposited on the bin centres with the linear weights of [`SlabMean::node`]
+/// (so the estimate moves continuously with the particles), against the uniform deposit
+/// of the initial lattice (one row per bin), give the mean density `rho = rho_0 n / n_0`;
+/// a linear equation of state `P = c^2 (rho - rho_0)` with the sound speed `c` given;
+/// and `-(1/rho) dP/dy` at the centres (central differences, one-sided at the outer
+/// centres) is the acceleration of every particle at that height: the mean pressure
+/// gradient of the Reynolds equation (eq. 11), which balances `d<v'v'>/dy` and holds the
+/// particles' mean density uniform, without acting between particles.
+pub fn slab_pressure_acceleration<const D: usize>(
+    bins: &Bins,
+    members: &[(&SphSystem<D>, &[f64])],
+    sound_speed: f64,
+) -> Vec<f64> {
+    let nb = bins.count;
+    let mut deposit = vec![0.0f64; nb];
+    for (sys, y) in members {
+        let (pos, _, _) = sys.unpack(y);
+        for i in 0..sys.n() {
+            if sys.kind[i] == ParticleKind::Fluid {
+                let (node, f) = SlabMean::node(pos[i][1], bins.width, nb);
+                deposit[node] += 1.0 - f;
+                deposit[(node + 1).min(nb - 1)] += f;
+            }
+        }
+    }
+    let uniform = deposit.iter().sum::<f64>() / nb as f64;
+    let rel: Vec<f64> = deposit.iter().map(|d| d / uniform).collect();
+    let c2 = sound_speed * sound_speed;
+    gradient(&rel, bins.width)
+        .iter()
+        .zip(&rel)
+        .map(|(g, r)| -c2 * g / r.max(1e-3))
+        .collect()
 }
 
 /// `u` less the mean profile at height `y` (the mean has no cross-stream component).
