@@ -150,10 +150,13 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
     assert_ne!(dataset(&two, "/members/0/velocity"), a);
     // The coupled means step all members together: still the same bits on 1 and 2
     // threads, and a member's path now depends on the others.
-    for mean in ["slab", "ensemble-kernel"] {
+    for mean in ["slab", "ensemble-kernel", "slab-pressure"] {
         let mut sets = short.to_vec();
-        let m = format!("model.mean={mean}");
+        let m = format!("model.mean={}", mean.trim_end_matches("-pressure"));
         sets.push(&m);
+        if mean == "slab-pressure" {
+            sets.push("model.pressure=slab");
+        }
         let (p1, p2) = (
             dir.path().join(format!("{mean}1")),
             dir.path().join(format!("{mean}2")),

@@ -590,6 +590,9 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
             summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
             summary["shear_stress_budget_error"] = json!(s.budget_error);
+            summary["shear_stress_budget_se"] = json!({
+                "max": s.budget_z[0], "rms": s.budget_z[1], "range_y_over_e": [0.1, 1.9],
+            });
             summary["averaged_outputs"] = json!(a.outputs.len());
             summary["average_time_range"] = json!([a.from, a.to]);
         }
@@ -811,13 +814,16 @@ pub struct Summary {
     /// Largest `|total - u*^2 (1 - y/e)| / u*^2` over the bins with `y+ >= 100`, with
     /// `u* = sqrt(F e)`.
     pub budget_error: f64,
+    /// Over the bins with `0.1 e < y < 0.9 e`: the largest and the rms of
+    /// `(total - u*^2 (1 - y/e)) / SE`, the SE of `-<u'v'>` across members (NaN for one).
+    pub budget_z: [f64; 2],
 }
 
 pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
     let nb = bins.count;
     let refs: Vec<&MemberProfile> = a.members.iter().collect();
     let (u, u_se) = stats::across(&refs, nb, |p, b| p.u[b]);
-    let (turbulent, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
+    let (turbulent, turbulent_se) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
     let nu = r.scene.viscosity;
     let (viscous, total) = shear_budget(&refs, bins, nu);
     let mm = a.members.len().max(1) as f64;
@@ -849,7 +855,15 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         .filter(|&&b| centres[b] < half)
         .map(|&b| turbulent[b] / (fb * fb * (1.0 - centres[b] / half)))
         .collect::<Vec<_>>();
+    let z: Vec<f64> = (0..nb)
+        .filter(|&b| centres[b] > 0.1 * half && centres[b] < 1.9 * half)
+        .map(|b| (total[b] - fb * fb * (1.0 - centres[b] / half)) / turbulent_se[b])
+        .collect();
     Summary {
+        budget_z: [
+            z.iter().map(|v| v.abs()).fold(0.0, f64::max),
+            (z.iter().map(|v| v * v).sum::<f64>() / z.len().max(1) as f64).sqrt(),
+        ],
         turbulent_share: share.iter().sum::<f64>() / share.len().max(1) as f64,
         budget_error: outer
             .iter()
