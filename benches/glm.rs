@@ -3,7 +3,8 @@
 //! particle-steps per second summed over the members, on 2 threads. What the GLM adds to
 //! an SPH step is the mean-fields pass (two kernel sums, or the slab, or the ensemble
 //! kernel's fit over every member's neighbours), the coefficients, one 3 x 3 exact OU
-//! step and three normals per particle.
+//! step and three normals per particle; the slab pressure replaces the pair pressure
+//! and the continuity equation by one deposit of every member's particles.
 //!
 //! `cargo bench --bench glm` (each case to t = 0.05 s).
 
@@ -47,10 +48,18 @@ fn main() {
         ("GLM, kernel mean", "kernel", 1),
         ("GLM, kernel mean", "kernel", 4),
         ("GLM, slab mean", "slab", 4),
+        ("GLM, slab mean and slab pressure", "slab-pressure", 4),
         ("GLM, ensemble kernel", "ensemble-kernel", 4),
     ] {
         let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
-        sets.push(format!("model.mean=\"{mean}\""));
+        sets.push(format!(
+            "model.mean=\"{}\"",
+            mean.trim_end_matches("-pressure")
+        ));
+        if mean == "slab-pressure" {
+            sets.push("model.pressure=\"slab\"".into());
+            sets.push("model.wall_function=\"reflection\"".into());
+        }
         sets.push(format!("ensemble.members={members}"));
         let loaded = config::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
         let r = pool.install(|| glm::integrate(&loaded, false));
