@@ -219,6 +219,10 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         ("model.wall_function=paper", "stress"),
         ("model.nu_t=mixing-length", "not used by the GLM"),
         ("model.pressure=slab", "model.mean = \"slab\" too"),
+        (
+            "model.epsilon=length-scale",
+            "unless model.k_from = \"particles\"",
+        ),
     ] {
         let o = bin()
             .arg("check")

@@ -196,6 +196,7 @@ mod tests {
             k_from: None,
             mean: None,
             pressure: None,
+            epsilon: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

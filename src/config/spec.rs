@@ -237,6 +237,10 @@ pub struct ModelSpec {
     /// (GLM channel) Where k comes from: `"mixing-length"` (eq. 17, the paper) or
     /// `"particles"` (half the trace of the particles' own Reynolds stress).
     pub k_from: Option<KFrom>,
+    /// (GLM channel) Where eps comes from: `"mixing-length"` (eq. 17, the paper) or
+    /// `"length-scale"` (`C_mu^(3/4) k^(3/2) / L_m` with the particles' k; needs
+    /// `k_from = "particles"`).
+    pub epsilon: Option<EpsFrom>,
     /// (GLM channel) The mean operator that gives `<u>`, `<p>`, `grad <u>` and the
     /// Reynolds stress at a particle: `"kernel"` (eq. 16, the paper) or `"slab"`.
     pub mean: Option<MeanKind>,
@@ -286,6 +290,28 @@ impl KFrom {
         match self {
             KFrom::MixingLength => "mixing-length",
             KFrom::Particles => "particles",
+        }
+    }
+}
+
+/// `model.epsilon`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EpsFrom {
+    /// Eq. 17: `eps = nu_T 2 S_ij S_ij = L_m^2 S^3`, whatever k is.
+    #[default]
+    MixingLength,
+    /// `eps = C_mu^(3/4) k^(3/2) / L_m` (the k-L relation: `nu_T = C_mu k^2 / eps =
+    /// C_mu^(1/4) k^(1/2) L_m`), with k from the particles: dissipation tied to the
+    /// particles' own energy, finite where the mean shear vanishes.
+    LengthScale,
+}
+
+impl EpsFrom {
+    pub fn name(self) -> &'static str {
+        match self {
+            EpsFrom::MixingLength => "mixing-length",
+            EpsFrom::LengthScale => "length-scale",
         }
     }
 }

@@ -273,6 +273,15 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
                 langevin_constants(&c, m)?;
+                if m.epsilon == Some(crate::config::EpsFrom::LengthScale)
+                    && m.k_from != Some(crate::config::KFrom::Particles)
+                {
+                    return Err(c.range(
+                        "model.epsilon",
+                        "\"length-scale\"",
+                        "\"mixing-length\" unless model.k_from = \"particles\" (the length-scale eps is built on the particles' k)",
+                    ));
+                }
                 if m.pressure == Some(crate::config::PressureKind::Slab)
                     && m.mean != Some(crate::config::MeanKind::Slab)
                 {
@@ -297,6 +306,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("model.k_from", m.k_from.is_some()),
                     ("model.mean", m.mean.is_some()),
                     ("model.pressure", m.pressure.is_some()),
+                    ("model.epsilon", m.epsilon.is_some()),
                 ] {
                     if given {
                         return Err(c.key(key, "only used by the GLM on SPH particles (model.variant = \"slm\", \"lrr-ip\" or \"user-g\")"));
@@ -402,6 +412,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 ("model.k_from", m.k_from.is_some()),
                 ("model.mean", m.mean.is_some()),
                 ("model.pressure", m.pressure.is_some()),
+                ("model.epsilon", m.epsilon.is_some()),
             ] {
                 if given {
                     return Err(c.key(

@@ -97,6 +97,7 @@ impl Poiseuille {
                         cap: m.mixing_length_cap.unwrap_or(0.2) * half,
                     },
                     k_from: m.k_from.unwrap_or_default(),
+                    eps_from: m.epsilon.unwrap_or_default(),
                     mean: m.mean.unwrap_or_default(),
                     pressure: m.pressure.unwrap_or_default(),
                     reflect_at: 0.25 * width / nx as f64,

@@ -11,7 +11,7 @@
 
 use crate::closure::point::{strain_magnitude, MixingLength};
 use crate::closure::{production, Closure, M3};
-use crate::config::{KFrom, MeanKind, PressureKind};
+use crate::config::{EpsFrom, KFrom, MeanKind, PressureKind};
 
 /// The GLM acting on SPH particles.
 #[derive(Clone, Debug)]
@@ -20,6 +20,7 @@ pub struct LangevinModel {
     /// `L_m = kappa min(z, cap e)` of eq. 17.
     pub mixing: MixingLength,
     pub k_from: KFrom,
+    pub eps_from: EpsFrom,
     pub mean: MeanKind,
     pub pressure: PressureKind,
     /// Distance `y_p` of the reflection plane from each wall (m): a quarter of the
@@ -47,13 +48,18 @@ impl LangevinModel {
         let s = strain_magnitude(grad);
         let l = self.mixing.length(z);
         let nu_t = l * l * s;
-        let eps = nu_t * s * s;
         let c_mu = self.closure.c_mu;
-        let (k, omega) = match self.k_from {
-            KFrom::MixingLength => (l * l * s * s / c_mu.sqrt(), c_mu.sqrt() * s),
-            KFrom::Particles => {
+        let (k, eps, omega) = match (self.k_from, self.eps_from) {
+            (KFrom::MixingLength, _) => {
+                (l * l * s * s / c_mu.sqrt(), nu_t * s * s, c_mu.sqrt() * s)
+            }
+            (KFrom::Particles, e) => {
                 let k = 0.5 * (stress[0][0] + stress[1][1] + stress[2][2]);
-                (k, if k > 0.0 { eps / k } else { 0.0 })
+                let eps = match e {
+                    EpsFrom::MixingLength => nu_t * s * s,
+                    EpsFrom::LengthScale => c_mu.powf(0.75) * k.max(0.0).powf(1.5) / l,
+                };
+                (k, eps, if k > 0.0 { eps / k } else { 0.0 })
             }
         };
         let p = production(stress, grad);
@@ -345,6 +351,7 @@ mod tests {
                 cap: 0.01,
             },
             k_from: KFrom::MixingLength,
+            eps_from: EpsFrom::MixingLength,
             mean: MeanKind::Kernel,
             pressure: PressureKind::Kernel,
             reflect_at: 0.0,
@@ -376,6 +383,28 @@ mod tests {
         let omega = 0.3 * g[0][1];
         assert!((c.g[1][1] + 0.9 * omega).abs() < 1e-12 * omega);
         assert!((c.g[0][1] - 0.6 * g[0][1]).abs() < 1e-12 * g[0][1]);
+    }
+
+    #[test]
+    fn the_length_scale_eps_is_c_mu_three_quarters_k_three_halves_over_l() {
+        // k from the stress; eps = C_mu^(3/4) k^(3/2) / L_m, finite where S = 0 (the
+        // centreline, L_m capped), and G's relaxation rate eps/k with it.
+        let m = LangevinModel {
+            k_from: KFrom::Particles,
+            eps_from: EpsFrom::LengthScale,
+            ..lrr()
+        };
+        let r = [[0.02, -0.004, 0.0], [-0.004, 0.01, 0.0], [0.0, 0.0, 0.012]];
+        let k = 0.021;
+        for (dudy, z) in [(30.0, 0.003), (0.0, 0.05)] {
+            let g = [[0.0, dudy, 0.0], [0.0; 3], [0.0; 3]];
+            let c = m.coefficients(&g, z, &r).unwrap();
+            let l = m.mixing.length(z);
+            let eps = 0.09f64.powf(0.75) * k * k.sqrt() / l;
+            assert!((c.k - k).abs() < 1e-15, "{}", c.k);
+            assert!((c.eps - eps).abs() < 1e-12 * eps, "{} against {eps}", c.eps);
+            assert!((c.g[1][1] + 0.9 * eps / k).abs() < 1e-12 * eps / k);
+        }
     }
 
     #[test]

@@ -103,6 +103,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
         "mean": lm.mean.name(),
         "pressure": lm.pressure.name(),
         "k_from": lm.k_from.name(),
+        "epsilon": lm.eps_from.name(),
         "members": loaded.spec.ensemble.members,
         "random_numbers_per_step": 3 * p.fluid_particles() * loaded.spec.ensemble.members,
     });
@@ -509,7 +510,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
     ));
     let avg = averages(&r, loaded);
     let lm = r.scene.langevin.as_ref().expect("GLM");
-    let implied = reference::implied(&lm.closure, lm.k_from)?;
+    let implied = reference::implied(&lm.closure, lm.k_from, lm.eps_from)?;
     let turbulent = r.scene.turbulent.as_ref().expect("a turbulent scene");
     let glm_1d = reference::channel(&turbulent.reference, &implied);
     let mut summary = json!({
@@ -520,6 +521,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "mean": lm.mean.name(),
         "pressure": lm.pressure.name(),
         "k_from": lm.k_from.name(),
+        "epsilon": lm.eps_from.name(),
         "members": m,
         "first_member": spec.ensemble.first_member,
         "dimension": d,

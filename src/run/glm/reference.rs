@@ -8,7 +8,7 @@
 //! motion transported the fluctuation as the homogeneous equation's `-grad U u'` term does.
 
 use crate::closure::{Closure, M3};
-use crate::config::KFrom;
+use crate::config::{EpsFrom, KFrom};
 use crate::scene::homogeneous::Homogeneous;
 use crate::scene::mixing_length::MixingLengthChannel;
 use anyhow::Result;
@@ -26,8 +26,10 @@ pub struct Implied {
 /// The implied closure for k from eq. 17 (`S/omega = 1/sqrt(C_mu)`) or from the particles
 /// themselves (`model.k_from = "particles"`: `S/omega = x` such that the stationary
 /// `tr R / 2 = k`, found by bisection). With `k = eps/omega = x L_m^2 S^2` the shear stress
-/// is `-r_12 x L_m^2 S^2`: the mixing-length factor is `sqrt(-r_12 x)`.
-pub fn implied(closure: &Closure, k_from: KFrom) -> Result<Implied> {
+/// is `-r_12 x L_m^2 S^2`: the mixing-length factor is `sqrt(-r_12 x)`. With the
+/// length-scale eps (`omega = C_mu^(3/4) k^(1/2) / L_m = S / x`) `k = L_m^2 S^2 / (x^2
+/// C_mu^(3/2))` and the factor is `sqrt(-r_12 / (x^2 C_mu^(3/2)))`.
+pub fn implied(closure: &Closure, k_from: KFrom, eps_from: EpsFrom) -> Result<Implied> {
     let at = |x: f64| -> Result<(M3, f64)> {
         let sc = Homogeneous {
             kind: "homogeneous-shear",
@@ -65,11 +67,15 @@ pub fn implied(closure: &Closure, k_from: KFrom) -> Result<Implied> {
         }
     };
     let (r, c0) = at(x)?;
+    let stress_over_l2s2 = match (k_from, eps_from) {
+        (KFrom::Particles, EpsFrom::LengthScale) => -r[0][1] / (x * x * closure.c_mu.powf(1.5)),
+        _ => -r[0][1] * x,
+    };
     Ok(Implied {
         stress_over_k: r,
         c0,
         s_over_omega: x,
-        length_scale: (-r[0][1] * x).max(0.0).sqrt(),
+        length_scale: stress_over_l2s2.max(0.0).sqrt(),
     })
 }
 
@@ -104,7 +110,7 @@ mod tests {
             c_mu: 0.09,
             g_user: None,
         };
-        let imp = implied(&fixed, KFrom::MixingLength).unwrap();
+        let imp = implied(&fixed, KFrom::MixingLength, EpsFrom::MixingLength).unwrap();
         let (omega, s): (f64, f64) = (0.3, 1.0);
         let (a, b, q) = (0.9 * omega, 0.4 * s, 2.0 / 3.0 * 1.4 * omega);
         let r = imp.stress_over_k;
@@ -125,13 +131,14 @@ mod tests {
                 ..fixed.clone()
             },
             KFrom::MixingLength,
+            EpsFrom::MixingLength,
         )
         .unwrap();
         let p_over_eps = -cons.stress_over_k[0][1] * s / omega;
         assert!((cons.c0 - 2.0 / 3.0 * (0.8 + 0.6 * p_over_eps)).abs() < 1e-9);
         // k from the particles with C0 at P = eps: the self-consistent state has P = eps,
         // so the implied closure is the mixing length itself (docs/theory.md).
-        let own = implied(&fixed, KFrom::Particles).unwrap();
+        let own = implied(&fixed, KFrom::Particles, EpsFrom::MixingLength).unwrap();
         let r = own.stress_over_k;
         assert!((0.5 * (r[0][0] + r[1][1] + r[2][2]) - 1.0).abs() < 1e-9);
         assert!(
@@ -146,6 +153,17 @@ mod tests {
             (own.s_over_omega - x2.sqrt()).abs() < 1e-6,
             "{}",
             own.s_over_omega
+        );
+        // With the length-scale eps the same x, and `-<u'v'> = -r_12 k` with
+        // `k = L^2 S^2 / (x^2 C_mu^(3/2))`, `-r_12 = (1 - C2) C0 x / C1^2`.
+        let ls = implied(&fixed, KFrom::Particles, EpsFrom::LengthScale).unwrap();
+        let x = x2.sqrt();
+        let want = (0.4 * 0.9333333333333333 / (1.8f64.powi(2) * x * 0.09f64.powf(1.5))).sqrt();
+        assert!((ls.s_over_omega - x).abs() < 1e-6);
+        assert!(
+            (ls.length_scale - want).abs() < 1e-6,
+            "{} against {want}",
+            ls.length_scale
         );
     }
 }
