@@ -1,13 +1,14 @@
 //! The cost of checkpoints against one step's time, and their size per particle: for a
 //! homogeneous ensemble (64 members x 10^4 particles, homogeneous shear) the run with a
 //! checkpoint at every output against the run without, side by side; for the laminar
-//! channel, whose checkpoint costs less than the spread of whole runs, the write of its
-//! final state timed alone. Best of three each.
+//! and GLM channels, whose checkpoints cost less than the spread of whole runs, the write
+//! of a state of their size timed alone. Best of three each.
 //!
 //! `cargo bench --bench checkpoint`
 
 use langevin_sph::config::{self, Loaded};
-use langevin_sph::run::{channel, homogeneous};
+use langevin_sph::run::{channel, glm, homogeneous};
+use rand::SeedableRng;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -120,6 +121,56 @@ fn main() {
         n,
         run.1,
         run.0 / run.1 as f64,
+        write,
+        &ck,
+    );
+
+    // The GLM channel (4 members), timed the same way: a state of the finished run's
+    // sizes (every member's SPH state with w', the kick-drift-kick cache, the fields its
+    // next O step uses, its stream) and its recorded sums, written as a checkpoint.
+    let path = repo.join("ensembles/channel-glm.toml");
+    let loaded = config::load(
+        &path,
+        &[
+            "time.end=0.01".into(),
+            "time.output_every=0.005".into(),
+            "output.average_from=0.005".into(),
+        ],
+    )
+    .unwrap();
+    let ck = dir.path().join("g.checkpoint.h5");
+    let r = glm::integrate(&loaded, false);
+    let n = r.kind.len();
+    let m = loaded.spec.ensemble.members;
+    let len = n * (2 * 2 + 1) + n;
+    let members = (0..m)
+        .map(|k| glm::checkpoint::MemberState {
+            index: k,
+            y: vec![0.5; len],
+            rng: rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(k as u64),
+            cached_y: vec![0.5; len],
+            rates: vec![0.5; len],
+            carried: vec![0.5; n * langevin_sph::sph::SphSystem::<2>::carried_len()],
+        })
+        .collect();
+    let bins = r.sums.first().map_or(0, |f| f[0].bins.len());
+    let state = glm::checkpoint::GlmState {
+        t: loaded.spec.time.end,
+        steps: r.steps,
+        members,
+        time: r.time.clone(),
+        sums: r.sums.clone(),
+        stored: r.stored.clone(),
+    };
+    let (write, _) = best(|| {
+        glm::checkpoint::write(&ck, &loaded, &state, bins).unwrap();
+        1
+    });
+    report(
+        "channel-glm 4 members (direct)",
+        n * m,
+        r.steps,
+        r.wall_seconds / r.steps as f64,
         write,
         &ck,
     );
