@@ -577,6 +577,21 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             vec![2],
             vec![a.from, a.to],
         ));
+        // The implied 1-D solution's slope over the same range (the prediction).
+        let implied_slope = {
+            let rf = &turbulent.reference;
+            let lower: Vec<f64> = bins
+                .centres()
+                .into_iter()
+                .filter(|&y| y < 0.5 * r.scene.width)
+                .collect();
+            let yp: Vec<f64> = lower.iter().map(|&y| y * rf.u_star / nu).collect();
+            let up: Vec<f64> = lower
+                .iter()
+                .map(|&y| glm_1d.velocity(y) / rf.u_star)
+                .collect();
+            crate::scene::mixing_length::log_slope(&yp, &up, 100.0, 0.2 * rf.re_tau())
+        };
         if r.failure.is_none() {
             summary["u_star"] = json!({
                 "lower": s.u_star[0], "upper": s.u_star[1],
@@ -586,7 +601,9 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             summary["re_bulk"] = json!(s.re_bulk);
             summary["re_tau"] = json!(s.re_tau);
             summary["error_vs_1d"] = json!(s.error_vs_1d);
-            summary["log_law_slope"] = json!({"glm": s.log_slope, "reference_1d": s.log_slope_1d,
+            summary["log_law_slope"] = json!({"glm": s.log_slope, "glm_stderr": s.log_slope_se,
+                "reference_1d": s.log_slope_1d,
+                "glm_implied_1d": implied_slope,
                 "range_y_plus": [100.0, 0.2 * s.re_tau]});
             summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
             summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
@@ -810,6 +827,8 @@ pub struct Summary {
     pub re_tau: f64,
     pub error_vs_1d: f64,
     pub log_slope: Option<f64>,
+    /// The SE across members of the slope (each member's averaged profile, the same y+).
+    pub log_slope_se: Option<f64>,
     pub log_slope_1d: Option<f64>,
     /// Mean over the lower-half bins with `y+ >= 100` of `-<u'v'> / (u*^2 (1 - y/e))`.
     pub turbulent_share: f64,
@@ -882,6 +901,18 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         re_tau,
         error_vs_1d,
         log_slope: crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi),
+        log_slope_se: {
+            let per: Option<Vec<f64>> = a
+                .members
+                .iter()
+                .map(|p| {
+                    let up: Vec<f64> = lower.iter().map(|&b| p.u[b] / u_star[0]).collect();
+                    crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi)
+                })
+                .collect();
+            per.filter(|v| v.len() > 1)
+                .map(|v| crate::ensemble::mean_se(&v).1)
+        },
         log_slope_1d: crate::scene::mixing_length::log_slope(&yp1, &up1, 100.0, hi),
     }
 }
