@@ -126,16 +126,6 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         }
     }
     c.positive("output.checkpoint_every", spec.output.checkpoint_every)?;
-    if spec.output.checkpoint_every.is_some() {
-        let ode = spec.scene.kind != SceneKind::Poiseuille
-            && spec.model.variant == Variant::EddyViscosity;
-        if ode {
-            return Err(c.key(
-                "output.checkpoint_every",
-                "the homogeneous eddy-viscosity model is an ODE of milliseconds and is not checkpointed; checkpoints are for the Langevin ensembles and the channels",
-            ));
-        }
-    }
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
     let e = &spec.ensemble;

@@ -126,7 +126,7 @@ impl<'a, S> Resumable<'a, S> {
 
 /// What a checkpoint resumes.
 pub enum Resumed {
-    Homogeneous(Vec<homogeneous::MemberRun>),
+    Homogeneous(homogeneous::From),
     Channel(Box<channel::checkpoint::ChannelState>),
     Glm(Box<glm::checkpoint::GlmState>),
 }
@@ -198,6 +198,10 @@ pub fn resumable(
         Resumed::Glm(Box::new(st))
     } else if attr("scene")? == "poiseuille" {
         Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
+    } else if attr("driver").is_ok_and(|d| d == "eddy") {
+        Resumed::Homogeneous(homogeneous::From::Eddy(homogeneous::eddy::read_checkpoint(
+            &file, &shown,
+        )?))
     } else {
         let members = homogeneous::checkpoint::read(&file, &shown)?;
         if members.len() != loaded.spec.ensemble.members {
@@ -207,7 +211,7 @@ pub fn resumable(
                 loaded.spec.ensemble.members
             );
         }
-        Resumed::Homogeneous(members)
+        Resumed::Homogeneous(homogeneous::From::Members(members))
     };
     Ok((loaded, state))
 }

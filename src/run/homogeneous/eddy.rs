@@ -1,14 +1,74 @@
 //! The eddy-viscosity model in a homogeneous scene: k (or k and eps) through the same
-//! integrator, without diffusion, against its closed form or RK4.
+//! integrator, without diffusion, against its closed form or RK4. Checkpointed like
+//! every scene: the clock, the step count, `[k]` or `[k, eps]` and the outputs reached
+//! (attribute `driver = "eddy"`).
 
 use super::{HomogeneousRun, MemberResult};
 use crate::closure::eddy::EddyViscosity;
 use crate::closure::Closure;
 use crate::config::Loaded;
+use crate::io::h5::{Dataset, RunFile};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::{march, Integrator, SdeSystem};
-use anyhow::Result;
+use anyhow::{anyhow, bail, Result};
+use std::path::Path;
 use std::time::Instant;
+
+/// The eddy-viscosity ODE between two steps: what its checkpoint holds.
+#[derive(Clone, Debug, Default)]
+pub struct EddyState {
+    pub t: f64,
+    pub steps: u64,
+    pub y: Vec<f64>,
+    /// The model's mean fields at the outputs reached.
+    pub states: Vec<MemberState>,
+}
+
+/// Write `s` to the checkpoint `path` (atomically).
+pub fn write_checkpoint(path: &Path, loaded: &Loaded, s: &EddyState) -> Result<()> {
+    let mut f = RunFile::new(&loaded.resolved, "homogeneous", loaded.spec.ensemble.seed);
+    f.string_attrs
+        .push(("kind".into(), super::checkpoint::KIND.into()));
+    f.string_attrs.push(("driver".into(), "eddy".into()));
+    let times = loaded.spec.time.outputs()[..s.states.len()].to_vec();
+    f.push(Dataset::f64("/times", vec![times.len()], times));
+    f.push(Dataset::f64("/eddy/t", vec![1], vec![s.t]));
+    f.push(Dataset::u64("/eddy/steps", vec![1], vec![s.steps]));
+    f.push(Dataset::f64("/eddy/y", vec![s.y.len()], s.y.clone()));
+    f.push(Dataset::f64(
+        "/eddy/states",
+        vec![s.states.len(), super::STATE_LEN],
+        s.states.iter().flat_map(|m| m.pack()).collect(),
+    ));
+    f.write(path)
+        .map_err(|e| anyhow!("writing the checkpoint {}: {e:#}", path.display()))
+}
+
+/// The state of an eddy-viscosity checkpoint (`driver = "eddy"`).
+pub fn read_checkpoint(f: &hdf5::File, shown: &str) -> Result<EddyState> {
+    let f64s = |p: &str| -> Result<Vec<f64>> {
+        f.dataset(p)
+            .and_then(|d| d.read_raw::<f64>())
+            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
+    };
+    let states = f64s("eddy/states")?;
+    if !states.len().is_multiple_of(super::STATE_LEN) {
+        bail!("{shown}: eddy/states is not [T, {}]", super::STATE_LEN);
+    }
+    let steps = f
+        .dataset("eddy/steps")
+        .and_then(|d| d.read_raw::<u64>())
+        .map_err(|e| anyhow!("{shown}: eddy/steps: {e}"))?;
+    Ok(EddyState {
+        t: f64s("eddy/t")?[0],
+        steps: steps[0],
+        y: f64s("eddy/y")?,
+        states: states
+            .chunks_exact(super::STATE_LEN)
+            .map(MemberState::unpack)
+            .collect(),
+    })
+}
 
 /// The eddy-viscosity model: k alone, through the same integrator without diffusion.
 /// The scene's eddy-viscosity model: the closure's C_mu, the model card's nu_T source.
@@ -71,27 +131,65 @@ pub(super) fn integrate_eddy(
     closure: Closure,
     times: Vec<f64>,
     dt: f64,
+    how: super::Resumable,
+    from: Option<EddyState>,
 ) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
+    let every = spec.output.checkpoint_every;
     let mut ev = model(loaded, &sc, &closure);
-    let mut y = vec![sc.k, sc.omega * sc.k];
-    y.truncate(ev.dim());
-    let mut integ = Integrator::new(spec.scheme(), y.len());
+    let mut st = from.unwrap_or_else(|| {
+        let mut y = vec![sc.k, sc.omega * sc.k];
+        y.truncate(ev.dim());
+        EddyState {
+            y,
+            ..Default::default()
+        }
+    });
+    let mut integ = Integrator::new(spec.scheme(), st.y.len());
     let start = Instant::now();
-    let (mut t, mut steps) = (0.0f64, 0u64);
-    let mut states = Vec::new();
-    for &tt in &times {
-        steps += march(&mut t, tt, dt, |t, h| {
-            integ.step(
-                &mut ev,
-                t,
-                h,
-                &mut y,
-                None::<&mut rand_xoshiro::Xoshiro256PlusPlus>,
-            )
-        })
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-        states.push(state(&ev, &sc, &y));
+    let stops = crate::run::checkpoint_stops(&times, every);
+    for (i, &tt) in times.iter().enumerate().skip(st.states.len()) {
+        let EddyState { t, y, steps, .. } = &mut st;
+        let marched = march::<String>(t, tt, dt, |t, h| {
+            crate::run::interrupt::check()?;
+            integ
+                .step(
+                    &mut ev,
+                    t,
+                    h,
+                    y,
+                    None::<&mut rand_xoshiro::Xoshiro256PlusPlus>,
+                )
+                .map_err(|e| e.to_string())?;
+            // Counted here, so that a segment stopped midway keeps its steps.
+            *steps += 1;
+            Ok(())
+        });
+        match marched {
+            Ok(_) => {}
+            Err(e) if crate::run::interrupt::requested().is_some() => {
+                // Stopped between two steps: the state is whole.
+                return Err(match how.checkpoint {
+                    Some(p) => match write_checkpoint(p, loaded, &st) {
+                        Ok(()) => anyhow!(
+                            "{e} (t = {} s); the model's state is in {}: `langevin-sph resume {}` continues the run",
+                            crate::io::plot::short(st.t),
+                            p.display(),
+                            crate::io::outdir::checkpoint_target(p).display()
+                        ),
+                        Err(w) => anyhow!("{e}; the checkpoint could not be written: {w:#}"),
+                    },
+                    None => anyhow!("{e}"),
+                });
+            }
+            Err(e) => return Err(anyhow!("{e}")),
+        }
+        st.states.push(state(&ev, &sc, &st.y));
+        if stops.contains(&(i + 1)) {
+            if let Some(p) = how.at_stop(i + 1, times.len(), every) {
+                write_checkpoint(p, loaded, &st)?;
+            }
+        }
     }
     let ex = exact(&ev, &sc, &times);
     let (reference, reference_eps) = ex.iter().map(|m| (m.r, m.eps)).unzip();
@@ -100,16 +198,16 @@ pub(super) fn integrate_eddy(
         scene: sc,
         closure,
         members: vec![MemberResult {
-            states,
+            states: st.states,
             velocities: None,
-            steps,
+            steps: st.steps,
             failure: None,
         }],
         reference,
         reference_eps,
         eddy_viscosity: ex,
         times,
-        steps,
+        steps: st.steps,
         dt,
         wall_seconds: start.elapsed().as_secs_f64(),
     })

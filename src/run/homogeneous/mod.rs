@@ -2,7 +2,7 @@
 //! across members with standard errors, against the exact moment equations.
 
 pub mod checkpoint;
-mod eddy;
+pub mod eddy;
 pub mod member;
 mod output;
 mod stats;
@@ -240,8 +240,14 @@ impl Setup {
     }
 }
 
-/// Where a homogeneous run keeps its checkpoints, and the members it resumes from.
-pub type Resumable<'a> = crate::run::Resumable<'a, Vec<MemberRun>>;
+/// What a homogeneous run resumes: its members, or the eddy-viscosity model's ODE.
+pub enum From {
+    Members(Vec<MemberRun>),
+    Eddy(eddy::EddyState),
+}
+
+/// Where a homogeneous run keeps its checkpoints, and what it resumes from.
+pub type Resumable<'a> = crate::run::Resumable<'a, From>;
 
 /// Integrate every member (no output written).
 pub fn integrate(loaded: &Loaded, progress: bool) -> Result<HomogeneousRun> {
@@ -260,7 +266,14 @@ pub fn integrate_with(
         let sc = Homogeneous::from_spec(spec);
         let closure = Closure::from_spec(&spec.model);
         let dt = default_dt(loaded, &sc);
-        return eddy::integrate_eddy(loaded, sc, closure, spec.time.outputs(), dt);
+        let from = match resume.from.take() {
+            Some(From::Eddy(s)) => Some(s),
+            Some(From::Members(_)) => {
+                bail!("a checkpoint of Langevin members for the eddy-viscosity model")
+            }
+            None => None,
+        };
+        return eddy::integrate_eddy(loaded, sc, closure, spec.time.outputs(), dt, resume, from);
     }
     let setup = setup(loaded)?;
     let ctx = member::Context {
@@ -280,7 +293,10 @@ pub fn integrate_with(
     let start = Instant::now();
     let first = spec.ensemble.first_member;
     let mut runs: Vec<MemberRun> = match resume.from.take() {
-        Some(runs) => runs,
+        Some(From::Members(runs)) => runs,
+        Some(From::Eddy(_)) => {
+            bail!("a checkpoint of the eddy-viscosity model for Langevin members")
+        }
         None => member_streams(spec.ensemble.seed, first, m)
             .into_par_iter()
             .enumerate()

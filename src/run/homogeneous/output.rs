@@ -28,7 +28,7 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
 /// for checkpoints.
 pub fn resume(
     loaded: &Loaded,
-    from: Option<Vec<super::MemberRun>>,
+    from: Option<super::From>,
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
     std::fs::create_dir_all(&opts.out)?;
