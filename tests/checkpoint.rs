@@ -202,32 +202,6 @@ fn resume_refuses_what_would_change_the_ensemble() {
     }
 }
 
-/// Every dataset of two results' `run.h5` and their summaries (timings aside) are the
-/// same bits.
-fn same_bits(a: &Path, b: &Path) {
-    let (fa, fb) = (
-        hdf5::File::open(a.join("run.h5")).unwrap(),
-        hdf5::File::open(b.join("run.h5")).unwrap(),
-    );
-    let (mut pa, mut pb) = (Vec::new(), Vec::new());
-    common::datasets(&fa, "", &mut pa);
-    common::datasets(&fb, "", &mut pb);
-    assert_eq!(pa, pb);
-    for p in &pa {
-        assert_eq!(common::bits(&fa, p), common::bits(&fb, p), "{p}");
-    }
-    let json = |d: &Path| -> serde_json::Value {
-        let mut v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
-                .unwrap();
-        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
-            v.as_object_mut().unwrap().remove(k);
-        }
-        v
-    };
-    assert_eq!(json(a), json(b));
-}
-
 /// The homogeneous eddy-viscosity model (an ODE of k through the same integrator),
 /// checkpointed like every scene: stopped by SIGTERM midway and resumed, and a finished
 /// run extended, give the bits (and the step count) of an uninterrupted run. A step of
@@ -268,7 +242,7 @@ fn the_eddy_viscosity_ode_resumes_and_extends_to_the_same_bits() {
         &resume(&d("cut"), &[], "1"),
         "resume the eddy-viscosity run",
     );
-    same_bits(&d("full"), &d("cut"));
+    common::same_bits(&d("full"), &d("cut"));
     // Extended from t = 2 to 4.
     let o = common::run_cli(
         "homogeneous-shear.toml",
@@ -278,7 +252,7 @@ fn the_eddy_viscosity_ode_resumes_and_extends_to_the_same_bits() {
     );
     ok(&o, "short eddy-viscosity run");
     ok(&resume(&d("short"), &["time.end=4"], "2"), "extend it");
-    same_bits(&d("full"), &d("short"));
+    common::same_bits(&d("full"), &d("short"));
 }
 
 /// The laminar channel on kick-drift-kick (whose cached forces the checkpoint keeps):

@@ -120,6 +120,15 @@ pub fn bits(f: &hdf5::File, path: &str) -> (Vec<usize>, Vec<u64>) {
 }
 
 pub fn same_result(one: &std::path::Path, merged: &std::path::Path) {
+    let f = hdf5::File::open(one.join("run.h5")).unwrap();
+    let mut pa = Vec::new();
+    datasets(&f, "", &mut pa);
+    assert!(pa.iter().any(|p| p.starts_with("/members/")), "{pa:?}");
+    same_bits(one, merged);
+}
+
+/// [`same_result`] for a result that stores no members.
+pub fn same_bits(one: &std::path::Path, merged: &std::path::Path) {
     let (a, b) = (
         hdf5::File::open(one.join("run.h5")).unwrap(),
         hdf5::File::open(merged.join("run.h5")).unwrap(),
@@ -130,7 +139,6 @@ pub fn same_result(one: &std::path::Path, merged: &std::path::Path) {
     pa.sort();
     pb.sort();
     assert_eq!(pa, pb);
-    assert!(pa.iter().any(|p| p.starts_with("/members/")), "{pa:?}");
     for p in &pa {
         assert_eq!(bits(&a, p), bits(&b, p), "{p}");
     }
