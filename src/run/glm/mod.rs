@@ -609,9 +609,9 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
             summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
             summary["shear_stress_budget_error"] = json!(s.budget_error);
-            summary["shear_stress_budget_se"] = json!({
-                "max": s.budget_z[0], "rms": s.budget_z[1], "range_y_over_e": [0.1, 1.9],
-            });
+            summary["shear_stress_budget_se"] = json!(s.budget_z.map(|z| json!({
+                "max": z[0], "rms": z[1], "range_y_over_e": [0.1, 1.9],
+            })));
             summary["averaged_outputs"] = json!(a.outputs.len());
             summary["average_time_range"] = json!([a.from, a.to]);
         }
@@ -835,9 +835,10 @@ pub struct Summary {
     /// Largest `|total - u*^2 (1 - y/e)| / u*^2` over the bins with `y+ >= 100`, with
     /// `u* = sqrt(F e)`.
     pub budget_error: f64,
-    /// Over the bins with `0.1 e < y < 0.9 e`: the largest and the rms of
-    /// `(total - u*^2 (1 - y/e)) / SE`, the SE of `-<u'v'>` across members (NaN for one).
-    pub budget_z: [f64; 2],
+    /// Over the bins with `0.1 e < y < 1.9 e`: the largest and the rms of
+    /// `(total - u*^2 (1 - y/e)) / SE`, the SE of `-<u'v'>` across members (`None` for
+    /// one member).
+    pub budget_z: Option<[f64; 2]>,
 }
 
 pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
@@ -881,10 +882,12 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         .map(|b| (total[b] - fb * fb * (1.0 - centres[b] / half)) / turbulent_se[b])
         .collect();
     Summary {
-        budget_z: [
-            z.iter().map(|v| v.abs()).fold(0.0, f64::max),
-            (z.iter().map(|v| v * v).sum::<f64>() / z.len().max(1) as f64).sqrt(),
-        ],
+        budget_z: (!z.is_empty() && z.iter().all(|v| v.is_finite())).then(|| {
+            [
+                z.iter().map(|v| v.abs()).fold(0.0, f64::max),
+                (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt(),
+            ]
+        }),
         turbulent_share: share.iter().sum::<f64>() / share.len().max(1) as f64,
         budget_error: outer
             .iter()
