@@ -215,10 +215,10 @@ fn the_binary_exits_2_with_one_line_on_mutated_examples() {
     );
 }
 
-/// Every mutation of every example (about 3,600), each within 5 s: the exhaustive form of
-/// the property test (about 6 minutes).
+/// Every mutation of every example (about 4,000), each within 5 s: the exhaustive form of
+/// the property test (18 minutes here with 10 examples, 2026-12-15).
 #[test]
-#[ignore = "long: every mutation of every example, about 6 minutes"]
+#[ignore = "long: every mutation of every example, about 18 minutes"]
 fn every_mutation_is_checked_quickly() {
     for f in examples() {
         let t: Table = std::fs::read_to_string(&f).unwrap().parse().unwrap();
