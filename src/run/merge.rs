@@ -164,6 +164,7 @@ fn glm_shard(s: &Shard, nb: usize) -> Result<GlmShard> {
 fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
     let scene = Poiseuille::from_spec(spec);
     let nb = crate::run::channel::profiles::Bins::new(&scene).count;
+    let dt = crate::run::channel::step_size(spec, &scene);
     let parts = shards
         .iter()
         .map(|s| glm_shard(s, nb))
@@ -181,7 +182,6 @@ fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
     let sums: Vec<Vec<MemberSums>> = (0..head.time.len())
         .map(|t| parts.iter().flat_map(|p| p.sums[t].clone()).collect())
         .collect();
-    let summary = &shards[0].summary;
     Ok(GlmRun {
         scene,
         kind: head.kind.clone(),
@@ -190,12 +190,12 @@ fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
         sums,
         stored: parts.iter().flat_map(|p| p.stored.clone()).collect(),
         steps: head.steps,
-        dt: summary["dt"].as_f64().unwrap_or(f64::NAN),
+        dt,
         wall_seconds: shards
             .iter()
             .map(|s| s.summary["wall_seconds"].as_f64().unwrap_or(0.0))
             .sum(),
-        fluid: summary["fluid_particles"].as_u64().unwrap_or(0) as usize,
+        fluid: head.kind.iter().filter(|k| **k == 0).count(),
         failure: None,
     })
 }

@@ -578,20 +578,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             vec![a.from, a.to],
         ));
         // The implied 1-D solution's slope over the same range (the prediction).
-        let implied_slope = {
-            let rf = &turbulent.reference;
-            let lower: Vec<f64> = bins
-                .centres()
-                .into_iter()
-                .filter(|&y| y < 0.5 * r.scene.width)
-                .collect();
-            let yp: Vec<f64> = lower.iter().map(|&y| y * rf.u_star / nu).collect();
-            let up: Vec<f64> = lower
-                .iter()
-                .map(|&y| glm_1d.velocity(y) / rf.u_star)
-                .collect();
-            crate::scene::mixing_length::log_slope(&yp, &up, 100.0, 0.2 * rf.re_tau())
-        };
+        let implied_slope = slope_1d(&glm_1d, &bins, &turbulent.reference);
         if r.failure.is_none() {
             summary["u_star"] = json!({
                 "lower": s.u_star[0], "upper": s.u_star[1],
@@ -863,11 +850,6 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
     let lower: Vec<usize> = (0..nb).filter(|&b| centres[b] < half).collect();
     let yp: Vec<f64> = lower.iter().map(|&b| centres[b] * u_star[0] / nu).collect();
     let up: Vec<f64> = lower.iter().map(|&b| u[b] / u_star[0]).collect();
-    let yp1: Vec<f64> = lower.iter().map(|&b| centres[b] * rf.u_star / nu).collect();
-    let up1: Vec<f64> = lower
-        .iter()
-        .map(|&b| rf.velocity(centres[b]) / rf.u_star)
-        .collect();
     let hi = 0.2 * rf.re_tau();
     let outer: Vec<usize> = (0..nb)
         .filter(|&b| centres[b].min(r.scene.width - centres[b]) * fb / nu >= 100.0)
@@ -916,8 +898,24 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
             per.filter(|v| v.len() > 1)
                 .map(|v| crate::ensemble::mean_se(&v).1)
         },
-        log_slope_1d: crate::scene::mixing_length::log_slope(&yp1, &up1, 100.0, hi),
+        log_slope_1d: slope_1d(rf, bins, rf),
     }
+}
+
+/// The log-law slope of the 1-D solution `sol` at the lower half's bin centres, in the wall
+/// units of the reference `rf`, over `100 <= y+ <= 0.2 Re_tau`.
+fn slope_1d(
+    sol: &crate::scene::mixing_length::MixingLengthChannel,
+    bins: &Bins,
+    rf: &crate::scene::mixing_length::MixingLengthChannel,
+) -> Option<f64> {
+    let (yp, up): (Vec<f64>, Vec<f64>) = bins
+        .centres()
+        .into_iter()
+        .filter(|&y| y < rf.half)
+        .map(|y| (y * rf.u_star / rf.nu, sol.velocity(y) / rf.u_star))
+        .unzip();
+    crate::scene::mixing_length::log_slope(&yp, &up, 100.0, 0.2 * rf.re_tau())
 }
 
 #[cfg(test)]
