@@ -150,12 +150,25 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
     assert_ne!(dataset(&two, "/members/0/velocity"), a);
     // The coupled means step all members together: still the same bits on 1 and 2
     // threads, and a member's path now depends on the others.
-    for mean in ["slab", "ensemble-kernel", "slab-pressure"] {
+    // The exponential scheme (a block per particle, its own G) too.
+    for mean in [
+        "slab",
+        "ensemble-kernel",
+        "slab-pressure",
+        "slab-exponential",
+    ] {
         let mut sets = short.to_vec();
-        let m = format!("model.mean={}", mean.trim_end_matches("-pressure"));
+        let m = format!(
+            "model.mean={}",
+            mean.trim_end_matches("-pressure")
+                .trim_end_matches("-exponential")
+        );
         sets.push(&m);
         if mean == "slab-pressure" {
             sets.push("model.pressure=slab");
+        }
+        if mean == "slab-exponential" {
+            sets.push("integrator.scheme=exponential");
         }
         let (p1, p2) = (
             dir.path().join(format!("{mean}1")),
@@ -211,11 +224,50 @@ fn a_negative_c0_stops_the_run_where_and_when_it_happens() {
         .all(|v| v.is_finite()));
 }
 
+/// Every scheme serves the GLM (the exponential one with a block per particle); `check`
+/// says which, with the step it will take.
+#[test]
+fn every_scheme_serves_the_glm_and_check_says_which() {
+    // Forward Euler's SPH forces need a step below 0.125 of the acoustic one.
+    for (scheme, cfl) in [
+        ("kick-drift-kick", 0.5),
+        ("exponential", 0.5),
+        ("weak2", 0.5),
+        ("euler-maruyama", 0.1),
+    ] {
+        let o = bin()
+            .arg("check")
+            .arg(repo().join("ensembles/channel-glm.toml"))
+            .args(["--set", &format!("integrator.scheme={scheme}")])
+            .args(["--set", &format!("integrator.cfl={cfl}")])
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{scheme}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let derived = out
+            .split_once("# derived")
+            .expect("check prints the derived values")
+            .1;
+        let d: serde_json::Value = serde_json::from_str(derived).unwrap();
+        assert_eq!(d["scheme"], scheme, "{out}");
+        assert!(
+            d["dt"].as_f64().unwrap() <= d["dt_limit"].as_f64().unwrap(),
+            "{out}"
+        );
+    }
+}
+
 #[test]
 fn what_cannot_serve_the_glm_is_refused_before_the_run() {
     for (set, says) in [
-        ("integrator.scheme=weak2", "kick-drift-kick"),
-        ("integrator.scheme=exponential", "exponential"),
+        (
+            "integrator.dt=0.01",
+            "the stable step of scheme kick-drift-kick",
+        ),
         ("model.wall_function=paper", "stress"),
         ("model.nu_t=mixing-length", "not used by the GLM"),
         ("model.pressure=slab", "model.mean = \"slab\" too"),
@@ -446,14 +498,16 @@ fn the_slab_pressure_is_zero_on_the_lattice_and_pushes_from_dense_to_sparse() {
 #[test]
 fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
     let dir = tempfile::tempdir().unwrap();
-    let ratio = |pressure: &str| -> (f64, f64) {
-        let out = dir.path().join(pressure);
+    let ratio = |pressure: &str, scheme: &str| -> (f64, f64) {
+        let out = dir.path().join(format!("{pressure}-{scheme}"));
         let p = format!("model.pressure={pressure}");
+        let sch = format!("integrator.scheme={scheme}");
         let o = run(
             &out,
             &[
                 "model.mean=slab",
                 &p,
+                &sch,
                 "model.wall_function=reflection",
                 "ensemble.members=8",
                 "scene.nx=20",
@@ -483,13 +537,17 @@ fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
         }
         (t / e, v.sqrt() / e)
     };
-    let (r, se) = ratio("slab");
-    eprintln!("slab pressure: -<u'v'> / (r_12 k) = {r:.3} +- {se:.3}");
-    assert!(
-        (r - 1.0).abs() < 4.0 * se,
-        "slab pressure: -<u'v'> / (Lyapunov r_12 k) = {r:.3} +- {se:.3}"
-    );
-    let (r, se) = ratio("kernel");
+    // The splitting's O step and the exponential scheme's per-particle blocks (each
+    // particle's velocity with its own G) are two exact steps of the same OU process.
+    for scheme in ["kick-drift-kick", "exponential"] {
+        let (r, se) = ratio("slab", scheme);
+        eprintln!("slab pressure, {scheme}: -<u'v'> / (r_12 k) = {r:.3} +- {se:.3}");
+        assert!(
+            (r - 1.0).abs() < 4.0 * se,
+            "slab pressure, {scheme}: -<u'v'> / (Lyapunov r_12 k) = {r:.3} +- {se:.3}"
+        );
+    }
+    let (r, se) = ratio("kernel", "kick-drift-kick");
     eprintln!("SPH pressure: -<u'v'> / (r_12 k) = {r:.3} +- {se:.3}");
     assert!(r < 0.2, "SPH pressure: {r:.3} +- {se:.3}");
 }

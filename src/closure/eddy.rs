@@ -78,17 +78,14 @@ impl SdeSystem for EddyViscosity {
     fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
         let s = self.strain();
         match (self.nu_t, self.eps_equation) {
-            (NuTSource::KEpsilon, None) => Some(LinearPart {
-                k: 1,
-                a: vec![self.c_mu * s * s / self.omega - self.omega],
-                has_remainder: false,
-                shared_noise: None,
-            }),
+            (NuTSource::KEpsilon, None) => Some(LinearPart::uniform(
+                1,
+                1,
+                vec![self.c_mu * s * s / self.omega - self.omega],
+            )),
             (NuTSource::MixingLength, None) => Some(LinearPart {
-                k: 1,
-                a: vec![-self.omega],
                 has_remainder: true,
-                shared_noise: None,
+                ..LinearPart::uniform(1, 1, vec![-self.omega])
             }),
             _ => None,
         }

@@ -452,9 +452,10 @@ impl EnsembleSpec {
     /// linear part of the drift exactly, and these systems have none.
     pub fn no_linear_part(&self) -> Option<&'static str> {
         match self.scene.kind {
-            SceneKind::Poiseuille => {
-                Some("an SPH channel's drift has no linear part for the exponential step")
-            }
+            SceneKind::Poiseuille if !self.glm_channel() => Some(
+                "an SPH channel without the GLM has no linear part for the exponential step (its drift is all SPH forces)",
+            ),
+            SceneKind::Poiseuille => None,
             _ if self.model.variant == Variant::EddyViscosity
                 && self.scene.epsilon_equation == Some(true) =>
             {

@@ -242,13 +242,6 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             let turbulent = m.variant != Variant::Laminar;
             let glm = spec.glm_channel();
             if glm {
-                if spec.scheme() != crate::sde::Scheme::KickDriftKick {
-                    return Err(c.range(
-                        "integrator.scheme",
-                        format!("\"{}\"", spec.scheme().name()),
-                        "\"kick-drift-kick\" (the default) for the GLM on SPH particles: its O step is the exact Ornstein–Uhlenbeck step of each particle's fluctuation with its own G; the other schemes have no such step for a particle system",
-                    ));
-                }
                 if m.wall_function == Some(crate::sph::turbulence::WallFunction::Paper) {
                     return Err(c.range(
                         "model.wall_function",

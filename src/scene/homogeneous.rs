@@ -326,13 +326,11 @@ impl SdeSystem for LangevinMember {
         Ok(())
     }
 
-    fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+    fn linear_part(&mut self, _t: f64, y: &[f64]) -> Option<LinearPart> {
         let s = self.noise_amplitude();
         Some(LinearPart {
-            k: 3,
-            a: self.a.iter().flatten().copied().collect(),
-            has_remainder: false,
             shared_noise: Some(vec![s; 3]),
+            ..LinearPart::uniform(3, y.len(), self.a.iter().flatten().copied().collect())
         })
     }
 }

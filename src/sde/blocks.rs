@@ -1,5 +1,5 @@
 //! The block path of every scheme: a system whose drift is one `k x k` matrix `A` acting
-//! on every block of `k` components, with the same diagonal noise for every block
+//! on every block of `k` components of the whole state, with the same diagonal noise for every block
 //! ([`LinearPart::shared_noise`]), as an ensemble member's particles sharing their mean
 //! fields. Each stage is then one small matrix set-up and one fused pass over the state
 //! that draws the normals and applies it: the same schemes as the general path
@@ -9,10 +9,14 @@ use super::{midpoint, rms, LinearPart, LinearStep, Scheme, SdeSystem, Stage, Ste
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
-/// Whether a linear part qualifies: blocks of 1 to 3 components (unrolled kernels), no
-/// remainder, and the noise (if any) shared. Anything else takes the general path.
-pub(super) fn eligible(lin: &LinearPart, noisy: bool) -> bool {
-    (1..=3).contains(&lin.k) && !lin.has_remainder && (!noisy || lin.shared_noise.is_some())
+/// Whether a linear part qualifies: one matrix on every block of the state of `n`
+/// components, blocks of 1 to 3 components (unrolled kernels), no remainder, and the noise
+/// (if any) shared. Anything else takes the general path.
+pub(super) fn eligible(lin: &LinearPart, n: usize, noisy: bool) -> bool {
+    lin.uniform_matrix(n)
+        .is_some_and(|(k, _)| (1..=3).contains(&k))
+        && !lin.has_remainder
+        && (!noisy || lin.shared_noise.is_some())
 }
 
 /// The integrator's work buffers the block path uses.
@@ -34,12 +38,10 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
     rng: Option<&mut R>,
     buf: Buffers,
 ) -> Result<(), StepError> {
-    let (n, k) = (y.len(), lin.k);
-    assert_eq!(
-        n % k,
-        0,
-        "state length must be a multiple of the linear block size"
-    );
+    let n = y.len();
+    let (k, a0) = lin
+        .uniform_matrix(n)
+        .expect("eligible() admits one matrix over the whole state");
     buf.ybar.resize(n, 0.0);
     buf.xi.resize(if noisy { n } else { 0 }, 0.0);
     let b0 = noisy.then(|| lin.shared_noise.clone()).flatten();
@@ -47,11 +49,11 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
     // First stage: ybar = E0 y + L0 xi, drawing xi.
     let (e0, l0) = match scheme {
         Scheme::Exponential => {
-            let st = LinearStep::new(k, &lin.a, &diagonal_rate(k, b0.as_deref()), dt);
+            let st = LinearStep::new(k, a0, &diagonal_rate(k, b0.as_deref()), dt);
             (st.e, st.chol)
         }
         // Euler–Maruyama and the weak2 predictor: E0 = I + A dt, L0 = diag(b) sqrt(dt).
-        _ => (identity_plus(k, &lin.a, dt), diagonal(k, b0.as_deref(), sq)),
+        _ => (identity_plus(k, a0, dt), diagonal(k, b0.as_deref(), sq)),
     };
     predict(k, &e0, noisy.then_some(&l0[..]), rng, buf.xi, y, buf.ybar);
     if scheme == Scheme::EulerMaruyama {
@@ -61,27 +63,28 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
     sys.prepare(t + dt, buf.ybar, Stage::Predicted { from: t })?;
     let lin1 = sys
         .linear_part(t + dt, buf.ybar)
-        .filter(|l| l.k == k && eligible(l, noisy))
+        .filter(|l| l.same_structure(lin) && eligible(l, n, noisy))
         .ok_or_else(|| StepError::new("the linear part changed its structure within a step"))?;
-    let b1 = noisy.then_some(lin1.shared_noise).flatten();
+    let (_, a1) = lin1.uniform_matrix(n).expect("checked above");
+    let b1 = noisy.then(|| lin1.shared_noise.clone()).flatten();
     // Trapezoidal noise intensity, as in the general path.
     let b_avg: Option<Vec<f64>> = b0.as_ref().zip(b1.as_ref()).map(|(b0, b1)| rms(b0, b1));
     match scheme {
         Scheme::Exponential => {
-            if lin1.a == lin.a && b1 == b0 {
+            if a1 == a0 && b1 == b0 {
                 y.copy_from_slice(buf.ybar);
                 return Ok(());
             }
             // Corrector: the exact step with A and the noise averaged over the step.
-            let a_avg = midpoint(&lin.a, &lin1.a);
+            let a_avg = midpoint(a0, a1);
             let st = LinearStep::new(k, &a_avg, &diagonal_rate(k, b_avg.as_deref()), dt);
             let l = noisy.then_some(&st.chol[..]);
             update(k, &st.e, None, l, buf.ybar, buf.xi, y);
         }
         _ => {
             // Heun: y + (A0 y + A1 ybar) dt/2 + b_avg sqrt(dt) xi.
-            let e = identity_plus(k, &lin.a, 0.5 * dt);
-            let q: Vec<f64> = lin1.a.iter().map(|v| 0.5 * dt * v).collect();
+            let e = identity_plus(k, a0, 0.5 * dt);
+            let q: Vec<f64> = a1.iter().map(|v| 0.5 * dt * v).collect();
             let l = diagonal(k, b_avg.as_deref(), sq);
             update(
                 k,

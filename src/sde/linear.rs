@@ -190,16 +190,28 @@ impl LinearStep {
     }
 }
 
-/// The exact step of one particle's velocity fluctuation, `du' = A u' dt + sqrt(q) dW`
-/// with frozen `A` (3 x 3) and isotropic noise rate `q`: `(exp(A dt), L)` with `L L^T` the
-/// step's covariance. The same scaling and squaring as [`LinearStep::new`], on the stack:
-/// what the kick–drift–kick O step calls once per SPH particle and step.
-pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
-    type M = [[f64; 3]; 3];
-    fn mul(x: &M, y: &M) -> M {
-        std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| x[i][k] * y[k][j]).sum()))
+/// `exp(A dt)`, `Phi` (when asked for) and the Cholesky factor of `Sigma` for one small
+/// block (`K` = 1 to 3), on the stack: [`LinearStep::new`]'s scaling and squaring with the
+/// same operations in the same order (so the same bits), without its allocations. What
+/// the exponential scheme calls once per SPH particle and stage.
+pub struct SmallStep<const K: usize> {
+    pub e: [[f64; K]; K],
+    /// Zero unless asked for (`PHI`).
+    pub phi: [[f64; K]; K],
+    pub chol: [[f64; K]; K],
+}
+
+/// The step for `A` and noise covariance rate `Q` (`K x K`) over `dt`.
+pub fn small_step<const K: usize, const PHI: bool>(
+    a: &[[f64; K]; K],
+    q: &[[f64; K]; K],
+    dt: f64,
+) -> SmallStep<K> {
+    type M<const K: usize> = [[f64; K]; K];
+    fn mul<const K: usize>(x: &M<K>, y: &M<K>) -> M<K> {
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..K).map(|k| x[i][k] * y[k][j]).sum()))
     }
-    fn tr(x: &M) -> M {
+    fn tr<const K: usize>(x: &M<K>) -> M<K> {
         std::array::from_fn(|i| std::array::from_fn(|j| x[j][i]))
     }
     let norm = a
@@ -213,22 +225,31 @@ pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]
         0
     };
     let tau = dt / 2f64.powi(s);
-    let at: M = a.map(|r| r.map(|v| v * tau));
-    let id: M = std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j))));
+    let at: M<K> = a.map(|r| r.map(|v| v * tau));
+    let at_tr = tr(a);
+    let id: M<K> = std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j))));
     let mut e = id;
-    let mut sigma: M = id.map(|r| r.map(|v| v * q * tau));
+    let mut phi: M<K> = if PHI {
+        id.map(|r| r.map(|v| v * tau))
+    } else {
+        [[0.0; K]; K]
+    };
+    let mut sigma: M<K> = q.map(|r| r.map(|v| v * tau));
     let mut term = id;
     let mut sterm = sigma;
     for n in 1..30 {
         term = mul(&term, &at).map(|r| r.map(|v| v / n as f64));
-        let (l1, l2) = (mul(a, &sterm), mul(&sterm, &tr(a)));
+        let (l1, l2) = (mul(a, &sterm), mul(&sterm, &at_tr));
         sterm = std::array::from_fn(|i| {
             std::array::from_fn(|j| (l1[i][j] + l2[i][j]) * tau / (n + 1) as f64)
         });
         let mut small = true;
-        for i in 0..3 {
-            for j in 0..3 {
+        for i in 0..K {
+            for j in 0..K {
                 e[i][j] += term[i][j];
+                if PHI {
+                    phi[i][j] += term[i][j] * tau / (n + 1) as f64;
+                }
                 sigma[i][j] += sterm[i][j];
                 small &= term[i][j].abs() < 1e-18
                     && sterm[i][j].abs() <= 1e-18 * sigma[i][j].abs().max(1e-300);
@@ -239,22 +260,43 @@ pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]
         }
     }
     for _ in 0..s {
+        if PHI {
+            let ephi = mul(&e, &phi);
+            for i in 0..K {
+                for j in 0..K {
+                    phi[i][j] += ephi[i][j];
+                }
+            }
+        }
         let ese = mul(&mul(&e, &sigma), &tr(&e));
-        for i in 0..3 {
-            for j in 0..3 {
+        for i in 0..K {
+            for j in 0..K {
                 sigma[i][j] += ese[i][j];
             }
         }
         e = mul(&e, &e);
     }
-    let flat: Vec<f64> = (0..9)
-        .map(|k| 0.5 * (sigma[k / 3][k % 3] + sigma[k % 3][k / 3]))
-        .collect();
-    let l = cholesky_psd(3, &flat);
-    (
+    let mut flat = [0.0; 9];
+    for i in 0..K {
+        for j in 0..K {
+            flat[i * K + j] = 0.5 * (sigma[i][j] + sigma[j][i]);
+        }
+    }
+    let l = cholesky_psd(K, &flat[..K * K]);
+    SmallStep {
         e,
-        std::array::from_fn(|i| std::array::from_fn(|j| l[i * 3 + j])),
-    )
+        phi,
+        chol: std::array::from_fn(|i| std::array::from_fn(|j| l[i * K + j])),
+    }
+}
+
+/// The exact step of one particle's velocity fluctuation, `du' = A u' dt + sqrt(q) dW`
+/// with frozen `A` (3 x 3) and isotropic noise rate `q`: `(exp(A dt), L)` with `L L^T` the
+/// step's covariance: what the kick–drift–kick O step calls once per SPH particle and step.
+pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
+    let q3 = [[q, 0.0, 0.0], [0.0, q, 0.0], [0.0, 0.0, q]];
+    let st = small_step::<3, false>(a, &q3, dt);
+    (st.e, st.chol)
 }
 
 #[cfg(test)]
@@ -277,6 +319,37 @@ mod tests {
                     assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_small_step_has_the_bits_of_the_general_one() {
+        fn check<const K: usize>(seed: u64) {
+            let mut x = seed;
+            let mut next = || {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let a: [[f64; K]; K] = std::array::from_fn(|_| std::array::from_fn(|_| 3.0 * next()));
+            let d: [f64; K] = std::array::from_fn(|_| 0.1 + next().abs());
+            let q: [[f64; K]; K] =
+                std::array::from_fn(|i| std::array::from_fn(|j| if i == j { d[i] } else { 0.0 }));
+            for dt in [1e-4, 0.3, 25.0] {
+                let st = small_step::<K, true>(&a, &q, dt);
+                let flat =
+                    |m: &[[f64; K]; K]| -> Vec<f64> { m.iter().flatten().copied().collect() };
+                let g = LinearStep::new(K, &flat(&a), &flat(&q), dt);
+                assert_eq!(flat(&st.e), g.e, "E, K = {K}, dt = {dt}");
+                assert_eq!(flat(&st.phi), g.phi, "Phi, K = {K}, dt = {dt}");
+                assert_eq!(flat(&st.chol), g.chol, "L, K = {K}, dt = {dt}");
+            }
+        }
+        for seed in 1..6 {
+            check::<1>(seed);
+            check::<2>(seed);
+            check::<3>(seed);
         }
     }
 

@@ -16,22 +16,122 @@ pub use march::march;
 pub use scheme::{Integrator, Scheme};
 pub use split::Split;
 
-/// The linear part of a drift, `a(y) = A y_blk + c(y)`, with one `k x k` matrix `A`
-/// acting on every consecutive block of `k` components.
+/// The linear part of a drift, `a(y) = A y + c(y)`, with `A` block-diagonal: groups of
+/// consecutive `k x k` blocks over ranges of components, each block with its own matrix
+/// or one matrix for the whole group (an ensemble of particles sharing their mean
+/// fields). `A` is zero on the components outside every group: their drift is all
+/// remainder. So the exponential scheme steps each SPH particle's velocity fluctuation
+/// with its own G, and the positions and SPH forces beside it as a remainder.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinearPart {
-    /// Block size `k`.
-    pub k: usize,
-    /// `A`, row-major, `k * k`.
-    pub a: Vec<f64>,
+    /// Not overlapping, in increasing `start`.
+    pub groups: Vec<BlockGroup>,
     /// `false` when the drift is exactly `A y` (no remainder to evaluate).
     pub has_remainder: bool,
     /// The diagonal diffusion amplitudes of one block (`k` values) when every block has
-    /// the same ones, as in an ensemble of particles sharing their mean fields. With no
-    /// remainder this selects the fused block path of the exponential scheme, which never
-    /// calls `diffusion`. The structure (`k`, `has_remainder`, `shared_noise` present or
+    /// the same ones, as in an ensemble of particles sharing their mean fields. With one
+    /// shared matrix over the whole state and no remainder this selects the fused block
+    /// path of the exponential scheme, which never calls `diffusion`. The structure
+    /// (the groups' ranges and matrix counts, `has_remainder`, `shared_noise` present or
     /// not) must be the same at every stage.
     pub shared_noise: Option<Vec<f64>>,
+}
+
+/// `count` blocks of `k` components from component `start`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockGroup {
+    pub k: usize,
+    pub start: usize,
+    pub count: usize,
+    /// Row-major: `k * k` values (one matrix for every block) or `count * k * k` (one
+    /// per block).
+    pub a: Vec<f64>,
+}
+
+impl BlockGroup {
+    /// The matrix of block `b`.
+    pub fn matrix(&self, b: usize) -> &[f64] {
+        let kk = self.k * self.k;
+        if self.a.len() == kk {
+            &self.a
+        } else {
+            &self.a[b * kk..(b + 1) * kk]
+        }
+    }
+
+    /// The components the group covers.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.start..self.start + self.count * self.k
+    }
+}
+
+impl LinearPart {
+    /// One `k x k` matrix `a` (row-major) on every block of `k` components of a state of
+    /// `n` components, drift exactly `A y`, noise not declared shared.
+    pub fn uniform(k: usize, n: usize, a: Vec<f64>) -> Self {
+        assert_eq!(
+            n % k,
+            0,
+            "state length must be a multiple of the block size"
+        );
+        assert_eq!(a.len(), k * k);
+        Self {
+            groups: vec![BlockGroup {
+                k,
+                start: 0,
+                count: n / k,
+                a,
+            }],
+            has_remainder: false,
+            shared_noise: None,
+        }
+    }
+
+    /// `(k, A)` when one matrix acts on every block of the whole state of `n` components.
+    pub(crate) fn uniform_matrix(&self, n: usize) -> Option<(usize, &[f64])> {
+        match self.groups.as_slice() {
+            [g] if g.start == 0 && g.count * g.k == n && g.a.len() == g.k * g.k => {
+                Some((g.k, &g.a))
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether `other` has this structure (ranges, block sizes, matrix counts, remainder
+    /// and shared noise declared or not), as the corrector needs.
+    pub fn same_structure(&self, other: &Self) -> bool {
+        self.has_remainder == other.has_remainder
+            && self.shared_noise.is_some() == other.shared_noise.is_some()
+            && self.groups.len() == other.groups.len()
+            && self.groups.iter().zip(&other.groups).all(|(a, b)| {
+                (a.k, a.start, a.count, a.a.len()) == (b.k, b.start, b.count, b.a.len())
+            })
+    }
+
+    /// Checks the groups against a state of `n` components: in order, not overlapping,
+    /// inside the state, matrix counts 1 or `count`.
+    pub fn check(&self, n: usize) -> Result<(), StepError> {
+        let mut end = 0;
+        for g in &self.groups {
+            let kk = g.k * g.k;
+            if g.k == 0 || g.start < end || g.range().end > n {
+                return Err(StepError::new(format!(
+                    "the linear part's blocks {:?} overlap or leave the state of {n} components",
+                    g.range()
+                )));
+            }
+            if g.a.len() != kk && g.a.len() != g.count * kk {
+                return Err(StepError::new(format!(
+                    "the linear part's group at {} holds {} values: 1 or {} matrices of {kk}",
+                    g.start,
+                    g.a.len(),
+                    g.count
+                )));
+            }
+            end = g.range().end;
+        }
+        Ok(())
+    }
 }
 
 /// Why a step could not be taken; the run stops with this diagnostic.
@@ -81,6 +181,13 @@ pub trait SdeSystem {
     /// `false` makes the system an ODE: no random numbers are drawn at all.
     fn has_diffusion(&self) -> bool {
         false
+    }
+
+    /// The velocity rates the kick–drift–kick splitting kicks with: the drift less what
+    /// its O step ([`Self::ornstein_uhlenbeck`]) takes exactly. The default, the whole
+    /// drift, serves every system without an O step.
+    fn kick_rates(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
+        self.drift(t, y, a)
     }
 
     /// Additive diagonal diffusion amplitudes `b_i` (length `dim`).

@@ -119,7 +119,10 @@ impl Integrator {
         }
         sys.prepare(t, y, Stage::Start)?;
         let lin = sys.linear_part(t, y);
-        if let Some(lin) = lin.as_ref().filter(|l| blocks::eligible(l, noisy)) {
+        if let Some(lin) = lin.as_ref() {
+            lin.check(n)?;
+        }
+        if let Some(lin) = lin.as_ref().filter(|l| blocks::eligible(l, n, noisy)) {
             let buf = blocks::Buffers {
                 xi: &mut self.xi,
                 ybar: &mut self.ybar,
@@ -128,10 +131,17 @@ impl Integrator {
             return sys.after_step(t + dt, y);
         }
         if let Some(rng) = rng.filter(|_| noisy) {
+            // Normals only where there is noise at the step's start (an SPH particle
+            // system's positions, densities and walls have none).
             self.b0.resize(n, 0.0);
             self.xi.resize(n, 0.0);
-            for x in self.xi.iter_mut() {
-                *x = rng.sample(StandardNormal);
+            sys.diffusion(t, y, &mut self.b0);
+            for (x, b) in self.xi.iter_mut().zip(&self.b0) {
+                *x = if *b != 0.0 {
+                    rng.sample(StandardNormal)
+                } else {
+                    0.0
+                };
             }
         }
         match (self.scheme, lin) {
@@ -160,7 +170,6 @@ impl Integrator {
     ) {
         sys.drift(t, y, &mut self.a0);
         if noisy {
-            sys.diffusion(t, y, &mut self.b0);
             let sq = dt.sqrt();
             for ((yi, a), (b, x)) in y.iter_mut().zip(&self.a0).zip(self.b0.iter().zip(&self.xi)) {
                 *yi += a * dt + b * sq * x;
@@ -187,7 +196,6 @@ impl Integrator {
         let sq = dt.sqrt();
         if noisy {
             self.b1.resize(n, 0.0);
-            sys.diffusion(t, y, &mut self.b0);
             for (((yb, &yi), &a), (&b, &x)) in self
                 .ybar
                 .iter_mut()
@@ -225,7 +233,9 @@ impl Integrator {
     /// coefficients at the predicted state differ) the same step again with the
     /// coefficients averaged over the step and the same noise: the predictor–corrector of
     /// Code_Saturne's Lagrangian module, second order for slowly varying coefficients,
-    /// exact when they are frozen, stable for any `dt`.
+    /// exact when they are frozen, stable for any `dt` in the linear part. The remainder
+    /// (and every component outside the blocks) is stepped with the trapezoidal rule, as
+    /// in Heun's scheme.
     fn exponential<S: SdeSystem>(
         &mut self,
         sys: &mut S,
@@ -236,26 +246,17 @@ impl Integrator {
         lin: super::LinearPart,
     ) -> Result<(), StepError> {
         let n = y.len();
-        let k = lin.k;
-        assert_eq!(
-            n % k,
-            0,
-            "state length must be a multiple of the linear block size"
-        );
         self.ybar.resize(n, 0.0);
         // Remainder c = a(y) - A y.
         let mut c0 = Vec::new();
         if lin.has_remainder {
             sys.drift(t, y, &mut self.a0);
-            c0 = remainder(&lin.a, k, y, &self.a0);
-        }
-        if noisy {
-            sys.diffusion(t, y, &mut self.b0);
+            c0 = remainder(&lin, y, &self.a0);
         }
         let c0r = lin.has_remainder.then_some(c0.as_slice());
         apply_linear(
-            &lin.a,
-            k,
+            &lin,
+            None,
             dt,
             noisy.then_some(&self.b0[..]),
             c0r,
@@ -268,21 +269,25 @@ impl Integrator {
             y.copy_from_slice(&self.ybar);
             return Ok(());
         };
+        if !lin1.same_structure(&lin) {
+            return Err(StepError::new(
+                "the linear part changed its structure within a step",
+            ));
+        }
         if noisy {
             self.b1.resize(n, 0.0);
             sys.diffusion(t + dt, &self.ybar, &mut self.b1);
         }
-        let same = lin1.a == lin.a && !lin.has_remainder && (!noisy || self.b1 == self.b0);
+        let same = lin1 == lin && !lin.has_remainder && (!noisy || self.b1 == self.b0);
         if same {
             y.copy_from_slice(&self.ybar);
             return Ok(());
         }
-        let a_avg = midpoint(&lin.a, &lin1.a);
         let mut c_avg = Vec::new();
         if lin.has_remainder {
             self.a1.resize(n, 0.0);
             sys.drift(t + dt, &self.ybar, &mut self.a1);
-            let c1 = remainder(&lin1.a, k, &self.ybar, &self.a1);
+            let c1 = remainder(&lin1, &self.ybar, &self.a1);
             c_avg = midpoint(&c0, &c1);
         }
         if noisy {
@@ -291,8 +296,8 @@ impl Integrator {
         // The predicted state is no longer needed: the corrector is written over it.
         let car = lin.has_remainder.then_some(c_avg.as_slice());
         apply_linear(
-            &a_avg,
-            k,
+            &lin,
+            Some(&lin1),
             dt,
             noisy.then_some(&self.b0[..]),
             car,
@@ -305,24 +310,55 @@ impl Integrator {
     }
 }
 
-/// `c = a - A y`, block by block.
-fn remainder(a: &[f64], k: usize, y: &[f64], drift: &[f64]) -> Vec<f64> {
-    let mut c = vec![0.0; y.len()];
-    for (blk, (yb, cb)) in y.chunks_exact(k).zip(c.chunks_exact_mut(k)).enumerate() {
-        for i in 0..k {
-            let ay: f64 = (0..k).map(|j| a[i * k + j] * yb[j]).sum();
-            cb[i] = drift[blk * k + i] - ay;
+/// [`LinearStep::new`], on the stack for blocks of 1 to 3 (the same bits).
+fn block_step(k: usize, a: &[f64], q: &[f64], dt: f64) -> LinearStep {
+    fn small<const K: usize>(a: &[f64], q: &[f64], dt: f64) -> LinearStep {
+        let m = |x: &[f64]| -> [[f64; K]; K] {
+            std::array::from_fn(|i| std::array::from_fn(|j| x[i * K + j]))
+        };
+        let st = super::linear::small_step::<K, true>(&m(a), &m(q), dt);
+        let flat = |x: [[f64; K]; K]| -> Vec<f64> { x.into_iter().flatten().collect() };
+        LinearStep {
+            k: K,
+            e: flat(st.e),
+            phi: flat(st.phi),
+            sigma: Vec::new(),
+            chol: flat(st.chol),
+        }
+    }
+    match k {
+        1 => small::<1>(a, q, dt),
+        2 => small::<2>(a, q, dt),
+        3 => small::<3>(a, q, dt),
+        _ => LinearStep::new(k, a, q, dt),
+    }
+}
+
+/// `c = a - A y`, block by block (`c = a` outside the blocks).
+fn remainder(lin: &super::LinearPart, y: &[f64], drift: &[f64]) -> Vec<f64> {
+    let mut c = drift.to_vec();
+    for g in &lin.groups {
+        let k = g.k;
+        for b in 0..g.count {
+            let a = g.matrix(b);
+            let r = g.start + b * k;
+            for i in 0..k {
+                let ay: f64 = (0..k).map(|j| a[i * k + j] * y[r + j]).sum();
+                c[r + i] -= ay;
+            }
         }
     }
     c
 }
 
-/// `out = E y + Phi c + L xi` block by block, `E`, `Phi`, `L` from [`LinearStep`], cached
-/// while consecutive blocks share their noise amplitudes.
+/// `out = E y + Phi c + L xi` block by block, `E`, `Phi`, `L` from [`LinearStep`] of the
+/// block's matrix (the mean of `lin`'s and `lin1`'s when both are given), cached while
+/// consecutive blocks share their matrix and noise amplitudes; outside the blocks
+/// (`A = 0`) `out = y + c dt + b sqrt(dt) xi`.
 #[allow(clippy::too_many_arguments)]
 fn apply_linear(
-    a: &[f64],
-    k: usize,
+    lin: &super::LinearPart,
+    lin1: Option<&super::LinearPart>,
     dt: f64,
     b: Option<&[f64]>,
     c: Option<&[f64]>,
@@ -330,32 +366,53 @@ fn apply_linear(
     y: &[f64],
     out: &mut [f64],
 ) {
-    let mut q = vec![0.0; k * k];
-    let mut cached: Option<(Vec<f64>, LinearStep)> = None;
-    for blk in 0..y.len() / k {
-        let r = blk * k..(blk + 1) * k;
-        let bblk = b.map_or(&[][..], |b| &b[r.clone()]);
-        if cached.as_ref().is_none_or(|(cb, _)| cb.as_slice() != bblk) {
-            q.iter_mut().for_each(|v| *v = 0.0);
-            for i in 0..bblk.len() {
-                q[i * k + i] = bblk[i] * bblk[i];
-            }
-            cached = Some((bblk.to_vec(), LinearStep::new(k, a, &q, dt)));
-        }
-        let st = &cached.as_ref().expect("set above").1;
-        let yb = &y[r.clone()];
-        for i in 0..k {
-            let mut v = 0.0;
-            for j in 0..k {
-                v += st.e[i * k + j] * yb[j];
-                if let Some(c) = c {
-                    v += st.phi[i * k + j] * c[blk * k + j];
+    let sq = dt.sqrt();
+    for i in 0..y.len() {
+        out[i] = y[i] + c.map_or(0.0, |c| c[i] * dt) + b.map_or(0.0, |b| b[i] * sq * xi[i]);
+    }
+    for (gi, g) in lin.groups.iter().enumerate() {
+        let k = g.k;
+        let mut q = vec![0.0; k * k];
+        let mut a_avg = vec![0.0; k * k];
+        let mut cached: Option<(Vec<f64>, Vec<f64>, LinearStep)> = None;
+        for blk in 0..g.count {
+            let r = g.start + blk * k..g.start + (blk + 1) * k;
+            let bblk = b.map_or(&[][..], |b| &b[r.clone()]);
+            let a: &[f64] = match lin1 {
+                Some(l1) => {
+                    let (p, q1) = (g.matrix(blk), l1.groups[gi].matrix(blk));
+                    for (m, (x, y)) in a_avg.iter_mut().zip(p.iter().zip(q1)) {
+                        *m = 0.5 * (x + y);
+                    }
+                    &a_avg
                 }
-                if b.is_some() {
-                    v += st.chol[i * k + j] * xi[blk * k + j];
+                None => g.matrix(blk),
+            };
+            if cached
+                .as_ref()
+                .is_none_or(|(ca, cb, _)| ca.as_slice() != a || cb.as_slice() != bblk)
+            {
+                q.iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..bblk.len() {
+                    q[i * k + i] = bblk[i] * bblk[i];
                 }
+                cached = Some((a.to_vec(), bblk.to_vec(), block_step(k, a, &q, dt)));
             }
-            out[blk * k + i] = v;
+            let st = &cached.as_ref().expect("set above").2;
+            let yb = &y[r.clone()];
+            for i in 0..k {
+                let mut v = 0.0;
+                for j in 0..k {
+                    v += st.e[i * k + j] * yb[j];
+                    if let Some(c) = c {
+                        v += st.phi[i * k + j] * c[r.start + j];
+                    }
+                    if b.is_some() {
+                        v += st.chol[i * k + j] * xi[r.start + j];
+                    }
+                }
+                out[r.start + i] = v;
+            }
         }
     }
 }

@@ -77,7 +77,7 @@ impl KickDriftKick {
         if self.cached_y.as_slice() != &y[..] {
             self.rates.resize(n, 0.0);
             sys.prepare(t, y, Stage::Start)?;
-            sys.drift(t, y, &mut self.rates);
+            sys.kick_rates(t, y, &mut self.rates);
         }
         let h = 0.5 * dt;
         let vel = split.velocities.clone();
@@ -114,7 +114,7 @@ impl KickDriftKick {
             *p += h * a;
         }
         sys.prepare(t + dt, &self.predicted, Stage::Predicted { from: t })?;
-        sys.drift(t + dt, &self.predicted, &mut self.next);
+        sys.kick_rates(t + dt, &self.predicted, &mut self.next);
         // B: the second half kick.
         for (yi, a) in y[vel.clone()].iter_mut().zip(&self.next[vel.clone()]) {
             *yi += h * a;

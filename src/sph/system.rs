@@ -153,6 +153,9 @@ pub struct SphSystem<const D: usize> {
     /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
     extra: usize,
     normals: Vec<f64>,
+    /// The state whose field passes `linear_part` just ran, for the drift at the same
+    /// state that follows it in a stage (the exponential scheme asks for both).
+    fields_for: Option<Vec<f64>>,
     /// A closure failure found in a field pass (C0 < 0), reported by the next
     /// `prepare` or `after_step`.
     pending: Option<String>,
@@ -233,6 +236,7 @@ impl<const D: usize> SphSystem<D> {
             slab: None,
             cloud: None,
             normals: Vec::new(),
+            fields_for: None,
             pending: None,
         }
     }
@@ -1042,10 +1046,119 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         Ok(())
     }
 
-    fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
-        self.evaluations += 1;
+    /// The SPH forces and, with the GLM, the Langevin drift `G_a (u_a - <u>_a)` of each
+    /// fluid particle (eq. 15) on its velocity and `w'`: the whole drift, for the schemes
+    /// other than kick–drift–kick.
+    fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
+        self.kick_rates(t, y, a);
+        if self.langevin.is_none() {
+            return;
+        }
+        let n = self.n();
+        let (_, rest) = y.split_at(n * D);
+        let (u, rest) = rest.split_at(n * D);
+        let (uv, wv) = (as_vectors::<D>(u), &rest[n..]);
+        let (_, arest) = a.split_at_mut(n * D);
+        let (au, arest) = arest.split_at_mut(n * D);
+        let aw = &mut arest[n..];
+        for i in 0..n {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let g = &self.lfields.coef[i].g;
+            let mean = &self.lfields.mean_u[i];
+            let ui = self.velocity3(uv, wv, i);
+            let f: [f64; 3] = std::array::from_fn(|k| ui[k] - mean[k]);
+            for k in 0..3 {
+                let r: f64 = (0..3).map(|j| g[k][j] * f[j]).sum();
+                if k < D {
+                    au[i * D + k] += r;
+                } else {
+                    aw[i] += r;
+                }
+            }
+        }
+    }
+
+    /// The noise `sqrt(C0 eps)` of eq. 15 on each fluid particle's velocity and `w'`.
+    fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
+        let n = self.n();
+        b.iter_mut().for_each(|v| *v = 0.0);
+        if self.langevin.is_none() {
+            return;
+        }
+        let w0 = n * (2 * D + 1);
+        for i in 0..n {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let c = &self.lfields.coef[i];
+            let s = (c.c0 * c.eps).max(0.0).sqrt();
+            for k in 0..D {
+                b[n * D + i * D + k] = s;
+            }
+            if D == 2 {
+                b[w0 + i] = s;
+            }
+        }
+    }
+
+    /// With the GLM: each particle's velocity block (`D x D`) with its own G, and in 2-D
+    /// its `w'` (`1 x 1`), the SPH forces, `-G <u>` and the positions the remainder; the
+    /// exponential scheme steps each particle's fluctuation exactly. None without it.
+    fn linear_part(&mut self, _t: f64, y: &[f64]) -> Option<crate::sde::LinearPart> {
+        use crate::sde::{BlockGroup, LinearPart};
+        self.langevin.as_ref()?;
         let n = self.n();
         self.field_passes(y);
+        self.fields_for = Some(y.to_vec());
+        let fluid = |i: usize| self.kind[i] == ParticleKind::Fluid;
+        let mut a = Vec::with_capacity(n * D * D);
+        for i in 0..n {
+            let g = &self.lfields.coef[i].g;
+            for k in 0..D {
+                for j in 0..D {
+                    a.push(if fluid(i) { g[k][j] } else { 0.0 });
+                }
+            }
+        }
+        let mut groups = vec![BlockGroup {
+            k: D,
+            start: n * D,
+            count: n,
+            a,
+        }];
+        if D == 2 {
+            groups.push(BlockGroup {
+                k: 1,
+                start: n * (2 * D + 1),
+                count: n,
+                a: (0..n)
+                    .map(|i| {
+                        if fluid(i) {
+                            self.lfields.coef[i].g[2][2]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect(),
+            });
+        }
+        Some(LinearPart {
+            groups,
+            has_remainder: true,
+            shared_noise: None,
+        })
+    }
+
+    /// The SPH forces: the velocity rates the splitting kicks with (its O step takes the
+    /// Langevin drift and noise exactly).
+    fn kick_rates(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        self.evaluations += 1;
+        let n = self.n();
+        if self.fields_for.take().as_deref() != Some(y) {
+            self.field_passes(y);
+        }
         let (pos, vel, rho) = self.unpack(y);
         let (ax, rest) = a.split_at_mut(n * D);
         let (au, arho) = rest.split_at_mut(n * D);

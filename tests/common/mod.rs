@@ -38,12 +38,10 @@ impl SdeSystem for Ou {
     fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
         b.iter_mut().for_each(|x| *x = self.b);
     }
-    fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+    fn linear_part(&mut self, _t: f64, y: &[f64]) -> Option<LinearPart> {
         Some(LinearPart {
-            k: 1,
-            a: vec![-1.0 / self.t_relax],
-            has_remainder: false,
             shared_noise: self.shared.then(|| vec![self.b]),
+            ..LinearPart::uniform(1, y.len(), vec![-1.0 / self.t_relax])
         })
     }
 }
