@@ -113,7 +113,8 @@ fn main() {
     };
     let bins = state.profiles.first().map_or(0, |p| p.u.len());
     let (write, _) = best(|| {
-        channel::checkpoint::write(&ck, &loaded, &state, bins).unwrap();
+        let cache = (&state.cached_y[..], &state.rates[..]);
+        channel::checkpoint::write(&ck, &loaded, &state, bins, cache, state.evaluations).unwrap();
         1
     });
     report(

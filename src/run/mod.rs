@@ -7,6 +7,7 @@ pub mod homogeneous;
 pub mod interrupt;
 pub mod merge;
 pub mod progress;
+pub mod runner;
 pub mod slurm;
 pub mod sweep;
 

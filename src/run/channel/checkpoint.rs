@@ -28,7 +28,16 @@ fn frame_len(nb: usize) -> usize {
     4 + 6 * nb
 }
 
-pub fn write(path: &Path, loaded: &Loaded, s: &ChannelState, bins: usize) -> Result<()> {
+/// Write `s` with the integrator's split cache `(cached_y, rates)` and the drift
+/// evaluations so far (the live values; `s`'s own fields for them are what `read` fills).
+pub fn write(
+    path: &Path,
+    loaded: &Loaded,
+    s: &ChannelState,
+    bins: usize,
+    cache: (&[f64], &[f64]),
+    evaluations: u64,
+) -> Result<()> {
     let mut f = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
     f.string_attrs.push((
         "kind".into(),
@@ -40,12 +49,12 @@ pub fn write(path: &Path, loaded: &Loaded, s: &ChannelState, bins: usize) -> Res
     f.push(Dataset::u64(
         "/channel/steps",
         vec![2],
-        vec![s.steps, s.evaluations],
+        vec![s.steps, evaluations],
     ));
     for (name, v) in [
-        ("y", &s.y),
-        ("cached_y", &s.cached_y),
-        ("rates", &s.rates),
+        ("y", &s.y[..]),
+        ("cached_y", cache.0),
+        ("rates", cache.1),
         ("frames/position", &s.frames.position),
         ("frames/velocity", &s.frames.velocity),
         ("frames/nu_t", &s.frames.nu_t),
@@ -53,7 +62,7 @@ pub fn write(path: &Path, loaded: &Loaded, s: &ChannelState, bins: usize) -> Res
         f.push(Dataset::f64(
             format!("/channel/{name}"),
             vec![v.len()],
-            v.clone(),
+            v.to_vec(),
         ));
     }
     f.push(Dataset::f64(

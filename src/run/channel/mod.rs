@@ -9,6 +9,7 @@ use super::RunOptions;
 use crate::config::{EnsembleSpec, Loaded};
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
+use crate::run::runner::{Outcome, Stop};
 use crate::scene::poiseuille::Poiseuille;
 use crate::sde::{march, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
@@ -151,7 +152,6 @@ fn integrate_d<const D: usize>(
         .filter(|k| **k == ParticleKind::Fluid)
         .count();
     let bins = Bins::new(&p);
-    let turbulent = p.turbulent.is_some();
     let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
     let mut st = how.from.take().unwrap_or_else(|| checkpoint::ChannelState {
         y: y0,
@@ -164,115 +164,144 @@ fn integrate_d<const D: usize>(
         );
     }
     sys.evaluations = st.evaluations;
-    let stops = super::checkpoint_stops(&outputs, spec.output.checkpoint_every);
-    let mut last_good = st.y.clone();
-    let mut failure = None;
+    pb.set_position(st.steps);
     let start = Instant::now();
-    let (mut t, mut steps, mut y) = (st.t, st.steps, std::mem::take(&mut st.y));
-    pb.set_position(steps);
-    let keep = |integ: &Integrator,
-                sys: &SphSystem<D>,
-                st: &mut checkpoint::ChannelState,
-                y: &[f64],
-                t: f64,
-                steps: u64| {
-        let (cy, r) = integ.split_cache();
-        st.t = t;
-        st.steps = steps;
-        st.evaluations = sys.evaluations;
-        st.y = y.to_vec();
-        st.cached_y = cy.to_vec();
-        st.rates = r.to_vec();
+    let mut run = Members {
+        last_good: st.y.clone(),
+        p: &p,
+        sys,
+        integ,
+        st,
+        bins: &bins,
+        outputs: &outputs,
+        dt: dt_max,
+        loaded,
+        pb,
+        failure: None,
     };
-    for (i, &t_out) in outputs.iter().enumerate().skip(st.frames.time.len()) {
-        let marched = march::<RunFailure>(&mut t, t_out, dt_max, |t, dt| {
-            super::interrupt::check().map_err(|message| RunFailure {
-                step: steps,
-                time: t,
-                member: 0,
-                message,
-            })?;
-            last_good.copy_from_slice(&y);
-            integ
-                .step(&mut sys, t, dt, &mut y, None::<&mut Xoshiro256PlusPlus>)
-                .map_err(|e| RunFailure {
-                    step: steps + 1,
-                    time: t + dt,
-                    member: 0,
-                    message: e.message,
-                })?;
-            steps += 1;
-            if steps.is_multiple_of(64) {
-                pb.set_position(steps);
-                pb.set_message(format!("t = {:.3} s", t + dt));
-            }
-            Ok(())
-        });
-        if let Err(mut f) = marched {
-            if super::interrupt::requested().is_some() {
-                // Stopped at the start of a step: the state is whole.
-                if let Some(path) = how.checkpoint {
-                    keep(&integ, &sys, &mut st, &y, t, steps);
-                    f.message = match checkpoint::write(path, loaded, &st, bins.count) {
-                        Ok(()) => format!(
-                            "{}; the state is in {}: `langevin-sph resume {}` continues the run",
-                            f.message,
-                            path.display(),
-                            crate::io::outdir::checkpoint_target(path).display()
-                        ),
-                        Err(e) => {
-                            format!("{}; the checkpoint could not be written: {e:#}", f.message)
-                        }
-                    };
-                }
-            }
-            failure = Some((f, last_good.clone(), t));
-            break;
-        }
-        let (pos, vel, _) = sys.unpack(&y);
-        st.frames.time.push(t);
-        st.frames.position.extend(pos.iter().flatten());
-        st.frames.velocity.extend(vel.iter().flatten());
-        if turbulent {
-            // The per-particle fields of this state, not of the last stage.
-            sys.field_passes(&y);
-            st.frames.nu_t.extend_from_slice(&sys.fields.nu_t);
-        } else {
-            st.errors.push(profile_error(&p, &sys, &y, t));
-        }
-        st.profiles.push(profiles::sample(&p, &bins, &sys, &y, t));
-        if stops.contains(&(i + 1)) {
-            if let Some(path) = how.at_stop(i + 1, outputs.len(), spec.output.checkpoint_every) {
-                keep(&integ, &sys, &mut st, &y, t, steps);
-                if let Err(e) = checkpoint::write(path, loaded, &st, bins.count) {
-                    failure = Some((
-                        RunFailure {
-                            step: steps,
-                            time: t,
-                            member: 0,
-                            message: format!("{e:#}"),
-                        },
-                        y.clone(),
-                        t,
-                    ));
-                    break;
-                }
-            }
-        }
+    let outcome = super::runner::drive(&mut run, &outputs, spec.output.checkpoint_every, &how);
+    run.pb.finish_and_clear();
+    let Members {
+        sys,
+        st,
+        mut failure,
+        ..
+    } = run;
+    let stopped = |message: String| {
+        let f = RunFailure {
+            step: st.steps,
+            time: st.t,
+            member: 0,
+            message,
+        };
+        Some((f, st.y.clone(), st.t))
+    };
+    match outcome {
+        Outcome::Finished | Outcome::Failed => {}
+        Outcome::Interrupted(message) => failure = stopped(message),
+        Outcome::CheckpointFailed(e) => failure = stopped(format!("{e:#}")),
     }
-    pb.finish_and_clear();
     ChannelRun {
         kind: sys.kind.iter().map(|k| *k as u8).collect(),
         scene: p,
         frames: st.frames,
         errors: st.errors,
         profiles: st.profiles,
-        steps,
+        steps: st.steps,
         dt: dt_max,
         drift_evaluations: sys.evaluations,
         wall_seconds: start.elapsed().as_secs_f64(),
         fluid,
         failure,
+    }
+}
+
+/// The channel's one deterministic member (laminar or eddy-viscosity: no random stream)
+/// as the runner drives it; `st` is its live state and record.
+struct Members<'a, const D: usize> {
+    p: &'a Poiseuille,
+    sys: SphSystem<D>,
+    integ: Integrator,
+    st: checkpoint::ChannelState,
+    last_good: Vec<f64>,
+    bins: &'a Bins,
+    outputs: &'a [f64],
+    dt: f64,
+    loaded: &'a Loaded,
+    pb: indicatif::ProgressBar,
+    failure: Option<(RunFailure, Vec<f64>, f64)>,
+}
+
+impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
+    fn recorded(&self) -> usize {
+        self.st.frames.time.len()
+    }
+
+    fn advance(&mut self, n: usize) -> Result<(), Stop> {
+        let turbulent = self.p.turbulent.is_some();
+        while self.recorded() < n {
+            let t_out = self.outputs[self.recorded()];
+            let st = &mut self.st;
+            let (sys, integ, last_good, pb) = (
+                &mut self.sys,
+                &mut self.integ,
+                &mut self.last_good,
+                &self.pb,
+            );
+            let (mut t, mut steps) = (st.t, st.steps);
+            let y = &mut st.y;
+            let marched = march::<Stop>(&mut t, t_out, self.dt, |t, dt| {
+                super::runner::check()?;
+                last_good.copy_from_slice(y);
+                if let Err(e) = integ.step(sys, t, dt, y, None::<&mut Xoshiro256PlusPlus>) {
+                    let f = RunFailure {
+                        step: steps + 1,
+                        time: t + dt,
+                        member: 0,
+                        message: e.message,
+                    };
+                    self.failure = Some((f, last_good.clone(), t));
+                    return Err(Stop::Failed);
+                }
+                steps += 1;
+                if steps.is_multiple_of(64) {
+                    pb.set_position(steps);
+                    pb.set_message(format!("t = {:.3} s", t + dt));
+                }
+                Ok(())
+            });
+            (st.t, st.steps) = (t, steps);
+            marched?;
+            let (pos, vel, _) = self.sys.unpack(&st.y);
+            st.frames.time.push(t);
+            st.frames.position.extend(pos.iter().flatten());
+            st.frames.velocity.extend(vel.iter().flatten());
+            if turbulent {
+                // The per-particle fields of this state, not of the last stage.
+                self.sys.field_passes(&st.y);
+                st.frames.nu_t.extend_from_slice(&self.sys.fields.nu_t);
+            } else {
+                st.errors.push(profile_error(self.p, &self.sys, &st.y, t));
+            }
+            st.profiles
+                .push(profiles::sample(self.p, self.bins, &self.sys, &st.y, t));
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&self, path: &std::path::Path) -> anyhow::Result<()> {
+        checkpoint::write(
+            path,
+            self.loaded,
+            &self.st,
+            self.bins.count,
+            self.integ.split_cache(),
+            self.sys.evaluations,
+        )
+    }
+
+    fn clock(&self) -> String {
+        format!("t = {} s", crate::io::plot::short(self.st.t))
     }
 }
 

@@ -15,6 +15,7 @@ use crate::config::{Loaded, MeanKind};
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
 use crate::run::channel::profiles::Bins;
+use crate::run::runner::{Outcome, Stop};
 use crate::scene::poiseuille::Poiseuille;
 use crate::sde::{march, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
@@ -206,7 +207,6 @@ fn integrate_d<const D: usize>(
     let (mut t, mut steps) = (0.0, 0u64);
     let mut time = Vec::new();
     let mut sums = Vec::new();
-    let mut failure = None;
     if let Some(st) = how.from.take() {
         // The members' states from the checkpoint (`run::resumable` checked the
         // configuration and the outputs).
@@ -225,127 +225,199 @@ fn integrate_d<const D: usize>(
         (t, steps, time, sums, stored) = (st.t, st.steps, st.time, st.sums, st.stored);
     }
     pb.set_position(steps);
-    let stops = super::checkpoint_stops(&outputs, spec.output.checkpoint_every);
     let start = Instant::now();
-    for (i, &t_out) in outputs.iter().enumerate().skip(time.len()) {
-        let marched = march::<RunFailure>(&mut t, t_out, dt_max, |t, dt| {
-            super::interrupt::check().map_err(|message| RunFailure {
-                step: steps,
-                time: t,
-                member: members[0].index,
-                message,
-            })?;
-            if slab {
-                let views: Vec<(&SphSystem<D>, &[f64])> =
-                    members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
-                let mut s = stats::slab_mean(&bins, &views);
-                if slab_pressure {
-                    s.accel_y = stats::slab_pressure_acceleration(&bins, &views, mean_sound);
-                }
-                for m in &mut members {
-                    m.sys.slab = Some(s.clone());
-                }
+    let mut run = Members {
+        members,
+        t,
+        steps,
+        time,
+        sums,
+        stored,
+        store,
+        failure: None,
+        coupling: Coupling {
+            slab,
+            slab_pressure,
+            ensemble_kernel,
+            mean_sound,
+        },
+        bins: &bins,
+        outputs: &outputs,
+        dt: dt_max,
+        loaded,
+        pb,
+    };
+    let outcome = super::runner::drive(&mut run, &outputs, spec.output.checkpoint_every, &how);
+    run.pb.finish_and_clear();
+    let stopped = |run: &Members<D>, message: String| {
+        let f = RunFailure {
+            step: run.steps,
+            time: run.t,
+            member: run.members[0].index,
+            message,
+        };
+        Some((f, run.members[0].y.clone(), run.t))
+    };
+    match outcome {
+        Outcome::Finished | Outcome::Failed => {}
+        Outcome::Interrupted(message) => run.failure = stopped(&run, message),
+        Outcome::CheckpointFailed(e) => run.failure = stopped(&run, format!("{e:#}")),
+    }
+    GlmRun {
+        scene: p,
+        kind,
+        time: run.time,
+        profiles: run.sums.iter().map(|f| stats::profiles(f)).collect(),
+        sums: run.sums,
+        stored: run.stored,
+        steps: run.steps,
+        dt: dt_max,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        fluid,
+        failure: run.failure,
+    }
+}
+
+/// How the members' means couple them (computed from all members before each step).
+struct Coupling {
+    slab: bool,
+    slab_pressure: bool,
+    ensemble_kernel: bool,
+    mean_sound: f64,
+}
+
+/// The GLM members as the runner drives them: stepped together (a coupled mean needs
+/// every member at the same time), each step's members in parallel.
+struct Members<'a, const D: usize> {
+    members: Vec<Member<D>>,
+    t: f64,
+    steps: u64,
+    time: Vec<f64>,
+    sums: Vec<Vec<MemberSums>>,
+    stored: Vec<StoredMember>,
+    /// Which of `members` are stored.
+    store: Vec<usize>,
+    failure: Option<(RunFailure, Vec<f64>, f64)>,
+    coupling: Coupling,
+    bins: &'a Bins,
+    outputs: &'a [f64],
+    dt: f64,
+    loaded: &'a Loaded,
+    pb: indicatif::ProgressBar,
+}
+
+impl<const D: usize> Members<'_, D> {
+    /// One step of every member from `t` by `dt`, the coupled means first.
+    fn step(&mut self, t: f64, dt: f64) -> Result<(), RunFailure> {
+        let c = &self.coupling;
+        let members = &mut self.members;
+        if c.slab {
+            let views: Vec<(&SphSystem<D>, &[f64])> =
+                members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
+            let mut s = stats::slab_mean(self.bins, &views);
+            if c.slab_pressure {
+                s.accel_y = stats::slab_pressure_acceleration(self.bins, &views, c.mean_sound);
             }
-            if ensemble_kernel {
-                let states: Vec<&[f64]> = members.iter().map(|m| m.y.as_slice()).collect();
-                let cloud = std::sync::Arc::new(members[0].sys.ensemble_cloud(&states));
-                for m in &mut members {
-                    m.sys.cloud = Some(cloud.clone());
-                }
+            for m in members.iter_mut() {
+                m.sys.slab = Some(s.clone());
             }
-            let results: Vec<Result<(), (usize, String)>> = members
-                .par_iter_mut()
-                .map(|m| {
-                    m.last_good.copy_from_slice(&m.y);
-                    m.integ
-                        .step(&mut m.sys, t, dt, &mut m.y, Some(&mut m.rng))
-                        .map_err(|err| (m.index, err.message))
-                })
-                .collect();
-            steps += 1;
-            if let Some(Err((member, message))) = results.into_iter().find(|r| r.is_err()) {
-                return Err(RunFailure {
-                    step: steps,
-                    time: t + dt,
-                    member,
-                    message,
-                });
-            }
-            if steps.is_multiple_of(16) {
-                pb.set_position(steps);
-                pb.set_message(format!("t = {:.3} s", t + dt));
-            }
-            Ok(())
-        });
-        if let Err(mut f) = marched {
-            if super::interrupt::requested().is_some() {
-                // Stopped at the start of a step: every member's state is whole.
-                if let Some(path) = how.checkpoint {
-                    let st = snapshot(&members, t, steps, &time, &sums, &stored);
-                    f.message = match checkpoint::write(path, loaded, &st, bins.count) {
-                        Ok(()) => format!(
-                            "{}; every member's state is in {}: `langevin-sph resume {}` continues the run",
-                            f.message,
-                            path.display(),
-                            crate::io::outdir::checkpoint_target(path).display()
-                        ),
-                        Err(e) => format!("{}; the checkpoint could not be written: {e:#}", f.message),
-                    };
-                }
-            }
-            let k = members
-                .iter()
-                .position(|m| m.index == f.member)
-                .unwrap_or(0);
-            failure = Some((f, members[k].last_good.clone(), t));
-            break;
         }
-        sums.push(
-            members
-                .iter()
-                .map(|m| stats::member_sums(&bins, &m.sys, &m.y))
-                .collect(),
-        );
-        time.push(t);
-        for (s, &k) in stored.iter_mut().zip(&store) {
-            let m = &members[k];
+        if c.ensemble_kernel {
+            let states: Vec<&[f64]> = members.iter().map(|m| m.y.as_slice()).collect();
+            let cloud = std::sync::Arc::new(members[0].sys.ensemble_cloud(&states));
+            for m in members.iter_mut() {
+                m.sys.cloud = Some(cloud.clone());
+            }
+        }
+        let results: Vec<Result<(), (usize, String)>> = members
+            .par_iter_mut()
+            .map(|m| {
+                m.last_good.copy_from_slice(&m.y);
+                m.integ
+                    .step(&mut m.sys, t, dt, &mut m.y, Some(&mut m.rng))
+                    .map_err(|err| (m.index, err.message))
+            })
+            .collect();
+        match results.into_iter().find_map(|r| r.err()) {
+            Some((member, message)) => Err(RunFailure {
+                step: self.steps + 1,
+                time: t + dt,
+                member,
+                message,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// The outputs at `t`: every member's sums, the stored members' frames.
+    fn record(&mut self, t: f64) {
+        let sums = self
+            .members
+            .iter()
+            .map(|m| stats::member_sums(self.bins, &m.sys, &m.y))
+            .collect();
+        self.sums.push(sums);
+        self.time.push(t);
+        for (s, &k) in self.stored.iter_mut().zip(&self.store) {
+            let m = &self.members[k];
             let (pos, vel, _) = m.sys.unpack(&m.y);
             s.1.extend(pos.iter().flatten());
             s.2.extend(vel.iter().flatten());
             s.3.extend_from_slice(m.sys.w_prime(&m.y));
         }
-        if stops.contains(&(i + 1)) {
-            if let Some(path) = how.at_stop(i + 1, outputs.len(), spec.output.checkpoint_every) {
-                let st = snapshot(&members, t, steps, &time, &sums, &stored);
-                if let Err(e) = checkpoint::write(path, loaded, &st, bins.count) {
-                    failure = Some((
-                        RunFailure {
-                            step: steps,
-                            time: t,
-                            member: members[0].index,
-                            message: format!("{e:#}"),
-                        },
-                        members[0].y.clone(),
-                        t,
-                    ));
-                    break;
-                }
-            }
-        }
     }
-    pb.finish_and_clear();
-    GlmRun {
-        scene: p,
-        kind,
-        time,
-        profiles: sums.iter().map(|f| stats::profiles(f)).collect(),
-        sums,
-        stored,
-        steps,
-        dt: dt_max,
-        wall_seconds: start.elapsed().as_secs_f64(),
-        fluid,
-        failure,
+}
+
+impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
+    fn recorded(&self) -> usize {
+        self.time.len()
+    }
+
+    fn advance(&mut self, n: usize) -> Result<(), Stop> {
+        while self.recorded() < n {
+            let t_out = self.outputs[self.recorded()];
+            let mut t = self.t;
+            let marched = march::<Stop>(&mut t, t_out, self.dt, |t, dt| {
+                super::runner::check()?;
+                if let Err(f) = self.step(t, dt) {
+                    let k = self
+                        .members
+                        .iter()
+                        .position(|m| m.index == f.member)
+                        .unwrap_or(0);
+                    self.failure = Some((f, self.members[k].last_good.clone(), t));
+                    self.steps += 1;
+                    return Err(Stop::Failed);
+                }
+                self.steps += 1;
+                self.t = t + dt;
+                if self.steps.is_multiple_of(16) {
+                    self.pb.set_position(self.steps);
+                    self.pb.set_message(format!("t = {:.3} s", t + dt));
+                }
+                Ok(())
+            });
+            marched?;
+            self.t = t;
+            self.record(t);
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&self, path: &std::path::Path) -> anyhow::Result<()> {
+        let st = snapshot(
+            &self.members,
+            self.t,
+            self.steps,
+            &self.time,
+            &self.sums,
+            &self.stored,
+        );
+        checkpoint::write(path, self.loaded, &st, self.bins.count)
+    }
+
+    fn clock(&self) -> String {
+        format!("t = {} s", crate::io::plot::short(self.t))
     }
 }
 

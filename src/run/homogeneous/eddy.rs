@@ -8,6 +8,7 @@ use crate::closure::eddy::EddyViscosity;
 use crate::closure::Closure;
 use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
+use crate::run::runner::{Ensemble, Outcome, Stop};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::{march, Integrator, SdeSystem};
 use anyhow::{anyhow, bail, Result};
@@ -136,8 +137,8 @@ pub(super) fn integrate_eddy(
 ) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
     let every = spec.output.checkpoint_every;
-    let mut ev = model(loaded, &sc, &closure);
-    let mut st = from.unwrap_or_else(|| {
+    let ev = model(loaded, &sc, &closure);
+    let st = from.unwrap_or_else(|| {
         let mut y = vec![sc.k, sc.omega * sc.k];
         y.truncate(ev.dim());
         EddyState {
@@ -145,52 +146,25 @@ pub(super) fn integrate_eddy(
             ..Default::default()
         }
     });
-    let mut integ = Integrator::new(spec.scheme(), st.y.len());
+    let integ = Integrator::new(spec.scheme(), st.y.len());
     let start = Instant::now();
-    let stops = crate::run::checkpoint_stops(&times, every);
-    for (i, &tt) in times.iter().enumerate().skip(st.states.len()) {
-        let EddyState { t, y, steps, .. } = &mut st;
-        let marched = march::<String>(t, tt, dt, |t, h| {
-            crate::run::interrupt::check()?;
-            integ
-                .step(
-                    &mut ev,
-                    t,
-                    h,
-                    y,
-                    None::<&mut rand_xoshiro::Xoshiro256PlusPlus>,
-                )
-                .map_err(|e| e.to_string())?;
-            // Counted here, so that a segment stopped midway keeps its steps.
-            *steps += 1;
-            Ok(())
-        });
-        match marched {
-            Ok(_) => {}
-            Err(e) if crate::run::interrupt::requested().is_some() => {
-                // Stopped between two steps: the state is whole.
-                return Err(match how.checkpoint {
-                    Some(p) => match write_checkpoint(p, loaded, &st) {
-                        Ok(()) => anyhow!(
-                            "{e} (t = {} s); the model's state is in {}: `langevin-sph resume {}` continues the run",
-                            crate::io::plot::short(st.t),
-                            p.display(),
-                            crate::io::outdir::checkpoint_target(p).display()
-                        ),
-                        Err(w) => anyhow!("{e}; the checkpoint could not be written: {w:#}"),
-                    },
-                    None => anyhow!("{e}"),
-                });
-            }
-            Err(e) => return Err(anyhow!("{e}")),
-        }
-        st.states.push(state(&ev, &sc, &st.y));
-        if stops.contains(&(i + 1)) {
-            if let Some(p) = how.at_stop(i + 1, times.len(), every) {
-                write_checkpoint(p, loaded, &st)?;
-            }
-        }
+    let mut run = EddyRun {
+        ev,
+        integ,
+        st,
+        sc: &sc,
+        times: &times,
+        dt,
+        loaded,
+        failure: None,
+    };
+    match crate::run::runner::drive(&mut run, &times, every, &how) {
+        Outcome::Finished => {}
+        Outcome::Failed => bail!("{}", run.failure.unwrap_or_default()),
+        Outcome::Interrupted(message) => bail!("{message}"),
+        Outcome::CheckpointFailed(e) => return Err(e),
     }
+    let EddyRun { ev, st, .. } = run;
     let ex = exact(&ev, &sc, &times);
     let (reference, reference_eps) = ex.iter().map(|m| (m.r, m.eps)).unzip();
     Ok(HomogeneousRun {
@@ -211,6 +185,55 @@ pub(super) fn integrate_eddy(
         dt,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The eddy-viscosity model's ODE as the runner drives it: one deterministic member
+/// (the zero-noise closure), its state `[k]` or `[k, eps]`.
+struct EddyRun<'a> {
+    ev: EddyViscosity,
+    integ: Integrator,
+    st: EddyState,
+    sc: &'a Homogeneous,
+    times: &'a [f64],
+    dt: f64,
+    loaded: &'a Loaded,
+    failure: Option<String>,
+}
+
+impl Ensemble for EddyRun<'_> {
+    fn recorded(&self) -> usize {
+        self.st.states.len()
+    }
+
+    fn advance(&mut self, n: usize) -> std::result::Result<(), Stop> {
+        while self.st.states.len() < n {
+            let tt = self.times[self.st.states.len()];
+            let EddyState { t, y, steps, .. } = &mut self.st;
+            let (ev, integ) = (&mut self.ev, &mut self.integ);
+            let marched = march::<Stop>(t, tt, self.dt, |t, h| {
+                crate::run::runner::check()?;
+                let none = None::<&mut rand_xoshiro::Xoshiro256PlusPlus>;
+                if let Err(e) = integ.step(ev, t, h, y, none) {
+                    self.failure = Some(format!("step {}, t = {}: {e}", *steps + 1, t + h));
+                    return Err(Stop::Failed);
+                }
+                // Counted here, so that a segment stopped midway keeps its steps.
+                *steps += 1;
+                Ok(())
+            });
+            marched?;
+            self.st.states.push(state(&self.ev, self.sc, &self.st.y));
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&self, path: &std::path::Path) -> Result<()> {
+        write_checkpoint(path, self.loaded, &self.st)
+    }
+
+    fn clock(&self) -> String {
+        format!("t = {} s", crate::io::plot::short(self.st.t))
+    }
 }
 
 /// One classical RK4 step of an ODE system.

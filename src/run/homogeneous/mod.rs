@@ -16,6 +16,7 @@ use crate::closure::{Closure, M3};
 use crate::config::{Loaded, Variant};
 use crate::ensemble::member_streams;
 use crate::error::RunFailure;
+use crate::run::runner::{Outcome, Stop};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::linear::euler_spectral_radius;
 use crate::sde::Scheme;
@@ -292,7 +293,7 @@ pub fn integrate_with(
     };
     let start = Instant::now();
     let first = spec.ensemble.first_member;
-    let mut runs: Vec<MemberRun> = match resume.from.take() {
+    let runs: Vec<MemberRun> = match resume.from.take() {
         Some(From::Members(runs)) => runs,
         Some(From::Eddy(_)) => {
             bail!("a checkpoint of the eddy-viscosity model for Langevin members")
@@ -305,65 +306,84 @@ pub fn integrate_with(
             .map(|(i, rng)| MemberRun::start(first + i, ctx.scene, rng, first + i < store))
             .collect(),
     };
-    let stops = crate::run::checkpoint_stops(ctx.times, spec.output.checkpoint_every);
-    let pb = super::progress::bar((m * stops.len()) as u64, progress);
-    let done = AtomicU64::new(0);
-    for &n in &stops {
-        if runs.iter().all(|r| r.reached(n)) {
-            continue; // a resumed run's checkpoints already taken
-        }
-        runs.par_iter_mut().for_each(|r| {
-            r.advance(&ctx, n);
-            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if d.is_multiple_of(8) {
-                pb.set_position(d);
-            }
-        });
-        if let Some(signal) = crate::run::interrupt::requested() {
-            pb.finish_and_clear();
-            return Err(interrupted(loaded, &runs, resume.checkpoint, signal));
-        }
-        if runs.iter().any(|r| r.failure.is_some()) {
-            break;
-        }
-        if let Some(path) = resume.at_stop(n, ctx.times.len(), spec.output.checkpoint_every) {
-            checkpoint::write(path, loaded, &runs)?;
-        }
+    let pb = super::progress::bar((m * ctx.times.len()) as u64, progress);
+    let mut members = Members {
+        ctx,
+        runs,
+        loaded,
+        pb,
+        done: AtomicU64::new(0),
+    };
+    let outcome = crate::run::runner::drive(
+        &mut members,
+        &setup.times,
+        spec.output.checkpoint_every,
+        &resume,
+    );
+    members.pb.finish_and_clear();
+    match outcome {
+        Outcome::Finished | Outcome::Failed => {}
+        Outcome::Interrupted(message) => bail!("{message}"),
+        Outcome::CheckpointFailed(e) => return Err(e),
     }
-    pb.finish_and_clear();
-    let members = runs.into_iter().map(MemberRun::result).collect();
+    let members = members.runs.into_iter().map(MemberRun::result).collect();
     Ok(setup.with_members(members, start.elapsed().as_secs_f64()))
 }
 
-/// A run stopped by `signal`: every member's state into the checkpoint, and the message.
-fn interrupted(
-    loaded: &Loaded,
-    runs: &[MemberRun],
-    checkpoint: Option<&std::path::Path>,
-    signal: i32,
-) -> anyhow::Error {
-    let (lo, hi) = runs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
-        (lo.min(r.t), hi.max(r.t))
-    });
-    let name = crate::run::interrupt::name(signal);
-    let at = format!(
-        "members at t = {} to {} s",
-        crate::io::plot::short(lo),
-        crate::io::plot::short(hi)
-    );
-    match checkpoint.map(|p| (p, checkpoint::write(p, loaded, runs))) {
-        Some((p, Ok(()))) => {
-            let target = crate::io::outdir::checkpoint_target(p);
-            anyhow::anyhow!(
-                "interrupted by {name} ({at}); every member's state is in {}: `langevin-sph resume {}` continues the run",
-                p.display(),
-                target.display()
-            )
+/// The Langevin members of a homogeneous run, as the runner drives them: each marches on
+/// its own between two checkpoints, in parallel.
+struct Members<'a> {
+    ctx: member::Context<'a>,
+    runs: Vec<MemberRun>,
+    loaded: &'a Loaded,
+    pb: indicatif::ProgressBar,
+    done: AtomicU64,
+}
+
+impl crate::run::runner::Ensemble for Members<'_> {
+    fn recorded(&self) -> usize {
+        let reached = |r: &MemberRun| {
+            if r.failure.is_some() {
+                usize::MAX
+            } else {
+                r.states.len()
+            }
+        };
+        self.runs.iter().map(reached).min().unwrap_or(0)
+    }
+
+    fn advance(&mut self, n: usize) -> std::result::Result<(), Stop> {
+        let (ctx, done, pb) = (&self.ctx, &self.done, &self.pb);
+        self.runs.par_iter_mut().for_each(|r| {
+            let before = r.states.len();
+            r.advance(ctx, n);
+            let d = done.fetch_add((r.states.len() - before) as u64, Ordering::Relaxed);
+            pb.set_position(d);
+        });
+        if let Some(signal) = crate::run::interrupt::requested() {
+            return Err(Stop::Interrupted(signal));
         }
-        Some((p, Err(e))) => anyhow::anyhow!(
-            "interrupted by {name} ({at}); the checkpoint {} could not be written: {e:#}",
-            p.display()
-        ),
-        None => anyhow::anyhow!("interrupted by {name} ({at})"),
+        if self.runs.iter().any(|r| r.failure.is_some()) {
+            return Err(Stop::Failed);
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&self, path: &std::path::Path) -> Result<()> {
+        checkpoint::write(path, self.loaded, &self.runs)
+    }
+
+    fn clock(&self) -> String {
+        let (lo, hi) = self
+            .runs
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+                (lo.min(r.t), hi.max(r.t))
+            });
+        format!(
+            "members at t = {} to {} s",
+            crate::io::plot::short(lo),
+            crate::io::plot::short(hi)
+        )
     }
 }
