@@ -22,6 +22,22 @@ pub struct EnsembleSpec {
     pub output: OutputSpec,
 }
 
+/// What an ensemble's members are, from the scene and the closure together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MemberKind {
+    /// Homogeneous: particles' `u'` under a Langevin closure fed with the member's own
+    /// averages, M seeded members.
+    LangevinParticles,
+    /// Homogeneous: the eddy-viscosity closure's `k` (and `eps`) ODE, one deterministic
+    /// member (the zero-noise case).
+    EddyViscosityOde,
+    /// The SPH channel, laminar or with the mixing-length eddy viscosity: one
+    /// deterministic member.
+    SphChannel,
+    /// The SPH channel with the GLM on its particles: M seeded members.
+    GlmParticles,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SceneKind {
@@ -477,6 +493,18 @@ impl EnsembleSpec {
             _ if self.no_linear_part().is_some() => Scheme::Weak2,
             _ => Scheme::Exponential,
         })
+    }
+
+    /// Which members the spec's scene and closure make, resolved once: every command
+    /// (`run`, `check`, `resume`, `merge`, `slurm`) dispatches on it.
+    pub fn members(&self) -> MemberKind {
+        let eddy = self.model.variant == Variant::EddyViscosity;
+        match self.scene.kind {
+            SceneKind::Poiseuille if self.glm_channel() => MemberKind::GlmParticles,
+            SceneKind::Poiseuille => MemberKind::SphChannel,
+            _ if eddy => MemberKind::EddyViscosityOde,
+            _ => MemberKind::LangevinParticles,
+        }
     }
 
     /// Whether this is the GLM on SPH particles: a channel with a Langevin variant.

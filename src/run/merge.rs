@@ -309,7 +309,7 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
         resolved: toml::to_string(&config)?,
         spec,
     };
-    if loaded.spec.glm_channel() {
+    if loaded.spec.members() == crate::config::MemberKind::GlmParticles {
         let r = merge_glm(&shards, &loaded.spec)?;
         return glm::write(&loaded, r, opts);
     }
@@ -330,13 +330,13 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
 
 /// Why shards of `spec` cannot be merged into the bits of one run, if they cannot.
 pub fn unmergeable(spec: &EnsembleSpec) -> Option<String> {
-    if spec.scene.kind.is_homogeneous() {
-        return None;
-    }
-    if !spec.glm_channel() {
-        return Some(
+    use crate::config::MemberKind;
+    match spec.members() {
+        MemberKind::LangevinParticles | MemberKind::EddyViscosityOde => return None,
+        MemberKind::SphChannel => return Some(
             "a laminar or eddy-viscosity channel has no random stream: its members would all be the same run".into(),
-        );
+        ),
+        MemberKind::GlmParticles => {}
     }
     match spec.model.mean.unwrap_or(MeanKind::Kernel) {
         MeanKind::Kernel => None,

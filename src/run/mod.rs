@@ -11,7 +11,7 @@ pub mod runner;
 pub mod slurm;
 pub mod sweep;
 
-use crate::config::Loaded;
+use crate::config::{Loaded, MemberKind};
 use anyhow::Result;
 use std::path::PathBuf;
 
@@ -39,19 +39,23 @@ impl RunOptions {
 /// Run `loaded` and write `run.h5`, `summary.json` and plots into `opts.out`.
 /// Returns the summary.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
-    match loaded.spec.scene.kind {
-        crate::config::SceneKind::Poiseuille if loaded.spec.glm_channel() => glm::run(loaded, opts),
-        crate::config::SceneKind::Poiseuille => channel::run(loaded, opts),
-        _ => homogeneous::run(loaded, opts),
+    match loaded.spec.members() {
+        MemberKind::GlmParticles => glm::run(loaded, opts),
+        MemberKind::SphChannel => channel::run(loaded, opts),
+        MemberKind::LangevinParticles | MemberKind::EddyViscosityOde => {
+            homogeneous::run(loaded, opts)
+        }
     }
 }
 
 /// Resolved derived quantities, for `check`.
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
-    match loaded.spec.scene.kind {
-        crate::config::SceneKind::Poiseuille if loaded.spec.glm_channel() => glm::describe(loaded),
-        crate::config::SceneKind::Poiseuille => channel::describe(loaded),
-        _ => homogeneous::describe(loaded),
+    match loaded.spec.members() {
+        MemberKind::GlmParticles => glm::describe(loaded),
+        MemberKind::SphChannel => channel::describe(loaded),
+        MemberKind::LangevinParticles | MemberKind::EddyViscosityOde => {
+            homogeneous::describe(loaded)
+        }
     }
 }
 
@@ -183,7 +187,8 @@ pub fn resumable(
             loaded.spec.time.end
         );
     }
-    let state = if loaded.spec.glm_channel() {
+    let kind = loaded.spec.members();
+    let state = if kind == MemberKind::GlmParticles {
         let nb = crate::run::channel::profiles::Bins::new(
             &crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec),
         )
@@ -197,9 +202,9 @@ pub fn resumable(
             bail!("{shown}: holds members {have:?}, its configuration {want:?}");
         }
         Resumed::Glm(Box::new(st))
-    } else if attr("scene")? == "poiseuille" {
+    } else if kind == MemberKind::SphChannel {
         Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
-    } else if attr("driver").is_ok_and(|d| d == "eddy") {
+    } else if kind == MemberKind::EddyViscosityOde {
         Resumed::Homogeneous(homogeneous::From::Eddy(homogeneous::eddy::read_checkpoint(
             &file, &shown,
         )?))

@@ -263,7 +263,7 @@ pub fn integrate_with(
     mut resume: Resumable,
 ) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
-    if spec.model.variant == Variant::EddyViscosity {
+    if spec.members() == crate::config::MemberKind::EddyViscosityOde {
         let sc = Homogeneous::from_spec(spec);
         let closure = Closure::from_spec(&spec.model);
         let dt = default_dt(loaded, &sc);
