@@ -59,8 +59,9 @@ fn coarse_channel_meets_the_targets() {
 }
 
 /// Re = 10^6 at 20 x 20 (Re_tau = 3.5e4, c0 = 224 m/s, dt = 1.7e-5 s) to `end`: no
-/// blow-up, and the profile still within the 1 % target of the 1-D solution.
-fn high_reynolds_number_to(end: &str, every: &str) {
+/// blow-up (every particle inside, every field finite); the profile's error against the
+/// 1-D solution returned.
+fn high_reynolds_number_to(end: &str, every: &str) -> f64 {
     let loaded = load(&[
         "scene.reynolds=1e6",
         "scene.nx=20",
@@ -71,19 +72,29 @@ fn high_reynolds_number_to(end: &str, every: &str) {
     assert!(r.failure.is_none(), "{:?}", r.failure.map(|f| f.0));
     let wu = channel::wall_units(&r, &loaded.spec).unwrap();
     eprintln!("Re = 1e6 to t = {end} s: {wu:?}");
-    assert!(wu.error_vs_1d < 0.01, "{wu:?}");
+    wu.error_vs_1d
 }
 
 #[test]
 fn high_reynolds_number_runs_without_blow_up() {
-    // A short stretch of the hard case (600 steps); the t = 5 s is ignored below.
-    high_reynolds_number_to("0.01", "0.005");
+    // A short stretch of the hard case (600 steps), where the profile still holds the
+    // 1 % target; the t = 5 s is ignored below.
+    let e = high_reynolds_number_to("0.01", "0.005");
+    assert!(e < 0.01, "{e}");
 }
 
 #[test]
-#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 20 minutes; known to fail: no blow-up, but 3.4 % from the 1-D solution at t = 5 s (docs/validation.md)"]
+#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 20 minutes"]
 fn high_reynolds_number_runs_to_five_seconds() {
+    // The hard case: no blow-up to t = 5 s (asserted inside).
     high_reynolds_number_to("5", "0.5");
+}
+
+#[test]
+#[ignore = "long, and known to fail: at t = 5 s the profile is 3.4 % from the 1-D solution, after the particle layers broke up (docs/validation.md)"]
+fn high_reynolds_number_keeps_the_one_percent_target_to_five_seconds() {
+    let e = high_reynolds_number_to("5", "0.5");
+    assert!(e < 0.01, "{e}");
 }
 
 #[test]
