@@ -4,7 +4,9 @@
 //! an SPH step is the mean-fields pass (two kernel sums, or the slab, or the ensemble
 //! kernel's fit over every member's neighbours), the coefficients, one 3 x 3 exact OU
 //! step and three normals per particle; the slab pressure replaces the pair pressure
-//! and the continuity equation by one deposit of every member's particles.
+//! and the continuity equation by one deposit of every member's particles. The last two
+//! rows step the slab-pressure case with the exponential scheme (each particle's velocity
+//! block with its own G, two force evaluations per step) and with Heun.
 //!
 //! `cargo bench --bench glm` (each case to t = 0.05 s).
 
@@ -50,8 +52,20 @@ fn main() {
         ("GLM, slab mean", "slab", 4),
         ("GLM, slab mean and slab pressure", "slab-pressure", 4),
         ("GLM, ensemble kernel", "ensemble-kernel", 4),
+        ("GLM, slab mean + pressure, exponential", "slab-pressure-exp", 4),
+        ("GLM, slab mean + pressure, weak2 (Heun)", "slab-pressure-heun", 4),
     ] {
         let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
+        let (mean, scheme) = match mean.strip_suffix("-exp") {
+            Some(m) => (m, Some("exponential")),
+            None => match mean.strip_suffix("-heun") {
+                Some(m) => (m, Some("weak2")),
+                None => (mean, None),
+            },
+        };
+        if let Some(s) = scheme {
+            sets.push(format!("integrator.scheme=\"{s}\""));
+        }
         sets.push(format!(
             "model.mean=\"{}\"",
             mean.trim_end_matches("-pressure")
