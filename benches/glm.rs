@@ -52,8 +52,16 @@ fn main() {
         ("GLM, slab mean", "slab", 4),
         ("GLM, slab mean and slab pressure", "slab-pressure", 4),
         ("GLM, ensemble kernel", "ensemble-kernel", 4),
-        ("GLM, slab mean + pressure, exponential", "slab-pressure-exp", 4),
-        ("GLM, slab mean + pressure, weak2 (Heun)", "slab-pressure-heun", 4),
+        (
+            "GLM, slab mean + pressure, exponential",
+            "slab-pressure-exp",
+            4,
+        ),
+        (
+            "GLM, slab mean + pressure, weak2 (Heun)",
+            "slab-pressure-heun",
+            4,
+        ),
     ] {
         let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
         let (mean, scheme) = match mean.strip_suffix("-exp") {
