@@ -357,8 +357,8 @@ impl crate::run::runner::Ensemble for Members<'_> {
         self.runs.par_iter_mut().for_each(|r| {
             let before = r.states.len();
             r.advance(ctx, n);
-            let d = done.fetch_add((r.states.len() - before) as u64, Ordering::Relaxed);
-            pb.set_position(d);
+            let reached = (r.states.len() - before) as u64;
+            pb.set_position(done.fetch_add(reached, Ordering::Relaxed) + reached);
         });
         if let Some(signal) = crate::run::interrupt::requested() {
             return Err(Stop::Interrupted(signal));
