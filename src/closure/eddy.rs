@@ -4,6 +4,7 @@
 //! `deps/dt = (eps/k)(Ceps1 nu_T S^2 - Ceps2 eps)`); the Reynolds stress is
 //! `-nu_T (grad U + grad U^T) + (2/3) k I`.
 
+use super::point::{PointClosure, PointFields, PointTerm};
 use super::M3;
 use crate::config::NuTSource;
 use crate::sde::{LinearPart, SdeSystem};
@@ -34,11 +35,17 @@ impl EddyViscosity {
         }
     }
 
+    /// `nu_T` at k and eps: the closure's per-point term ([`PointClosure`]) at this
+    /// member's own mean fields, as a particle's would be.
     pub fn nu_t(&self, k: f64, eps: f64) -> f64 {
-        match self.nu_t {
-            NuTSource::KEpsilon => self.c_mu * k * k / eps,
-            NuTSource::MixingLength => self.mixing_length * self.mixing_length * self.strain(),
-        }
+        self.evaluate(&PointFields {
+            grad_u: self.grad_u,
+            k,
+            eps,
+            reynolds_stress: None,
+            wall_distance: f64::INFINITY,
+        })
+        .nu_t
     }
 
     /// Boussinesq Reynolds stress at k and eps.
@@ -52,6 +59,25 @@ impl EddyViscosity {
             }
         }
         r
+    }
+}
+
+impl PointClosure for EddyViscosity {
+    /// The zero-noise closure: no drift matrix, no noise, `nu_T = C_mu k^2 / eps` or
+    /// `L^2 sqrt(2 S_ij S_ij)` with the scene's mixing length.
+    fn evaluate(&self, f: &PointFields) -> PointTerm {
+        let nu_t = match self.nu_t {
+            NuTSource::KEpsilon => self.c_mu * f.k * f.k / f.eps,
+            NuTSource::MixingLength => {
+                self.mixing_length * self.mixing_length * super::point::strain_magnitude(&f.grad_u)
+            }
+        };
+        PointTerm {
+            drift_matrix: [[0.0; 3]; 3],
+            c0: 0.0,
+            noise_variance: 0.0,
+            nu_t,
+        }
     }
 }
 
