@@ -1,7 +1,8 @@
 //! The GLM channel driver (the paper's Fig. 3): `ensemble.members` seeded members of the
 //! SPH channel, each fluid particle carrying the Generalized Langevin Model, stepped
-//! together by kick–drift–kick with each particle's exact Ornstein–Uhlenbeck step in the
-//! middle. Every member draws its normals from its own stream (`ensemble::member_stream`),
+//! together (by default kick–drift–kick with each particle's exact Ornstein–Uhlenbeck
+//! step in the middle; the exponential scheme steps each particle's velocity block
+//! exactly too). Every member draws its normals from its own stream (`ensemble::member_stream`),
 //! so a member's path does not depend on what else runs, with the kernel mean; the slab
 //! mean couples the members through the profile they share, computed before each step.
 
