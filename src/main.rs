@@ -159,6 +159,9 @@ fn main() -> ExitCode {
             eprintln!("error: cannot install the SIGINT/SIGTERM handler: {e}");
             return ExitCode::from(2);
         }
+    } else if let Err(e) = run::interrupt::quiet_broken_pipe() {
+        eprintln!("error: cannot install the SIGPIPE handler: {e}");
+        return ExitCode::from(2);
     }
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,

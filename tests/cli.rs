@@ -671,3 +671,27 @@ fn check_counts_integer_steps_and_summaries_use_the_tomls_names() {
     assert!(o.status.success());
     assert_eq!(read_summary(&out)["variant"], "lrr-ip");
 }
+
+/// `check spec | head -0`: the closed pipe ends `check` quietly (SIGPIPE, as any
+/// command-line tool), not with a panic in `println!`.
+#[test]
+fn check_into_a_closed_pipe_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = bin()
+        .arg("check")
+        .arg(ensemble())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Closed before check has loaded the spec: its first line meets a closed pipe.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        out.status.success() || out.status.signal() == Some(13),
+        "{:?}: {err}",
+        out.status
+    );
+}

@@ -26,6 +26,17 @@ pub fn install() -> std::io::Result<()> {
     Ok(())
 }
 
+/// A closed pipe (`langevin-sph check spec | head`) ends the program quietly, as it does
+/// any command-line tool, instead of a panic in `println!`. For commands that compute
+/// nothing (a run keeps the default, so that it finishes its output).
+pub fn quiet_broken_pipe() -> std::io::Result<()> {
+    signal_hook::flag::register_conditional_default(
+        signal_hook::consts::SIGPIPE,
+        Arc::new(AtomicBool::new(true)),
+    )?;
+    Ok(())
+}
+
 /// The signal that asked the run to stop, if one did.
 pub fn requested() -> Option<i32> {
     match flag().load(Ordering::Relaxed) {
