@@ -91,7 +91,7 @@ fn high_reynolds_number_runs_to_five_seconds() {
 }
 
 #[test]
-#[ignore = "long, and known to fail: at t = 5 s the profile is 3.4 % from the 1-D solution, after the particle layers broke up (docs/validation.md)"]
+#[ignore = "long, and known to fail: at t = 5 s the profile is 3.5 % from the 1-D solution, after the particle layers broke up (docs/validation.md)"]
 fn high_reynolds_number_keeps_the_one_percent_target_to_five_seconds() {
     let e = high_reynolds_number_to("5", "0.5");
     assert!(e < 0.01, "{e}");
