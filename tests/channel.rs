@@ -84,7 +84,7 @@ fn high_reynolds_number_runs_without_blow_up() {
 }
 
 #[test]
-#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 20 minutes"]
+#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 8 to 20 minutes"]
 fn high_reynolds_number_runs_to_five_seconds() {
     // The hard case: no blow-up to t = 5 s (asserted inside).
     high_reynolds_number_to("5", "0.5");
