@@ -664,7 +664,9 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             summary["log_law_slope"] = json!({"glm": s.log_slope, "glm_stderr": s.log_slope_se,
                 "reference_1d": s.log_slope_1d,
                 "glm_implied_1d": implied_slope,
-                "range_y_plus": [100.0, 0.2 * s.re_tau]});
+                // What the fit takes: the bins' y+ in the run's wall units, up to
+                // 0.2 Re_tau of the 1-D solution.
+                "range_y_plus": [100.0, 0.2 * r.scene.turbulent.as_ref().map_or(f64::NAN, |t| t.reference.re_tau())]});
             summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
             summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
             summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
