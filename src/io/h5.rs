@@ -86,6 +86,12 @@ impl RunFile {
         self.datasets.push(d);
     }
 
+    /// [`Self::write`] for a checkpoint: an error names it as one.
+    pub fn write_checkpoint(&self, target: &Path) -> Result<()> {
+        self.write(target)
+            .with_context(|| format!("writing the checkpoint {}", target.display()))
+    }
+
     /// Write to `target` atomically, with its XDMF sidecar (`.xmf`, for ParaView) when it
     /// stores member particles.
     pub fn write(&self, target: &Path) -> Result<()> {
@@ -151,4 +157,11 @@ impl RunFile {
         file.close()?;
         Ok(())
     }
+}
+
+/// Dataset `path` of `file`, whole; an error names the file as `shown` and the path.
+pub fn read_all<T: hdf5::H5Type>(file: &hdf5::File, path: &str, shown: &str) -> Result<Vec<T>> {
+    file.dataset(path)
+        .and_then(|d| d.read_raw::<T>())
+        .map_err(|e| anyhow::anyhow!("{shown}: {path}: {e}"))
 }

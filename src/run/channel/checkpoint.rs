@@ -86,20 +86,12 @@ pub fn write(
         vec![s.profiles.len(), frame_len(bins)],
         pf,
     ));
-    f.write(path)
-        .map_err(|e| anyhow!("writing the checkpoint {}: {e:#}", path.display()))
+    f.write_checkpoint(path)
 }
 
 pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
-    let f64s = |p: &str| -> Result<Vec<f64>> {
-        file.dataset(p)
-            .and_then(|d| d.read_raw::<f64>())
-            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
-    };
-    let steps = file
-        .dataset("channel/steps")
-        .and_then(|d| d.read_raw::<u64>())
-        .map_err(|e| anyhow!("{shown}: channel/steps: {e}"))?;
+    let f64s = |p: &str| crate::io::h5::read_all::<f64>(file, p, shown);
+    let steps = crate::io::h5::read_all::<u64>(file, "channel/steps", shown)?;
     let t = f64s("channel/t")?;
     if steps.len() != 2 || t.len() != 1 {
         bail!("{shown}: a damaged checkpoint (channel/steps, channel/t)");

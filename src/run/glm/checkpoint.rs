@@ -100,8 +100,7 @@ pub fn write(path: &Path, loaded: &Loaded, s: &GlmState, nb: usize) -> Result<()
             .collect();
         f.push(matrix(&format!("/glm/stored/{name}"), &rows));
     }
-    f.write(path)
-        .map_err(|e| anyhow!("writing the checkpoint {}: {e:#}", path.display()))
+    f.write_checkpoint(path)
 }
 
 pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
@@ -113,11 +112,7 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
                 .map_err(|e| anyhow!("{shown}: {p}: {e}"))?,
         ))
     };
-    let u64s = |p: &str| -> Result<Vec<u64>> {
-        file.dataset(p)
-            .and_then(|d| d.read_raw::<u64>())
-            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
-    };
+    let u64s = |p: &str| crate::io::h5::read_all::<u64>(file, p, shown);
     let rows = |p: &str, m: usize| -> Result<Vec<Vec<f64>>> {
         let (shape, v) = f64s(p)?;
         let w = shape.get(1).copied().unwrap_or(0);

@@ -8,7 +8,7 @@ use super::STATE_LEN;
 use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
 use crate::scene::homogeneous::MemberState;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Result};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::path::Path;
 
@@ -94,23 +94,14 @@ pub fn write(path: &Path, loaded: &Loaded, runs: &[MemberRun]) -> Result<()> {
         vec![m, nt, STATE_LEN],
         states,
     ));
-    f.write(path)
-        .with_context(|| format!("writing the checkpoint {}", path.display()))
+    f.write_checkpoint(path)
 }
 
 /// The members of the checkpoint `file` (opened, its kind and configuration checked by
 /// [`crate::run::resumable`]); `shown` names it in errors.
 pub fn read(f: &hdf5::File, shown: &str) -> Result<Vec<MemberRun>> {
-    let u64s = |p: &str| -> Result<Vec<u64>> {
-        f.dataset(p)
-            .and_then(|d| d.read_raw::<u64>())
-            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
-    };
-    let f64s = |p: &str| -> Result<Vec<f64>> {
-        f.dataset(p)
-            .and_then(|d| d.read_raw::<f64>())
-            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
-    };
+    let u64s = |p: &str| crate::io::h5::read_all::<u64>(f, p, shown);
+    let f64s = |p: &str| crate::io::h5::read_all::<f64>(f, p, shown);
     let times = f64s("times")?;
     let index = u64s("members/index")?;
     let (t, step, eps, outputs, rng) = (

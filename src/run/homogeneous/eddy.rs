@@ -7,11 +7,11 @@ use super::{HomogeneousRun, MemberResult};
 use crate::closure::eddy::EddyViscosity;
 use crate::closure::Closure;
 use crate::config::Loaded;
-use crate::io::h5::{Dataset, RunFile};
+use crate::io::h5::{read_all, Dataset, RunFile};
 use crate::run::runner::{Ensemble, Outcome, Stop};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::{march, Integrator, SdeSystem};
-use anyhow::{anyhow, bail, Result};
+use anyhow::{bail, Result};
 use std::path::Path;
 use std::time::Instant;
 
@@ -41,28 +41,19 @@ pub fn write_checkpoint(path: &Path, loaded: &Loaded, s: &EddyState) -> Result<(
         vec![s.states.len(), super::STATE_LEN],
         s.states.iter().flat_map(|m| m.pack()).collect(),
     ));
-    f.write(path)
-        .map_err(|e| anyhow!("writing the checkpoint {}: {e:#}", path.display()))
+    f.write_checkpoint(path)
 }
 
 /// The state of an eddy-viscosity checkpoint (`driver = "eddy"`).
 pub fn read_checkpoint(f: &hdf5::File, shown: &str) -> Result<EddyState> {
-    let f64s = |p: &str| -> Result<Vec<f64>> {
-        f.dataset(p)
-            .and_then(|d| d.read_raw::<f64>())
-            .map_err(|e| anyhow!("{shown}: {p}: {e}"))
-    };
+    let f64s = |p: &str| read_all::<f64>(f, p, shown);
     let states = f64s("eddy/states")?;
     if !states.len().is_multiple_of(super::STATE_LEN) {
         bail!("{shown}: eddy/states is not [T, {}]", super::STATE_LEN);
     }
-    let steps = f
-        .dataset("eddy/steps")
-        .and_then(|d| d.read_raw::<u64>())
-        .map_err(|e| anyhow!("{shown}: eddy/steps: {e}"))?;
     Ok(EddyState {
         t: f64s("eddy/t")?[0],
-        steps: steps[0],
+        steps: read_all::<u64>(f, "eddy/steps", shown)?[0],
         y: f64s("eddy/y")?,
         states: states
             .chunks_exact(super::STATE_LEN)
