@@ -187,37 +187,39 @@ pub fn resumable(
             loaded.spec.time.end
         );
     }
-    let kind = loaded.spec.members();
-    let state = if kind == MemberKind::GlmParticles {
-        let nb = crate::run::channel::profiles::Bins::new(
-            &crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec),
-        )
-        .count;
-        let st = glm::checkpoint::read(&file, &shown, nb)?;
-        let want: Vec<usize> = (0..loaded.spec.ensemble.members)
-            .map(|k| loaded.spec.ensemble.first_member + k)
-            .collect();
-        let have: Vec<usize> = st.members.iter().map(|m| m.index).collect();
-        if have != want {
-            bail!("{shown}: holds members {have:?}, its configuration {want:?}");
+    let state = match loaded.spec.members() {
+        MemberKind::GlmParticles => {
+            let nb = crate::run::channel::profiles::Bins::new(
+                &crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec),
+            )
+            .count;
+            let st = glm::checkpoint::read(&file, &shown, nb)?;
+            let want: Vec<usize> = (0..loaded.spec.ensemble.members)
+                .map(|k| loaded.spec.ensemble.first_member + k)
+                .collect();
+            let have: Vec<usize> = st.members.iter().map(|m| m.index).collect();
+            if have != want {
+                bail!("{shown}: holds members {have:?}, its configuration {want:?}");
+            }
+            Resumed::Glm(Box::new(st))
         }
-        Resumed::Glm(Box::new(st))
-    } else if kind == MemberKind::SphChannel {
-        Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
-    } else if kind == MemberKind::EddyViscosityOde {
-        Resumed::Homogeneous(homogeneous::From::Eddy(homogeneous::eddy::read_checkpoint(
-            &file, &shown,
-        )?))
-    } else {
-        let members = homogeneous::checkpoint::read(&file, &shown)?;
-        if members.len() != loaded.spec.ensemble.members {
-            bail!(
-                "{shown}: holds {} members, its configuration {}",
-                members.len(),
-                loaded.spec.ensemble.members
-            );
+        MemberKind::SphChannel => {
+            Resumed::Channel(Box::new(channel::checkpoint::read(&file, &shown)?))
         }
-        Resumed::Homogeneous(homogeneous::From::Members(members))
+        MemberKind::EddyViscosityOde => Resumed::Homogeneous(homogeneous::From::Eddy(
+            homogeneous::eddy::read_checkpoint(&file, &shown)?,
+        )),
+        MemberKind::LangevinParticles => {
+            let members = homogeneous::checkpoint::read(&file, &shown)?;
+            if members.len() != loaded.spec.ensemble.members {
+                bail!(
+                    "{shown}: holds {} members, its configuration {}",
+                    members.len(),
+                    loaded.spec.ensemble.members
+                );
+            }
+            Resumed::Homogeneous(homogeneous::From::Members(members))
+        }
     };
     Ok((loaded, state))
 }

@@ -379,6 +379,8 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
             let t_out = self.outputs[self.recorded()];
             let mut t = self.t;
             let marched = march::<Stop>(&mut t, t_out, self.dt, |t, dt| {
+                // `self.t` stays the time of the last whole step, for a checkpoint taken
+                // when the runner is interrupted between two steps.
                 super::runner::check()?;
                 if let Err(f) = self.step(t, dt) {
                     let k = self
@@ -398,8 +400,8 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
                 }
                 Ok(())
             });
-            marched?;
             self.t = t;
+            marched?;
             self.record(t);
         }
         Ok(())
@@ -664,9 +666,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             summary["log_law_slope"] = json!({"glm": s.log_slope, "glm_stderr": s.log_slope_se,
                 "reference_1d": s.log_slope_1d,
                 "glm_implied_1d": implied_slope,
-                // What the fit takes: the bins' y+ in the run's wall units, up to
-                // 0.2 Re_tau of the 1-D solution.
-                "range_y_plus": [100.0, 0.2 * r.scene.turbulent.as_ref().map_or(f64::NAN, |t| t.reference.re_tau())]});
+                "range_y_plus": s.log_range});
             summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
             summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
             summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
@@ -889,6 +889,8 @@ pub struct Summary {
     pub re_tau: f64,
     pub error_vs_1d: f64,
     pub log_slope: Option<f64>,
+    /// The fit's range of y+ (the bins' y+ in the run's wall units).
+    pub log_range: [f64; 2],
     /// The SE across members of the slope (each member's averaged profile, the same y+).
     pub log_slope_se: Option<f64>,
     pub log_slope_1d: Option<f64>,
@@ -961,6 +963,7 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         re_tau,
         error_vs_1d,
         log_slope: crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi),
+        log_range: [100.0, hi],
         log_slope_se: {
             let per: Option<Vec<f64>> = a
                 .members
