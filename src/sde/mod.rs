@@ -190,7 +190,9 @@ pub trait SdeSystem {
         self.drift(t, y, a)
     }
 
-    /// Additive diagonal diffusion amplitudes `b_i` (length `dim`).
+    /// Additive diagonal diffusion amplitudes `b_i` (length `dim`). A component whose
+    /// amplitude is zero at a step's start draws no normal in that step (its stages
+    /// share the first stage's normals).
     fn diffusion(&mut self, _t: f64, _y: &[f64], _b: &mut [f64]) {}
 
     /// The linear part of the drift, used by the exponential scheme.

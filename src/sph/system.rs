@@ -280,6 +280,12 @@ impl<const D: usize> SphSystem<D> {
         })
     }
 
+    /// `u' = u - <u>` of particle `i` (three components), with the last mean fields.
+    fn fluctuation(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
+        let (u, mean) = (self.velocity3(vel, w, i), &self.lfields.mean_u[i]);
+        std::array::from_fn(|k| u[k] - mean[k])
+    }
+
     /// Total viscosity `nu + nu_T` of particle `a`.
     #[inline]
     fn total_nu(&self, a: usize) -> f64 {
@@ -1020,8 +1026,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 }
                 let c = &this.lfields.coef[i];
                 let mean = &this.lfields.mean_u[i];
-                let ui = this.velocity3(uv, wv, i);
-                let f: [f64; 3] = std::array::from_fn(|k| ui[k] - mean[k]);
+                let f = this.fluctuation(uv, wv, i);
                 let (e, l) = crate::sde::linear::ou_step3(&c.g, c.c0 * c.eps, dt);
                 let xi = &this.normals[3 * i..3 * i + 3];
                 std::array::from_fn(|k| {
@@ -1066,9 +1071,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 continue;
             }
             let g = &self.lfields.coef[i].g;
-            let mean = &self.lfields.mean_u[i];
-            let ui = self.velocity3(uv, wv, i);
-            let f: [f64; 3] = std::array::from_fn(|k| ui[k] - mean[k]);
+            let f = self.fluctuation(uv, wv, i);
             for k in 0..3 {
                 let r: f64 = (0..3).map(|j| g[k][j] * f[j]).sum();
                 if k < D {
