@@ -155,7 +155,9 @@ pub struct SphSystem<const D: usize> {
     normals: Vec<f64>,
     /// The state whose field passes `linear_part` just ran, for the drift at the same
     /// state that follows it in a stage (the exponential scheme asks for both).
-    fields_for: Option<Vec<f64>>,
+    /// (`fields_fresh`: until the next drift takes them; the buffer is kept.)
+    fields_for: Vec<f64>,
+    fields_fresh: bool,
     /// A closure failure found in a field pass (C0 < 0), reported by the next
     /// `prepare` or `after_step`.
     pending: Option<String>,
@@ -236,7 +238,8 @@ impl<const D: usize> SphSystem<D> {
             slab: None,
             cloud: None,
             normals: Vec::new(),
-            fields_for: None,
+            fields_for: Vec::new(),
+            fields_fresh: false,
             pending: None,
         }
     }
@@ -1114,7 +1117,9 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         self.langevin.as_ref()?;
         let n = self.n();
         self.field_passes(y);
-        self.fields_for = Some(y.to_vec());
+        self.fields_for.clear();
+        self.fields_for.extend_from_slice(y);
+        self.fields_fresh = true;
         let fluid = |i: usize| self.kind[i] == ParticleKind::Fluid;
         let mut a = Vec::with_capacity(n * D * D);
         for i in 0..n {
@@ -1159,7 +1164,8 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     fn kick_rates(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
         self.evaluations += 1;
         let n = self.n();
-        if self.fields_for.take().as_deref() != Some(y) {
+        let fresh = std::mem::take(&mut self.fields_fresh) && self.fields_for == y;
+        if !fresh {
             self.field_passes(y);
         }
         let (pos, vel, rho) = self.unpack(y);
