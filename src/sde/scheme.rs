@@ -374,7 +374,10 @@ fn apply_linear(
         let k = g.k;
         let mut q = vec![0.0; k * k];
         let mut a_avg = vec![0.0; k * k];
-        let mut cached: Option<(Vec<f64>, Vec<f64>, LinearStep)> = None;
+        // The step of the last block, and the matrix and noise it belongs to (buffers
+        // kept over the group).
+        let (mut ca, mut cb) = (Vec::with_capacity(k * k), Vec::with_capacity(k));
+        let mut cached: Option<LinearStep> = None;
         for blk in 0..g.count {
             let r = g.start + blk * k..g.start + (blk + 1) * k;
             let bblk = b.map_or(&[][..], |b| &b[r.clone()]);
@@ -388,17 +391,18 @@ fn apply_linear(
                 }
                 None => g.matrix(blk),
             };
-            if cached
-                .as_ref()
-                .is_none_or(|(ca, cb, _)| ca.as_slice() != a || cb.as_slice() != bblk)
-            {
+            if cached.is_none() || ca.as_slice() != a || cb.as_slice() != bblk {
                 q.iter_mut().for_each(|v| *v = 0.0);
                 for i in 0..bblk.len() {
                     q[i * k + i] = bblk[i] * bblk[i];
                 }
-                cached = Some((a.to_vec(), bblk.to_vec(), block_step(k, a, &q, dt)));
+                cached = Some(block_step(k, a, &q, dt));
+                ca.clear();
+                ca.extend_from_slice(a);
+                cb.clear();
+                cb.extend_from_slice(bblk);
             }
-            let st = &cached.as_ref().expect("set above").2;
+            let st = cached.as_ref().expect("set above");
             let yb = &y[r.clone()];
             for i in 0..k {
                 let mut v = 0.0;
