@@ -16,7 +16,8 @@ fn matrix(b: usize) -> [[f64; 3]; 3] {
 }
 
 /// `count` blocks of 3 after `free` components that carry a constant drift `c` (all
-/// remainder: `A = 0` there), and a 1 x 1 group after them.
+/// remainder: `A = 0` there), and a group of `LONES` 1 x 1 blocks (one shared rate) after
+/// them.
 struct Blocks {
     free: usize,
     count: usize,
@@ -28,13 +29,14 @@ impl Blocks {
     fn lone(&self) -> usize {
         self.free + 3 * self.count
     }
-    /// The lone 1 x 1 block's rate.
+    /// The 1 x 1 blocks' rate.
     const LONE: f64 = -0.8;
+    const LONES: usize = 4000;
 }
 
 impl SdeSystem for Blocks {
     fn dim(&self) -> usize {
-        self.lone() + 1
+        self.lone() + Self::LONES
     }
     fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
         a[..self.free].iter_mut().for_each(|v| *v = self.c);
@@ -45,7 +47,9 @@ impl SdeSystem for Blocks {
                 a[r + i] = (0..3).map(|j| m[i][j] * y[r + j]).sum();
             }
         }
-        a[self.lone()] = Self::LONE * y[self.lone()];
+        for i in self.lone()..self.lone() + Self::LONES {
+            a[i] = Self::LONE * y[i];
+        }
     }
     fn has_diffusion(&self) -> bool {
         self.noise > 0.0
@@ -69,7 +73,7 @@ impl SdeSystem for Blocks {
                 BlockGroup {
                     k: 1,
                     start: self.lone(),
-                    count: 1,
+                    count: Self::LONES,
                     a: vec![Self::LONE],
                 },
             ],
@@ -137,8 +141,9 @@ fn each_block_is_stepped_exactly_with_its_own_matrix_for_any_dt() {
                 );
             }
         }
-        let lone = sys.lone();
-        assert!((y[lone] - y0[lone] * (Blocks::LONE * t).exp()).abs() < 1e-12);
+        for i in sys.lone()..n {
+            assert!((y[i] - y0[i] * (Blocks::LONE * t).exp()).abs() < 1e-12);
+        }
     }
 }
 
@@ -181,9 +186,17 @@ fn each_block_reaches_the_stationary_covariance_of_its_own_matrix() {
             );
         }
     }
-    // The lone 1 x 1 block: one draw, variance q / (2 * 0.8); within 4 sigma.
-    let v = q / (2.0 * 0.8);
-    assert!(y[sys.lone()].abs() < 4.0 * v.sqrt());
+    // The 1 x 1 group: variance q / (2 * 0.8), within 4 SE of the 4,000 draws (a group
+    // left out of the linear part would be Brownian: b^2 dt = 16 times as large).
+    let x: Vec<f64> = y[sys.lone()..].iter().map(|v| v * v).collect();
+    let m = x.iter().sum::<f64>() / x.len() as f64;
+    let var = x.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (x.len() - 1) as f64;
+    let se = (var / x.len() as f64).sqrt();
+    let want = q / (2.0 * 0.8);
+    assert!(
+        (m - want).abs() < 4.0 * se,
+        "1 x 1 group: {m:.5} against {want:.5} (SE {se:.5})"
+    );
 }
 
 #[test]
