@@ -25,9 +25,46 @@ pub(super) struct Buffers<'a> {
     pub ybar: &'a mut Vec<f64>,
 }
 
-/// One step of `scheme` from the linear part `lin` at `(t, y)` (already prepared).
+/// The first stage of `scheme` from the linear part `lin` at `(t, y)` (already
+/// prepared): the predicted state in `buf.ybar`, drawing the normals. `true`: the step is
+/// complete (Euler–Maruyama), `y` updated.
+pub(super) fn begin<R: Rng + ?Sized>(
+    scheme: Scheme,
+    dt: f64,
+    y: &mut [f64],
+    noisy: bool,
+    lin: &LinearPart,
+    rng: Option<&mut R>,
+    buf: Buffers,
+) -> bool {
+    let n = y.len();
+    let (k, a0) = lin
+        .uniform_matrix(n)
+        .expect("eligible() admits one matrix over the whole state");
+    buf.ybar.resize(n, 0.0);
+    buf.xi.resize(if noisy { n } else { 0 }, 0.0);
+    let b0 = noisy.then_some(lin.shared_noise.as_deref()).flatten();
+    let sq = dt.sqrt();
+    // First stage: ybar = E0 y + L0 xi, drawing xi.
+    let (e0, l0) = match scheme {
+        Scheme::Exponential => {
+            let st = LinearStep::new(k, a0, &diagonal_rate(k, b0), dt);
+            (st.e, st.chol)
+        }
+        // Euler–Maruyama and the weak2 predictor: E0 = I + A dt, L0 = diag(b) sqrt(dt).
+        _ => (identity_plus(k, a0, dt), diagonal(k, b0, sq)),
+    };
+    predict(k, &e0, noisy.then_some(&l0[..]), rng, buf.xi, y, buf.ybar);
+    if scheme == Scheme::EulerMaruyama {
+        y.copy_from_slice(buf.ybar);
+        return true;
+    }
+    false
+}
+
+/// The second stage of the step [`begin`] began, from the predicted state in `buf.ybar`.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
+pub(super) fn finish<S: SdeSystem>(
     scheme: Scheme,
     sys: &mut S,
     t: f64,
@@ -35,31 +72,12 @@ pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
     y: &mut [f64],
     noisy: bool,
     lin: &LinearPart,
-    rng: Option<&mut R>,
     buf: Buffers,
 ) -> Result<(), StepError> {
     let n = y.len();
-    let (k, a0) = lin
-        .uniform_matrix(n)
-        .expect("eligible() admits one matrix over the whole state");
-    buf.ybar.resize(n, 0.0);
-    buf.xi.resize(if noisy { n } else { 0 }, 0.0);
+    let (k, a0) = lin.uniform_matrix(n).expect("checked by begin");
     let b0 = noisy.then(|| lin.shared_noise.clone()).flatten();
     let sq = dt.sqrt();
-    // First stage: ybar = E0 y + L0 xi, drawing xi.
-    let (e0, l0) = match scheme {
-        Scheme::Exponential => {
-            let st = LinearStep::new(k, a0, &diagonal_rate(k, b0.as_deref()), dt);
-            (st.e, st.chol)
-        }
-        // Euler–Maruyama and the weak2 predictor: E0 = I + A dt, L0 = diag(b) sqrt(dt).
-        _ => (identity_plus(k, a0, dt), diagonal(k, b0.as_deref(), sq)),
-    };
-    predict(k, &e0, noisy.then_some(&l0[..]), rng, buf.xi, y, buf.ybar);
-    if scheme == Scheme::EulerMaruyama {
-        y.copy_from_slice(buf.ybar);
-        return Ok(());
-    }
     sys.prepare(t + dt, buf.ybar, Stage::Predicted { from: t })?;
     let lin1 = sys
         .linear_part(t + dt, buf.ybar)

@@ -276,24 +276,64 @@ pub fn small_step<const K: usize, const PHI: bool>(
         }
         e = mul(&e, &e);
     }
-    let mut flat = [0.0; 9];
-    for i in 0..K {
-        for j in 0..K {
-            flat[i * K + j] = 0.5 * (sigma[i][j] + sigma[j][i]);
-        }
-    }
-    let l = cholesky_psd(K, &flat[..K * K]);
+    let sym: M<K> =
+        std::array::from_fn(|i| std::array::from_fn(|j| 0.5 * (sigma[i][j] + sigma[j][i])));
     SmallStep {
         e,
         phi,
-        chol: std::array::from_fn(|i| std::array::from_fn(|j| l[i * K + j])),
+        chol: cholesky_small(&sym),
     }
+}
+
+/// [`cholesky_psd`] of a `K x K` matrix on the stack (the same operations, the same bits).
+fn cholesky_small<const K: usize>(s: &[[f64; K]; K]) -> [[f64; K]; K] {
+    let mut l = [[0.0; K]; K];
+    let scale = (0..K).map(|i| s[i][i].abs()).fold(0.0, f64::max);
+    let tiny = 1e-14 * scale;
+    for j in 0..K {
+        let mut d = s[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if d <= tiny {
+            continue;
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        for i in j + 1..K {
+            let mut v = s[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v / ljj;
+        }
+    }
+    l
 }
 
 /// The exact step of one particle's velocity fluctuation, `du' = A u' dt + sqrt(q) dW`
 /// with frozen `A` (3 x 3) and isotropic noise rate `q`: `(exp(A dt), L)` with `L L^T` the
 /// step's covariance: what the kick–drift–kick O step calls once per SPH particle and step.
 pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
+    if a[0][2] == 0.0 && a[1][2] == 0.0 && a[2][0] == 0.0 && a[2][1] == 0.0 {
+        // An in-plane block and the third component alone (every 2-D G: its mean
+        // gradient has no third row or column): two small steps, the bits of the
+        // exponential scheme's 2 x 2 and 1 x 1 blocks, at less cost than one 3 x 3.
+        let p = small_step::<2, false>(
+            &[[a[0][0], a[0][1]], [a[1][0], a[1][1]]],
+            &[[q, 0.0], [0.0, q]],
+            dt,
+        );
+        let w = small_step::<1, false>(&[[a[2][2]]], &[[q]], dt);
+        let lift = |m: [[f64; 2]; 2], z: f64| {
+            [
+                [m[0][0], m[0][1], 0.0],
+                [m[1][0], m[1][1], 0.0],
+                [0.0, 0.0, z],
+            ]
+        };
+        return (lift(p.e, w.e[0][0]), lift(p.chol, w.chol[0][0]));
+    }
     let q3 = [[q, 0.0, 0.0], [0.0, q, 0.0], [0.0, 0.0, q]];
     let st = small_step::<3, false>(a, &q3, dt);
     (st.e, st.chol)
@@ -315,6 +355,25 @@ mod tests {
             for i in 0..3 {
                 for j in 0..3 {
                     assert!((e[i][j] - st.e[i * 3 + j]).abs() < 1e-14, "{dt}: E");
+                    let llt: f64 = (0..3).map(|k| l[i][k] * l[j][k]).sum();
+                    assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_full_three_by_three_ou_step_matches_the_general_block_step() {
+        // A G with a third row and column (a 3-D mean gradient): the 3 x 3 path.
+        let a = [[-0.9, 0.36, 0.05], [0.02, -0.9, 0.0], [0.1, 0.0, -0.7]];
+        for dt in [1e-3, 0.7, 40.0] {
+            let (e, l) = ou_step3(&a, 0.8, dt);
+            let flat: Vec<f64> = a.iter().flatten().copied().collect();
+            let q = [0.8, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.8];
+            let st = LinearStep::new(3, &flat, &q, dt);
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert_eq!(e[i][j], st.e[i * 3 + j], "{dt}: E");
                     let llt: f64 = (0..3).map(|k| l[i][k] * l[j][k]).sum();
                     assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
                 }

@@ -10,6 +10,7 @@ pub mod linear;
 pub mod march;
 pub mod scheme;
 pub mod split;
+pub mod together;
 
 pub use linear::LinearStep;
 pub use march::march;

@@ -72,6 +72,37 @@ pub struct Integrator {
     xi: Vec<f64>,
     ybar: Vec<f64>,
     kdk: super::split::KickDriftKick,
+    pending: Option<Pending>,
+}
+
+/// A step [`Integrator::begin`] began: its time, length and what its second stage needs.
+struct Pending {
+    t: f64,
+    dt: f64,
+    stage2: Stage2,
+}
+
+impl Pending {
+    fn new(t: f64, dt: f64, stage2: Stage2) -> Self {
+        Self { t, dt, stage2 }
+    }
+}
+
+/// What each scheme's second stage carries from its first (the rest is in the buffers).
+enum Stage2 {
+    Weak2 {
+        noisy: bool,
+    },
+    Exponential {
+        noisy: bool,
+        lin: super::LinearPart,
+        c0: Vec<f64>,
+    },
+    Blocks {
+        noisy: bool,
+        lin: super::LinearPart,
+    },
+    Split,
 }
 
 impl Integrator {
@@ -85,6 +116,7 @@ impl Integrator {
             xi: Vec::new(),
             ybar: Vec::new(),
             kdk: Default::default(),
+            pending: None,
         }
     }
 
@@ -106,6 +138,31 @@ impl Integrator {
         y: &mut [f64],
         rng: Option<&mut R>,
     ) -> Result<(), StepError> {
+        self.begin(sys, t, dt, y, rng)?;
+        self.finish(sys, y)
+    }
+
+    /// Whether a step from `y` evaluates the system at its start (every scheme but the
+    /// splitting, whose first kick reuses the last step's rates when it ended at `y`): a
+    /// coupled ensemble computes its means before such a step.
+    pub fn evaluates_at_start(&self, y: &[f64]) -> bool {
+        self.scheme != Scheme::KickDriftKick || self.kdk.evaluates_at_start(y)
+    }
+
+    /// The first part of a step, up to the state at which the step evaluates the system
+    /// a second time ([`Self::stage_state`]); [`Self::finish`] takes the rest, with the
+    /// same `y`. Between the two, systems stepped together can compute what couples them
+    /// from every member's stage state ([`super::together`]). A scheme without a second
+    /// evaluation (Euler–Maruyama) completes the step here.
+    pub fn begin<S: SdeSystem, R: Rng + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        rng: Option<&mut R>,
+    ) -> Result<(), StepError> {
+        assert!(self.pending.is_none(), "a step was begun and not finished");
         let n = y.len();
         debug_assert_eq!(n, sys.dim());
         let noisy = sys.has_diffusion();
@@ -115,21 +172,29 @@ impl Integrator {
             ));
         }
         if self.scheme == Scheme::KickDriftKick {
-            return self.kdk.step(sys, t, dt, y, rng);
+            self.kdk.begin(sys, t, dt, y, rng)?;
+            self.pending = Some(Pending::new(t, dt, Stage2::Split));
+            return Ok(());
         }
         sys.prepare(t, y, Stage::Start)?;
         let lin = sys.linear_part(t, y);
         if let Some(lin) = lin.as_ref() {
             lin.check(n)?;
         }
-        if let Some(lin) = lin.as_ref().filter(|l| blocks::eligible(l, n, noisy)) {
-            let buf = blocks::Buffers {
-                xi: &mut self.xi,
-                ybar: &mut self.ybar,
-            };
-            blocks::step(self.scheme, sys, t, dt, y, noisy, lin, rng, buf)?;
-            return sys.after_step(t + dt, y);
-        }
+        let lin = match lin {
+            Some(lin) if blocks::eligible(&lin, n, noisy) => {
+                let buf = blocks::Buffers {
+                    xi: &mut self.xi,
+                    ybar: &mut self.ybar,
+                };
+                if blocks::begin(self.scheme, dt, y, noisy, &lin, rng, buf) {
+                    return sys.after_step(t + dt, y);
+                }
+                self.pending = Some(Pending::new(t, dt, Stage2::Blocks { noisy, lin }));
+                return Ok(());
+            }
+            other => other,
+        };
         if let Some(rng) = rng.filter(|_| noisy) {
             // Normals only where there is noise at the step's start (an SPH particle
             // system's positions, densities and walls have none).
@@ -144,9 +209,15 @@ impl Integrator {
                 };
             }
         }
-        match (self.scheme, lin) {
-            (Scheme::Weak2, _) => self.weak2(sys, t, dt, y, noisy)?,
-            (Scheme::Exponential, Some(lin)) => self.exponential(sys, t, dt, y, noisy, lin)?,
+        let stage2 = match (self.scheme, lin) {
+            (Scheme::Weak2, _) => {
+                self.weak2_predict(sys, t, dt, y, noisy);
+                Stage2::Weak2 { noisy }
+            }
+            (Scheme::Exponential, Some(lin)) => {
+                let c0 = self.exponential_predict(sys, t, dt, y, noisy, &lin);
+                Stage2::Exponential { noisy, lin, c0 }
+            }
             (Scheme::Exponential, None) => {
                 // No silent fallback to Euler–Maruyama: configurations are refused before
                 // the run; this guards systems built by hand.
@@ -154,8 +225,49 @@ impl Integrator {
                     "the exponential scheme needs a linear part of the drift, and this system has none: use weak2 or euler-maruyama",
                 ));
             }
-            (Scheme::EulerMaruyama, _) => self.euler_maruyama(sys, t, dt, y, noisy),
-            (Scheme::KickDriftKick, _) => unreachable!("stepped by the splitting above"),
+            (Scheme::EulerMaruyama, _) => {
+                self.euler_maruyama(sys, t, dt, y, noisy);
+                return sys.after_step(t + dt, y);
+            }
+            (Scheme::KickDriftKick, _) => unreachable!("begun by the splitting above"),
+        };
+        self.pending = Some(Pending::new(t, dt, stage2));
+        Ok(())
+    }
+
+    /// The state at which a begun step will evaluate the system again (`None`: no step
+    /// is pending).
+    pub fn stage_state(&self) -> Option<&[f64]> {
+        let p = self.pending.as_ref()?;
+        Some(match p.stage2 {
+            Stage2::Split => self.kdk.stage_state(),
+            _ => &self.ybar,
+        })
+    }
+
+    /// Drops a begun step (after a member of systems stepped together failed).
+    pub fn abandon(&mut self) {
+        self.pending = None;
+    }
+
+    /// The rest of the step [`Self::begin`] began (nothing if it completed there).
+    pub fn finish<S: SdeSystem>(&mut self, sys: &mut S, y: &mut [f64]) -> Result<(), StepError> {
+        let Some(Pending { t, dt, stage2 }) = self.pending.take() else {
+            return Ok(());
+        };
+        match stage2 {
+            Stage2::Split => return self.kdk.finish(sys, t, dt, y),
+            Stage2::Blocks { noisy, lin } => {
+                let buf = blocks::Buffers {
+                    xi: &mut self.xi,
+                    ybar: &mut self.ybar,
+                };
+                blocks::finish(self.scheme, sys, t, dt, y, noisy, &lin, buf)?;
+            }
+            Stage2::Weak2 { noisy } => self.weak2_correct(sys, t, dt, y, noisy)?,
+            Stage2::Exponential { noisy, lin, c0 } => {
+                self.exponential_correct(sys, t, dt, y, noisy, lin, c0)?
+            }
         }
         sys.after_step(t + dt, y)
     }
@@ -181,21 +293,20 @@ impl Integrator {
         }
     }
 
-    fn weak2<S: SdeSystem>(
+    /// Heun's predictor: `ybar = y + a dt + b dW`.
+    fn weak2_predict<S: SdeSystem>(
         &mut self,
         sys: &mut S,
         t: f64,
         dt: f64,
-        y: &mut [f64],
+        y: &[f64],
         noisy: bool,
-    ) -> Result<(), StepError> {
+    ) {
         let n = y.len();
-        self.a1.resize(n, 0.0);
         self.ybar.resize(n, 0.0);
         sys.drift(t, y, &mut self.a0);
         let sq = dt.sqrt();
         if noisy {
-            self.b1.resize(n, 0.0);
             for (((yb, &yi), &a), (&b, &x)) in self
                 .ybar
                 .iter_mut()
@@ -210,10 +321,25 @@ impl Integrator {
                 *yb = yi + a * dt;
             }
         }
+    }
+
+    /// Heun's corrector, from the predicted state.
+    fn weak2_correct<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        noisy: bool,
+    ) -> Result<(), StepError> {
+        let n = y.len();
+        self.a1.resize(n, 0.0);
+        let sq = dt.sqrt();
         sys.prepare(t + dt, &self.ybar, Stage::Predicted { from: t })?;
         sys.drift(t + dt, &self.ybar, &mut self.a1);
         let a = self.a0.iter().zip(&self.a1);
         if noisy {
+            self.b1.resize(n, 0.0);
             sys.diffusion(t + dt, &self.ybar, &mut self.b1);
             // Trapezoidal noise intensity keeps weak order 2 for time-dependent b.
             let b = self.b0.iter().zip(&self.b1);
@@ -235,27 +361,28 @@ impl Integrator {
     /// Code_Saturne's Lagrangian module, second order for slowly varying coefficients,
     /// exact when they are frozen, stable for any `dt` in the linear part. The remainder
     /// (and every component outside the blocks) is stepped with the trapezoidal rule, as
-    /// in Heun's scheme.
-    fn exponential<S: SdeSystem>(
+    /// in Heun's scheme. This is the predictor: `ybar`, and the remainder at the start
+    /// (returned).
+    fn exponential_predict<S: SdeSystem>(
         &mut self,
         sys: &mut S,
         t: f64,
         dt: f64,
-        y: &mut [f64],
+        y: &[f64],
         noisy: bool,
-        lin: super::LinearPart,
-    ) -> Result<(), StepError> {
+        lin: &super::LinearPart,
+    ) -> Vec<f64> {
         let n = y.len();
         self.ybar.resize(n, 0.0);
         // Remainder c = a(y) - A y.
         let mut c0 = Vec::new();
         if lin.has_remainder {
             sys.drift(t, y, &mut self.a0);
-            c0 = remainder(&lin, y, &self.a0);
+            c0 = remainder(lin, y, &self.a0);
         }
         let c0r = lin.has_remainder.then_some(c0.as_slice());
         apply_linear(
-            &lin,
+            lin,
             None,
             dt,
             noisy.then_some(&self.b0[..]),
@@ -264,6 +391,22 @@ impl Integrator {
             y,
             &mut self.ybar,
         );
+        c0
+    }
+
+    /// The exponential scheme's corrector, from the predicted state.
+    #[allow(clippy::too_many_arguments)]
+    fn exponential_correct<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        noisy: bool,
+        lin: super::LinearPart,
+        c0: Vec<f64>,
+    ) -> Result<(), StepError> {
+        let n = y.len();
         sys.prepare(t + dt, &self.ybar, Stage::Predicted { from: t })?;
         let Some(lin1) = sys.linear_part(t + dt, &self.ybar) else {
             y.copy_from_slice(&self.ybar);

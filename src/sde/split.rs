@@ -44,6 +44,8 @@ pub(super) struct KickDriftKick {
     rates: Vec<f64>,
     predicted: Vec<f64>,
     next: Vec<f64>,
+    /// The velocity components of the step under way.
+    velocities: Range<usize>,
 }
 
 impl KickDriftKick {
@@ -58,7 +60,10 @@ impl KickDriftKick {
         self.rates = rates;
     }
 
-    pub(super) fn step<S: SdeSystem, R: Rng + ?Sized>(
+    /// The first part of a step: the first kick, the O step and the drift. The state at
+    /// which the step's rates are then evaluated is [`Self::stage_state`]; `y` holds the
+    /// drifted state until [`Self::finish`].
+    pub(super) fn begin<S: SdeSystem, R: Rng + ?Sized>(
         &mut self,
         sys: &mut S,
         t: f64,
@@ -74,7 +79,7 @@ impl KickDriftKick {
         let n = y.len();
         assert_eq!(split.positions.len(), split.velocities.len());
         // First kick's rates: the last step's, if it ended at this very state.
-        if self.cached_y.as_slice() != &y[..] {
+        if self.evaluates_at_start(y) {
             self.rates.resize(n, 0.0);
             sys.prepare(t, y, Stage::Start)?;
             sys.kick_rates(t, y, &mut self.rates);
@@ -113,11 +118,36 @@ impl KickDriftKick {
         {
             *p += h * a;
         }
+        self.velocities = vel;
+        Ok(())
+    }
+
+    /// Whether a step from `y` starts with an evaluation of the rates (none when the
+    /// last step ended at this very state).
+    pub(super) fn evaluates_at_start(&self, y: &[f64]) -> bool {
+        self.cached_y.as_slice() != y
+    }
+
+    /// The state at which a begun step evaluates its rates.
+    pub(super) fn stage_state(&self) -> &[f64] {
+        &self.predicted
+    }
+
+    /// The rest of the step [`Self::begin`] began (`y` as it left it): the rates at the
+    /// stage state and the second kick.
+    pub(super) fn finish<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+    ) -> Result<(), StepError> {
+        let vel = self.velocities.clone();
         sys.prepare(t + dt, &self.predicted, Stage::Predicted { from: t })?;
         sys.kick_rates(t + dt, &self.predicted, &mut self.next);
         // B: the second half kick.
         for (yi, a) in y[vel.clone()].iter_mut().zip(&self.next[vel.clone()]) {
-            *yi += h * a;
+            *yi += 0.5 * dt * a;
         }
         std::mem::swap(&mut self.rates, &mut self.next);
         sys.after_step(t + dt, y)?;

@@ -144,10 +144,10 @@ pub struct SphSystem<const D: usize> {
     pub langevin: Option<LangevinModel>,
     /// Its per-particle fields (empty without it).
     pub lfields: LangevinFields,
-    /// The slab mean profile across members, set by the runner before each step
-    /// (`model.mean = "slab"`).
+    /// The slab mean profile across members, set by the runner before each step and
+    /// between its stages (`model.mean = "slab"`).
     pub slab: Option<SlabMean>,
-    /// Every member's fluid particles at the start of the step, set by the runner
+    /// Every member's fluid particles at the stage being evaluated, set by the runner
     /// (`model.mean = "ensemble-kernel"`).
     pub cloud: Option<std::sync::Arc<EnsembleCloud<D>>>,
     /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
@@ -744,7 +744,7 @@ impl<const D: usize> SphSystem<D> {
 
     /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel
     /// mean, `<u>`, `grad <u>` and the stress from the least-squares fit over every
-    /// member's neighbours ([`EnsembleCloud::fit`]) as they stood at the step's start.
+    /// member's neighbours ([`EnsembleCloud::fit`]) at the stage being evaluated.
     fn ensemble_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let cloud = self
             .cloud

@@ -4,7 +4,9 @@
 //! step in the middle; the exponential scheme steps each particle's velocity block
 //! exactly too). Every member draws its normals from its own stream (`ensemble::member_stream`),
 //! so a member's path does not depend on what else runs, with the kernel mean; the slab
-//! mean couples the members through the profile they share, computed before each step.
+//! and ensemble-kernel means couple the members through the profile or cloud they share,
+//! computed from every member's state before each step and again between its stages
+//! ([`crate::sde::together`]).
 
 pub mod checkpoint;
 pub mod plots;
@@ -23,7 +25,6 @@ use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 use serde_json::json;
 use stats::{MemberProfile, MemberSums};
 use std::time::Instant;
@@ -279,7 +280,8 @@ fn integrate_d<const D: usize>(
     }
 }
 
-/// How the members' means couple them (computed from all members before each step).
+/// How the members' means couple them (computed from all members before each step and
+/// between its stages).
 struct Coupling {
     slab: bool,
     slab_pressure: bool,
@@ -307,47 +309,63 @@ struct Members<'a, const D: usize> {
     pb: indicatif::ProgressBar,
 }
 
-impl<const D: usize> Members<'_, D> {
-    /// One step of every member from `t` by `dt`, the coupled means first.
-    fn step(&mut self, t: f64, dt: f64) -> Result<(), RunFailure> {
-        let c = &self.coupling;
-        let members = &mut self.members;
-        if c.slab {
+impl<const D: usize> crate::sde::together::Member for Member<D> {
+    type System = SphSystem<D>;
+    type Rng = Xoshiro256PlusPlus;
+    fn parts(&mut self) -> crate::sde::together::Parts<'_, SphSystem<D>, Xoshiro256PlusPlus> {
+        crate::sde::together::Parts {
+            integ: &mut self.integ,
+            sys: &mut self.sys,
+            y: &mut self.y,
+            rng: Some(&mut self.rng),
+        }
+    }
+}
+
+impl Coupling {
+    /// The coupled means from every member's state at this stage, set in each member.
+    fn couple<const D: usize>(&self, bins: &Bins, members: &mut [Member<D>]) {
+        use crate::sde::together::Member as _;
+        if self.slab {
             let views: Vec<(&SphSystem<D>, &[f64])> =
-                members.iter().map(|m| (&m.sys, m.y.as_slice())).collect();
-            let mut s = stats::slab_mean(self.bins, &views);
-            if c.slab_pressure {
-                s.accel_y = stats::slab_pressure_acceleration(self.bins, &views, c.mean_sound);
+                members.iter_mut().map(|m| m.parts().view()).collect();
+            let mut s = stats::slab_mean(bins, &views);
+            if self.slab_pressure {
+                s.accel_y = stats::slab_pressure_acceleration(bins, &views, self.mean_sound);
             }
             for m in members.iter_mut() {
                 m.sys.slab = Some(s.clone());
             }
         }
-        if c.ensemble_kernel {
-            let states: Vec<&[f64]> = members.iter().map(|m| m.y.as_slice()).collect();
-            let cloud = std::sync::Arc::new(members[0].sys.ensemble_cloud(&states));
+        if self.ensemble_kernel {
+            let views: Vec<(&SphSystem<D>, &[f64])> =
+                members.iter_mut().map(|m| m.parts().view()).collect();
+            let states: Vec<&[f64]> = views.iter().map(|v| v.1).collect();
+            let cloud = std::sync::Arc::new(views[0].0.ensemble_cloud(&states));
             for m in members.iter_mut() {
                 m.sys.cloud = Some(cloud.clone());
             }
         }
-        let results: Vec<Result<(), (usize, String)>> = members
-            .par_iter_mut()
-            .map(|m| {
-                m.last_good.copy_from_slice(&m.y);
-                m.integ
-                    .step(&mut m.sys, t, dt, &mut m.y, Some(&mut m.rng))
-                    .map_err(|err| (m.index, err.message))
-            })
-            .collect();
-        match results.into_iter().find_map(|r| r.err()) {
-            Some((member, message)) => Err(RunFailure {
-                step: self.steps + 1,
-                time: t + dt,
-                member,
-                message,
-            }),
-            None => Ok(()),
+    }
+}
+
+impl<const D: usize> Members<'_, D> {
+    /// One step of every member from `t` by `dt`, stepped together: the coupled means
+    /// from every member's state before the step and again between its stages.
+    fn step(&mut self, t: f64, dt: f64) -> Result<(), RunFailure> {
+        for m in self.members.iter_mut() {
+            m.last_good.copy_from_slice(&m.y);
         }
+        let (c, bins) = (&self.coupling, self.bins);
+        crate::sde::together::step(&mut self.members, t, dt, |members, _| {
+            c.couple(bins, members)
+        })
+        .map_err(|(k, err)| RunFailure {
+            step: self.steps + 1,
+            time: t + dt,
+            member: self.members[k].index,
+            message: err.message,
+        })
     }
 
     /// The outputs at `t`: every member's sums, the stored members' frames.

@@ -1,0 +1,90 @@
+//! Systems stepped together, synchronised between the stages of each step: every
+//! member's step is begun ([`Integrator::begin`]), what couples the members (a mean over
+//! all of them: the GLM's slab or ensemble-kernel mean) is computed from every member's
+//! state at the stage where the step evaluates the system again, and then every step is
+//! finished. So a coupled mean is never older than the stage it serves, and Heun's or the
+//! splitting's second order holds for the ensemble as a whole (test
+//! `tests/sde_together.rs`), where a mean frozen over the step would make it first order.
+//! Each member keeps its own stream: its normals do not depend on what else runs.
+
+use super::{Integrator, SdeSystem, Stage, StepError};
+use rand::Rng;
+use rayon::prelude::*;
+
+/// One member's integrator, system, state and stream.
+pub struct Parts<'a, S, R: ?Sized> {
+    pub integ: &'a mut Integrator,
+    pub sys: &'a mut S,
+    pub y: &'a mut [f64],
+    pub rng: Option<&'a mut R>,
+}
+
+impl<'a, S, R: ?Sized> Parts<'a, S, R> {
+    /// The system and the state a coupling is computed from: the stage state while a
+    /// step is begun, the member's state otherwise.
+    pub fn view(self) -> (&'a S, &'a [f64]) {
+        let integ: &'a Integrator = self.integ;
+        let y: &'a [f64] = self.y;
+        (self.sys, integ.stage_state().unwrap_or(y))
+    }
+}
+
+/// A member of an ensemble stepped together.
+pub trait Member: Send {
+    type System: SdeSystem;
+    type Rng: Rng + ?Sized;
+    fn parts(&mut self) -> Parts<'_, Self::System, Self::Rng>;
+}
+
+/// One step of every member from `t` by `dt`, in parallel, with `couple(members,
+/// stage)` called before the step (`Stage::Start`: the splitting's O step uses it even
+/// where its first kick reuses the last rates) and between the stages
+/// (`Stage::Predicted`, when the scheme has a second stage). The error is the first
+/// failing member's (by position in `members`), whatever the thread count; after it the
+/// members' steps are abandoned.
+pub fn step<M: Member>(
+    members: &mut [M],
+    t: f64,
+    dt: f64,
+    mut couple: impl FnMut(&mut [M], Stage),
+) -> Result<(), (usize, StepError)> {
+    couple(members, Stage::Start);
+    let begun = first_error(members.par_iter_mut().map(|m| {
+        let p = m.parts();
+        p.integ.begin(p.sys, t, dt, p.y, p.rng)
+    }));
+    if let Err(e) = begun {
+        abandon(members);
+        return Err(e);
+    }
+    if members
+        .iter_mut()
+        .any(|m| m.parts().integ.stage_state().is_some())
+    {
+        couple(members, Stage::Predicted { from: t });
+    }
+    let finished = first_error(members.par_iter_mut().map(|m| {
+        let p = m.parts();
+        p.integ.finish(p.sys, p.y)
+    }));
+    if finished.is_err() {
+        abandon(members);
+    }
+    finished
+}
+
+fn first_error(
+    results: impl IndexedParallelIterator<Item = Result<(), StepError>>,
+) -> Result<(), (usize, StepError)> {
+    let all: Vec<Result<(), StepError>> = results.collect();
+    match all.into_iter().enumerate().find(|(_, r)| r.is_err()) {
+        Some((k, Err(e))) => Err((k, e)),
+        _ => Ok(()),
+    }
+}
+
+fn abandon<M: Member>(members: &mut [M]) {
+    for m in members {
+        m.parts().integ.abandon();
+    }
+}

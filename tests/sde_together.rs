@@ -1,0 +1,213 @@
+//! Systems stepped together (`sde::together`): a mean over the members computed at every
+//! stage keeps each scheme's order for the coupled ensemble; a mean frozen over the step
+//! (computed before it only) makes it first order. The members are oscillators coupled
+//! through their mean position, `x'' = -(x - X) - X^3`, `X` the ensemble mean (nonlinear,
+//! so that a lagged `X` is an O(dt) error).
+
+use langevin_sph::sde::together::{self, Member, Parts};
+use langevin_sph::sde::{BlockGroup, Integrator, LinearPart, Scheme, SdeSystem, Split, Stage};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// One oscillator `(x, v)`; `mean` is the ensemble's mean position, set by the coupling.
+struct Oscillator {
+    mean: f64,
+}
+
+fn force(x: f64, mean: f64) -> f64 {
+    -(x - mean) - mean * mean * mean
+}
+
+impl SdeSystem for Oscillator {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        a[0] = y[1];
+        a[1] = force(y[0], self.mean);
+    }
+    /// `[[0, 1], [-1, 0]]` and the remainder `X - X^3` on the velocity.
+    fn linear_part(&mut self, _t: f64, _y: &[f64]) -> Option<LinearPart> {
+        Some(LinearPart {
+            groups: vec![BlockGroup {
+                k: 2,
+                start: 0,
+                count: 1,
+                a: vec![0.0, 1.0, -1.0, 0.0],
+            }],
+            has_remainder: true,
+            shared_noise: None,
+        })
+    }
+    fn split(&self) -> Option<Split> {
+        Some(Split {
+            positions: 0..1,
+            velocities: 1..2,
+        })
+    }
+}
+
+struct Osc {
+    integ: Integrator,
+    sys: Oscillator,
+    y: Vec<f64>,
+}
+
+impl Member for Osc {
+    type System = Oscillator;
+    type Rng = Xoshiro256PlusPlus;
+    fn parts(&mut self) -> Parts<'_, Oscillator, Xoshiro256PlusPlus> {
+        Parts {
+            integ: &mut self.integ,
+            sys: &mut self.sys,
+            y: &mut self.y,
+            rng: None,
+        }
+    }
+}
+
+const M: usize = 5;
+
+fn start(k: usize) -> [f64; 2] {
+    [0.3 + 0.25 * k as f64, 0.1 * k as f64 - 0.2]
+}
+
+/// The members' mean position at the stage the coupling is asked for.
+fn couple(members: &mut [Osc]) {
+    let mean = members
+        .iter_mut()
+        .map(|m| m.parts().view().1[0])
+        .sum::<f64>()
+        / M as f64;
+    for m in members {
+        m.sys.mean = mean;
+    }
+}
+
+/// The members at `t_end` stepped together by `dt`; `every_stage: false` computes the
+/// mean before each step only.
+fn run(scheme: Scheme, dt: f64, t_end: f64, every_stage: bool) -> Vec<[f64; 2]> {
+    let mut members: Vec<Osc> = (0..M)
+        .map(|k| Osc {
+            integ: Integrator::new(scheme, 2),
+            sys: Oscillator { mean: 0.0 },
+            y: start(k).to_vec(),
+        })
+        .collect();
+    let steps = (t_end / dt).round() as usize;
+    for n in 0..steps {
+        together::step(&mut members, n as f64 * dt, dt, |ms, stage| {
+            if every_stage || stage == Stage::Start {
+                couple(ms)
+            }
+        })
+        .unwrap();
+    }
+    members.iter().map(|m| [m.y[0], m.y[1]]).collect()
+}
+
+/// The whole ensemble as one ODE, `X` from its own state: what stepping together at
+/// every stage must reproduce.
+struct Whole;
+
+impl SdeSystem for Whole {
+    fn dim(&self) -> usize {
+        2 * M
+    }
+    fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        let mean = (0..M).map(|k| y[2 * k]).sum::<f64>() / M as f64;
+        for k in 0..M {
+            a[2 * k] = y[2 * k + 1];
+            a[2 * k + 1] = force(y[2 * k], mean);
+        }
+    }
+}
+
+/// The exact solution to round-off: RK4 of the whole ensemble at a tiny step.
+fn reference(t_end: f64) -> Vec<[f64; 2]> {
+    let mut y: Vec<f64> = (0..M).flat_map(start).collect();
+    let (n, mut sys) = (20_000, Whole);
+    let h = t_end / n as f64;
+    let mut k = vec![vec![0.0; 2 * M]; 4];
+    for _ in 0..n {
+        let mut tmp;
+        sys.drift(0.0, &y, &mut k[0]);
+        for s in 1..4 {
+            let c = if s == 3 { h } else { 0.5 * h };
+            tmp = y
+                .iter()
+                .zip(&k[s - 1])
+                .map(|(a, b)| a + c * b)
+                .collect::<Vec<_>>();
+            let (_, rest) = k.split_at_mut(s);
+            sys.drift(0.0, &tmp, &mut rest[0]);
+        }
+        for i in 0..2 * M {
+            y[i] += h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+        }
+    }
+    y.chunks(2).map(|c| [c[0], c[1]]).collect()
+}
+
+fn error(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[test]
+fn stepping_together_is_heun_on_the_whole_ensemble_bit_for_bit() {
+    let (dt, t_end) = (0.05, 1.0);
+    let together = run(Scheme::Weak2, dt, t_end, true);
+    let mut y: Vec<f64> = (0..M).flat_map(start).collect();
+    let mut integ = Integrator::new(Scheme::Weak2, 2 * M);
+    for n in 0..20 {
+        integ
+            .step(
+                &mut Whole,
+                n as f64 * dt,
+                dt,
+                &mut y,
+                None::<&mut Xoshiro256PlusPlus>,
+            )
+            .unwrap();
+    }
+    let whole: Vec<[f64; 2]> = y.chunks(2).map(|c| [c[0], c[1]]).collect();
+    assert_eq!(together, whole);
+}
+
+/// Errors at t = 2 for dt = 0.1, 0.05, 0.025: second order (ratio 4 per halving) with
+/// the mean at every stage, first order (ratio 2) with it frozen over the step.
+#[test]
+fn a_mean_at_every_stage_keeps_second_order_and_a_frozen_one_does_not() {
+    let t_end = 2.0;
+    let exact = reference(t_end);
+    for scheme in [Scheme::Weak2, Scheme::Exponential, Scheme::KickDriftKick] {
+        let errors = |every: bool| -> Vec<f64> {
+            [0.1, 0.05, 0.025]
+                .iter()
+                .map(|&dt| error(&run(scheme, dt, t_end, every), &exact))
+                .collect()
+        };
+        let (sync, frozen) = (errors(true), errors(false));
+        let ratio = |e: &[f64]| e[1] / e[2];
+        println!(
+            "{}: synchronised {sync:?} (ratio {:.2}), frozen {frozen:?} (ratio {:.2})",
+            scheme.name(),
+            ratio(&sync),
+            ratio(&frozen)
+        );
+        assert!(
+            (3.4..4.6).contains(&ratio(&sync)),
+            "{}: {sync:?}",
+            scheme.name()
+        );
+        assert!(
+            (1.6..2.6).contains(&ratio(&frozen)),
+            "{}: {frozen:?}",
+            scheme.name()
+        );
+        assert!(frozen[2] > 5.0 * sync[2], "{}", scheme.name());
+    }
+}
