@@ -551,3 +551,68 @@ fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
     eprintln!("SPH pressure: -<u'v'> / (r_12 k) = {r:.3} +- {se:.3}");
     assert!(r < 0.2, "SPH pressure: {r:.3} +- {se:.3}");
 }
+
+/// The mean momentum balance of each member, `dU_b/dt = F + <f_w> + <f_L>`: the body
+/// force, the wall particles' pair forces (`wall_accel`) and the Langevin drift's net
+/// momentum (`drift_accel`: the kernel mean of eq. 16 is not the mean of the particles it
+/// acts on, so `sum G (u - <u>)` is not zero), each member's change of bulk velocity over
+/// 0.5 s against the forces integrated over the same outputs, within 4 SE across the 8
+/// members (the noise's random walk is the scatter). Without the mean operator's
+/// momentum the balance is off by more than 4 SE: the term is measured, not assumed.
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take() {
+    use langevin_sph::run::glm::stats::{profiles, MemberSums};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("balance");
+    let o = run(
+        &out,
+        &[
+            "ensemble.members=8",
+            "scene.nx=20",
+            "time.end=0.5",
+            "time.output_every=0.05",
+            "output.average_from=0.25",
+            "output.plot=false",
+        ],
+        2,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = dataset(&out, "/profiles/time");
+    let nb = dataset(&out, "/profiles/y").len();
+    let raw = dataset(&out, "/per_member/sums");
+    let (m, nt, len) = (8, t.len(), MemberSums::len(nb));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let fe = s["u_star"]["force_balance"].as_f64().unwrap().powi(2) / 0.05;
+    let frames: Vec<Vec<MemberSums>> = (0..nt)
+        .map(|i| {
+            (0..m)
+                .map(|k| MemberSums::from_flat(nb, &raw[(k * nt + i) * len..][..len]))
+                .collect()
+        })
+        .collect();
+    let prof: Vec<_> = frames.iter().map(|f| profiles(f)).collect();
+    let span = t[nt - 1] - t[0];
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    // Trapezoidal time integral of a per-output value over the outputs.
+    let integral = |x: &dyn Fn(usize) -> f64| -> f64 {
+        (1..nt)
+            .map(|i| 0.5 * (x(i) + x(i - 1)) * (t[i] - t[i - 1]))
+            .sum::<f64>()
+            / span
+    };
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for k in 0..m {
+        let dub = (prof[nt - 1][k].bulk - prof[0][k].bulk) / span;
+        let fw = integral(&|i| mean(&prof[i][k].wall_accel));
+        let fl = integral(&|i| mean(&prof[i][k].drift_accel));
+        with.push(dub - (fe + fw + fl));
+        without.push(dub - (fe + fw));
+    }
+    let (d, se) = langevin_sph::ensemble::mean_se(&with);
+    let (d0, se0) = langevin_sph::ensemble::mean_se(&without);
+    eprintln!("dU_b/dt - (F + f_w + f_L) = {d:.5} +- {se:.5}; without f_L {d0:.5} +- {se0:.5}");
+    assert!(d.abs() < 4.0 * se, "{d} +- {se}");
+    assert!(d0.abs() > 4.0 * se0, "{d0} +- {se0}");
+}

@@ -289,6 +289,20 @@ impl<const D: usize> SphSystem<D> {
         std::array::from_fn(|k| u[k] - mean[k])
     }
 
+    /// The Langevin drift `G_a (u_a - <u>_a)` of fluid particle `a` at `y` (three
+    /// components), with the last mean fields and coefficients (zero without the GLM): a
+    /// mean operator whose `<u>` is not the mean of the particles it acts on leaves its
+    /// sum over the particles non-zero, a momentum source the shear-stress budget counts.
+    pub fn langevin_drift(&self, a: usize, y: &[f64]) -> [f64; 3] {
+        if self.langevin.is_none() || self.kind[a] != ParticleKind::Fluid {
+            return [0.0; 3];
+        }
+        let (_, vel, _) = self.unpack(y);
+        let f = self.fluctuation(vel, self.w_prime(y), a);
+        let g = &self.lfields.coef[a].g;
+        std::array::from_fn(|k| (0..3).map(|j| g[k][j] * f[j]).sum())
+    }
+
     /// Total viscosity `nu + nu_T` of particle `a`.
     #[inline]
     fn total_nu(&self, a: usize) -> f64 {
@@ -366,30 +380,7 @@ impl<const D: usize> SphSystem<D> {
                     (rho[b], self.pressure[b] / (rho[b] * rho[b]), du, du, nu_ab)
                 }
                 ParticleKind::Wall => {
-                    let (w, d_b) = self.wall_of[b];
-                    let d_a = p.walls[w as usize].distance(xa);
-                    let (uv, nu_ab) = match turb.map(|t| (t, t.wall_function)) {
-                        None => {
-                            let beta = Wall::beta(d_a, d_b, p.beta_max);
-                            (std::array::from_fn(|i| beta * ua[i]), p.nu)
-                        }
-                        Some((_, WallFunction::Stress)) => {
-                            // The velocity difference that makes this pair's viscous
-                            // force carry the wall stress u*^2 across d_a + d_b.
-                            let us = self.u_star(a);
-                            let g = us * us / nu_a * (d_a + d_b);
-                            let t = &self.tangent[a];
-                            (std::array::from_fn(|i| g * t[i]), nu_a)
-                        }
-                        // Pressure only: the reflection at y_p carries the wall stress.
-                        Some((_, WallFunction::Reflection)) => ([0.0; D], nu_a),
-                        Some((tm, WallFunction::Paper)) => {
-                            let (ub, nu_b) = self.paper_boundary(tm, a);
-                            let du = std::array::from_fn(|i| ua[i] - ub[i]);
-                            (du, tm.pair_viscosity.mean(nu_a, nu_b))
-                        }
-                    };
-                    let pb2 = if p.wall_tension { pa2 } else { pa2.max(0.0) };
+                    let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
                     (ra, pb2, *ua, uv, nu_ab)
                 }
             };
@@ -411,6 +402,92 @@ impl<const D: usize> SphSystem<D> {
             }
         });
         (acc, drho)
+    }
+
+    /// What fluid particle `a` (at `xa`, velocity `ua`, `p_a / rho_a^2 = pa2`, total
+    /// viscosity `nu_a`) sees of wall particle `b`: the velocity difference its viscous
+    /// term acts on, the pair viscosity, and `p_b / rho_b^2` (the wall treatments of
+    /// eq. 8, the stress wall function and the reflection; Morris's extrapolation for
+    /// the laminar channel).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn wall_pair(
+        &self,
+        a: usize,
+        xa: &[f64; D],
+        ua: &[f64; D],
+        pa2: f64,
+        nu_a: f64,
+        b: usize,
+        turb: Option<&EddyViscosityModel>,
+    ) -> ([f64; D], f64, f64) {
+        let p = &self.p;
+        let (w, d_b) = self.wall_of[b];
+        let d_a = p.walls[w as usize].distance(xa);
+        let (uv, nu_ab) = match turb.map(|t| (t, t.wall_function)) {
+            None => {
+                let beta = Wall::beta(d_a, d_b, p.beta_max);
+                (std::array::from_fn(|i| beta * ua[i]), p.nu)
+            }
+            Some((_, WallFunction::Stress)) => {
+                // The velocity difference that makes this pair's viscous
+                // force carry the wall stress u*^2 across d_a + d_b.
+                let us = self.u_star(a);
+                let g = us * us / nu_a * (d_a + d_b);
+                let t = &self.tangent[a];
+                (std::array::from_fn(|i| g * t[i]), nu_a)
+            }
+            // Pressure only: the reflection at y_p carries the wall stress.
+            Some((_, WallFunction::Reflection)) => ([0.0; D], nu_a),
+            Some((tm, WallFunction::Paper)) => {
+                let (ub, nu_b) = self.paper_boundary(tm, a);
+                let du = std::array::from_fn(|i| ua[i] - ub[i]);
+                (du, tm.pair_viscosity.mean(nu_a, nu_b))
+            }
+        };
+        let pb2 = if p.wall_tension { pa2 } else { pa2.max(0.0) };
+        (uv, nu_ab, pb2)
+    }
+
+    /// The acceleration of fluid particle `a` by its wall particles alone (their pressure
+    /// and viscous pairs of [`Self::rates`]), at `y` with the fields of the last
+    /// evaluation: the momentum the wall takes from the fluid inside its kernel support,
+    /// which the GLM's shear-stress budget counts (docs/output.md).
+    pub fn wall_acceleration(&self, a: usize, y: &[f64]) -> [f64; D] {
+        let p = &self.p;
+        let (pos, vel, rho) = self.unpack(y);
+        let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
+        let pa2 = self.pressure[a] / (ra * ra);
+        let turb = self.turbulence.as_ref();
+        let nu_a = if turb.is_some() {
+            self.total_nu(a)
+        } else {
+            p.nu
+        };
+        let mut acc = [0.0; D];
+        // The walls stand still, so the cells of the last evaluation hold them where
+        // they are.
+        self.cells.for_each_neighbour(xa, |b, r, r2| {
+            if self.kind[b] != ParticleKind::Wall {
+                return;
+            }
+            let f = p.kernel.grad_factor(r2.sqrt());
+            let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
+            let mut cr = pressure_pair(p.mass, pa2, pb2, f);
+            let mut cu = 0.0;
+            match p.viscous_form {
+                ViscousForm::Monaghan => {
+                    cr += viscous_pair_monaghan(p.mass, nu_ab, ra, ra, &uv, &r, r2, self.eta2, f);
+                }
+                ViscousForm::Morris => {
+                    cu = viscous_pair_morris(p.mass, nu_ab, ra, ra, r2, self.eta2, f);
+                }
+            }
+            for i in 0..D {
+                acc[i] += cu * uv[i] + cr * r[i];
+            }
+        });
+        acc
     }
 
     /// One pair's share of `drho_a/dt`: continuity (eq. 3) with the velocity difference

@@ -571,15 +571,18 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         (mean, se)
     };
     let (mut rs, mut rs_se) = (Vec::new(), Vec::new());
-    let (mut visc, mut total) = (Vec::new(), Vec::new());
+    let (mut visc, mut wall, mut total) = (Vec::new(), Vec::new(), Vec::new());
+    let mut mean_op = Vec::new();
     for f in &r.profiles {
         let refs: Vec<&MemberProfile> = f.iter().collect();
         let (a, b) = stress_of(&refs);
         rs.extend(a);
         rs_se.extend(b);
-        let (v, t) = shear_budget(&refs, &bins, nu);
-        visc.extend(v);
-        total.extend(t);
+        let budget = shear_budget(&refs, &bins, nu);
+        visc.extend(budget.viscous);
+        wall.extend(budget.wall);
+        mean_op.extend(budget.mean_operator);
+        total.extend(budget.total);
     }
     file.push(Dataset::f64(
         "/profiles/reynolds_stress",
@@ -595,6 +598,16 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "/profiles/shear_stress/viscous",
         vec![nt, nb],
         visc,
+    ));
+    file.push(Dataset::f64(
+        "/profiles/shear_stress/wall",
+        vec![nt, nb],
+        wall,
+    ));
+    file.push(Dataset::f64(
+        "/profiles/shear_stress/mean_operator",
+        vec![nt, nb],
+        mean_op,
     ));
     file.push(Dataset::f64(
         "/profiles/shear_stress/total",
@@ -661,6 +674,16 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             s.viscous.clone(),
         ));
         file.push(Dataset::f64(
+            "/profiles/average/shear_stress/wall",
+            vec![nb],
+            s.wall.clone(),
+        ));
+        file.push(Dataset::f64(
+            "/profiles/average/shear_stress/mean_operator",
+            vec![nb],
+            s.mean_operator.clone(),
+        ));
+        file.push(Dataset::f64(
             "/profiles/average/shear_stress/total",
             vec![nb],
             s.total.clone(),
@@ -689,6 +712,10 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             summary["mean_profile_rms"] = json!(mean_profile_rms(&r, &bins, a));
             summary["particle_dispersion"] = json!(dispersion(&r, &bins, a));
             summary["shear_stress_budget_error"] = json!(s.budget_error);
+            let fe = s.u_star_force_balance.powi(2);
+            let largest = |v: &[f64]| v.iter().map(|w| w.abs() / fe).fold(0.0, f64::max);
+            summary["shear_stress_wall_max"] = json!(largest(&s.wall));
+            summary["shear_stress_mean_operator_max"] = json!(largest(&s.mean_operator));
             summary["shear_stress_budget_se"] = json!(s.budget_z.map(|z| json!({
                 "max": z[0], "rms": z[1], "range_y_over_e": [0.1, 1.9],
             })));
@@ -881,17 +908,37 @@ pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
     })
 }
 
-/// The viscous stress `nu dU/dy` of the members' mean profile and the total with the
-/// turbulent `-<u'v'>`, per bin.
-fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> (Vec<f64>, Vec<f64>) {
+/// The shear-stress budget of the members' mean profile, per bin: the viscous stress
+/// `nu dU/dy`, the wall's share and the mean operator's ([`stats::wall_stress`] of the
+/// wall particles' force and of the Langevin drift's net momentum), and the total with
+/// the turbulent `-<u'v'>`.
+struct Budget {
+    viscous: Vec<f64>,
+    wall: Vec<f64>,
+    mean_operator: Vec<f64>,
+    total: Vec<f64>,
+}
+
+fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> Budget {
     let (u, _) = stats::across(members, bins.count, |p, b| p.u[b]);
     let (uv, _) = stats::across(members, bins.count, |p, b| -p.stress[b][0][1]);
+    let (fw, _) = stats::across(members, bins.count, |p, b| p.wall_accel[b]);
     let viscous: Vec<f64> = stats::gradient(&u, bins.width)
         .iter()
         .map(|g| nu * g)
         .collect();
-    let total = viscous.iter().zip(&uv).map(|(a, b)| a + b).collect();
-    (viscous, total)
+    let (fl, _) = stats::across(members, bins.count, |p, b| p.drift_accel[b]);
+    let wall = stats::wall_stress(&fw, bins.width);
+    let mean_operator = stats::wall_stress(&fl, bins.width);
+    let total = (0..bins.count)
+        .map(|b| viscous[b] + uv[b] + wall[b] + mean_operator[b])
+        .collect();
+    Budget {
+        viscous,
+        wall,
+        mean_operator,
+        total,
+    }
 }
 
 /// The wall-unit diagnostics and the shear-stress budget of the averaged profiles.
@@ -900,6 +947,10 @@ pub struct Summary {
     pub u_se: Vec<f64>,
     pub viscous: Vec<f64>,
     pub turbulent: Vec<f64>,
+    /// The wall's share ([`stats::wall_stress`]), in `total`.
+    pub wall: Vec<f64>,
+    /// The mean operator's share (the Langevin drift's net momentum), in `total`.
+    pub mean_operator: Vec<f64>,
     pub total: Vec<f64>,
     pub u_star: [f64; 2],
     pub u_star_force_balance: f64,
@@ -927,9 +978,14 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
     let nb = bins.count;
     let refs: Vec<&MemberProfile> = a.members.iter().collect();
     let (u, u_se) = stats::across(&refs, nb, |p, b| p.u[b]);
-    let (turbulent, turbulent_se) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
+    let (turbulent, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
     let nu = r.scene.viscosity;
-    let (viscous, total) = shear_budget(&refs, bins, nu);
+    let Budget {
+        viscous,
+        wall,
+        mean_operator,
+        total,
+    } = shear_budget(&refs, bins, nu);
     let mm = a.members.len().max(1) as f64;
     let u_star = [0, 1].map(|w| a.members.iter().map(|p| p.u_star[w]).sum::<f64>() / mm);
     let bulk = a.members.iter().map(|p| p.bulk).sum::<f64>() / mm;
@@ -954,9 +1010,17 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         .filter(|&&b| centres[b] < half)
         .map(|&b| turbulent[b] / (fb * fb * (1.0 - centres[b] / half)))
         .collect::<Vec<_>>();
+    // The SE of the total across members (each member's own budget; their mean is `total`).
+    let per_member: Vec<Vec<f64>> = refs
+        .iter()
+        .map(|p| shear_budget(&[*p], bins, nu).total)
+        .collect();
+    let total_se: Vec<f64> = (0..nb)
+        .map(|b| crate::ensemble::mean_se(&per_member.iter().map(|t| t[b]).collect::<Vec<_>>()).1)
+        .collect();
     let z: Vec<f64> = (0..nb)
         .filter(|&b| centres[b] > 0.1 * half && centres[b] < 1.9 * half)
-        .map(|b| (total[b] - fb * fb * (1.0 - centres[b] / half)) / turbulent_se[b])
+        .map(|b| (total[b] - fb * fb * (1.0 - centres[b] / half)) / total_se[b])
         .collect();
     Summary {
         budget_z: (!z.is_empty() && z.iter().all(|v| v.is_finite())).then(|| {
@@ -974,6 +1038,8 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
         u_se,
         viscous,
         turbulent,
+        wall,
+        mean_operator,
         total,
         u_star,
         u_star_force_balance: fb,

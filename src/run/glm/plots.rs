@@ -171,8 +171,78 @@ pub fn all(
         },
         &series,
     )?;
-    // The shear-stress budget.
+    // The shear-stress budget; the wall's share only where the wall has pair forces.
     let w = r.scene.width;
+    let has_wall = s.wall.iter().any(|v| v.abs() > 1e-3 * u2);
+    let has_mean = s.mean_operator.iter().any(|v| v.abs() > 1e-3 * u2);
+    let total_label = if has_wall || has_mean {
+        "total of the terms below (line)"
+    } else {
+        "total -<u'v'> + nu dU/dy (line)"
+    };
+    let mut budget = vec![
+        Series::line(
+            "force balance u*^2 (1 - y/e)",
+            vec![(0.0, 1.0), (w * 1e3, -1.0)],
+            6,
+        ),
+        Series::line(
+            total_label,
+            centres
+                .iter()
+                .zip(&s.total)
+                .map(|(y, v)| (y * 1e3, v / u2))
+                .collect(),
+            0,
+        ),
+        Series::markers(
+            "turbulent -<u'v'>",
+            centres
+                .iter()
+                .zip(&s.turbulent)
+                .map(|(y, v)| (y * 1e3, v / u2))
+                .collect(),
+            1,
+        ),
+        Series::markers(
+            "viscous nu dU/dy",
+            centres
+                .iter()
+                .zip(&s.viscous)
+                .map(|(y, v)| (y * 1e3, v / u2))
+                .collect(),
+            2,
+        )
+        .shaped(Shape::Triangle),
+    ];
+    if has_wall {
+        budget.push(
+            Series::markers(
+                "wall particles' pair forces, int f_w",
+                centres
+                    .iter()
+                    .zip(&s.wall)
+                    .map(|(y, v)| (y * 1e3, v / u2))
+                    .collect(),
+                3,
+            )
+            .shaped(Shape::Square),
+        );
+    }
+    if has_mean {
+        budget.push(
+            Series::markers(
+                "mean operator, int f_L of G(u - <u>)",
+                centres
+                    .iter()
+                    .zip(&s.mean_operator)
+                    .map(|(y, v)| (y * 1e3, v / u2))
+                    .collect(),
+                4,
+            )
+            .shaped(Shape::Diamond),
+        );
+    }
     plot(
         &out.join("shear_stress.png"),
         &Figure {
@@ -183,40 +253,6 @@ pub fn all(
             log_y: false,
             legend: Legend::Right,
         },
-        &[
-            Series::line(
-                "force balance u*^2 (1 - y/e)",
-                vec![(0.0, 1.0), (w * 1e3, -1.0)],
-                6,
-            ),
-            Series::line(
-                "total -<u'v'> + nu dU/dy (line)",
-                centres
-                    .iter()
-                    .zip(&s.total)
-                    .map(|(y, v)| (y * 1e3, v / u2))
-                    .collect(),
-                0,
-            ),
-            Series::markers(
-                "turbulent -<u'v'>",
-                centres
-                    .iter()
-                    .zip(&s.turbulent)
-                    .map(|(y, v)| (y * 1e3, v / u2))
-                    .collect(),
-                1,
-            ),
-            Series::markers(
-                "viscous nu dU/dy",
-                centres
-                    .iter()
-                    .zip(&s.viscous)
-                    .map(|(y, v)| (y * 1e3, v / u2))
-                    .collect(),
-                2,
-            )
-            .shaped(Shape::Triangle),
-        ],
+        &budget,
     )
 }

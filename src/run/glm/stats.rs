@@ -21,6 +21,14 @@ pub struct MemberProfile {
     pub u_star: [f64; 2],
     /// Mean streamwise velocity of all fluid particles.
     pub bulk: f64,
+    /// Streamwise acceleration by the wall particles ([`SphSystem::wall_acceleration`])
+    /// per unit mass at each bin: the bin's sum over the count of a uniform bin (the
+    /// member's fluid particles over the bins), so that [`wall_stress`] integrates it.
+    pub wall_accel: Vec<f64>,
+    /// The streamwise Langevin drift `G (u - <u>)` per unit mass at each bin, normalised
+    /// as `wall_accel`: what the mean operator leaves of momentum (zero for a mean that
+    /// is the mean of the particles it acts on).
+    pub drift_accel: Vec<f64>,
 }
 
 /// The per-bin streamwise mean of all members' fluid particles.
@@ -139,8 +147,9 @@ fn add_outer(r: &mut M3, f: &[f64; 3]) {
 /// 11, 12, 22); `sum k`, `sum eps`, `sum C0` of the closure; then for each of the two
 /// interpolation intervals a particle of the bin can fall in (between centres `b - 1, b`
 /// and `b, b + 1`), with `f` its weight on the upper centre: `sum (1-f)^2`, `sum f (1-f)`,
-/// `sum f^2`, `sum (1-f) u_j` (3), `sum f u_j` (3).
-pub const BIN_SUMS: usize = 31;
+/// `sum f^2`, `sum (1-f) u_j` (3), `sum f u_j` (3); the sum of the streamwise acceleration
+/// by the wall particles; the sum of the streamwise Langevin drift `G (u - <u>)`.
+pub const BIN_SUMS: usize = 33;
 /// Values per member and output besides the bins: `sum u*`, count, lower then upper wall;
 /// `sum u`, count over all fluid particles.
 pub const TAIL_SUMS: usize = 6;
@@ -225,6 +234,8 @@ pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -
             r[o + 3 + j] += g * u[j];
             r[o + 6 + j] += f * u[j];
         }
+        r[31] += sys.wall_acceleration(i, y)[0];
+        r[32] += sys.langevin_drift(i, y)[0];
         let us = sys.fields.u_star[i];
         if !us.is_nan() {
             let k = 2 * usize::from(yi > half);
@@ -270,9 +281,14 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         k_closure: vec![0.0; nb],
         eps: vec![0.0; nb],
         c0: vec![0.0; nb],
+        wall_accel: vec![0.0; nb],
+        drift_accel: vec![0.0; nb],
         ..Default::default()
     };
+    let uniform = s.bins.iter().map(|r| r[0]).sum::<f64>().max(1.0) / nb as f64;
     for (b, r) in s.bins.iter().enumerate() {
+        p.wall_accel[b] = r[31] / uniform;
+        p.drift_accel[b] = r[32] / uniform;
         let n = r[0].max(1.0);
         p.u[b] = r[1] / n;
         p.k_closure[b] = r[10] / n;
@@ -314,6 +330,33 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
     p.u_star = [mean(t[0], t[1]), mean(t[2], t[3])];
     p.bulk = t[4] / t[5].max(1.0);
     p
+}
+
+/// The shear stress a streamwise force per unit mass `f` (`accel`, constant over each of
+/// the bins of `width` that tile `0..2e`) takes out of the fluid, at each bin centre:
+/// `int_e^y f dy'`. The steady mean momentum balance `0 = F + d tau/dy + f`, integrated
+/// from the centreline (where the stress `tau` vanishes), gives
+/// `tau + int_e^y f = u*^2 (1 - y/e)` with `u*^2 = F e`: the term that closes the budget
+/// where the wall acts inside the fluid (its particles' pair forces, `f_w`) or the mean
+/// operator leaves momentum (`f_L`); zero where there is no such force.
+pub fn wall_stress(accel: &[f64], width: f64) -> Vec<f64> {
+    let nb = accel.len();
+    let e = 0.5 * nb as f64;
+    (0..nb)
+        .map(|b| {
+            let y = b as f64 + 0.5;
+            let (lo, hi, sign) = if y < e { (y, e, -1.0) } else { (e, y, 1.0) };
+            let covered: f64 = accel
+                .iter()
+                .enumerate()
+                .map(|(k, f)| {
+                    let overlap = (hi.min(k as f64 + 1.0) - lo.max(k as f64)).max(0.0);
+                    f * overlap
+                })
+                .sum();
+            sign * covered * width
+        })
+        .collect()
 }
 
 /// The quantities of a profile, by their `/profiles/` names; the stress is stored whole.
@@ -375,7 +418,40 @@ pub fn time_average(frames: &[&Vec<MemberProfile>]) -> Vec<MemberProfile> {
                     .collect(),
                 u_star: [0, 1].map(|w| frames.iter().map(|f| f[k].u_star[w]).sum::<f64>() / n),
                 bulk: frames.iter().map(|f| f[k].bulk).sum::<f64>() / n,
+                wall_accel: avg(&|p| &p.wall_accel),
+                drift_accel: avg(&|p| &p.drift_accel),
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wall_stress;
+
+    /// A drag `c` in the two bins next to each wall (of 8, width 0.5): the stress it
+    /// takes is `int_e^y c dy'`, zero beyond its reach, `-1.5 c w` and `-0.5 c w` at the
+    /// lower centres (sign reversed at the upper ones); a force in the centre bins counts
+    /// from the centreline out.
+    #[test]
+    fn the_stress_of_a_force_is_its_integral_from_the_centreline() {
+        let (c, w) = (-2.0, 0.5);
+        let f = [c, c, 0.0, 0.0, 0.0, 0.0, c, c];
+        let s = wall_stress(&f, w);
+        let want = [
+            -1.5 * c * w,
+            -0.5 * c * w,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.5 * c * w,
+            1.5 * c * w,
+        ];
+        for (a, b) in s.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-15, "{s:?}");
+        }
+        let s = wall_stress(&[0.0, 0.0, 1.0, 1.0, 0.0, 0.0], 1.0);
+        assert_eq!(s, vec![-1.0, -1.0, -0.5, 0.5, 1.0, 1.0]);
+    }
 }
