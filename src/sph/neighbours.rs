@@ -101,6 +101,11 @@ impl<const D: usize> CellList<D> {
         self.fast_images = (0..D).all(|d| self.period[d].is_none() || self.ncell[d] >= 3);
     }
 
+    /// Whether the list has been built at all.
+    pub fn is_built(&self) -> bool {
+        !self.cell_start.is_empty()
+    }
+
     /// Whether the last [`build`](Self::build) was at these positions (up to the periodic
     /// wrap), so that a query on them needs no new build.
     pub fn is_built_at(&self, pos: &[[f64; D]]) -> bool {

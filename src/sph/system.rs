@@ -454,6 +454,9 @@ impl<const D: usize> SphSystem<D> {
     /// evaluation: the momentum the wall takes from the fluid inside its kernel support,
     /// which the GLM's shear-stress budget counts (docs/output.md).
     pub fn wall_acceleration(&self, a: usize, y: &[f64]) -> [f64; D] {
+        if !self.cells.is_built() {
+            return [0.0; D]; // before the first evaluation
+        }
         let p = &self.p;
         let (pos, vel, rho) = self.unpack(y);
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);

@@ -1001,7 +1001,9 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
     let lower: Vec<usize> = (0..nb).filter(|&b| centres[b] < half).collect();
     let yp: Vec<f64> = lower.iter().map(|&b| centres[b] * u_star[0] / nu).collect();
     let up: Vec<f64> = lower.iter().map(|&b| u[b] / u_star[0]).collect();
-    let hi = 0.2 * rf.re_tau();
+    // 100 <= y+ <= 0.2 Re_tau in the run's own wall units (y <= 0.2 e), as the 1-D
+    // solutions' slopes are taken in theirs.
+    let hi = 0.2 * u_star[0] * half / nu;
     let outer: Vec<usize> = (0..nb)
         .filter(|&b| centres[b].min(r.scene.width - centres[b]) * fb / nu >= 100.0)
         .collect();
