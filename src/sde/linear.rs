@@ -343,39 +343,26 @@ pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]
 mod tests {
     use super::*;
 
+    /// `ou_step3` against the general block step: an LRR-IP G in shear (block-diagonal:
+    /// the 2 x 2 + 1 x 1 path) and a G with a third row and column (a 3-D mean gradient:
+    /// the 3 x 3 path, the same bits), at a small and two large steps.
     #[test]
     fn particle_ou_step_matches_the_general_block_step() {
-        // An LRR-IP G in shear, at a small and a large step.
-        let a = [[-0.9, 0.36, 0.0], [0.0, -0.9, 0.0], [0.0, 0.0, -0.9]];
-        for dt in [1e-3, 0.7, 40.0] {
-            let (e, l) = ou_step3(&a, 0.8, dt);
-            let flat: Vec<f64> = a.iter().flatten().copied().collect();
-            let q = [0.8, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.8];
-            let st = LinearStep::new(3, &flat, &q, dt);
-            for i in 0..3 {
-                for j in 0..3 {
-                    assert!((e[i][j] - st.e[i * 3 + j]).abs() < 1e-14, "{dt}: E");
-                    let llt: f64 = (0..3).map(|k| l[i][k] * l[j][k]).sum();
-                    assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn a_full_three_by_three_ou_step_matches_the_general_block_step() {
-        // A G with a third row and column (a 3-D mean gradient): the 3 x 3 path.
-        let a = [[-0.9, 0.36, 0.05], [0.02, -0.9, 0.0], [0.1, 0.0, -0.7]];
-        for dt in [1e-3, 0.7, 40.0] {
-            let (e, l) = ou_step3(&a, 0.8, dt);
-            let flat: Vec<f64> = a.iter().flatten().copied().collect();
-            let q = [0.8, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.8];
-            let st = LinearStep::new(3, &flat, &q, dt);
-            for i in 0..3 {
-                for j in 0..3 {
-                    assert_eq!(e[i][j], st.e[i * 3 + j], "{dt}: E");
-                    let llt: f64 = (0..3).map(|k| l[i][k] * l[j][k]).sum();
-                    assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
+        let in_plane = [[-0.9, 0.36, 0.0], [0.0, -0.9, 0.0], [0.0, 0.0, -0.9]];
+        let full = [[-0.9, 0.36, 0.05], [0.02, -0.9, 0.0], [0.1, 0.0, -0.7]];
+        for (a, bits) in [(in_plane, false), (full, true)] {
+            for dt in [1e-3, 0.7, 40.0] {
+                let (e, l) = ou_step3(&a, 0.8, dt);
+                let flat: Vec<f64> = a.iter().flatten().copied().collect();
+                let q = [0.8, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.8];
+                let st = LinearStep::new(3, &flat, &q, dt);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let de = (e[i][j] - st.e[i * 3 + j]).abs();
+                        assert!(if bits { de == 0.0 } else { de < 1e-14 }, "{dt}: E");
+                        let llt: f64 = (0..3).map(|k| l[i][k] * l[j][k]).sum();
+                        assert!((llt - st.sigma[i * 3 + j]).abs() < 1e-13, "{dt}: Sigma");
+                    }
                 }
             }
         }

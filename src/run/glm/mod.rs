@@ -668,26 +668,18 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             rse,
         ));
         let s = summarise(&r, &bins, a);
-        file.push(Dataset::f64(
-            "/profiles/average/shear_stress/viscous",
-            vec![nb],
-            s.viscous.clone(),
-        ));
-        file.push(Dataset::f64(
-            "/profiles/average/shear_stress/wall",
-            vec![nb],
-            s.wall.clone(),
-        ));
-        file.push(Dataset::f64(
-            "/profiles/average/shear_stress/mean_operator",
-            vec![nb],
-            s.mean_operator.clone(),
-        ));
-        file.push(Dataset::f64(
-            "/profiles/average/shear_stress/total",
-            vec![nb],
-            s.total.clone(),
-        ));
+        for (name, v) in [
+            ("viscous", &s.viscous),
+            ("wall", &s.wall),
+            ("mean_operator", &s.mean_operator),
+            ("total", &s.total),
+        ] {
+            file.push(Dataset::f64(
+                format!("/profiles/average/shear_stress/{name}"),
+                vec![nb],
+                v.clone(),
+            ));
+        }
         file.push(Dataset::f64(
             "/profiles/average/time_range",
             vec![2],
