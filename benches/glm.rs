@@ -2,9 +2,10 @@
 //! the eddy-viscosity channel on the same scheme (kick–drift–kick) and particles: fluid
 //! particle-steps per second summed over the members, on 2 threads. What the GLM adds to
 //! an SPH step is the mean-fields pass (two kernel sums, or the slab, or the ensemble
-//! kernel's fit over every member's neighbours), the coefficients, one 3 x 3 exact OU
-//! step and three normals per particle; the slab pressure replaces the pair pressure
-//! and the continuity equation by one deposit of every member's particles. The last two
+//! kernel's fit over every member's neighbours), the coefficients, one exact OU step (a
+//! 2 x 2 and a 1 x 1 block in 2-D) and three normals per particle; the slab pressure
+//! replaces the pair pressure and the continuity equation by one deposit of every
+//! member's particles. The last two
 //! rows step the slab-pressure case with the exponential scheme (each particle's velocity
 //! block with its own G, two force evaluations per step) and with Heun.
 //!

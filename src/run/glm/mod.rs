@@ -708,8 +708,13 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
             let largest = |v: &[f64]| v.iter().map(|w| w.abs() / fe).fold(0.0, f64::max);
             summary["shear_stress_wall_max"] = json!(largest(&s.wall));
             summary["shear_stress_mean_operator_max"] = json!(largest(&s.mean_operator));
+            // With the SE estimated from M members each bin's z is Student's t with M - 1
+            // degrees of freedom: rms sqrt((M - 1)/(M - 3)) for a closed budget.
+            let mf = m as f64;
+            let expected = (m > 3).then(|| ((mf - 1.0) / (mf - 3.0)).sqrt());
             summary["shear_stress_budget_se"] = json!(s.budget_z.map(|z| json!({
                 "max": z[0], "rms": z[1], "range_y_over_e": [0.1, 1.9],
+                "rms_if_closed": expected,
             })));
             summary["averaged_outputs"] = json!(a.outputs.len());
             summary["average_time_range"] = json!([a.from, a.to]);
