@@ -453,27 +453,53 @@ impl Integrator {
     }
 }
 
-/// [`LinearStep::new`], on the stack for blocks of 1 to 3 (the same bits).
-fn block_step(k: usize, a: &[f64], q: &[f64], dt: f64) -> LinearStep {
-    fn small<const K: usize>(a: &[f64], q: &[f64], dt: f64) -> LinearStep {
-        let m = |x: &[f64]| -> [[f64; K]; K] {
-            std::array::from_fn(|i| std::array::from_fn(|j| x[i * K + j]))
-        };
-        let st = super::linear::small_step::<K, true>(&m(a), &m(q), dt);
-        let flat = |x: [[f64; K]; K]| -> Vec<f64> { x.into_iter().flatten().collect() };
-        LinearStep {
-            k: K,
-            e: flat(st.e),
-            phi: flat(st.phi),
-            sigma: Vec::new(),
-            chol: flat(st.chol),
+/// One block's `E`, `Phi` and `L` (row-major, `k x k`): on the stack for blocks of 1 to 3
+/// ([`super::linear::small_step`], the bits of [`LinearStep::new`]), else a [`LinearStep`].
+enum BlockStep {
+    Small {
+        e: [f64; 9],
+        phi: [f64; 9],
+        chol: [f64; 9],
+    },
+    General(LinearStep),
+}
+
+impl BlockStep {
+    fn new(k: usize, a: &[f64], q: &[f64], dt: f64) -> Self {
+        fn small<const K: usize>(a: &[f64], q: &[f64], dt: f64) -> BlockStep {
+            let m = |x: &[f64]| -> [[f64; K]; K] {
+                std::array::from_fn(|i| std::array::from_fn(|j| x[i * K + j]))
+            };
+            let st = super::linear::small_step::<K, true>(&m(a), &m(q), dt);
+            let flat = |x: [[f64; K]; K]| -> [f64; 9] {
+                let mut f = [0.0; 9];
+                for i in 0..K {
+                    for j in 0..K {
+                        f[i * K + j] = x[i][j];
+                    }
+                }
+                f
+            };
+            BlockStep::Small {
+                e: flat(st.e),
+                phi: flat(st.phi),
+                chol: flat(st.chol),
+            }
+        }
+        match k {
+            1 => small::<1>(a, q, dt),
+            2 => small::<2>(a, q, dt),
+            3 => small::<3>(a, q, dt),
+            _ => BlockStep::General(LinearStep::new(k, a, q, dt)),
         }
     }
-    match k {
-        1 => small::<1>(a, q, dt),
-        2 => small::<2>(a, q, dt),
-        3 => small::<3>(a, q, dt),
-        _ => LinearStep::new(k, a, q, dt),
+
+    /// `(E, Phi, L)`.
+    fn parts(&self) -> (&[f64], &[f64], &[f64]) {
+        match self {
+            BlockStep::Small { e, phi, chol } => (e, phi, chol),
+            BlockStep::General(st) => (&st.e, &st.phi, &st.chol),
+        }
     }
 }
 
@@ -520,7 +546,7 @@ fn apply_linear(
         // The step of the last block, and the matrix and noise it belongs to (buffers
         // kept over the group).
         let (mut ca, mut cb) = (Vec::with_capacity(k * k), Vec::with_capacity(k));
-        let mut cached: Option<LinearStep> = None;
+        let mut cached: Option<BlockStep> = None;
         for blk in 0..g.count {
             let r = g.start + blk * k..g.start + (blk + 1) * k;
             let bblk = b.map_or(&[][..], |b| &b[r.clone()]);
@@ -539,23 +565,23 @@ fn apply_linear(
                 for i in 0..bblk.len() {
                     q[i * k + i] = bblk[i] * bblk[i];
                 }
-                cached = Some(block_step(k, a, &q, dt));
+                cached = Some(BlockStep::new(k, a, &q, dt));
                 ca.clear();
                 ca.extend_from_slice(a);
                 cb.clear();
                 cb.extend_from_slice(bblk);
             }
-            let st = cached.as_ref().expect("set above");
+            let (se, sphi, schol) = cached.as_ref().expect("set above").parts();
             let yb = &y[r.clone()];
             for i in 0..k {
                 let mut v = 0.0;
                 for j in 0..k {
-                    v += st.e[i * k + j] * yb[j];
+                    v += se[i * k + j] * yb[j];
                     if let Some(c) = c {
-                        v += st.phi[i * k + j] * c[r.start + j];
+                        v += sphi[i * k + j] * c[r.start + j];
                     }
                     if b.is_some() {
-                        v += st.chol[i * k + j] * xi[r.start + j];
+                        v += schol[i * k + j] * xi[r.start + j];
                     }
                 }
                 out[r.start + i] = v;
