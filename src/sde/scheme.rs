@@ -62,7 +62,9 @@ impl std::str::FromStr for Scheme {
 }
 
 /// Advances a system with a scheme; owns the work buffers so that a step allocates nothing
-/// (the exponential scheme's `k x k` matrices aside).
+/// (the exponential scheme's per-group matrices aside). A step is [`Integrator::begin`]
+/// then [`Integrator::finish`] ([`Integrator::step`] takes both), so that coupled
+/// systems can be synchronised at the stage between them (`sde::together`).
 pub struct Integrator {
     pub scheme: Scheme,
     a0: Vec<f64>,
