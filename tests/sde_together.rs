@@ -5,7 +5,9 @@
 //! so that a lagged `X` is an O(dt) error).
 
 use langevin_sph::sde::together::{self, Member, Parts};
-use langevin_sph::sde::{BlockGroup, Integrator, LinearPart, Scheme, SdeSystem, Split, Stage};
+use langevin_sph::sde::{
+    BlockGroup, Integrator, LinearPart, Scheme, SdeSystem, Split, Stage, StepError,
+};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// One oscillator `(x, v)`; `mean` is the ensemble's mean position, set by the coupling.
@@ -209,5 +211,74 @@ fn a_mean_at_every_stage_keeps_second_order_and_a_frozen_one_does_not() {
             scheme.name()
         );
         assert!(frozen[2] > 5.0 * sync[2], "{}", scheme.name());
+    }
+}
+
+/// A member whose evaluation is refused at the step's start or at its second stage.
+struct Failing {
+    at: Option<Stage>,
+}
+
+impl SdeSystem for Failing {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn prepare(&mut self, t: f64, _y: &[f64], stage: Stage) -> Result<(), StepError> {
+        if self.at == Some(stage) {
+            return Err(StepError::new(format!("refused at t = {t}")));
+        }
+        Ok(())
+    }
+    fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        a[0] = -y[0];
+    }
+}
+
+struct F {
+    integ: Integrator,
+    sys: Failing,
+    y: Vec<f64>,
+}
+
+impl Member for F {
+    type System = Failing;
+    type Rng = Xoshiro256PlusPlus;
+    fn parts(&mut self) -> Parts<'_, Failing, Xoshiro256PlusPlus> {
+        Parts {
+            integ: &mut self.integ,
+            sys: &mut self.sys,
+            y: &mut self.y,
+            rng: None,
+        }
+    }
+}
+
+/// The first failing member (by position) is reported, whatever the others do; the
+/// failing members keep their state (the runner keeps every member's last good one), and
+/// every begun step is dropped, so that the next step starts clean: a failure at the
+/// start leaves the other members with begun steps, which would otherwise panic ("begun
+/// and not finished") at the next.
+#[test]
+fn a_failing_member_is_named_and_every_begun_step_is_dropped() {
+    let heun = 1.0 - 0.1 + 0.5 * 0.1 * 0.1; // Heun on y' = -y from 1
+    for (stage, t) in [(Stage::Start, "0"), (Stage::Predicted { from: 0.0 }, "0.1")] {
+        let mut members: Vec<F> = [None, Some(stage), Some(stage), None]
+            .into_iter()
+            .map(|at| F {
+                integ: Integrator::new(Scheme::Weak2, 1),
+                sys: Failing { at },
+                y: vec![1.0],
+            })
+            .collect();
+        let e = together::step(&mut members, 0.0, 0.1, |_, _| {}).unwrap_err();
+        assert_eq!(e.0, 1, "{stage:?}");
+        assert_eq!(e.1.message, format!("refused at t = {t}"));
+        assert!(members[1..3].iter().all(|m| m.y == [1.0]), "{stage:?}");
+        for m in members.iter_mut() {
+            m.sys.at = None;
+            m.y = vec![1.0];
+        }
+        together::step(&mut members, 0.0, 0.1, |_, _| {}).unwrap();
+        assert!(members.iter().all(|m| m.y[0] == heun), "{stage:?}");
     }
 }
