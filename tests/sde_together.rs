@@ -48,16 +48,17 @@ impl SdeSystem for Oscillator {
     }
 }
 
-struct Osc {
+/// A member without noise: its integrator, system and state.
+struct Plain<S> {
     integ: Integrator,
-    sys: Oscillator,
+    sys: S,
     y: Vec<f64>,
 }
 
-impl Member for Osc {
-    type System = Oscillator;
+impl<S: SdeSystem + Send> Member for Plain<S> {
+    type System = S;
     type Rng = Xoshiro256PlusPlus;
-    fn parts(&mut self) -> Parts<'_, Oscillator, Xoshiro256PlusPlus> {
+    fn parts(&mut self) -> Parts<'_, S, Xoshiro256PlusPlus> {
         Parts {
             integ: &mut self.integ,
             sys: &mut self.sys,
@@ -74,7 +75,7 @@ fn start(k: usize) -> [f64; 2] {
 }
 
 /// The members' mean position at the stage the coupling is asked for.
-fn couple(members: &mut [Osc]) {
+fn couple(members: &mut [Plain<Oscillator>]) {
     let mean = members
         .iter_mut()
         .map(|m| m.parts().view().1[0])
@@ -88,8 +89,8 @@ fn couple(members: &mut [Osc]) {
 /// The members at `t_end` stepped together by `dt`; `every_stage: false` computes the
 /// mean before each step only.
 fn run(scheme: Scheme, dt: f64, t_end: f64, every_stage: bool) -> Vec<[f64; 2]> {
-    let mut members: Vec<Osc> = (0..M)
-        .map(|k| Osc {
+    let mut members: Vec<Plain<Oscillator>> = (0..M)
+        .map(|k| Plain {
             integ: Integrator::new(scheme, 2),
             sys: Oscillator { mean: 0.0 },
             y: start(k).to_vec(),
@@ -234,25 +235,6 @@ impl SdeSystem for Failing {
     }
 }
 
-struct F {
-    integ: Integrator,
-    sys: Failing,
-    y: Vec<f64>,
-}
-
-impl Member for F {
-    type System = Failing;
-    type Rng = Xoshiro256PlusPlus;
-    fn parts(&mut self) -> Parts<'_, Failing, Xoshiro256PlusPlus> {
-        Parts {
-            integ: &mut self.integ,
-            sys: &mut self.sys,
-            y: &mut self.y,
-            rng: None,
-        }
-    }
-}
-
 /// The first failing member (by position) is reported, whatever the others do; the
 /// failing members keep their state (the runner keeps every member's last good one), and
 /// every begun step is dropped, so that the next step starts clean: a failure at the
@@ -262,9 +244,9 @@ impl Member for F {
 fn a_failing_member_is_named_and_every_begun_step_is_dropped() {
     let heun = 1.0 - 0.1 + 0.5 * 0.1 * 0.1; // Heun on y' = -y from 1
     for (stage, t) in [(Stage::Start, "0"), (Stage::Predicted { from: 0.0 }, "0.1")] {
-        let mut members: Vec<F> = [None, Some(stage), Some(stage), None]
+        let mut members: Vec<Plain<Failing>> = [None, Some(stage), Some(stage), None]
             .into_iter()
-            .map(|at| F {
+            .map(|at| Plain {
                 integ: Integrator::new(Scheme::Weak2, 1),
                 sys: Failing { at },
                 y: vec![1.0],

@@ -53,6 +53,13 @@ fn max_abs_row_sum(n: usize, a: &[f64]) -> f64 {
 /// zero to rounding give a zero column (a degenerate, not an invalid, covariance).
 pub fn cholesky_psd(n: usize, s: &[f64]) -> Vec<f64> {
     let mut l = vec![0.0; n * n];
+    cholesky_psd_into(n, s, &mut l);
+    l
+}
+
+/// [`cholesky_psd`] written into `l` (`n x n`, zeroed by the caller), for the small
+/// blocks that keep it on the stack.
+fn cholesky_psd_into(n: usize, s: &[f64], l: &mut [f64]) {
     let scale = (0..n).map(|i| s[i * n + i].abs()).fold(0.0, f64::max);
     let tiny = 1e-14 * scale;
     for j in 0..n {
@@ -73,7 +80,6 @@ pub fn cholesky_psd(n: usize, s: &[f64]) -> Vec<f64> {
             l[i * n + j] = v / ljj;
         }
     }
-    l
 }
 
 /// Spectral radius of Euler's amplification matrix `I + A dt` (`n x n`, row-major), from
@@ -276,39 +282,18 @@ pub fn small_step<const K: usize, const PHI: bool>(
         }
         e = mul(&e, &e);
     }
-    let sym: M<K> =
-        std::array::from_fn(|i| std::array::from_fn(|j| 0.5 * (sigma[i][j] + sigma[j][i])));
+    let (mut flat, mut l) = ([0.0; 9], [0.0; 9]);
+    for i in 0..K {
+        for j in 0..K {
+            flat[i * K + j] = 0.5 * (sigma[i][j] + sigma[j][i]);
+        }
+    }
+    cholesky_psd_into(K, &flat[..K * K], &mut l[..K * K]);
     SmallStep {
         e,
         phi,
-        chol: cholesky_small(&sym),
+        chol: std::array::from_fn(|i| std::array::from_fn(|j| l[i * K + j])),
     }
-}
-
-/// [`cholesky_psd`] of a `K x K` matrix on the stack (the same operations, the same bits).
-fn cholesky_small<const K: usize>(s: &[[f64; K]; K]) -> [[f64; K]; K] {
-    let mut l = [[0.0; K]; K];
-    let scale = (0..K).map(|i| s[i][i].abs()).fold(0.0, f64::max);
-    let tiny = 1e-14 * scale;
-    for j in 0..K {
-        let mut d = s[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if d <= tiny {
-            continue;
-        }
-        let ljj = d.sqrt();
-        l[j][j] = ljj;
-        for i in j + 1..K {
-            let mut v = s[i][j];
-            for k in 0..j {
-                v -= l[i][k] * l[j][k];
-            }
-            l[i][j] = v / ljj;
-        }
-    }
-    l
 }
 
 /// The exact step of one particle's velocity fluctuation, `du' = A u' dt + sqrt(q) dW`
@@ -317,8 +302,8 @@ fn cholesky_small<const K: usize>(s: &[[f64; K]; K]) -> [[f64; K]; K] {
 pub fn ou_step3(a: &[[f64; 3]; 3], q: f64, dt: f64) -> ([[f64; 3]; 3], [[f64; 3]; 3]) {
     if a[0][2] == 0.0 && a[1][2] == 0.0 && a[2][0] == 0.0 && a[2][1] == 0.0 {
         // An in-plane block and the third component alone (every 2-D G: its mean
-        // gradient has no third row or column): two small steps, the bits of the
-        // exponential scheme's 2 x 2 and 1 x 1 blocks, at less cost than one 3 x 3.
+        // gradient has no third row or column): two small steps, as the exponential
+        // scheme's 2 x 2 and 1 x 1 blocks, at less cost than one 3 x 3.
         let p = small_step::<2, false>(
             &[[a[0][0], a[0][1]], [a[1][0], a[1][1]]],
             &[[q, 0.0], [0.0, q]],

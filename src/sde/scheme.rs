@@ -144,13 +144,6 @@ impl Integrator {
         self.finish(sys, y)
     }
 
-    /// Whether a step from `y` evaluates the system at its start (every scheme but the
-    /// splitting, whose first kick reuses the last step's rates when it ended at `y`): a
-    /// coupled ensemble computes its means before such a step.
-    pub fn evaluates_at_start(&self, y: &[f64]) -> bool {
-        self.scheme != Scheme::KickDriftKick || self.kdk.evaluates_at_start(y)
-    }
-
     /// The first part of a step, up to the state at which the step evaluates the system
     /// a second time ([`Self::stage_state`]); [`Self::finish`] takes the rest, with the
     /// same `y`. Between the two, systems stepped together can compute what couples them

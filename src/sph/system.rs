@@ -163,6 +163,16 @@ pub struct SphSystem<const D: usize> {
     pending: Option<String>,
 }
 
+/// What a pair's forces need of its two particles: `p / rho^2` of each, the densities
+/// and the pair viscosity.
+struct Pair {
+    pa2: f64,
+    pb2: f64,
+    ra: f64,
+    rb: f64,
+    nu_ab: f64,
+}
+
 impl<const D: usize> SphSystem<D> {
     /// `positions` of all particles (fluid and wall), their kinds; `turbulence` adds the
     /// eddy-viscosity passes (with `langevin`, only its wall law: no nu_T).
@@ -298,8 +308,13 @@ impl<const D: usize> SphSystem<D> {
             return [0.0; 3];
         }
         let (_, vel, _) = self.unpack(y);
-        let f = self.fluctuation(vel, self.w_prime(y), a);
-        let g = &self.lfields.coef[a].g;
+        self.g_fluctuation(vel, self.w_prime(y), a)
+    }
+
+    /// `G_i (u_i - <u>_i)` of fluid particle `i` with the last coefficients.
+    fn g_fluctuation(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
+        let g = &self.lfields.coef[i].g;
+        let f = self.fluctuation(vel, w, i);
         std::array::from_fn(|k| (0..3).map(|j| g[k][j] * f[j]).sum())
     }
 
@@ -352,7 +367,6 @@ impl<const D: usize> SphSystem<D> {
         record: &mut Vec<(u32, [f64; D], f64)>,
     ) -> ([f64; D], f64) {
         let p = &self.p;
-        let m = p.mass;
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let pa2 = self.pressure[a] / (ra * ra);
         let turb = if TURB { self.turbulence.as_ref() } else { None };
@@ -385,23 +399,46 @@ impl<const D: usize> SphSystem<D> {
                 }
             };
             drho += self.density_pair(ra, rb, &u_cont, &r, f);
-            let mut cr = pressure_pair(m, pa2, pb2, f);
-            match p.viscous_form {
-                ViscousForm::Monaghan => {
-                    cr += viscous_pair_monaghan(m, nu_ab, ra, rb, &u_visc, &r, r2, self.eta2, f);
-                }
-                ViscousForm::Morris => {
-                    let cu = viscous_pair_morris(m, nu_ab, ra, rb, r2, self.eta2, f);
-                    for i in 0..D {
-                        acc[i] += cu * u_visc[i];
-                    }
-                }
-            }
-            for i in 0..D {
-                acc[i] += cr * r[i];
-            }
+            let pair = Pair {
+                pa2,
+                pb2,
+                ra,
+                rb,
+                nu_ab,
+            };
+            self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
         });
         (acc, drho)
+    }
+
+    /// One pair's pressure (eq. 4) and viscous term (eq. 2 or Morris's) added to `acc`,
+    /// the viscous one acting on the velocity difference `u_visc`.
+    #[inline]
+    fn pair_acceleration(
+        &self,
+        acc: &mut [f64; D],
+        q: &Pair,
+        u_visc: &[f64; D],
+        r: &[f64; D],
+        r2: f64,
+        f: f64,
+    ) {
+        let m = self.p.mass;
+        let mut cr = pressure_pair(m, q.pa2, q.pb2, f);
+        match self.p.viscous_form {
+            ViscousForm::Monaghan => {
+                cr += viscous_pair_monaghan(m, q.nu_ab, q.ra, q.rb, u_visc, r, r2, self.eta2, f);
+            }
+            ViscousForm::Morris => {
+                let cu = viscous_pair_morris(m, q.nu_ab, q.ra, q.rb, r2, self.eta2, f);
+                for i in 0..D {
+                    acc[i] += cu * u_visc[i];
+                }
+            }
+        }
+        for i in 0..D {
+            acc[i] += cr * r[i];
+        }
     }
 
     /// What fluid particle `a` (at `xa`, velocity `ua`, `p_a / rho_a^2 = pa2`, total
@@ -461,12 +498,7 @@ impl<const D: usize> SphSystem<D> {
         let (pos, vel, rho) = self.unpack(y);
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let pa2 = self.pressure[a] / (ra * ra);
-        let turb = self.turbulence.as_ref();
-        let nu_a = if turb.is_some() {
-            self.total_nu(a)
-        } else {
-            p.nu
-        };
+        let (turb, nu_a) = (self.turbulence.as_ref(), self.total_nu(a));
         let mut acc = [0.0; D];
         // The walls stand still, so the cells of the last evaluation hold them where
         // they are.
@@ -476,19 +508,14 @@ impl<const D: usize> SphSystem<D> {
             }
             let f = p.kernel.grad_factor(r2.sqrt());
             let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
-            let mut cr = pressure_pair(p.mass, pa2, pb2, f);
-            let mut cu = 0.0;
-            match p.viscous_form {
-                ViscousForm::Monaghan => {
-                    cr += viscous_pair_monaghan(p.mass, nu_ab, ra, ra, &uv, &r, r2, self.eta2, f);
-                }
-                ViscousForm::Morris => {
-                    cu = viscous_pair_morris(p.mass, nu_ab, ra, ra, r2, self.eta2, f);
-                }
-            }
-            for i in 0..D {
-                acc[i] += cu * uv[i] + cr * r[i];
-            }
+            let pair = Pair {
+                pa2,
+                pb2,
+                ra,
+                rb: ra,
+                nu_ab,
+            };
+            self.pair_acceleration(&mut acc, &pair, &uv, &r, r2, f);
         });
         acc
     }
@@ -1153,14 +1180,12 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             if self.kind[i] != ParticleKind::Fluid {
                 continue;
             }
-            let g = &self.lfields.coef[i].g;
-            let f = self.fluctuation(uv, wv, i);
-            for k in 0..3 {
-                let r: f64 = (0..3).map(|j| g[k][j] * f[j]).sum();
+            let r = self.g_fluctuation(uv, wv, i);
+            for (k, rk) in r.into_iter().enumerate() {
                 if k < D {
-                    au[i * D + k] += r;
+                    au[i * D + k] += rk;
                 } else {
-                    aw[i] += r;
+                    aw[i] += rk;
                 }
             }
         }

@@ -326,24 +326,28 @@ impl Coupling {
     /// The coupled means from every member's state at this stage, set in each member.
     fn couple<const D: usize>(&self, bins: &Bins, members: &mut [Member<D>]) {
         use crate::sde::together::Member as _;
-        if self.slab {
-            let views: Vec<(&SphSystem<D>, &[f64])> =
-                members.iter_mut().map(|m| m.parts().view()).collect();
+        if !self.slab && !self.ensemble_kernel {
+            return;
+        }
+        let views: Vec<(&SphSystem<D>, &[f64])> =
+            members.iter_mut().map(|m| m.parts().view()).collect();
+        let slab = self.slab.then(|| {
             let mut s = stats::slab_mean(bins, &views);
             if self.slab_pressure {
                 s.accel_y = stats::slab_pressure_acceleration(bins, &views, self.mean_sound);
             }
-            for m in members.iter_mut() {
-                m.sys.slab = Some(s.clone());
-            }
-        }
-        if self.ensemble_kernel {
-            let views: Vec<(&SphSystem<D>, &[f64])> =
-                members.iter_mut().map(|m| m.parts().view()).collect();
+            s
+        });
+        let cloud = self.ensemble_kernel.then(|| {
             let states: Vec<&[f64]> = views.iter().map(|v| v.1).collect();
-            let cloud = std::sync::Arc::new(views[0].0.ensemble_cloud(&states));
-            for m in members.iter_mut() {
-                m.sys.cloud = Some(cloud.clone());
+            std::sync::Arc::new(views[0].0.ensemble_cloud(&states))
+        });
+        for m in members.iter_mut() {
+            if slab.is_some() {
+                m.sys.slab.clone_from(&slab);
+            }
+            if cloud.is_some() {
+                m.sys.cloud.clone_from(&cloud);
             }
         }
     }
@@ -571,18 +575,13 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         (mean, se)
     };
     let (mut rs, mut rs_se) = (Vec::new(), Vec::new());
-    let (mut visc, mut wall, mut total) = (Vec::new(), Vec::new(), Vec::new());
-    let mut mean_op = Vec::new();
+    let mut budgets = Vec::new();
     for f in &r.profiles {
         let refs: Vec<&MemberProfile> = f.iter().collect();
         let (a, b) = stress_of(&refs);
         rs.extend(a);
         rs_se.extend(b);
-        let budget = shear_budget(&refs, &bins, nu);
-        visc.extend(budget.viscous);
-        wall.extend(budget.wall);
-        mean_op.extend(budget.mean_operator);
-        total.extend(budget.total);
+        budgets.push(shear_budget(&refs, &bins, nu));
     }
     file.push(Dataset::f64(
         "/profiles/reynolds_stress",
@@ -594,26 +593,14 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         vec![nt, nb, 3, 3],
         rs_se,
     ));
-    file.push(Dataset::f64(
-        "/profiles/shear_stress/viscous",
-        vec![nt, nb],
-        visc,
-    ));
-    file.push(Dataset::f64(
-        "/profiles/shear_stress/wall",
-        vec![nt, nb],
-        wall,
-    ));
-    file.push(Dataset::f64(
-        "/profiles/shear_stress/mean_operator",
-        vec![nt, nb],
-        mean_op,
-    ));
-    file.push(Dataset::f64(
-        "/profiles/shear_stress/total",
-        vec![nt, nb],
-        total,
-    ));
+    for (k, name) in Budget::NAMES.iter().enumerate() {
+        let data = budgets.iter().flat_map(|b| b.parts()[k].iter().copied());
+        file.push(Dataset::f64(
+            format!("/profiles/shear_stress/{name}"),
+            vec![nt, nb],
+            data.collect(),
+        ));
+    }
     let avg = averages(&r, loaded);
     let lm = r.scene.langevin.as_ref().expect("GLM");
     let implied = reference::implied(&lm.closure, lm.k_from, lm.eps_from)?;
@@ -906,7 +893,7 @@ pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
 }
 
 /// The shear-stress budget of the members' mean profile, per bin: the viscous stress
-/// `nu dU/dy`, the wall's share and the mean operator's ([`stats::wall_stress`] of the
+/// `nu dU/dy`, the wall's share and the mean operator's ([`stats::force_stress`] of the
 /// wall particles' force and of the Langevin drift's net momentum), and the total with
 /// the turbulent `-<u'v'>`.
 struct Budget {
@@ -914,6 +901,16 @@ struct Budget {
     wall: Vec<f64>,
     mean_operator: Vec<f64>,
     total: Vec<f64>,
+}
+
+impl Budget {
+    /// The parts' `/profiles/shear_stress/` names, in the order of [`Budget::parts`] (the
+    /// turbulent one is a profile of its own).
+    const NAMES: [&'static str; 4] = ["viscous", "wall", "mean_operator", "total"];
+
+    fn parts(&self) -> [&Vec<f64>; 4] {
+        [&self.viscous, &self.wall, &self.mean_operator, &self.total]
+    }
 }
 
 fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> Budget {
@@ -925,8 +922,8 @@ fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> Budget {
         .map(|g| nu * g)
         .collect();
     let (fl, _) = stats::across(members, bins.count, |p, b| p.drift_accel[b]);
-    let wall = stats::wall_stress(&fw, bins.width);
-    let mean_operator = stats::wall_stress(&fl, bins.width);
+    let wall = stats::force_stress(&fw, bins.width);
+    let mean_operator = stats::force_stress(&fl, bins.width);
     let total = (0..bins.count)
         .map(|b| viscous[b] + uv[b] + wall[b] + mean_operator[b])
         .collect();
@@ -944,7 +941,7 @@ pub struct Summary {
     pub u_se: Vec<f64>,
     pub viscous: Vec<f64>,
     pub turbulent: Vec<f64>,
-    /// The wall's share ([`stats::wall_stress`]), in `total`.
+    /// The wall's share ([`stats::force_stress`]), in `total`.
     pub wall: Vec<f64>,
     /// The mean operator's share (the Langevin drift's net momentum), in `total`.
     pub mean_operator: Vec<f64>,

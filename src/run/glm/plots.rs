@@ -173,6 +173,14 @@ pub fn all(
     )?;
     // The shear-stress budget; the wall's share only where the wall has pair forces.
     let w = r.scene.width;
+    // (height in mm, stress in u*^2) at the bin centres.
+    let in_units = |v: &[f64]| -> Vec<(f64, f64)> {
+        centres
+            .iter()
+            .zip(v)
+            .map(|(y, v)| (y * 1e3, v / u2))
+            .collect()
+    };
     let has_wall = s.wall.iter().any(|v| v.abs() > 1e-3 * u2);
     let has_mean = s.mean_operator.iter().any(|v| v.abs() > 1e-3 * u2);
     let total_label = if has_wall || has_mean {
@@ -186,58 +194,21 @@ pub fn all(
             vec![(0.0, 1.0), (w * 1e3, -1.0)],
             6,
         ),
-        Series::line(
-            total_label,
-            centres
-                .iter()
-                .zip(&s.total)
-                .map(|(y, v)| (y * 1e3, v / u2))
-                .collect(),
-            0,
-        ),
-        Series::markers(
-            "turbulent -<u'v'>",
-            centres
-                .iter()
-                .zip(&s.turbulent)
-                .map(|(y, v)| (y * 1e3, v / u2))
-                .collect(),
-            1,
-        ),
-        Series::markers(
-            "viscous nu dU/dy",
-            centres
-                .iter()
-                .zip(&s.viscous)
-                .map(|(y, v)| (y * 1e3, v / u2))
-                .collect(),
-            2,
-        )
-        .shaped(Shape::Triangle),
+        Series::line(total_label, in_units(&s.total), 0),
+        Series::markers("turbulent -<u'v'>", in_units(&s.turbulent), 1),
+        Series::markers("viscous nu dU/dy", in_units(&s.viscous), 2).shaped(Shape::Triangle),
     ];
     if has_wall {
         budget.push(
-            Series::markers(
-                "wall particles' pair forces, int f_w",
-                centres
-                    .iter()
-                    .zip(&s.wall)
-                    .map(|(y, v)| (y * 1e3, v / u2))
-                    .collect(),
-                3,
-            )
-            .shaped(Shape::Square),
+            Series::markers("wall particles' pair forces, int f_w", in_units(&s.wall), 3)
+                .shaped(Shape::Square),
         );
     }
     if has_mean {
         budget.push(
             Series::markers(
                 "mean operator, int f_L of G(u - <u>)",
-                centres
-                    .iter()
-                    .zip(&s.mean_operator)
-                    .map(|(y, v)| (y * 1e3, v / u2))
-                    .collect(),
+                in_units(&s.mean_operator),
                 4,
             )
             .shaped(Shape::Diamond),

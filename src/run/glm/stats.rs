@@ -23,7 +23,7 @@ pub struct MemberProfile {
     pub bulk: f64,
     /// Streamwise acceleration by the wall particles ([`SphSystem::wall_acceleration`])
     /// per unit mass at each bin: the bin's sum over the count of a uniform bin (the
-    /// member's fluid particles over the bins), so that [`wall_stress`] integrates it.
+    /// member's fluid particles over the bins), so that [`force_stress`] integrates it.
     pub wall_accel: Vec<f64>,
     /// The streamwise Langevin drift `G (u - <u>)` per unit mass at each bin, normalised
     /// as `wall_accel`: what the mean operator leaves of momentum (zero for a mean that
@@ -339,7 +339,7 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
 /// `tau + int_e^y f = u*^2 (1 - y/e)` with `u*^2 = F e`: the term that closes the budget
 /// where the wall acts inside the fluid (its particles' pair forces, `f_w`) or the mean
 /// operator leaves momentum (`f_L`); zero where there is no such force.
-pub fn wall_stress(accel: &[f64], width: f64) -> Vec<f64> {
+pub fn force_stress(accel: &[f64], width: f64) -> Vec<f64> {
     let nb = accel.len();
     let e = 0.5 * nb as f64;
     (0..nb)
@@ -427,7 +427,7 @@ pub fn time_average(frames: &[&Vec<MemberProfile>]) -> Vec<MemberProfile> {
 
 #[cfg(test)]
 mod tests {
-    use super::wall_stress;
+    use super::force_stress;
 
     /// A drag `c` in the two bins next to each wall (of 8, width 0.5): the stress it
     /// takes is `int_e^y c dy'`, zero beyond its reach, `-1.5 c w` and `-0.5 c w` at the
@@ -437,7 +437,7 @@ mod tests {
     fn the_stress_of_a_force_is_its_integral_from_the_centreline() {
         let (c, w) = (-2.0, 0.5);
         let f = [c, c, 0.0, 0.0, 0.0, 0.0, c, c];
-        let s = wall_stress(&f, w);
+        let s = force_stress(&f, w);
         let want = [
             -1.5 * c * w,
             -0.5 * c * w,
@@ -451,7 +451,7 @@ mod tests {
         for (a, b) in s.iter().zip(&want) {
             assert!((a - b).abs() < 1e-15, "{s:?}");
         }
-        let s = wall_stress(&[0.0, 0.0, 1.0, 1.0, 0.0, 0.0], 1.0);
+        let s = force_stress(&[0.0, 0.0, 1.0, 1.0, 0.0, 0.0], 1.0);
         assert_eq!(s, vec![-1.0, -1.0, -0.5, 0.5, 1.0, 1.0]);
     }
 }
