@@ -268,7 +268,6 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
             "integrator.dt=0.01",
             "the stable step of scheme kick-drift-kick",
         ),
-        ("model.wall_function=paper", "stress"),
         ("model.nu_t=mixing-length", "not used by the GLM"),
         ("model.pressure=slab", "model.mean = \"slab\" too"),
         (
@@ -285,6 +284,20 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{set}: {err}");
         assert!(err.contains(says), "{set}: {err}");
+    }
+    // The paper's boundary particles enter the kernel mean: no other mean takes them.
+    for mean in ["slab", "ensemble-kernel"] {
+        let o = bin()
+            .arg("check")
+            .arg(repo().join("ensembles/channel-glm.toml"))
+            .args(["--set", "model.wall_function=paper", "--set"])
+            .arg(format!("model.mean={mean}"))
+            .args(["--set", "ensemble.members=4"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{mean}: {err}");
+        assert!(err.contains("use model.mean = \"kernel\""), "{mean}: {err}");
     }
     let o = bin()
         .arg("check")
@@ -557,14 +570,31 @@ fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
 /// momentum (`drift_accel`: the kernel mean of eq. 16 is not the mean of the particles it
 /// acts on, so `sum G (u - <u>)` is not zero), each member's change of bulk velocity over
 /// 0.5 s against the forces integrated over the same outputs, within 4 SE across the 8
-/// members (the noise's random walk is the scatter). Without the mean operator's
-/// momentum the balance is off by more than 4 SE: the term is measured, not assumed.
+/// members (the noise's random walk is the scatter), under the stress wall function and
+/// under the paper's boundary particles (which also enter the kernel mean and turn its
+/// push into a drag). Without the mean operator's momentum the balance is off by more
+/// than 4 SE: the term is measured, not assumed.
 #[test]
-#[allow(clippy::needless_range_loop)]
 fn the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take() {
+    for wall in ["stress", "paper"] {
+        let ((d, se), (d0, se0), fl) = momentum_balance(wall);
+        eprintln!(
+            "{wall}: dU_b/dt - (F + f_w + f_L) = {d:.5} +- {se:.5}; without f_L {d0:.5} +- {se0:.5}; f_L = {fl:.5}"
+        );
+        assert!(d.abs() < 4.0 * se, "{wall}: {d} +- {se}");
+        assert!(d0.abs() > 4.0 * se0, "{wall}: {d0} +- {se0}");
+    }
+}
+
+/// The balance of [`the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take`]
+/// under wall treatment `wall`: the difference with and without the mean operator's
+/// force (mean, SE across members) and that force.
+#[allow(clippy::needless_range_loop, clippy::type_complexity)]
+fn momentum_balance(wall: &str) -> ((f64, f64), (f64, f64), f64) {
     use langevin_sph::run::glm::stats::{profiles, MemberSums};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("balance");
+    let wall_set = format!("model.wall_function={wall}");
     let o = run(
         &out,
         &[
@@ -574,6 +604,7 @@ fn the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take()
             "time.output_every=0.05",
             "output.average_from=0.25",
             "output.plot=false",
+            &wall_set,
         ],
         2,
     );
@@ -602,17 +633,18 @@ fn the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take()
             .sum::<f64>()
             / span
     };
-    let (mut with, mut without) = (Vec::new(), Vec::new());
+    let (mut with, mut without, mut fls) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..m {
         let dub = (prof[nt - 1][k].bulk - prof[0][k].bulk) / span;
         let fw = integral(&|i| mean(&prof[i][k].wall_accel));
         let fl = integral(&|i| mean(&prof[i][k].drift_accel));
         with.push(dub - (fe + fw + fl));
         without.push(dub - (fe + fw));
+        fls.push(fl);
     }
-    let (d, se) = langevin_sph::ensemble::mean_se(&with);
-    let (d0, se0) = langevin_sph::ensemble::mean_se(&without);
-    eprintln!("dU_b/dt - (F + f_w + f_L) = {d:.5} +- {se:.5}; without f_L {d0:.5} +- {se0:.5}");
-    assert!(d.abs() < 4.0 * se, "{d} +- {se}");
-    assert!(d0.abs() > 4.0 * se0, "{d0} +- {se0}");
+    (
+        langevin_sph::ensemble::mean_se(&with),
+        langevin_sph::ensemble::mean_se(&without),
+        mean(&fls),
+    )
 }

@@ -242,11 +242,16 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             let turbulent = m.variant != Variant::Laminar;
             let glm = spec.glm_channel();
             if glm {
-                if m.wall_function == Some(crate::sph::turbulence::WallFunction::Paper) {
+                if m.wall_function == Some(crate::sph::turbulence::WallFunction::Paper)
+                    && m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel
+                {
                     return Err(c.range(
                         "model.wall_function",
                         "\"paper\"",
-                        "\"stress\" for the GLM on SPH particles (the paper's boundary particles are built for the eddy-viscosity channel only)",
+                        &format!(
+                            "\"stress\" or \"reflection\" with model.mean = \"{}\" (the paper's boundary particles enter the kernel mean of eq. 16 as neighbours: use model.mean = \"kernel\")",
+                            m.mean.unwrap_or_default().name()
+                        ),
                     ));
                 }
                 if m.nu_t.is_some() {

@@ -70,6 +70,10 @@ pub enum Pass {
     /// GLM: the mean fields at each fluid particle (eq. 16 over its neighbours, or the
     /// slab profile): `<u>`, `<p>`, `grad <u>` (eq. 7 of `<u>`) and the Reynolds stress.
     MeanFields,
+    /// GLM with the paper's boundary particles: their wall-function velocity (eq. 8)
+    /// enters the kernel mean (eq. 16) of each fluid particle whose support reaches them
+    /// and the gradient of `<u>` (eq. 7); the stress and `<p>` stay the fluid's.
+    WallMeans,
     /// GLM: k, eps (eq. 17), C0 (eq. 14) and G (eq. 12) at each fluid particle.
     LangevinCoefficients,
     /// Continuity, pressure force, viscous term, wall model and body force (eqs. 1-5).
@@ -78,15 +82,18 @@ pub enum Pass {
 
 impl Pass {
     /// The passes of a system, in order: a laminar one has no gradient and no nu_T.
-    pub fn list(eddy_viscosity: bool, langevin: bool) -> Vec<Pass> {
+    /// `wall` is the turbulent channel's wall treatment (None: laminar). Under the GLM
+    /// with the paper's boundary particles, `u*` comes from the fluid's own kernel mean
+    /// and the wall-function velocity it sets is then added to that mean.
+    pub fn list(wall: Option<WallFunction>, langevin: bool) -> Vec<Pass> {
         let mut p = vec![Pass::DensityPressure];
         if langevin {
-            p.extend([
-                Pass::MeanFields,
-                Pass::WallFriction,
-                Pass::LangevinCoefficients,
-            ]);
-        } else if eddy_viscosity {
+            p.extend([Pass::MeanFields, Pass::WallFriction]);
+            if wall == Some(WallFunction::Paper) {
+                p.push(Pass::WallMeans);
+            }
+            p.push(Pass::LangevinCoefficients);
+        } else if wall.is_some() {
             p.extend([
                 Pass::WallFriction,
                 Pass::VelocityGradient,
@@ -104,6 +111,7 @@ impl Pass {
             Pass::VelocityGradient => "velocity-gradient",
             Pass::EddyViscosity => "eddy-viscosity",
             Pass::MeanFields => "mean-fields",
+            Pass::WallMeans => "wall-means",
             Pass::LangevinCoefficients => "langevin-coefficients",
             Pass::PairForces => "pair-forces",
         }
@@ -208,7 +216,10 @@ impl<const D: usize> SphSystem<D> {
         let eta2 = p.eta_over_h * p.eta_over_h * h * h;
         let cells = CellList::new(p.kernel.support(), p.lo, p.period);
         let n = kind.len();
-        let passes = Pass::list(turbulence.is_some(), langevin.is_some());
+        let passes = Pass::list(
+            turbulence.as_ref().map(|t| t.wall_function),
+            langevin.is_some(),
+        );
         let mut fields = TurbulenceFields::default();
         let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
         if turbulence.is_some() {
@@ -728,70 +739,19 @@ impl<const D: usize> SphSystem<D> {
     /// `h = 1.5 dx` in 2-D) damps its fluctuation about that mean by the same fraction.
     fn kernel_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let this = &*self;
-        let m = self.p.mass;
-        let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
         let first: Vec<([f64; 3], f64)> = (0..self.n())
             .into_par_iter()
-            .map(|a| {
-                if !fluid(a) {
-                    return ([0.0; 3], this.pressure[a]);
-                }
-                let (mut su, mut sp, mut sw) = ([0.0; 3], 0.0, 0.0);
-                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
-                    if !fluid(b) {
-                        return;
-                    }
-                    let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
-                    // The in-plane velocity (`<w> = 0` in 2-D: w' is not averaged).
-                    let ub = this.velocity3(vel, &[], b);
-                    for c in 0..3 {
-                        su[c] += wt * ub[c];
-                    }
-                    sp += wt * this.pressure[b];
-                    sw += wt;
-                });
-                (su.map(|v| v / sw), sp / sw)
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this.kernel_mean_at(pos, vel, rho, a, false),
+                ParticleKind::Wall => ([0.0; 3], this.pressure[a]),
             })
             .collect();
         let mean: Vec<[f64; 3]> = first.iter().map(|f| f.0).collect();
         let second: Vec<(M3, M3)> = (0..self.n())
             .into_par_iter()
-            .map(|a| {
-                if !fluid(a) {
-                    return ([[0.0; 3]; 3], [[0.0; 3]; 3]);
-                }
-                let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c]) };
-                let g = corrected_gradient_at(
-                    &this.cells,
-                    &this.p.kernel,
-                    pos,
-                    rho,
-                    a,
-                    &mean_d(a),
-                    |b| fluid(b).then(|| (m, mean_d(b))),
-                );
-                let mut g3 = [[0.0; 3]; 3];
-                for i in 0..D {
-                    for j in 0..D {
-                        g3[i][j] = g[i][j];
-                    }
-                }
-                let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
-                this.cells.for_each_neighbour(&pos[a], |b, _, r2| {
-                    if !fluid(b) {
-                        return;
-                    }
-                    let wt = m / rho[b] * this.p.kernel.w(r2.sqrt());
-                    let ub = this.velocity3(vel, w, b);
-                    let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
-                    for i in 0..3 {
-                        for j in 0..3 {
-                            r[i][j] += wt * f[i] * f[j];
-                        }
-                    }
-                    sw += wt;
-                });
-                (g3, r.map(|row| row.map(|v| v / sw)))
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this.kernel_closure_at(pos, vel, rho, w, a, &mean, false),
+                ParticleKind::Wall => ([[0.0; 3]; 3], [[0.0; 3]; 3]),
             })
             .collect();
         for (a, ((u, p), (g, r))) in first.into_iter().zip(second).enumerate() {
@@ -802,6 +762,144 @@ impl<const D: usize> SphSystem<D> {
             self.lfields.grad[a] = g;
             self.lfields.stress[a] = r;
         }
+    }
+
+    /// Pass [`Pass::WallMeans`]: the kernel mean `<u>` of each fluid particle whose
+    /// support reaches a wall taken again with the boundary particles in it, each
+    /// carrying the paper's wall-function velocity (eq. 8) for that particle's `u*` (from
+    /// the fluid's own mean, [`Pass::WallFriction`]); then `grad <u>` (with the boundary
+    /// particles among the neighbours) and the stress about the new means, within two
+    /// supports of a wall, where they change. The stress sums the fluid only: the
+    /// boundary particles carry no fluctuation.
+    fn wall_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        let this = &*self;
+        let support = self.p.kernel.support();
+        let fluid = |a: usize| this.kind[a] == ParticleKind::Fluid;
+        let mean: Vec<[f64; 3]> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                if fluid(a) && this.is_near_wall(a) {
+                    this.kernel_mean_at(pos, vel, rho, a, true).0
+                } else {
+                    this.lfields.mean_u[a]
+                }
+            })
+            .collect();
+        let second: Vec<Option<(M3, M3)>> = (0..self.n())
+            .into_par_iter()
+            .map(|a| {
+                (fluid(a) && this.wall[a].1 < 2.0 * support)
+                    .then(|| this.kernel_closure_at(pos, vel, rho, w, a, &mean, true))
+            })
+            .collect();
+        for (a, (u, gr)) in mean.into_iter().zip(second).enumerate() {
+            self.lfields.mean_u[a] = u;
+            if let Some((g, r)) = gr {
+                self.lfields.grad[a] = g;
+                self.lfields.stress[a] = r;
+            }
+        }
+    }
+
+    /// Eq. 16 at fluid particle `a`: `<u>_a` (in-plane; `<w> = 0` in 2-D) and `<p>_a` over
+    /// its fluid neighbours, and with `walls` its boundary particles in `<u>` with the
+    /// paper's wall-function velocity.
+    fn kernel_mean_at(
+        &self,
+        pos: &[[f64; D]],
+        vel: &[[f64; D]],
+        rho: &[f64],
+        a: usize,
+        walls: bool,
+    ) -> ([f64; 3], f64) {
+        let m = self.p.mass;
+        let wall_u = self.boundary_velocity(a, walls);
+        let (mut su, mut sp, mut sw, mut swu) = ([0.0; 3], 0.0, 0.0, 0.0);
+        self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+            let wt = m / rho[b] * self.p.kernel.w(r2.sqrt());
+            match (self.kind[b], wall_u) {
+                (ParticleKind::Fluid, _) => {
+                    let ub = self.velocity3(vel, &[], b);
+                    for c in 0..3 {
+                        su[c] += wt * ub[c];
+                    }
+                    sp += wt * self.pressure[b];
+                    sw += wt;
+                    swu += wt;
+                }
+                (ParticleKind::Wall, Some(uw)) => {
+                    for c in 0..D {
+                        su[c] += wt * uw[c];
+                    }
+                    swu += wt;
+                }
+                (ParticleKind::Wall, None) => {}
+            }
+        });
+        (su.map(|v| v / swu), sp / sw)
+    }
+
+    /// The velocity the paper's boundary particles show fluid particle `a` when `walls`
+    /// and the run has them (eq. 8), else None.
+    fn boundary_velocity(&self, a: usize, walls: bool) -> Option<[f64; D]> {
+        let tm = self.turbulence.as_ref()?;
+        (walls && tm.wall_function == WallFunction::Paper).then(|| self.paper_boundary(tm, a).0)
+    }
+
+    /// At fluid particle `a`, from the neighbours' means `mean`: the corrected eq. 7 of
+    /// `<u>` (with `walls`, the boundary particles among the neighbours with their
+    /// wall-function velocity) and the kernel mean of `(u_b - <u>_b)(u_b - <u>_b)^T` over
+    /// the fluid.
+    #[allow(clippy::too_many_arguments)]
+    fn kernel_closure_at(
+        &self,
+        pos: &[[f64; D]],
+        vel: &[[f64; D]],
+        rho: &[f64],
+        w: &[f64],
+        a: usize,
+        mean: &[[f64; 3]],
+        walls: bool,
+    ) -> (M3, M3) {
+        let m = self.p.mass;
+        let fluid = |b: usize| self.kind[b] == ParticleKind::Fluid;
+        let wall_u = self.boundary_velocity(a, walls);
+        let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c]) };
+        let g =
+            corrected_gradient_at(
+                &self.cells,
+                &self.p.kernel,
+                pos,
+                rho,
+                a,
+                &mean_d(a),
+                |b| match (self.kind[b], wall_u) {
+                    (ParticleKind::Fluid, _) => Some((m, mean_d(b))),
+                    (ParticleKind::Wall, uw) => uw.map(|uw| (m, uw)),
+                },
+            );
+        let mut g3 = [[0.0; 3]; 3];
+        for i in 0..D {
+            for j in 0..D {
+                g3[i][j] = g[i][j];
+            }
+        }
+        let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
+        self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+            if !fluid(b) {
+                return;
+            }
+            let wt = m / rho[b] * self.p.kernel.w(r2.sqrt());
+            let ub = self.velocity3(vel, w, b);
+            let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
+            for i in 0..3 {
+                for j in 0..3 {
+                    r[i][j] += wt * f[i] * f[j];
+                }
+            }
+            sw += wt;
+        });
+        (g3, r.map(|row| row.map(|v| v / sw)))
     }
 
     /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid
@@ -940,8 +1038,9 @@ impl<const D: usize> SphSystem<D> {
     }
 
     /// Pass [`Pass::LangevinCoefficients`]: k, eps, C0 and G at each fluid particle; near
-    /// a wall under the stress wall function, the gradient is the log law's `u*/(kappa z)`
-    /// (as for the eddy viscosity). A negative C0 is kept for the next `prepare` or
+    /// a wall the gradient is the log law's `u*/(kappa z)` (as for the eddy viscosity
+    /// under the stress wall function), except with the paper's boundary particles, which
+    /// enter eq. 7 themselves ([`Pass::WallMeans`]). A negative C0 is kept for the next `prepare` or
     /// `after_step` to report.
     fn langevin_coefficients(&mut self) {
         let (Some(lm), Some(tm)) = (self.langevin.as_ref(), self.turbulence.as_ref()) else {
@@ -956,7 +1055,8 @@ impl<const D: usize> SphSystem<D> {
                 }
                 let (w, z) = this.wall[a];
                 let mut g = this.lfields.grad[a];
-                if this.is_near_wall(a) {
+                // The paper's boundary particles enter eq. 7 themselves.
+                if this.is_near_wall(a) && tm.wall_function != WallFunction::Paper {
                     let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
                     g = [[0.0; 3]; 3];
                     g[0][1] = sign * us / (tm.law.kappa * z);
@@ -1068,6 +1168,7 @@ impl<const D: usize> SphSystem<D> {
                     Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
                     _ => self.kernel_means(pos, vel, rho, w),
                 },
+                Pass::WallMeans => self.wall_means(pos, vel, rho, w),
                 Pass::LangevinCoefficients => self.langevin_coefficients(),
                 Pass::PairForces => {}
             }

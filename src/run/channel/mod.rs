@@ -65,11 +65,13 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let spec = &loaded.spec;
     let p = Poiseuille::from_spec(spec);
     let dt = step_size(spec, &p);
-    let passes: Vec<&str> =
-        crate::sph::system::Pass::list(p.turbulent.is_some(), p.langevin.is_some())
-            .iter()
-            .map(|x| x.name())
-            .collect();
+    let passes: Vec<&str> = crate::sph::system::Pass::list(
+        p.turbulent.as_ref().map(|t| t.wall_function),
+        p.langevin.is_some(),
+    )
+    .iter()
+    .map(|x| x.name())
+    .collect();
     let mut v = json!({
         "scene": p,
         "wall_layers": p.wall_layers(),
