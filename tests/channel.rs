@@ -83,6 +83,31 @@ fn high_reynolds_number_runs_without_blow_up() {
     assert!(e < 0.01, "{e}");
 }
 
+/// A strong density diffusion (delta-SPH at delta = 1, the largest accepted) is an
+/// explicit diffusion of the density with coefficient `delta h c0`: the step must keep to
+/// its limit, which the acoustic one does not (both schemes failed within 20 to 130 steps
+/// at cfl 0.35-0.8 before the step knew it). 0.01 s at Re = 10^6 on each scheme.
+#[test]
+fn a_strong_density_diffusion_gets_a_step_it_is_stable_at() {
+    for scheme in ["kick-drift-kick", "weak2"] {
+        let loaded = load(&[
+            "scene.reynolds=1e6",
+            "scene.nx=20",
+            "scene.density_diffusion=1.0",
+            &format!("integrator.scheme=\"{scheme}\""),
+            "integrator.cfl=0.8",
+            "time.end=0.01",
+            "time.output_every=0.005",
+        ]);
+        let r = channel::integrate(&loaded, false);
+        assert!(
+            r.failure.is_none(),
+            "{scheme}: {:?}",
+            r.failure.map(|f| f.0)
+        );
+    }
+}
+
 #[test]
 #[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 8 to 20 minutes"]
 fn high_reynolds_number_runs_to_five_seconds() {
