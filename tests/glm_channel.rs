@@ -149,27 +149,22 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
     // And the members differ from each other (their own streams).
     assert_ne!(dataset(&two, "/members/0/velocity"), a);
     // The coupled means step all members together: still the same bits on 1 and 2
-    // threads, and a member's path now depends on the others.
-    // The exponential scheme (a block per particle, its own G) too.
-    for mean in [
-        "slab",
-        "ensemble-kernel",
-        "slab-pressure",
-        "slab-exponential",
+    // threads, and a member's path differs from its kernel-mean path with the stress
+    // wall function (with the coupled means it depends on the others).
+    // The exponential scheme (a block per particle, its own G) too, and the paper's
+    // boundary particles in the kernel mean.
+    for (mean, extra) in [
+        ("slab", &["model.mean=slab"][..]),
+        ("ensemble-kernel", &["model.mean=ensemble-kernel"]),
+        ("slab-pressure", &["model.mean=slab", "model.pressure=slab"]),
+        (
+            "slab-exponential",
+            &["model.mean=slab", "integrator.scheme=exponential"],
+        ),
+        ("paper-walls", &["model.wall_function=paper"]),
     ] {
         let mut sets = short.to_vec();
-        let m = format!(
-            "model.mean={}",
-            mean.trim_end_matches("-pressure")
-                .trim_end_matches("-exponential")
-        );
-        sets.push(&m);
-        if mean == "slab-pressure" {
-            sets.push("model.pressure=slab");
-        }
-        if mean == "slab-exponential" {
-            sets.push("integrator.scheme=exponential");
-        }
+        sets.extend(extra);
         let (p1, p2) = (
             dir.path().join(format!("{mean}1")),
             dir.path().join(format!("{mean}2")),
