@@ -104,6 +104,7 @@ fn main() {
         t: loaded.spec.time.end,
         steps: r.steps,
         evaluations: r.drift_evaluations,
+        reflections: r.wall_reflections,
         y: vec![0.5; n * (2 * dim + 1)],
         cached_y: vec![0.5; n * (2 * dim + 1)],
         rates: vec![0.5; n * (2 * dim + 1)],
@@ -114,7 +115,8 @@ fn main() {
     let bins = state.profiles.first().map_or(0, |p| p.u.len());
     let (write, _) = best(|| {
         let cache = (&state.cached_y[..], &state.rates[..]);
-        channel::checkpoint::write(&ck, &loaded, &state, bins, cache, state.evaluations).unwrap();
+        let counts = (state.evaluations, state.reflections);
+        channel::checkpoint::write(&ck, &loaded, &state, bins, cache, counts).unwrap();
         1
     });
     report(

@@ -83,6 +83,45 @@ fn high_reynolds_number_runs_without_blow_up() {
     assert!(e < 0.01, "{e}");
 }
 
+/// The eddy-viscosity channel's reflection plane at a quarter spacing from each wall: a
+/// fluid particle found below it after a step (a disordered flow's, never the lattice's)
+/// is mirrored back above it with its wall-normal velocity reversed and counted; one
+/// found behind the wall itself stops the run with a message naming it.
+#[test]
+fn a_particle_below_the_reflection_plane_is_put_back_and_one_through_the_wall_stops_the_run() {
+    use langevin_sph::scene::poiseuille::Poiseuille;
+    use langevin_sph::sde::SdeSystem;
+    use langevin_sph::sph::ParticleKind;
+    let loaded = load(&["scene.nx=20"]);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let (mut sys, y0) = p.build::<2>();
+    let n = sys.n();
+    let i = (0..n)
+        .find(|&i| sys.kind[i] == ParticleKind::Fluid)
+        .unwrap();
+    let (dx, y_p) = (p.dx, sys.p.reflect_at);
+    assert_eq!(y_p, 0.25 * dx);
+    let mut y = y0.clone();
+    sys.after_step(0.0, &mut y).unwrap();
+    assert_eq!(y, y0, "the lattice is left alone");
+    assert_eq!(sys.reflections, 0);
+    // Below the lower plane, moving down at 1 m/s and along at 2 m/s.
+    y[2 * i + 1] = 0.1 * dx;
+    y[2 * n + 2 * i] = 2.0;
+    y[2 * n + 2 * i + 1] = -1.0;
+    sys.after_step(0.0, &mut y).unwrap();
+    assert!((y[2 * i + 1] - (2.0 * y_p - 0.1 * dx)).abs() < 1e-15);
+    assert_eq!((y[2 * n + 2 * i], y[2 * n + 2 * i + 1]), (2.0, 1.0));
+    assert_eq!(sys.reflections, 1);
+    // Behind the wall: a blow-up, reported.
+    y[2 * i + 1] = -0.01 * dx;
+    let e = sys.after_step(0.0, &mut y).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("fluid particle {i} left the domain")),
+        "{e}"
+    );
+}
+
 /// A strong density diffusion (delta-SPH at delta = 1, the largest accepted) is an
 /// explicit diffusion of the density with coefficient `delta h c0`: the step must keep to
 /// its limit, which the acoustic one does not (both schemes failed within 20 to 130 steps

@@ -100,7 +100,6 @@ impl Poiseuille {
                     eps_from: m.epsilon.unwrap_or_default(),
                     mean: m.mean.unwrap_or_default(),
                     pressure: m.pressure.unwrap_or_default(),
-                    reflect_at: 0.25 * width / nx as f64,
                 }
             });
         let (body_force, reynolds, turbulent) = if turbulent_model {
@@ -415,6 +414,11 @@ impl Poiseuille {
             density_diffusion: self.density_diffusion,
             // The laminar figures were measured with mirrored tension (docs/validation.md).
             wall_tension: self.turbulent.is_none(),
+            reflect_at: if self.turbulent.is_some() {
+                0.25 * self.dx
+            } else {
+                0.0
+            },
             body_force,
             mass: self.density * self.dx.powi(D as i32),
             period,

@@ -23,9 +23,6 @@ pub struct LangevinModel {
     pub eps_from: EpsFrom,
     pub mean: MeanKind,
     pub pressure: PressureKind,
-    /// Distance `y_p` of the reflection plane from each wall (m): a quarter of the
-    /// particle spacing, below the first fluid layer (at half a spacing).
-    pub reflect_at: f64,
 }
 
 /// The closure's coefficients at one particle.
@@ -354,7 +351,6 @@ mod tests {
             eps_from: EpsFrom::MixingLength,
             mean: MeanKind::Kernel,
             pressure: PressureKind::Kernel,
-            reflect_at: 0.0,
         }
     }
 

@@ -47,6 +47,12 @@ pub struct SphParams<const D: usize> {
     /// particle in tension towards the wall. `false`: walls push but never pull, which
     /// keeps fast sliding layers off the wall (turbulent channel).
     pub wall_tension: bool,
+    /// Distance `y_p` of the turbulent channel's reflection plane from each wall (m; 0:
+    /// none): a fluid particle found below it after a step is mirrored back above it and
+    /// its velocity towards the wall reflected ([`SphSystem::reflect`]). A quarter of the
+    /// particle spacing, below the first fluid layer (at half a spacing): the lattice
+    /// never reaches it; only a particle of a disordered flow does.
+    pub reflect_at: f64,
     pub body_force: [f64; D],
     /// Particle mass (uniform).
     pub mass: f64,
@@ -148,6 +154,8 @@ pub struct SphSystem<const D: usize> {
     pairs_valid: bool,
     /// Drift evaluations so far (neighbour-search builds).
     pub evaluations: u64,
+    /// Fluid particles put back above the reflection plane so far ([`SphParams::reflect_at`]).
+    pub reflections: u64,
     /// The GLM, when the particles carry it.
     pub langevin: Option<LangevinModel>,
     /// Its per-particle fields (empty without it).
@@ -249,6 +257,7 @@ impl<const D: usize> SphSystem<D> {
             record_pairs: false,
             pairs_valid: false,
             evaluations: 0,
+            reflections: 0,
             extra: if langevin.is_some() && D == 2 { n } else { 0 },
             lfields: if langevin.is_some() {
                 LangevinFields::new(n)
@@ -1079,18 +1088,27 @@ impl<const D: usize> SphSystem<D> {
         }
     }
 
-    /// GLM: the particles below the plane `y_p` of their nearer wall are put back above it
-    /// (mirrored), and those moving towards the wall reflected: with the stress wall
-    /// function specularly (`v' -> -v'`), with [`WallFunction::Reflection`] by
+    /// Turbulent channels: the fluid particles below the plane `y_p` of their nearer wall
+    /// ([`SphParams::reflect_at`]) are put back above it (mirrored), and those moving
+    /// towards the wall reflected; one that crossed the wall itself within the step stops
+    /// the run. The eddy-viscosity channel reflects the velocity specularly (its mean
+    /// has no wall-normal part); its particles reach the plane only once their layers
+    /// have broken up (docs/validation.md). The GLM reflects the fluctuation: with the
+    /// stress and the paper's wall functions specularly (`v' -> -v'`), with
+    /// [`WallFunction::Reflection`] by
     /// [`super::turbulence::reflect`] with `alpha = 2 u*^2 / <v'^2>_p` (u* from the log law
     /// at the particle's mean velocity, `<v'^2>` the mean operator's). Kick–drift–kick's
     /// cached forces stay those of the unreflected positions for the (few) particles moved.
     fn reflect(&mut self, y: &mut [f64]) -> Result<(), StepError> {
-        let (Some(lm), Some(tm)) = (self.langevin.as_ref(), self.turbulence.as_ref()) else {
+        let Some(tm) = self.turbulence.as_ref() else {
             return Ok(());
         };
+        let y_p = self.p.reflect_at;
+        if y_p <= 0.0 {
+            return Ok(());
+        }
+        let glm = self.langevin.is_some();
         let n = self.n();
-        let y_p = lm.reflect_at;
         let (x, rest) = y.split_at_mut(n * D);
         let pos = as_vectors_mut::<D>(x);
         let vel = as_vectors_mut::<D>(&mut rest[..n * D]);
@@ -1110,8 +1128,21 @@ impl<const D: usize> SphSystem<D> {
             if d >= y_p {
                 continue;
             }
+            if d <= 0.0 {
+                // Through the wall within one step: a blow-up, not a reflection.
+                return Err(StepError::new(format!(
+                    "fluid particle {i} left the domain through the wall x[{}] = {} (position {:?})",
+                    w.axis, w.position, pos[i]
+                )));
+            }
             pos[i][w.axis] += w.inward * 2.0 * (y_p - d);
-            let mean_n = self.lfields.mean_u[i][w.axis.min(2)];
+            self.reflections += 1;
+            // The eddy-viscosity channel's mean flow has no wall-normal velocity.
+            let mean_n = if glm {
+                self.lfields.mean_u[i][w.axis.min(2)]
+            } else {
+                0.0
+            };
             let v_in = w.inward * (vel[i][w.axis] - mean_n);
             if v_in >= 0.0 {
                 continue;

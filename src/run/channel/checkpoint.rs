@@ -15,6 +15,8 @@ pub struct ChannelState {
     pub t: f64,
     pub steps: u64,
     pub evaluations: u64,
+    /// Fluid particles put back above the reflection plane so far.
+    pub reflections: u64,
     pub y: Vec<f64>,
     pub cached_y: Vec<f64>,
     pub rates: Vec<f64>,
@@ -28,15 +30,16 @@ fn frame_len(nb: usize) -> usize {
     4 + 6 * nb
 }
 
-/// Write `s` with the integrator's split cache `(cached_y, rates)` and the drift
-/// evaluations so far (the live values; `s`'s own fields for them are what `read` fills).
+/// Write `s` with the integrator's split cache `(cached_y, rates)`, the drift
+/// evaluations and the wall reflections so far (the live values; `s`'s own fields for
+/// them are what `read` fills).
 pub fn write(
     path: &Path,
     loaded: &Loaded,
     s: &ChannelState,
     bins: usize,
     cache: (&[f64], &[f64]),
-    evaluations: u64,
+    (evaluations, reflections): (u64, u64),
 ) -> Result<()> {
     let mut f = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
     f.string_attrs.push((
@@ -48,8 +51,8 @@ pub fn write(
     f.push(Dataset::f64("/channel/t", vec![1], vec![s.t]));
     f.push(Dataset::u64(
         "/channel/steps",
-        vec![2],
-        vec![s.steps, evaluations],
+        vec![3],
+        vec![s.steps, evaluations, reflections],
     ));
     for (name, v) in [
         ("y", &s.y[..]),
@@ -93,7 +96,7 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
     let f64s = |p: &str| crate::io::h5::read_all::<f64>(file, p, shown);
     let steps = crate::io::h5::read_all::<u64>(file, "channel/steps", shown)?;
     let t = f64s("channel/t")?;
-    if steps.len() != 2 || t.len() != 1 {
+    if !(2..=3).contains(&steps.len()) || t.len() != 1 {
         bail!("{shown}: a damaged checkpoint (channel/steps, channel/t)");
     }
     let errors = f64s("channel/errors")?
@@ -131,6 +134,8 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
         t: t[0],
         steps: steps[0],
         evaluations: steps[1],
+        // Checkpoints written before the count was kept have two entries.
+        reflections: steps.get(2).copied().unwrap_or(0),
         y: f64s("channel/y")?,
         cached_y: f64s("channel/cached_y")?,
         rates: f64s("channel/rates")?,

@@ -49,6 +49,9 @@ pub struct ChannelRun {
     pub steps: u64,
     pub dt: f64,
     pub drift_evaluations: u64,
+    /// Fluid particles put back above the reflection plane (turbulent channel; 0 while
+    /// the particles keep their layers).
+    pub wall_reflections: u64,
     pub wall_seconds: f64,
     pub fluid: usize,
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
@@ -166,6 +169,7 @@ fn integrate_d<const D: usize>(
         );
     }
     sys.evaluations = st.evaluations;
+    sys.reflections = st.reflections;
     pb.set_position(st.steps);
     let start = Instant::now();
     let mut run = Members {
@@ -212,6 +216,7 @@ fn integrate_d<const D: usize>(
         steps: st.steps,
         dt: dt_max,
         drift_evaluations: sys.evaluations,
+        wall_reflections: sys.reflections,
         wall_seconds: start.elapsed().as_secs_f64(),
         fluid,
         failure,
@@ -298,7 +303,7 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
             &self.st,
             self.bins.count,
             self.integ.split_cache(),
-            self.sys.evaluations,
+            (self.sys.evaluations, self.sys.reflections),
         )
     }
 
@@ -493,6 +498,7 @@ pub fn resume(
         "dt": r.dt,
         "scheme": spec.scheme().name(),
         "drift_evaluations": r.drift_evaluations,
+        "wall_reflections": r.wall_reflections,
         "wall_seconds": r.wall_seconds,
         "threads": rayon::current_num_threads(),
         "particle_steps_per_second": rate,
