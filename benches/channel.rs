@@ -22,10 +22,6 @@ fn main() {
     ];
     let short_laminar = ["time.end=500", "time.output_times=[500]"];
     let heun = ["integrator.scheme=\"weak2\"", "integrator.cfl=0.5"];
-    let kdk = [
-        "integrator.scheme=\"kick-drift-kick\"",
-        "integrator.cfl=0.8",
-    ];
     let cases: [(&str, &str, &[&str], &[&str]); 4] = [
         (
             "laminar, kdk 0.8 [default]",
@@ -40,16 +36,16 @@ fn main() {
             &heun,
         ),
         (
-            "mixing length, weak2 0.5 [default]",
+            "mixing length, weak2 0.5",
+            "channel-mixing-length.toml",
+            &short_turbulent,
+            &heun,
+        ),
+        (
+            "mixing length, kdk 0.8 [default]",
             "channel-mixing-length.toml",
             &short_turbulent,
             &[],
-        ),
-        (
-            "mixing length, kdk 0.8",
-            "channel-mixing-length.toml",
-            &short_turbulent,
-            &kdk,
         ),
     ];
     for (name, file, sets, scheme) in cases {

@@ -148,14 +148,14 @@ fn a_strong_density_diffusion_gets_a_step_it_is_stable_at() {
 }
 
 #[test]
-#[ignore = "long: Re = 10^6 to t = 5 s, 3e5 steps, 8 to 20 minutes"]
+#[ignore = "long: Re = 10^6 to t = 5 s, 1.9e5 steps, 5 to 10 minutes"]
 fn high_reynolds_number_runs_to_five_seconds() {
     // The hard case: no blow-up to t = 5 s (asserted inside).
     high_reynolds_number_to("5", "0.5");
 }
 
 #[test]
-#[ignore = "long, and known to fail: at t = 5 s the profile is 3.5 % from the 1-D solution, after the particle layers broke up (docs/validation.md)"]
+#[ignore = "long, and known to fail: at t = 5 s the profile is 1.8 % from the 1-D solution (kick-drift-kick; Heun 3.5 %), after the particle layers broke up (docs/validation.md)"]
 fn high_reynolds_number_keeps_the_one_percent_target_to_five_seconds() {
     let e = high_reynolds_number_to("5", "0.5");
     assert!(e < 0.01, "{e}");

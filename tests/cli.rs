@@ -177,9 +177,12 @@ fn check_prints_the_resolved_configuration() {
 #[test]
 fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
     // The turbulent channel without its stabilisation of the sliding particle layers (no
-    // background pressure, no delta-SPH): at 20 x 20 a fluid particle is pushed through
-    // the lower wall at step 1531, t = 0.62 s (docs/validation.md). Every step limit is
-    // kept, so only the run itself can find this.
+    // background pressure, no delta-SPH), on Heun at its largest accepted step (cfl
+    // 0.8): at 20 x 20 a fluid particle is thrown through the lower wall within one step
+    // at step 215, t = 0.087 s, past the reflection plane that puts back the particles
+    // of a merely disordered flow (on kick-drift-kick at cfl 0.8 or Heun at 0.5 the same
+    // case runs to 1 s with 293 and 782 reflections). Every step limit is kept, so only
+    // the run itself can find this.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let o = bin()
@@ -192,6 +195,12 @@ fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
             "scene.background_pressure=0",
         ])
         .args(["--set", "scene.density_diffusion=0", "--set", "time.end=1"])
+        .args([
+            "--set",
+            "integrator.scheme=\"weak2\"",
+            "--set",
+            "integrator.cfl=0.8",
+        ])
         .args([
             "--set",
             "time.output_every=0.1",

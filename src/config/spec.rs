@@ -482,13 +482,11 @@ impl EnsembleSpec {
     }
 
     /// The scheme the run uses: the spec's, or the system's stable default:
-    /// kick-drift-kick for the laminar channel; weak2 (Heun) for the turbulent channel,
-    /// whose numerical damping keeps the sliding particle layers longer (docs/validation.md:
-    /// at Re = 10^6 kick-drift-kick lost a particle through the wall at t = 2.6 s, Heun ran
-    /// to 5 s); exponential where it can serve the system; weak2 elsewhere.
+    /// kick-drift-kick for every channel (laminar, eddy-viscosity, GLM; at Re = 10^6 it
+    /// runs to t = 5 s with the reflection plane, docs/validation.md); exponential where
+    /// it can serve the system; weak2 elsewhere.
     pub fn scheme(&self) -> Scheme {
         self.integrator.scheme.unwrap_or(match self.scene.kind {
-            SceneKind::Poiseuille if self.model.variant == Variant::EddyViscosity => Scheme::Weak2,
             SceneKind::Poiseuille => Scheme::KickDriftKick,
             _ if self.no_linear_part().is_some() => Scheme::Weak2,
             _ => Scheme::Exponential,
