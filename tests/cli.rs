@@ -174,6 +174,55 @@ fn check_prints_the_resolved_configuration() {
     assert!(s.contains("\"dt\""), "{s}");
 }
 
+/// A channel whose particles leave the near-wall bins (Re = 10^6 without the layers'
+/// stabilisation: by t = 0.1 s no fluid particle is within 5 mm of a wall) has no
+/// profile there: the run says so on stderr and in `summary.json` instead of leaving a
+/// null error figure unexplained; an ordinary run lists no empty bin.
+#[test]
+fn empty_profile_bins_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, sets) in [
+        ("ordinary", &["scene.nx=20"][..]),
+        (
+            "emptied",
+            &[
+                "scene.nx=20",
+                "scene.reynolds=1e6",
+                "scene.background_pressure=0",
+                "scene.density_diffusion=0",
+            ],
+        ),
+    ] {
+        let out = dir.path().join(name);
+        let mut c = bin();
+        c.arg("run")
+            .arg(common::repo().join("ensembles/channel-mixing-length.toml"));
+        for s in sets.iter().chain(&[
+            "time.end=0.1",
+            "time.output_every=0.1",
+            "output.average_from=0",
+            "output.plot=false",
+        ]) {
+            c.args(["--set", s]);
+        }
+        let o = c.args(["--quiet", "--out"]).arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let err = String::from_utf8(o.stderr).unwrap();
+        let empty = read_summary(&out)["empty_profile_bins"].clone();
+        let n = empty.as_array().unwrap().len();
+        if name == "ordinary" {
+            assert_eq!(n, 0, "{empty}");
+            assert!(!err.contains("warning"), "{err}");
+        } else {
+            assert_eq!(n, 1, "{empty}");
+            assert!(
+                err.contains("profile bins without a fluid particle"),
+                "{err}"
+            );
+        }
+    }
+}
+
 #[test]
 fn blow_up_stops_with_a_diagnostic_and_keeps_the_last_good_state() {
     // The turbulent channel without its stabilisation of the sliding particle layers (no

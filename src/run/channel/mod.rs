@@ -505,6 +505,26 @@ pub fn resume(
         "reynolds_target": r.scene.reynolds,
     });
     if turbulent {
+        // A bin no fluid particle is in has no profile (NaN): say where and when, so that
+        // the missing error figures are not misread.
+        let empty: Vec<serde_json::Value> = r
+            .profiles
+            .iter()
+            .filter_map(|f| {
+                let b: Vec<usize> = (0..f.u.len()).filter(|&i| f.u[i].is_nan()).collect();
+                (!b.is_empty()).then(|| json!({"time": f.time, "bins": b}))
+            })
+            .collect();
+        if !empty.is_empty() {
+            eprintln!(
+                "warning: {} of {} outputs have profile bins without a fluid particle (first at t = {} s, bins {}): their profile is NaN and the error figures over them are null (empty_profile_bins in summary.json)",
+                empty.len(),
+                r.profiles.len(),
+                empty[0]["time"],
+                empty[0]["bins"]
+            );
+        }
+        summary["empty_profile_bins"] = json!(empty);
         let wu = wall_units(&r, spec);
         if let (Some(wu), None) = (&wu, &r.failure) {
             let t = r.scene.turbulent.as_ref().expect("turbulent");
