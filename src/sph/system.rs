@@ -74,7 +74,8 @@ pub enum Pass {
     /// The closure's eddy viscosity at each fluid particle (eq. 6).
     EddyViscosity,
     /// GLM: the mean fields at each fluid particle (eq. 16 over its neighbours, or the
-    /// slab profile): `<u>`, `<p>`, `grad <u>` (eq. 7 of `<u>`) and the Reynolds stress.
+    /// slab profile): `<u>`, `<p>`, `grad <u>` (eq. 7 of `<u>`) and the Reynolds stress
+    /// (with the paper's boundary particles, the last two in [`Pass::WallMeans`]).
     MeanFields,
     /// GLM with the paper's boundary particles: their wall-function velocity (eq. 8)
     /// enters the kernel mean (eq. 16) of each fluid particle whose support reaches them
@@ -177,6 +178,14 @@ pub struct SphSystem<const D: usize> {
     /// A closure failure found in a field pass (C0 < 0), reported by the next
     /// `prepare` or `after_step`.
     pending: Option<String>,
+}
+
+/// The stop of a run whose fluid particle `i` (at `x`) is behind wall `w`.
+fn left_through<const D: usize>(w: &Wall, i: usize, x: &[f64; D]) -> StepError {
+    StepError::new(format!(
+        "fluid particle {i} left the domain through the wall x[{}] = {} (position {x:?})",
+        w.axis, w.position
+    ))
 }
 
 /// What a pair's forces need of its two particles: `p / rho^2` of each, the densities
@@ -755,21 +764,15 @@ impl<const D: usize> SphSystem<D> {
                 ParticleKind::Wall => ([0.0; 3], this.pressure[a]),
             })
             .collect();
-        let mean: Vec<[f64; 3]> = first.iter().map(|f| f.0).collect();
-        let second: Vec<(M3, M3)> = (0..self.n())
-            .into_par_iter()
-            .map(|a| match this.kind[a] {
-                ParticleKind::Fluid => this.kernel_closure_at(pos, vel, rho, w, a, &mean, false),
-                ParticleKind::Wall => ([[0.0; 3]; 3], [[0.0; 3]; 3]),
-            })
-            .collect();
-        for (a, ((u, p), (g, r))) in first.into_iter().zip(second).enumerate() {
+        for (a, &(u, p)) in first.iter().enumerate() {
             if self.kind[a] == ParticleKind::Fluid {
                 self.pressure[a] = p;
             }
             self.lfields.mean_u[a] = u;
-            self.lfields.grad[a] = g;
-            self.lfields.stress[a] = r;
+        }
+        // With the paper's boundary particles the means change near the walls first.
+        if !self.passes.contains(&Pass::WallMeans) {
+            self.kernel_closures(pos, vel, rho, w, false);
         }
     }
 
@@ -777,36 +780,48 @@ impl<const D: usize> SphSystem<D> {
     /// support reaches a wall taken again with the boundary particles in it, each
     /// carrying the paper's wall-function velocity (eq. 8) for that particle's `u*` (from
     /// the fluid's own mean, [`Pass::WallFriction`]); then `grad <u>` (with the boundary
-    /// particles among the neighbours) and the stress about the new means, within two
-    /// supports of a wall, where they change. The stress sums the fluid only: the
+    /// particles among the neighbours) and the stress about the new means, which
+    /// [`Pass::MeanFields`] left to this pass. The stress sums the fluid only: the
     /// boundary particles carry no fluctuation.
     fn wall_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let this = &*self;
-        let support = self.p.kernel.support();
-        let fluid = |a: usize| this.kind[a] == ParticleKind::Fluid;
-        let mean: Vec<[f64; 3]> = (0..self.n())
+        let near: Vec<Option<[f64; 3]>> = (0..self.n())
             .into_par_iter()
             .map(|a| {
-                if fluid(a) && this.is_near_wall(a) {
-                    this.kernel_mean_at(pos, vel, rho, a, true).0
-                } else {
-                    this.lfields.mean_u[a]
-                }
+                (this.kind[a] == ParticleKind::Fluid && this.is_near_wall(a))
+                    .then(|| this.kernel_mean_at(pos, vel, rho, a, true).0)
             })
             .collect();
-        let second: Vec<Option<(M3, M3)>> = (0..self.n())
-            .into_par_iter()
-            .map(|a| {
-                (fluid(a) && this.wall[a].1 < 2.0 * support)
-                    .then(|| this.kernel_closure_at(pos, vel, rho, w, a, &mean, true))
-            })
-            .collect();
-        for (a, (u, gr)) in mean.into_iter().zip(second).enumerate() {
-            self.lfields.mean_u[a] = u;
-            if let Some((g, r)) = gr {
-                self.lfields.grad[a] = g;
-                self.lfields.stress[a] = r;
+        for (a, u) in near.into_iter().enumerate() {
+            if let Some(u) = u {
+                self.lfields.mean_u[a] = u;
             }
+        }
+        self.kernel_closures(pos, vel, rho, w, true);
+    }
+
+    /// `grad <u>` and the stress of every fluid particle from the means in
+    /// `lfields.mean_u` ([`Self::kernel_closure_at`]).
+    fn kernel_closures(
+        &mut self,
+        pos: &[[f64; D]],
+        vel: &[[f64; D]],
+        rho: &[f64],
+        w: &[f64],
+        walls: bool,
+    ) {
+        let this = &*self;
+        let mean = &self.lfields.mean_u;
+        let out: Vec<(M3, M3)> = (0..self.n())
+            .into_par_iter()
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this.kernel_closure_at(pos, vel, rho, w, a, mean, walls),
+                ParticleKind::Wall => ([[0.0; 3]; 3], [[0.0; 3]; 3]),
+            })
+            .collect();
+        for (a, (g, r)) in out.into_iter().enumerate() {
+            self.lfields.grad[a] = g;
+            self.lfields.stress[a] = r;
         }
     }
 
@@ -1130,10 +1145,7 @@ impl<const D: usize> SphSystem<D> {
             }
             if d <= 0.0 {
                 // Through the wall within one step: a blow-up, not a reflection.
-                return Err(StepError::new(format!(
-                    "fluid particle {i} left the domain through the wall x[{}] = {} (position {:?})",
-                    w.axis, w.position, pos[i]
-                )));
+                return Err(left_through(w, i, &pos[i]));
             }
             pos[i][w.axis] += w.inward * 2.0 * (y_p - d);
             self.reflections += 1;
@@ -1525,10 +1537,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             }
             for w in &self.p.walls {
                 if w.distance(xi) <= 0.0 {
-                    return Err(StepError::new(format!(
-                        "fluid particle {i} left the domain through the wall x[{}] = {} (position {xi:?})",
-                        w.axis, w.position
-                    )));
+                    return Err(left_through(w, i, xi));
                 }
             }
         }
