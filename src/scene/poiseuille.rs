@@ -273,9 +273,9 @@ impl Poiseuille {
     /// The smallest of the acoustic `h/c0`, viscous `h^2/(2 nu_max)` and body-force
     /// `sqrt(h/F)` limits (Morris et al. 1997), with the largest expected viscosity, and
     /// the density diffusion's `0.25 h/(delta c0)`: delta-SPH is an explicit diffusion of
-    /// the density with coefficient `delta h c0`, and both Heun and kick-drift-kick fail
-    /// beyond `dt = 0.30-0.32 h/(delta c0)` (measured at Re = 10^6, nx = 20, delta =
-    /// 0.4-1.0; docs/validation.md). It binds from delta = 0.25 on.
+    /// the density with coefficient `delta h c0`: kick-drift-kick fails from `dt = 0.32
+    /// h/(delta c0)` and Heun from 0.35, both run at 0.30 (measured at Re = 10^6, nx = 20,
+    /// delta = 0.4-1.0; docs/validation.md). It binds from delta = 0.25 on.
     pub fn base_step(&self) -> f64 {
         let h = self.h;
         let mut dt = h / self.sound_speed;
