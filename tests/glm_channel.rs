@@ -643,3 +643,143 @@ fn momentum_balance(wall: &str) -> ((f64, f64), (f64, f64), f64) {
         mean(&fls),
     )
 }
+
+/// Under the slab's mean pressure no SPH pressure acts and the density is frozen, so the
+/// step comes from the model's own time scales (the mean pressure's fastest wave, the
+/// Langevin frequency at the reflection plane, the reflection's travel), not from the SPH
+/// sound speed: at the paper's resolution that is several times the acoustic step. With
+/// eq. 15's SPH pressure the acoustic step stays.
+#[test]
+fn the_slab_pressure_step_comes_from_the_models_own_limits() {
+    let loaded = load("channel-glm-pdf.toml", &[]);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let acoustic = p.h / p.sound_speed;
+    let u_star = (p.body_force * 0.5 * p.width).sqrt();
+    let y_p = 0.25 * p.dx;
+    let wave = p.dx / (std::f64::consts::PI * 10.0 * u_star);
+    let omega = 0.09f64.sqrt() * u_star / (0.41 * y_p);
+    let reflection = y_p / (6.0 * 2f64.sqrt() * u_star);
+    let want = wave.min(1.0 / omega).min(reflection);
+    assert!(
+        (p.base_step() - want).abs() < 1e-6 * want,
+        "{} against {want}",
+        p.base_step()
+    );
+    assert!(
+        p.base_step() > 3.0 * acoustic,
+        "{} against the acoustic {acoustic}",
+        p.base_step()
+    );
+    let sph = Poiseuille::from_spec(&load("channel-glm.toml", &[]).spec);
+    assert!(sph.base_step() <= sph.h / sph.sound_speed);
+}
+
+/// The kernel mean's own weight (eq. 16, Shepard-normalised): on the initial lattice of
+/// the paper's channel (Wendland C2, h = 1.5 dx, 2-D) an interior particle's
+/// `W(0) / sum_b W(r_ab)` is 0.246, not the "about 1/20" the code and docs said, and in
+/// the first row, whose sum has no wall particles, 0.33. Computed here from the kernel's
+/// closed form over the lattice, independently of the SPH system.
+#[test]
+fn the_kernel_means_own_weight_is_a_quarter() {
+    let loaded = load("channel-glm.toml", &[]);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let (mut sys, y) = p.build::<2>();
+    let w = sys.kernel_own_weight(&y);
+    let h = p.h;
+    let wendland = |r: f64| {
+        let q = r / h;
+        if q >= 2.0 {
+            0.0
+        } else {
+            7.0 / (4.0 * std::f64::consts::PI * h * h) * (1.0 - q / 2.0).powi(4) * (2.0 * q + 1.0)
+        }
+    };
+    // Lattice rows at (j + 1/2) dx, j = 0..nx; the row `row` of a particle at x = 0.
+    let lattice = |row: usize| -> f64 {
+        let yr = (row as f64 + 0.5) * p.dx;
+        let mut s = 0.0;
+        for j in 0..p.nx {
+            for i in -6i32..=6 {
+                let (dx, dy) = (i as f64 * p.dx, (j as f64 + 0.5) * p.dx - yr);
+                s += p.dx * p.dx * wendland((dx * dx + dy * dy).sqrt());
+            }
+        }
+        p.dx * p.dx * wendland(0.0) / s
+    };
+    let (interior, first) = (lattice(p.nx / 2), lattice(0));
+    assert!((interior - 0.246).abs() < 0.002, "{interior}");
+    assert!((first - 0.33).abs() < 0.01, "{first}");
+    let n = sys.n();
+    let (mut seen_first, mut seen_mid) = (0, 0);
+    for i in 0..n {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let row = (y[2 * i + 1] / p.dx).floor() as usize;
+        let want = match row {
+            0 => Some(first),
+            r if r == p.nx / 2 => Some(interior),
+            _ => None,
+        };
+        if let Some(want) = want {
+            assert!(
+                (w[i] - want).abs() < 1e-9,
+                "particle {i}: {} against {want}",
+                w[i]
+            );
+            if row == 0 {
+                seen_first += 1;
+            } else {
+                seen_mid += 1;
+            }
+        }
+    }
+    assert_eq!((seen_first, seen_mid), (p.nx, p.nx));
+}
+
+/// Every shipped GLM ensemble closes the energy budget of its own closure: at a particle
+/// whose stress has `P/eps` = 2/3 (not the equilibrium 1), the trace of the exact moment
+/// equations `dR/dt = A R + R A^T + C0 eps I` (`A = G - grad U`, the coefficients the
+/// channel computes) is `dk/dt = P - eps` only with eq. 14's C0. The fixed C0 = 0.9333 the
+/// ensembles had gives `(1 - C2)(P - eps)` = 0.4 of it.
+#[test]
+fn every_glm_ensemble_closes_its_closures_energy_budget() {
+    let mut seen = 0;
+    for entry in std::fs::read_dir(repo().join("ensembles")).unwrap() {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        if !name.starts_with("channel-glm") {
+            continue;
+        }
+        seen += 1;
+        let p = Poiseuille::from_spec(&load(&name, &[]).spec);
+        let lm = p.langevin.clone().unwrap();
+        let (s, z) = (40.0, 0.003);
+        let grad = [[0.0, s, 0.0], [0.0; 3], [0.0; 3]];
+        let k = lm.k_mixing_length(s, z);
+        let r = [
+            [k, -0.2 * k, 0.0],
+            [-0.2 * k, 0.5 * k, 0.0],
+            [0.0, 0.0, 0.5 * k],
+        ];
+        let c = lm.coefficients(&grad, z, &r).unwrap();
+        let a: [[f64; 3]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|j| c.g[i][j] - grad[i][j]));
+        let dk: f64 = (0..3)
+            .map(|i| (0..3).map(|j| 2.0 * a[i][j] * r[j][i]).sum::<f64>() + c.c0 * c.eps)
+            .sum::<f64>()
+            / 2.0;
+        let prod = 0.2 * k * s;
+        assert!(
+            (prod / c.eps - 2.0 / 3.0).abs() < 1e-9,
+            "{name}: P/eps {}",
+            prod / c.eps
+        );
+        assert!(
+            (dk - (prod - c.eps)).abs() < 1e-9 * c.eps,
+            "{name}: dk/dt = {dk:.4e} against P - eps = {:.4e} (C0 = {})",
+            prod - c.eps,
+            c.c0
+        );
+    }
+    assert_eq!(seen, 3);
+}

@@ -197,6 +197,7 @@ mod tests {
             mean: None,
             pressure: None,
             epsilon: None,
+            c0_clip: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

@@ -264,6 +264,12 @@ pub struct ModelSpec {
     /// `<p>`, the paper) or `"slab"` (the mean-field pressure of the slab, needs
     /// `mean = "slab"`).
     pub pressure: Option<PressureKind>,
+    /// (GLM channel, with `c0 = "consistent"`) Clip eq. 14's C0 at zero where the
+    /// estimated P/eps falls below `-(C1 - 1)/C2` (the noise does not exist there) instead
+    /// of stopping the run; the clipped particles are counted per bin
+    /// (`/profiles/c0_clipped`) and in `summary.json`. Default false: a negative C0 stops
+    /// the run.
+    pub c0_clip: Option<bool>,
 }
 
 /// `model.pressure`.

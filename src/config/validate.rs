@@ -261,6 +261,13 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ));
                 }
                 langevin_constants(&c, m)?;
+                if m.c0_clip == Some(true) && !matches!(m.c0, Some(C0Spec::Word(_))) {
+                    return Err(c.range(
+                        "model.c0_clip",
+                        "true",
+                        "false unless model.c0 = \"consistent\" (only eq. 14's C0 can fall below zero)",
+                    ));
+                }
                 if m.epsilon == Some(crate::config::EpsFrom::LengthScale)
                     && m.k_from != Some(crate::config::KFrom::Particles)
                 {
@@ -295,6 +302,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("model.mean", m.mean.is_some()),
                     ("model.pressure", m.pressure.is_some()),
                     ("model.epsilon", m.epsilon.is_some()),
+                    ("model.c0_clip", m.c0_clip.is_some()),
                 ] {
                     if given {
                         return Err(c.key(key, "only used by the GLM on SPH particles (model.variant = \"slm\", \"lrr-ip\" or \"user-g\")"));
@@ -401,6 +409,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 ("model.mean", m.mean.is_some()),
                 ("model.pressure", m.pressure.is_some()),
                 ("model.epsilon", m.epsilon.is_some()),
+                ("model.c0_clip", m.c0_clip.is_some()),
             ] {
                 if given {
                     return Err(c.key(

@@ -107,6 +107,7 @@ struct GlmShard {
     stored: Vec<StoredMember>,
     kind: Vec<u8>,
     steps: u64,
+    own_weight: Vec<f64>,
 }
 
 fn glm_shard(s: &Shard, nb: usize) -> Result<GlmShard> {
@@ -151,12 +152,14 @@ fn glm_shard(s: &Shard, nb: usize) -> Result<GlmShard> {
     let steps = s.summary["steps"]
         .as_u64()
         .ok_or_else(|| anyhow!("{shown}: summary.json has no step count"))?;
+    let (_, own_weight) = f64s("profiles/own_weight")?;
     Ok(GlmShard {
         time,
         sums,
         stored,
         kind,
         steps,
+        own_weight,
     })
 }
 
@@ -197,6 +200,9 @@ fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
             .sum(),
         fluid: head.kind.iter().filter(|k| **k == 0).count(),
         failure: None,
+        // The kernel mean's own weight does not depend on the members (the coupled
+        // means are refused above): every shard's is the run's.
+        own_weight: parts[0].own_weight.clone(),
     })
 }
 

@@ -100,6 +100,7 @@ impl Poiseuille {
                     eps_from: m.epsilon.unwrap_or_default(),
                     mean: m.mean.unwrap_or_default(),
                     pressure: m.pressure.unwrap_or_default(),
+                    c0_clip: m.c0_clip.unwrap_or(false),
                 }
             });
         let (body_force, reynolds, turbulent) = if turbulent_model {
@@ -276,17 +277,70 @@ impl Poiseuille {
     /// the density with coefficient `delta h c0`: kick-drift-kick fails from `dt = 0.32
     /// h/(delta c0)` and Heun from 0.35, both run at 0.30 (measured at Re = 10^6, nx = 20,
     /// delta = 0.4-1.0; docs/validation.md). It binds from delta = 0.25 on.
+    ///
+    /// With the slab's mean pressure (`model.pressure = "slab"`) no SPH pressure acts and
+    /// the density is frozen, so the acoustic and density-diffusion limits give way to
+    /// the model's own ([`Self::mean_field_step`]).
     pub fn base_step(&self) -> f64 {
+        if let Some(dt) = self.mean_field_step() {
+            return self.viscous_and_force_limits(dt);
+        }
         let h = self.h;
         let mut dt = h / self.sound_speed;
         if self.density_diffusion > 0.0 {
             dt = dt.min(0.25 * h / (self.density_diffusion * self.sound_speed));
         }
+        self.viscous_and_force_limits(dt)
+    }
+
+    /// `dt` held below the viscous `h^2/(2 nu_max)` and body-force `sqrt(h/F)` limits.
+    fn viscous_and_force_limits(&self, mut dt: f64) -> f64 {
+        let h = self.h;
         dt = dt.min(0.5 * h * h / self.nu_max());
         if self.body_force != 0.0 {
             dt = dt.min((h / self.body_force.abs()).sqrt());
         }
         dt
+    }
+
+    /// The height of the turbulent channel's reflection plane above each wall: a quarter
+    /// spacing ([`crate::sph::system::SphParams::reflect_at`]).
+    pub fn reflection_plane(&self) -> f64 {
+        0.25 * self.dx
+    }
+
+    /// The sound speed of the slab's mean pressure: `10 u*`, so that it holds the mean
+    /// density uniform to `<v'v'>/c^2` (about 2 %, for `<v'v'>` up to `2 u*^2`).
+    pub fn mean_sound_speed(&self) -> f64 {
+        10.0 * (self.body_force.abs() * 0.5 * self.width).sqrt()
+    }
+
+    /// The base step of a GLM channel under the slab's mean pressure, from the model's
+    /// own time scales (SPH acoustics do not enter it): the smallest of
+    /// - the mean pressure's fastest wave, two bins long: `1/omega_p`,
+    ///   `omega_p = pi c / dy` (`c` = [`Self::mean_sound_speed`], velocity Verlet is
+    ///   stable to `omega_p dt = 2`);
+    /// - the Langevin frequency at the reflection plane `y_p = dx/4`, `omega = sqrt(C_mu)
+    ///   u*/(kappa y_p)` (eq. 17 in the log layer): `1/omega` (the O step is exact for any
+    ///   step; this bounds the splitting of the drift across the mean gradient);
+    /// - the reflection: a particle just above `y_p` must not pass the wall itself within
+    ///   a step, `dt <= y_p / (6 sigma_v)` with `sigma_v^2 = 2 u*^2`, the bound on
+    ///   `<v'v'>` the mean sound speed assumes (the log layer's is about 1.5-1.9 u*^2),
+    ///   so that 6 standard deviations stay inside.
+    ///
+    /// None for every other channel.
+    pub fn mean_field_step(&self) -> Option<f64> {
+        let lm = self.langevin.as_ref()?;
+        let t = self.turbulent.as_ref()?;
+        if lm.pressure != crate::config::PressureKind::Slab {
+            return None;
+        }
+        let u_star = t.reference.u_star;
+        let y_p = self.reflection_plane();
+        let wave = self.dx / (std::f64::consts::PI * self.mean_sound_speed());
+        let omega = lm.closure.c_mu.sqrt() * u_star / (t.reference.law.kappa * y_p);
+        let reflection = y_p / (6.0 * 2f64.sqrt() * u_star);
+        Some(wave.min(1.0 / omega).min(reflection))
     }
 
     /// The largest `integrator.dt` accepted for `scheme`, measured on the laminar channel
@@ -415,7 +469,7 @@ impl Poiseuille {
             // The laminar figures were measured with mirrored tension (docs/validation.md).
             wall_tension: self.turbulent.is_none(),
             reflect_at: if self.turbulent.is_some() {
-                0.25 * self.dx
+                self.reflection_plane()
             } else {
                 0.0
             },

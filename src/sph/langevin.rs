@@ -23,6 +23,8 @@ pub struct LangevinModel {
     pub eps_from: EpsFrom,
     pub mean: MeanKind,
     pub pressure: PressureKind,
+    /// `model.c0_clip`: eq. 14's C0 clipped at zero instead of stopping the run.
+    pub c0_clip: bool,
 }
 
 /// The closure's coefficients at one particle.
@@ -61,9 +63,12 @@ impl LangevinModel {
         };
         let p = production(stress, grad);
         let p_over_eps = if eps > 0.0 { p / eps } else { 0.0 };
-        let c0 = self
+        let mut c0 = self
             .closure
             .c0_for(stress, k.max(f64::MIN_POSITIVE), p_over_eps);
+        if self.c0_clip && c0 < 0.0 {
+            c0 = 0.0;
+        }
         if c0.is_nan() || c0 < 0.0 {
             return Err(format!(
                 "C0 = {c0:.4} < 0 (eq. 14 with P/eps = {p_over_eps:.3}: the noise does not exist)"
@@ -351,6 +356,7 @@ mod tests {
             eps_from: EpsFrom::MixingLength,
             mean: MeanKind::Kernel,
             pressure: PressureKind::Kernel,
+            c0_clip: false,
         }
     }
 
@@ -412,6 +418,19 @@ mod tests {
         r[0][1] = 50.0;
         r[1][0] = 50.0;
         assert!(m.coefficients(&g, 0.003, &r).unwrap_err().contains("C0"));
+        // Asked for, the clip sets C0 to zero (no noise) and keeps G.
+        let clipped = LangevinModel {
+            c0_clip: true,
+            ..lrr()
+        };
+        let c = clipped.coefficients(&g, 0.003, &r).unwrap();
+        assert_eq!(c.c0, 0.0);
+        let want = m.closure.g(0.3 * 10.0, &g, 0.0);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((c.g[i][j] - want[i][j]).abs() < 1e-12, "{:?}", c.g);
+            }
+        }
     }
 
     #[test]

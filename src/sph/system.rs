@@ -753,8 +753,10 @@ impl<const D: usize> SphSystem<D> {
     /// Pass [`Pass::MeanFields`] with the kernel mean (eq. 16, Shepard-normalised over the
     /// fluid neighbours including the particle itself): `<u>` and `<p>`, then the
     /// corrected eq. 7 of `<u>` and the kernel mean of `(u_b - <u>_b)(u_b - <u>_b)^T`.
-    /// The particle's own weight in its mean (`W(0)` against the sum, about 1/20 at
-    /// `h = 1.5 dx` in 2-D) damps its fluctuation about that mean by the same fraction.
+    /// The particle's own weight in its mean ([`Self::kernel_own_weight`]: `W(0)` against
+    /// the sum, 0.246 with Wendland C2 at `h = 1.5 dx` in 2-D, 0.33 in the first row,
+    /// whose sum has no wall particles) damps its fluctuation about that mean by that
+    /// fraction.
     fn kernel_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let this = &*self;
         let first: Vec<([f64; 3], f64)> = (0..self.n())
@@ -861,6 +863,42 @@ impl<const D: usize> SphSystem<D> {
             }
         });
         (su.map(|v| v / swu), sp / sw)
+    }
+
+    /// Each fluid particle's own weight in its kernel mean (eq. 16, Shepard-normalised as
+    /// [`Self::kernel_mean_at`] normalises it, the paper's boundary particles counted when
+    /// the run has them): `(m/rho_a) W(0)` over the sum of `(m/rho_b) W(r_ab)`. NaN for a
+    /// wall particle. The mean `<u>_a` leans by this fraction towards the particle's own
+    /// velocity, so G relaxes only `1 - w` of its deviation.
+    pub fn kernel_own_weight(&mut self, y: &[f64]) -> Vec<f64> {
+        let (pos, _, rho) = self.unpack(y);
+        if !self.cells.is_built_at(pos) {
+            self.cells.build(pos);
+            self.pairs_valid = false;
+        }
+        let walls = self.boundary_velocity_possible();
+        let m = self.p.mass;
+        (0..self.n())
+            .map(|a| {
+                if self.kind[a] != ParticleKind::Fluid {
+                    return f64::NAN;
+                }
+                let mut sum = 0.0;
+                self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+                    if self.kind[b] == ParticleKind::Fluid || walls {
+                        sum += m / rho[b] * self.p.kernel.w(r2.sqrt());
+                    }
+                });
+                m / rho[a] * self.p.kernel.w(0.0) / sum
+            })
+            .collect()
+    }
+
+    /// Whether the paper's boundary particles enter the kernel mean.
+    fn boundary_velocity_possible(&self) -> bool {
+        self.turbulence
+            .as_ref()
+            .is_some_and(|tm| tm.wall_function == WallFunction::Paper)
     }
 
     /// The velocity the paper's boundary particles show fluid particle `a` when `walls`

@@ -58,6 +58,40 @@ pub struct GlmRun {
     pub wall_seconds: f64,
     pub fluid: usize,
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
+    /// Per bin, a particle's own weight in its mean at the start (the lattice of member
+    /// 0; [`own_weight`]).
+    pub own_weight: Vec<f64>,
+}
+
+/// Per bin, the mean over the fluid particles of member 0's state `y` of a particle's own
+/// weight in the mean it is relaxed towards: the kernel mean's `(m/rho) W(0)` over its
+/// Shepard sum ([`SphSystem::kernel_own_weight`]); the slab's `1/n` over the `n` particles
+/// of every member in the bin; the ensemble kernel's kernel weight over the `M` members'
+/// clouds (the kernel's divided by M).
+fn own_weight<const D: usize>(
+    mean: MeanKind,
+    bins: &Bins,
+    sys: &mut SphSystem<D>,
+    y: &[f64],
+    members: usize,
+) -> Vec<f64> {
+    let w = sys.kernel_own_weight(y);
+    let (pos, _, _) = sys.unpack(y);
+    let mut s = vec![(0.0, 0usize); bins.count];
+    for i in 0..sys.n() {
+        if sys.kind[i] == ParticleKind::Fluid {
+            let b = bins.of(pos[i][1]);
+            s[b].0 += w[i];
+            s[b].1 += 1;
+        }
+    }
+    s.iter()
+        .map(|&(w, n)| match mean {
+            MeanKind::Kernel => w / n as f64,
+            MeanKind::EnsembleKernel => w / n as f64 / members as f64,
+            MeanKind::Slab => 1.0 / (n * members) as f64,
+        })
+        .collect()
 }
 
 /// Initial fluctuations: at each fluid particle a Gaussian with the closure's local
@@ -175,9 +209,7 @@ fn integrate_d<const D: usize>(
     let ensemble_kernel = mean == Some(MeanKind::EnsembleKernel);
     let slab_pressure =
         p.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab);
-    // The mean pressure's sound speed: 10 u*, so that it holds the mean density uniform
-    // to <v'v'>/c^2 (about 2 %) and its fastest wave (two bins) is far inside the step.
-    let mean_sound = 10.0 * (p.body_force * 0.5 * p.width).sqrt();
+    let mean_sound = p.mean_sound_speed();
     let mut members: Vec<Member<D>> =
         crate::ensemble::member_streams(e.seed, e.first_member, e.members)
             .into_iter()
@@ -196,6 +228,11 @@ fn integrate_d<const D: usize>(
                 }
             })
             .collect();
+    let own_weight = {
+        let m = &mut members[0];
+        let mean = mean.expect("a GLM scene");
+        own_weight(mean, &bins, &mut m.sys, &m.y, e.members)
+    };
     let kind: Vec<u8> = members[0].sys.kind.iter().map(|k| *k as u8).collect();
     let fluid = kind.iter().filter(|k| **k == 0).count();
     let store: Vec<usize> = (0..members.len())
@@ -277,6 +314,7 @@ fn integrate_d<const D: usize>(
         wall_seconds: start.elapsed().as_secs_f64(),
         fluid,
         failure: run.failure,
+        own_weight,
     }
 }
 
@@ -446,6 +484,19 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
     }
 }
 
+/// A particle's own weight in its mean at the start: the two bins nearest the lower wall
+/// and the centre bin ([`own_weight`]; every bin in `/profiles/own_weight`).
+fn own_weight_summary(w: &[f64]) -> serde_json::Value {
+    if w.len() < 2 {
+        return json!(null);
+    }
+    json!({
+        "first_bin": w[0],
+        "second_bin": w[1],
+        "centre_bin": w[w.len() / 2],
+    })
+}
+
 /// Averaged quantities of a finished run, for the summary, the file and the plots.
 pub struct Averages {
     pub from: f64,
@@ -537,6 +588,11 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
     ));
     file.push(Dataset::f64("/profiles/y", vec![nb], bins.centres()));
     file.push(Dataset::f64("/profiles/time", vec![nt], r.time.clone()));
+    file.push(Dataset::f64(
+        "/profiles/own_weight",
+        vec![nb],
+        r.own_weight.clone(),
+    ));
     let nu = r.scene.viscosity;
     // Per output: means and SEs across members.
     let per_output = |get: &dyn Fn(&MemberProfile, usize) -> f64| -> (Vec<f64>, Vec<f64>) {
@@ -627,6 +683,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "threads": rayon::current_num_threads(),
         "particle_steps_per_second": (r.fluid * m) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12),
         "reynolds_target": r.scene.reynolds,
+        "own_weight": own_weight_summary(&r.own_weight),
     });
     if let Some(a) = &avg {
         let refs: Vec<&MemberProfile> = a.members.iter().collect();
@@ -703,6 +760,14 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
                 "max": z[0], "rms": z[1], "range_y_over_e": [0.1, 1.9],
                 "rms_if_closed": expected,
             })));
+            // The fraction of particles whose C0 was clipped at zero (`model.c0_clip`).
+            let clipped = a.members.iter().flat_map(|p| &p.c0_clipped).sum::<f64>()
+                / a.members
+                    .iter()
+                    .map(|p| p.c0_clipped.len())
+                    .sum::<usize>()
+                    .max(1) as f64;
+            summary["c0_clipped_fraction"] = json!(clipped);
             summary["averaged_outputs"] = json!(a.outputs.len());
             summary["average_time_range"] = json!([a.from, a.to]);
         }

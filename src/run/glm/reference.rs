@@ -50,6 +50,21 @@ pub fn implied(closure: &Closure, k_from: KFrom, eps_from: EpsFrom) -> Result<Im
                 Ok(0.5 * (r[0][0] + r[1][1] + r[2][2]) - 1.0)
             };
             let (mut lo, mut hi) = (1e-3, 1e3);
+            // With the consistent C0 the stationary state exists only below the shear
+            // where the production it feeds outgrows it (LRR-IP: `S/omega = 4.5`, where
+            // eq. 14's C0 diverges): the search stays below that edge.
+            if at(hi).is_err() && at(lo).is_ok() {
+                let (mut ok, mut bad) = (lo, hi);
+                for _ in 0..200 {
+                    let mid = (ok * bad).sqrt();
+                    if at(mid).is_ok() {
+                        ok = mid;
+                    } else {
+                        bad = mid;
+                    }
+                }
+                hi = ok;
+            }
             if excess(lo)? > 0.0 || excess(hi)? < 0.0 {
                 anyhow::bail!(
                     "the closure has no self-consistent k in shear (tr R/2 = k for no S/omega in [1e-3, 1e3])"
@@ -154,6 +169,32 @@ mod tests {
             "{}",
             own.s_over_omega
         );
+        // The consistent C0 (eq. 14) with k from the particles: the stationary k has
+        // P = eps, so C0 is the value at P = eps and the state that of the fixed C0
+        // (before, the search bracketed S/omega up to 10^3, beyond the edge at 4.5 where
+        // no consistent stationary state exists, and failed).
+        let consistent = Closure {
+            c0: C0Mode::Consistent,
+            ..fixed.clone()
+        };
+        for eps_from in [EpsFrom::MixingLength, EpsFrom::LengthScale] {
+            let c = implied(&consistent, KFrom::Particles, eps_from).unwrap();
+            let f = implied(&fixed, KFrom::Particles, eps_from).unwrap();
+            assert!((c.c0 - 0.9333333333333333).abs() < 1e-6, "{}", c.c0);
+            assert!((c.s_over_omega - f.s_over_omega).abs() < 1e-6);
+            assert!((c.length_scale - f.length_scale).abs() < 1e-6);
+        }
+        // With eq. 17's k (`S/omega = 1/sqrt(C_mu)`) and the consistent C0 the stationary
+        // state has P/eps = (1 - C2) x^2 C0 / C1^2 with C0 = eq. 14 at that P/eps:
+        // C0 = (2/3)(C1 - 1) / (1 - (2/3) C2 (1 - C2) x^2 / C1^2) = 1.1818, P/eps = 1.621,
+        // and the mixing-length factor sqrt(P/eps) = 1.273 (docs/theory.md).
+        let b = 0.4 / 0.09 / 1.8f64.powi(2);
+        let c0 = 2.0 / 3.0 * 0.8 / (1.0 - 2.0 / 3.0 * 0.6 * b);
+        let c = implied(&consistent, KFrom::MixingLength, EpsFrom::MixingLength).unwrap();
+        assert!((c.c0 - c0).abs() < 1e-9, "{} against {c0}", c.c0);
+        assert!(((b * c0) - 1.621).abs() < 1e-3);
+        assert!((c.length_scale - (b * c0).sqrt()).abs() < 1e-9);
+        assert!((c.length_scale - 1.273).abs() < 1e-3, "{}", c.length_scale);
         // With the length-scale eps the same x, and `-<u'v'> = -r_12 k` with
         // `k = L^2 S^2 / (x^2 C_mu^(3/2))`, `-r_12 = (1 - C2) C0 x / C1^2`.
         let ls = implied(&fixed, KFrom::Particles, EpsFrom::LengthScale).unwrap();

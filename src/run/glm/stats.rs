@@ -17,6 +17,8 @@ pub struct MemberProfile {
     pub k_closure: Vec<f64>,
     pub eps: Vec<f64>,
     pub c0: Vec<f64>,
+    /// The fraction of the bin's particles whose C0 is zero (clipped, `model.c0_clip`).
+    pub c0_clipped: Vec<f64>,
     /// Mean `u*` of the near-wall particles, lower and upper wall.
     pub u_star: [f64; 2],
     /// Mean streamwise velocity of all fluid particles.
@@ -95,38 +97,83 @@ pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])
 
 /// The mean-field pressure of the slab (`model.pressure = "slab"`): every member's fluid
 /// particles deposited on the bin centres with the linear weights of [`SlabMean::node`]
-/// (so the estimate moves continuously with the particles), against the uniform deposit
-/// of the initial lattice (one row per bin), give the mean density `rho = rho_0 n / n_0`;
-/// a linear equation of state `P = c^2 (rho - rho_0)` with the sound speed `c` given;
-/// and `-(1/rho) dP/dy` at the centres (central differences, one-sided at the outer
-/// centres) is the acceleration of every particle at that height: the mean pressure
-/// gradient of the Reynolds equation (eq. 11), which balances `d<v'v'>/dy` and holds the
-/// particles' mean density uniform, without acting between particles.
+/// (so the estimate moves continuously with the particles) give the mean density
+/// [`slab_density`]; a linear equation of state `P = c^2 (rho - rho_0)` with the sound
+/// speed `c` given; and `-(1/rho) dP/dy` at the centres (central differences, one-sided at
+/// the outer centres) is the acceleration of every particle at that height: the mean
+/// pressure gradient of the Reynolds equation (eq. 11), which balances `d<v'v'>/dy` and
+/// holds the particles' mean density uniform, without acting between particles.
 pub fn slab_pressure_acceleration<const D: usize>(
     bins: &Bins,
     members: &[(&SphSystem<D>, &[f64])],
     sound_speed: f64,
 ) -> Vec<f64> {
-    let nb = bins.count;
-    let mut deposit = vec![0.0f64; nb];
-    for (sys, y) in members {
+    let heights = members.iter().flat_map(|(sys, y)| {
         let (pos, _, _) = sys.unpack(y);
-        for i in 0..sys.n() {
-            if sys.kind[i] == ParticleKind::Fluid {
-                let (node, f) = SlabMean::node(pos[i][1], bins.width, nb);
-                deposit[node] += 1.0 - f;
-                deposit[(node + 1).min(nb - 1)] += f;
-            }
-        }
-    }
-    let uniform = deposit.iter().sum::<f64>() / nb as f64;
-    let rel: Vec<f64> = deposit.iter().map(|d| d / uniform).collect();
+        (0..sys.n())
+            .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
+            .map(move |i| pos[i][1])
+    });
+    let y_p = members.first().map_or(0.0, |(sys, _)| sys.p.reflect_at);
+    let rel = slab_density(bins, y_p, heights);
     let c2 = sound_speed * sound_speed;
     gradient(&rel, bins.width)
         .iter()
         .zip(&rel)
         .map(|(g, r)| -c2 * g / r.max(1e-3))
         .collect()
+}
+
+/// The mean density `rho / rho_0` at the bin centres of particles at `heights`: each
+/// deposited on the two nearest centres with linear weights (clamped beyond the outer
+/// centres, [`SlabMean::node`]), against what a density uniform over the fluid's extent
+/// `[y_p, W - y_p]` deposits on each node ([`node_catchment`]). An outer node collects
+/// less than an inner one (its half hat and the clamped strip `[y_p, dy/2]`: `1 - y_p/dy`
+/// of an inner node's share), so each node is normalised by its own catchment: a uniform
+/// density is 1 at every node, ends included.
+pub fn slab_density(bins: &Bins, y_p: f64, heights: impl Iterator<Item = f64>) -> Vec<f64> {
+    let nb = bins.count;
+    let mut deposit = vec![0.0f64; nb];
+    let mut count = 0usize;
+    for y in heights {
+        let (node, f) = SlabMean::node(y, bins.width, nb);
+        deposit[node] += 1.0 - f;
+        deposit[(node + 1).min(nb - 1)] += f;
+        count += 1;
+    }
+    let extent = bins.count as f64 * bins.width - 2.0 * y_p;
+    let per_length = count as f64 / extent;
+    deposit
+        .iter()
+        .enumerate()
+        .map(|(b, d)| d / (per_length * node_catchment(bins, y_p, b)))
+        .collect()
+}
+
+/// The length of `[y_p, W - y_p]` that node `b` collects from a uniform density: the
+/// integral of its deposit weight (a hat of half-width `dy` about its centre, held at 1
+/// beyond an outer centre) over the fluid's extent.
+pub fn node_catchment(bins: &Bins, y_p: f64, b: usize) -> f64 {
+    let (nb, dy) = (bins.count, bins.width);
+    let (lo, hi) = (y_p, nb as f64 * dy - y_p);
+    let c = (b as f64 + 0.5) * dy;
+    // The hat's integral from its left end to `c + t dy`, in units of dy.
+    let cum = |t: f64| match t {
+        _ if t <= -1.0 => 0.0,
+        _ if t <= 0.0 => 0.5 * (t + 1.0).powi(2),
+        _ if t <= 1.0 => 1.0 - 0.5 * (1.0 - t).powi(2),
+        _ => 1.0,
+    };
+    let (tl, th) = ((lo - c) / dy, (hi - c) / dy);
+    let mut len = dy * (cum(th) - cum(tl));
+    if nb > 1 && b == 0 {
+        // The left half of the hat is replaced by the flat strip below the centre.
+        len += (c.min(hi) - lo).max(0.0) - dy * (cum(th.min(0.0)) - cum(tl.min(0.0)));
+    }
+    if nb > 1 && b == nb - 1 {
+        len += (hi - c.max(lo)).max(0.0) - dy * (cum(th.max(0.0)) - cum(tl.max(0.0)));
+    }
+    len
 }
 
 /// `u` less the mean profile at height `y` (the mean has no cross-stream component).
@@ -148,8 +195,9 @@ fn add_outer(r: &mut M3, f: &[f64; 3]) {
 /// interpolation intervals a particle of the bin can fall in (between centres `b - 1, b`
 /// and `b, b + 1`), with `f` its weight on the upper centre: `sum (1-f)^2`, `sum f (1-f)`,
 /// `sum f^2`, `sum (1-f) u_j` (3), `sum f u_j` (3); the sum of the streamwise acceleration
-/// by the wall particles; the sum of the streamwise Langevin drift `G (u - <u>)`.
-pub const BIN_SUMS: usize = 33;
+/// by the wall particles; the sum of the streamwise Langevin drift `G (u - <u>)`; the
+/// count of particles whose C0 is zero (clipped, `model.c0_clip`).
+pub const BIN_SUMS: usize = 34;
 /// Values per member and output besides the bins: `sum u*`, count, lower then upper wall;
 /// `sum u`, count over all fluid particles.
 pub const TAIL_SUMS: usize = 6;
@@ -236,6 +284,7 @@ pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -
         }
         r[31] += sys.wall_acceleration(i, y)[0];
         r[32] += sys.langevin_drift(i, y)[0];
+        r[33] += f64::from(u8::from(c.c0 == 0.0));
         let us = sys.fields.u_star[i];
         if !us.is_nan() {
             let k = 2 * usize::from(yi > half);
@@ -281,6 +330,7 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         k_closure: vec![0.0; nb],
         eps: vec![0.0; nb],
         c0: vec![0.0; nb],
+        c0_clipped: vec![0.0; nb],
         wall_accel: vec![0.0; nb],
         drift_accel: vec![0.0; nb],
         ..Default::default()
@@ -294,6 +344,7 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         p.k_closure[b] = r[10] / n;
         p.eps[b] = r[11] / n;
         p.c0[b] = r[12] / n;
+        p.c0_clipped[b] = r[33] / n;
         // sum f_0 f_j = sum u_0 u_j - sum U u_j (j > 0), and for j = 0 also + sum U^2,
         // with U = (1 - f) U_i + f U_{i+1} on each interval.
         let mut uu = [0.0; 3];
@@ -371,6 +422,7 @@ pub fn scalars() -> Vec<(&'static str, Get)> {
         ("k_closure", |p, b| p.k_closure[b]),
         ("epsilon", |p, b| p.eps[b]),
         ("c0", |p, b| p.c0[b]),
+        ("c0_clipped", |p, b| p.c0_clipped[b]),
         ("shear_stress/turbulent", |p, b| -p.stress[b][0][1]),
     ]
 }
@@ -407,6 +459,7 @@ pub fn time_average(frames: &[&Vec<MemberProfile>]) -> Vec<MemberProfile> {
                 k_closure: avg(&|p| &p.k_closure),
                 eps: avg(&|p| &p.eps),
                 c0: avg(&|p| &p.c0),
+                c0_clipped: avg(&|p| &p.c0_clipped),
                 stress: (0..nb)
                     .map(|b| {
                         std::array::from_fn(|i| {
@@ -427,7 +480,42 @@ pub fn time_average(frames: &[&Vec<MemberProfile>]) -> Vec<MemberProfile> {
 
 #[cfg(test)]
 mod tests {
-    use super::force_stress;
+    use super::{force_stress, node_catchment, slab_density};
+    use crate::run::channel::profiles::Bins;
+
+    /// Particles spread evenly over the fluid's extent `[y_p, W - y_p]` (the reflection
+    /// plane a quarter bin from each wall): the slab's mean density is 1 at every node,
+    /// ends included, so a uniform density feels no mean pressure. With every node
+    /// normalised by the mean deposit (before) the end nodes read `1 - y_p/dy` = 0.75 of
+    /// the interior's, and the mean pressure pulled particles towards the walls.
+    #[test]
+    fn a_uniform_density_feels_no_slab_pressure_at_any_node() {
+        for (nb, frac) in [(40, 0.25), (20, 0.25), (8, 0.1), (8, 0.0)] {
+            let bins = Bins {
+                count: nb,
+                width: 0.1 / nb as f64,
+            };
+            let y_p = frac * bins.width;
+            let extent = 0.1 - 2.0 * y_p;
+            let n = 4000 * nb;
+            let heights = (0..n).map(|k| y_p + (k as f64 + 0.5) * extent / n as f64);
+            let rel = slab_density(&bins, y_p, heights);
+            for (b, r) in rel.iter().enumerate() {
+                assert!((r - 1.0).abs() < 1e-3, "nb = {nb}, node {b}: {r}");
+            }
+            let g = super::gradient(&rel, bins.width);
+            assert!(g.iter().all(|g| g.abs() * bins.width < 2e-3), "{g:?}");
+            // The catchments add up to the extent.
+            let total: f64 = (0..nb).map(|b| node_catchment(&bins, y_p, b)).sum();
+            assert!((total - extent).abs() < 1e-12, "{total} against {extent}");
+        }
+        let bins = Bins {
+            count: 40,
+            width: 2.5e-3,
+        };
+        let end = node_catchment(&bins, 0.25 * bins.width, 0) / bins.width;
+        assert!((end - 0.75).abs() < 1e-12, "{end}");
+    }
 
     /// A drag `c` in the two bins next to each wall (of 8, width 0.5): the stress it
     /// takes is `int_e^y c dy'`, zero beyond its reach, `-1.5 c w` and `-0.5 c w` at the
