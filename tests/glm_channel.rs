@@ -22,7 +22,10 @@ fn bin() -> Command {
 /// `G R + R G^T + C0 eps I = 0`, for a step far below and one far above `1/omega`.
 #[test]
 fn particle_ou_steps_reach_the_lyapunov_covariance() {
-    let loaded = load("channel-glm.toml", &["model.c0=0.9333333333"]);
+    let loaded = load(
+        "channel-glm.toml",
+        &["model.c0=0.9333333333", "model.c0_clip=false"],
+    );
     let p = Poiseuille::from_spec(&loaded.spec);
     let (mut sys, y0) = p.build::<2>();
     let lm = p.langevin.clone().unwrap();
@@ -115,6 +118,7 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
         "time.end=0.004",
         "time.output_every=0.002",
         "model.c0=0.9333333333",
+        "model.c0_clip=false",
         "ensemble.members=2",
         "ensemble.store_members=2",
         "output.plot=false",
@@ -192,8 +196,9 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
 
 #[test]
 fn a_negative_c0_stops_the_run_where_and_when_it_happens() {
-    // The kernel mean's stress over some 20 neighbours is too noisy for eq. 14 with the
-    // particles' own production: the first step finds a particle with P/eps < -4/3.
+    // The kernel mean's stress (some 8 effective neighbours) is too noisy for eq. 14 with
+    // the particles' own production: without the clip the first step finds a particle
+    // with P/eps < -4/3.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("c0");
     let o = run(
@@ -202,6 +207,7 @@ fn a_negative_c0_stops_the_run_where_and_when_it_happens() {
             "time.end=0.01",
             "time.output_every=0.005",
             "model.c0=consistent",
+            "model.c0_clip=false",
             "output.plot=false",
         ],
         2,
@@ -445,12 +451,15 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
     }
 }
 
-/// The slab's mean pressure (`model.pressure = "slab"`): the initial lattice (one row on
-/// each bin centre) is the uniform density and feels nothing; a row moved half a bin up
-/// leaves its own centre half empty and the next one half over-full, and the particles
-/// around them are pushed from the denser side, with `c^2 d(rho/rho_0)/dy / (rho/rho_0)`.
+/// The slab's mean pressure (`model.pressure = "slab"`) against a density uniform over the
+/// fluid's extent `[y_p, 2e - y_p]`: the initial lattice (one row on each bin centre, a
+/// uniform density over `[0, 2e]`) feels nothing inside, and near each wall, where its
+/// first row over-fills the end node's catchment (`1 - y_p/dy` of an inner node's), it is
+/// pushed into the fluid; a row moved half a bin up leaves its own centre half empty and
+/// the next one half over-full, and the particles around them are pushed from the denser
+/// side, with `c^2 d(rho/rho_0)/dy / (rho/rho_0)`.
 #[test]
-fn the_slab_pressure_is_zero_on_the_lattice_and_pushes_from_dense_to_sparse() {
+fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse() {
     use langevin_sph::run::channel::profiles::Bins;
     use langevin_sph::run::glm::stats;
     let loaded = load(
@@ -464,7 +473,20 @@ fn the_slab_pressure_is_zero_on_the_lattice_and_pushes_from_dense_to_sparse() {
     // Zero to rounding (the lattice rows sit on the centres to ~1e-16 m).
     let tiny = 1e-10 * c * c / bins.width;
     let zero = stats::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
-    assert!(zero.iter().all(|a| a.abs() < tiny), "{zero:?}");
+    let nb = bins.count;
+    let ends = |b: usize| b < 2 || b + 2 >= nb;
+    assert!(
+        zero.iter().enumerate().all(|(b, a)| ends(b) || a.abs() < tiny),
+        "{zero:?}"
+    );
+    // The end node reads (1 - y_p/W)/(1 - y_p/dy) against the inner nodes' 1 - 2 y_p/W:
+    // the lattice is denser than uniform there, and is pushed off both walls.
+    let (w, y_p) = (bins.width, 0.25 * bins.width);
+    let inner = 1.0 - 2.0 * y_p / p.width;
+    let end = inner / (1.0 - y_p / w);
+    let want0 = -c * c * (inner - end) / w / end;
+    assert!((zero[0] - want0).abs() < 1e-9 * want0, "{} against {want0}", zero[0]);
+    assert!(zero[0] > 0.0 && zero[1] > 0.0 && zero[nb - 1] < 0.0 && zero[nb - 2] < 0.0);
     let row = 7;
     let centre = (row as f64 + 0.5) * bins.width;
     for i in 0..sys.n() {
@@ -473,8 +495,7 @@ fn the_slab_pressure_is_zero_on_the_lattice_and_pushes_from_dense_to_sparse() {
         }
     }
     let a = stats::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
-    // Relative densities ... 1, 0.5 (row 7), 1.5 (row 8), 1 ...
-    let w = bins.width;
+    // Relative densities ... 1, 0.5 (row 7), 1.5 (row 8), 1 ... of the inner nodes'.
     let want = |b: usize, lo: f64, mid: f64, hi: f64| (b, -c * c * (hi - lo) / (2.0 * w) / mid);
     for (b, v) in [
         want(6, 1.0, 1.0, 0.5),
@@ -492,7 +513,7 @@ fn the_slab_pressure_is_zero_on_the_lattice_and_pushes_from_dense_to_sparse() {
     assert!(a
         .iter()
         .enumerate()
-        .all(|(b, v)| (6..=9).contains(&b) || v.abs() < tiny));
+        .all(|(b, v)| (6..=9).contains(&b) || ends(b) || v.abs() < tiny));
 }
 
 /// Eq. 15 builds `-<u'v'>` only through the particles' motion across the mean gradient.
@@ -516,6 +537,10 @@ fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
                 "model.mean=slab",
                 &p,
                 &sch,
+                // The Lyapunov covariance of a fixed C0: eq. 14's would follow the
+                // particles' own P/eps, which is still developing at 0.1 s.
+                "model.c0=0.9333333333",
+                "model.c0_clip=false",
                 "model.wall_function=reflection",
                 "ensemble.members=8",
                 "scene.nx=20",

@@ -141,6 +141,37 @@ fn force_replaces_a_result_whole_and_a_failed_rerun_leaves_it_whole() {
     no_leftovers(dir.path());
 }
 
+/// `--force` replaces only a directory this program wrote (its marker file, or an older
+/// result's files): a directory holding a user's notes is refused, with or without
+/// `--force`, naming what is there, and nothing in it is touched (before, `--force` called
+/// it "a previous result (1 entry)" and replaced it whole).
+#[test]
+fn force_never_deletes_a_directory_this_program_did_not_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let notes = dir.path().join("notes");
+    std::fs::create_dir(&notes).unwrap();
+    std::fs::write(notes.join("notes.txt"), "my notes").unwrap();
+    for force in [false, true] {
+        let args: &[&str] = if force { &["--force"] } else { &[] };
+        let o = short(&notes, args);
+        assert_eq!(o.status.code(), Some(2), "force {force}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        for n in ["notes", "notes.txt", "not a result of this program"] {
+            assert!(err.contains(n), "`{err}` lacks `{n}`");
+        }
+        assert_eq!(
+            snapshot(&notes),
+            [("notes.txt".to_string(), b"my notes".to_vec())]
+        );
+    }
+    // A result carries the marker, and --force replaces it.
+    let out = dir.path().join("out");
+    assert!(short(&out, &[]).status.success());
+    assert!(out.join(langevin_sph::io::outdir::MARKER).is_file());
+    assert!(short(&out, &["--force"]).status.success());
+    no_leftovers(dir.path());
+}
+
 /// Start the laminar run into `out` (over a previous result, with --force), send `signal`
 /// after `after`, and return its output.
 fn interrupt(out: &Path, signal: &str, after: Duration, pause: Option<&str>) -> Output {

@@ -29,6 +29,50 @@ fn sibling(target: &Path, tag: &str) -> PathBuf {
     target.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
+/// The file every result directory of this program holds: `--force` replaces only a
+/// directory that has it (or an older result, [`is_result`]), never one a user made.
+pub const MARKER: &str = ".langevin-sph-result";
+
+/// Whether `dir` holds a result of this program: its [`MARKER`], or (a result written
+/// before the marker) a `summary.json` among files only of the kinds a run writes.
+fn is_result(dir: &Path) -> bool {
+    if dir.join(MARKER).is_file() {
+        return true;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    let names: Vec<String> = entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    let ours = |n: &String| {
+        Path::new(n)
+            .extension()
+            .is_some_and(|x| ["h5", "xmf", "json", "png", "csv"].contains(&&*x.to_string_lossy()))
+    };
+    names.iter().any(|n| n == "summary.json") && names.iter().all(ours)
+}
+
+/// Up to four entries of `dir`, for a message.
+fn some_entries(dir: &Path) -> String {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    let more = names.len().saturating_sub(4);
+    names.truncate(4);
+    let mut s = names.join(", ");
+    if more > 0 {
+        s.push_str(&format!(" and {more} more"));
+    }
+    s
+}
+
 /// `<target>.checkpoint.h5`, beside the target: a run's checkpoint, which outlives the
 /// staging directory when the run is stopped.
 pub fn checkpoint_path(target: &Path) -> PathBuf {
@@ -96,6 +140,14 @@ impl Staging {
                 let n = std::fs::read_dir(target)
                     .with_context(|| format!("--out {shown}: cannot read the directory"))?
                     .count();
+                if n > 0 && !is_result(target) {
+                    bail!(
+                        "--out {shown}: holds {n} {} that {} not a result of this program ({}); choose another --out (--force replaces only a directory this program wrote)",
+                        if n == 1 { "entry" } else { "entries" },
+                        if n == 1 { "is" } else { "are" },
+                        some_entries(target)
+                    );
+                }
                 if n > 0 && !force {
                     bail!(
                         "--out {shown}: holds a previous result ({n} {}); choose another --out, or add --force to replace it whole when this run completes",
@@ -137,6 +189,11 @@ impl Staging {
                 crate::error::plain_io(&e)
             )
         })?;
+        std::fs::write(
+            staging.join(MARKER),
+            concat!("a result of langevin-sph ", env!("CARGO_PKG_VERSION"), "\n"),
+        )
+        .with_context(|| format!("--out {shown}: cannot write in {}", staging.display()))?;
         Ok(Self {
             target: target.to_path_buf(),
             staging,
@@ -162,7 +219,7 @@ impl Staging {
         // Another run may have written the target since `prepare`: without --force, keep
         // both results rather than replace that one.
         let holds = std::fs::read_dir(&self.target).is_ok_and(|mut d| d.next().is_some());
-        if holds && !self.force {
+        if holds && !(self.force && is_result(&self.target)) {
             let mut keep = self.target.clone().into_os_string();
             keep.push(format!(".{}", std::process::id()));
             let keep = PathBuf::from(keep);
@@ -198,7 +255,7 @@ impl Staging {
     /// whole. `None` when the run wrote nothing.
     pub fn commit_failed(mut self) -> Result<Option<PathBuf>> {
         let wrote = std::fs::read_dir(&self.staging)
-            .map(|d| d.count() > 0)
+            .map(|d| d.flatten().any(|e| e.file_name() != MARKER))
             .unwrap_or(false);
         if !wrote {
             return Ok(None);
@@ -216,6 +273,13 @@ impl Staging {
         failed.push(".failed");
         let failed = PathBuf::from(failed);
         if failed.exists() {
+            if !is_result(&failed) {
+                bail!(
+                    "{}: holds files that are not a result of this program ({}); the failed run's diagnostics were not written",
+                    failed.display(),
+                    some_entries(&failed)
+                );
+            }
             std::fs::remove_dir_all(&failed)
                 .with_context(|| format!("replacing {}", failed.display()))?;
         }
