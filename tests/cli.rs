@@ -130,6 +130,34 @@ fn bad_input_gets_a_clear_error_and_no_output() {
         "sweep with no particles",
         &["--particles", "1 or more"],
     );
+    // A GLM channel is not swept (before, each of its 18 rows failed for want of a
+    // random stream and the sweep exited 0), and a sweep whose every row fails or is
+    // refused is a failed command.
+    let glm = common::repo().join("ensembles/channel-glm.toml");
+    let err = fails(&["sweep", glm.to_str().unwrap()], &out);
+    one_line_error(
+        &err,
+        "sweep of a GLM channel",
+        &["channel-glm.toml", "model.variant", "not yet a GLM channel"],
+    );
+    let err = fails(
+        &[
+            "sweep",
+            frozen,
+            "--schemes",
+            "euler-maruyama",
+            "--dt",
+            "50",
+            "--set",
+            "time.end=100",
+        ],
+        &out,
+    );
+    one_line_error(
+        &err,
+        "sweep of refused rows",
+        &["every row of the sweep failed or was refused"],
+    );
     // c0-check where there is nothing to check.
     let channel = ensemble();
     let decay = common::repo().join("ensembles/decaying-isotropic.toml");

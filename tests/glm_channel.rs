@@ -476,7 +476,9 @@ fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse(
     let nb = bins.count;
     let ends = |b: usize| b < 2 || b + 2 >= nb;
     assert!(
-        zero.iter().enumerate().all(|(b, a)| ends(b) || a.abs() < tiny),
+        zero.iter()
+            .enumerate()
+            .all(|(b, a)| ends(b) || a.abs() < tiny),
         "{zero:?}"
     );
     // The end node reads (1 - y_p/W)/(1 - y_p/dy) against the inner nodes' 1 - 2 y_p/W:
@@ -485,7 +487,11 @@ fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse(
     let inner = 1.0 - 2.0 * y_p / p.width;
     let end = inner / (1.0 - y_p / w);
     let want0 = -c * c * (inner - end) / w / end;
-    assert!((zero[0] - want0).abs() < 1e-9 * want0, "{} against {want0}", zero[0]);
+    assert!(
+        (zero[0] - want0).abs() < 1e-9 * want0,
+        "{} against {want0}",
+        zero[0]
+    );
     assert!(zero[0] > 0.0 && zero[1] > 0.0 && zero[nb - 1] < 0.0 && zero[nb - 2] < 0.0);
     let row = 7;
     let centre = (row as f64 + 0.5) * bins.width;
