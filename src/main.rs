@@ -297,6 +297,9 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { spec } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
+            for w in run::preflight(&loaded)? {
+                eprintln!("{w}");
+            }
             println!("# resolved configuration of {}", spec.ensemble.display());
             println!("{}", loaded.resolved);
             println!("# derived");
@@ -394,6 +397,9 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run { spec, common } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
+            for w in run::preflight(&loaded)? {
+                eprintln!("{w}");
+            }
             let mut opts = common.options(&spec.ensemble, None)?;
             let checkpoint = langevin_sph::io::outdir::checkpoint_path(&opts.out);
             if checkpoint.exists() && !common.force {

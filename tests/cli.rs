@@ -781,3 +781,39 @@ fn check_into_a_closed_pipe_ends_quietly() {
         out.status
     );
 }
+
+/// `check` runs `run`'s own validation (`run::preflight`): Euler–Maruyama beyond its
+/// stable step on frozen-ou is refused by both, each with the file named (before, `check`
+/// passed it and `run`'s refusal lacked the file); where the scheme is stable but its
+/// stationary variance is biased by more than 1 %, both warn and go on.
+#[test]
+fn check_refuses_and_warns_as_run_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let frozen = common::repo().join("ensembles/frozen-ou.toml");
+    let frozen = frozen.to_str().unwrap();
+    let em = "integrator.scheme=\"euler-maruyama\"";
+    let check = bin().args(["check", frozen, "--set", em]).output().unwrap();
+    assert_eq!(check.status.code(), Some(2));
+    let out = dir.path().join("out");
+    let run = fails(&["run", frozen, "--set", em], &out);
+    let check = String::from_utf8(check.stderr).unwrap();
+    assert_eq!(check, run);
+    one_line_error(
+        &run,
+        "Euler-Maruyama beyond its step",
+        &[
+            "frozen-ou.toml: integrator.dt = 5",
+            "diverges",
+            "allowed dt <",
+        ],
+    );
+    let small = ["--set", em, "--set", "integrator.dt=0.1"];
+    let check = bin().arg("check").arg(frozen).args(small).output().unwrap();
+    assert!(check.status.success());
+    let err = String::from_utf8(check.stderr).unwrap();
+    assert!(
+        err.contains("frozen-ou.toml: warning: Euler–Maruyama at integrator.dt = 0.1")
+            && err.contains("biases the stationary variance"),
+        "{err}"
+    );
+}

@@ -48,6 +48,33 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     }
 }
 
+/// What `run` checks of a configuration beyond its keys and ranges before it computes
+/// anything, and what `check` therefore reports too (one function for both): the
+/// homogeneous set-up (Euler–Maruyama's stability for the drift, a frozen consistent C0's
+/// stationary value) and the GLM's implied closure. `Err` names the file; `Ok` returns
+/// warnings (a scheme's large known bias) to print.
+pub fn preflight(loaded: &Loaded) -> Result<Vec<String>> {
+    let file = loaded.path.display();
+    let warnings = match loaded.spec.members() {
+        MemberKind::GlmParticles => {
+            let p = crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec);
+            let lm = p.langevin.as_ref().expect("a GLM scene");
+            glm::reference::implied(&lm.closure, lm.k_from, lm.eps_from)
+                .map_err(|e| anyhow::anyhow!("{file}: {e:#}"))?;
+            Vec::new()
+        }
+        MemberKind::SphChannel | MemberKind::EddyViscosityOde => Vec::new(),
+        MemberKind::LangevinParticles => {
+            let setup = homogeneous::setup(loaded).map_err(|e| anyhow::anyhow!("{file}: {e:#}"))?;
+            homogeneous::scheme_bias(loaded, &setup)
+                .into_iter()
+                .map(|w| format!("{file}: {w}"))
+                .collect()
+        }
+    };
+    Ok(warnings)
+}
+
 /// Resolved derived quantities, for `check`.
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     match loaded.spec.members() {

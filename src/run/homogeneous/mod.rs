@@ -97,6 +97,53 @@ fn check_stability(scheme: Scheme, a: &M3, dt: f64) -> Result<()> {
     Ok(())
 }
 
+/// Euler–Maruyama's known bias where it is large: its stationary covariance for the
+/// initial drift `A` and noise `C0 eps I` solves `R = M R M^T + Q dt` (`M = I + A dt`),
+/// not `A R + R A^T + Q = 0`; for an OU process of rate omega its variance is
+/// `1/(1 - omega dt/2)` of the exact one. A warning when the traces differ by more than
+/// 1 %; none for the other schemes (exact, or second order).
+pub fn scheme_bias(loaded: &Loaded, setup: &Setup) -> Option<String> {
+    if loaded.spec.scheme() != Scheme::EulerMaruyama {
+        return None;
+    }
+    let (mf, closure, dt) = (&setup.mf, &setup.closure, setup.dt);
+    let k = setup.scene.k;
+    let r0 = [
+        [2.0 / 3.0 * k, 0.0, 0.0],
+        [0.0, 2.0 / 3.0 * k, 0.0],
+        [0.0, 0.0, 2.0 / 3.0 * k],
+    ];
+    let (k0, eps0) = mf.k_eps(&r0);
+    let c0 = closure.c0_for(&r0, k0, crate::closure::production(&r0, &mf.grad_u) / eps0);
+    let a = closure.drift_matrix(mf.omega, &mf.grad_u, c0);
+    let q = c0 * eps0;
+    let exact = moments::lyapunov(&a, &[[q, 0.0, 0.0], [0.0, q, 0.0], [0.0, 0.0, q]])?;
+    let m: M3 = std::array::from_fn(|i| {
+        std::array::from_fn(|j| f64::from(u8::from(i == j)) + a[i][j] * dt)
+    });
+    let mut r = [[0.0; 3]; 3];
+    for _ in 0..1_000_000 {
+        let mr = crate::closure::mat_mul(&m, &r);
+        let mut next = crate::closure::mat_mul(&mr, &crate::closure::transpose(&m));
+        for (i, row) in next.iter_mut().enumerate() {
+            row[i] += q * dt;
+        }
+        let change = (0..3).map(|i| (next[i][i] - r[i][i]).abs()).sum::<f64>();
+        r = next;
+        if change <= 1e-13 * (r[0][0] + r[1][1] + r[2][2]).abs() {
+            break;
+        }
+    }
+    let tr = |x: &M3| x[0][0] + x[1][1] + x[2][2];
+    let bias = tr(&r) / tr(&exact) - 1.0;
+    (bias.abs() > 0.01).then(|| {
+        format!(
+            "warning: Euler–Maruyama at integrator.dt = {dt} biases the stationary variance of the initial drift by {:+.1} % (an OU process of rate omega: 1/(1 - omega dt/2)); integrator.scheme = \"exponential\" is exact for it",
+            100.0 * bias
+        )
+    })
+}
+
 /// The stationary covariance of the frozen scene (Lyapunov equation) and its C0.
 ///
 /// With a consistent C0 (LRR-IP, or a user G) the drift matrix does not depend on C0, so
