@@ -397,10 +397,11 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run { spec, common } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
+            // After the thread pool is set up (`options`): the preflight's solves use it.
+            let mut opts = common.options(&spec.ensemble, None)?;
             for w in run::preflight(&loaded)? {
                 eprintln!("{w}");
             }
-            let mut opts = common.options(&spec.ensemble, None)?;
             let checkpoint = langevin_sph::io::outdir::checkpoint_path(&opts.out);
             if checkpoint.exists() && !common.force {
                 anyhow::bail!(

@@ -92,8 +92,14 @@ pub fn all(
         },
         &[log_law, one_d, implied_line, dns_u, glm],
     )?;
-    // Reynolds stresses in wall units against y/e (lower half).
+    // Reynolds stresses in wall units against y+ (lower half), as the README's table
+    // compares them: the DNS (Re_tau = 587) in its inner layer at equal y+ (up to
+    // y+ = 0.2 Re_tau of the DNS, from just below the first bin: its near-wall peak is
+    // outside the particles' range) and in its outer layer at equal y/e (y/e >= 0.2,
+    // placed at the run's y+ of that y/e).
     let u2 = us * us;
+    let re_tau = half * us / nu;
+    let first = centres[lower[0]] * us / nu;
     let refs: Vec<&super::MemberProfile> = a.members.iter().collect();
     let mut series = Vec::new();
     let comps: [(&str, usize, usize, f64, Shape); 4] = [
@@ -102,13 +108,14 @@ pub fn all(
         ("<w'w'>+", 2, 2, 1.0, Shape::Square),
         ("-<u'v'>+", 0, 1, -1.0, Shape::Diamond),
     ];
+    let dns_inner_edge = 0.2 * crate::io::dns::RE_TAU;
     for (c, &(name, i, j, sign, shape)) in comps.iter().enumerate() {
         let (mean, se) = super::stats::across(&refs, bins.count, |p, b| sign * p.stress[b][i][j]);
         let mut sr = Series::markers(
-            format!("GLM {name}"),
+            format!("GLM {name} ({se_note})"),
             lower
                 .iter()
-                .map(|&b| (centres[b] / half, mean[b] / u2))
+                .map(|&b| (centres[b] * us / nu, mean[b] / u2))
                 .collect(),
             c,
         )
@@ -117,18 +124,29 @@ pub fn all(
             sr.y_err = lower.iter().map(|&b| 3.0 * se[b] / u2).collect();
         }
         series.push(sr);
+        let value = |p: &crate::io::dns::DnsPoint| match c {
+            0 => p.uu,
+            1 => p.vv,
+            2 => p.ww,
+            _ => -p.uv,
+        };
+        let inner: Vec<(f64, f64)> = dns
+            .iter()
+            .filter(|p| p.y_plus >= 0.8 * first && p.y_plus <= dns_inner_edge)
+            .map(|p| (p.y_plus, value(p)))
+            .collect();
+        if inner.len() > 1 {
+            series.push(Series::line(
+                format!("DNS {name}, inner layer at equal y+"),
+                inner,
+                c,
+            ));
+        }
         series.push(Series::line(
-            format!("DNS {name}"),
+            format!("DNS {name}, outer layer at equal y/e"),
             dns.iter()
-                .map(|p| {
-                    let v = match c {
-                        0 => p.uu,
-                        1 => p.vv,
-                        2 => p.ww,
-                        _ => -p.uv,
-                    };
-                    (p.y_over_e, v)
-                })
+                .filter(|p| p.y_over_e >= 0.2)
+                .map(|p| (p.y_over_e * re_tau, value(p)))
                 .collect(),
             c,
         ));
@@ -136,16 +154,18 @@ pub fn all(
     // The eddy-viscosity model's stresses from the 1-D solution: 2k/3 (eq. 17's k) and
     // nu_T dU/dy.
     let lm = r.scene.langevin.as_ref().expect("GLM");
-    let ys: Vec<f64> = (1..=200)
-        .map(|j| rf.delta().max(0.5 * centres[0]) + (half - rf.delta()) * j as f64 / 200.0)
+    let ys: Vec<f64> = (0..=200)
+        .map(|j| {
+            0.8 * centres[lower[0]] * (half / (0.8 * centres[lower[0]])).powf(j as f64 / 200.0)
+        })
         .filter(|&y| y < half)
         .collect();
     series.push(Series::line(
-        "eddy viscosity 2k/3 (eq. 17)",
+        "eddy viscosity 2k/3 (eq. 17, 1-D solution)",
         ys.iter()
             .map(|&y| {
                 (
-                    y / half,
+                    y * us / nu,
                     2.0 / 3.0 * lm.k_mixing_length(rf.gradient(y), y) / u2,
                 )
             })
@@ -153,19 +173,22 @@ pub fn all(
         6,
     ));
     series.push(Series::line(
-        "eddy viscosity nu_T dU/dy",
+        "eddy viscosity nu_T dU/dy (1-D solution)",
         ys.iter()
-            .map(|&y| (y / half, rf.nu_t(y) * rf.gradient(y) / u2))
+            .map(|&y| (y * us / nu, rf.nu_t(y) * rf.gradient(y) / u2))
             .collect(),
         5,
     ));
     plot(
         &out.join("reynolds_stress.png"),
         &Figure {
-            title: &format!("GLM channel, {variant}: stresses / u*^2 (lines: DNS)"),
-            x_label: "y / e (lower half)",
-            y_label: "stress / u*^2",
-            log_x: false,
+            title: &format!("GLM channel, {variant}: Reynolds stresses / u*^2"),
+            x_label: &format!(
+                "y+ = y u*/nu, lower half (DNS Re_tau = {:.0}: inner layer at equal y+, outer at equal y/e)",
+                crate::io::dns::RE_TAU
+            ),
+            y_label: "stress / u*^2 (u* = sqrt(F e))",
+            log_x: true,
             log_y: false,
             legend: Legend::Right,
         },
