@@ -402,6 +402,17 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             for w in run::preflight(&loaded)? {
                 eprintln!("{w}");
             }
+            if !common.quiet {
+                if let Some(e) = run::estimate(&loaded) {
+                    eprintln!(
+                        "run: {} steps, {:.3e} particle-steps, estimated {} on one thread ({}, measured on this project's 2-core machine)",
+                        e.steps,
+                        e.particle_steps,
+                        run::progress::duration(e.seconds),
+                        e.basis
+                    );
+                }
+            }
             let checkpoint = langevin_sph::io::outdir::checkpoint_path(&opts.out);
             if checkpoint.exists() && !common.force {
                 anyhow::bail!(

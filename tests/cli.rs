@@ -817,3 +817,48 @@ fn check_refuses_and_warns_as_run_does() {
         "{err}"
     );
 }
+
+/// Without a terminal a run says up front how long it will take (an estimate from a
+/// measured cost per particle-step) and prints plain progress lines (step, percentage,
+/// elapsed, time left; every minute, here every call through
+/// `LANGEVIN_SPH_PROGRESS_SECONDS=0`); `--quiet` silences both. Before, stderr stayed
+/// silent until the end.
+#[test]
+fn long_work_is_visible_without_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    for quiet in [false, true] {
+        let out = dir.path().join(format!("out-{quiet}"));
+        let mut c = bin();
+        c.arg("run")
+            .arg(common::repo().join("ensembles/frozen-ou.toml"))
+            .arg("--out")
+            .arg(&out)
+            .env("LANGEVIN_SPH_PROGRESS_SECONDS", "0");
+        if quiet {
+            c.arg("--quiet");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success());
+        let err = String::from_utf8(o.stderr).unwrap();
+        let first = err.lines().next().unwrap_or("");
+        let progress = err
+            .lines()
+            .filter(|l| l.starts_with("progress: member output"))
+            .count();
+        if quiet {
+            assert!(!err.contains("estimated") && progress == 0, "{err}");
+        } else {
+            assert!(
+                first.starts_with("run: ")
+                    && first.contains("steps")
+                    && first.contains("estimated"),
+                "{err}"
+            );
+            assert!(progress > 0, "{err}");
+            assert!(
+                err.contains("estimated time left") && err.contains(" %)"),
+                "{err}"
+            );
+        }
+    }
+}

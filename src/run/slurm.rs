@@ -102,7 +102,7 @@ threads="${{SLURM_CPUS_PER_TASK:-1}}"
 if [ -e "$out.checkpoint.h5" ]; then
   # Stopped before (time limit, pre-emption, scancel --signal=TERM) and requeued or
   # resubmitted: continue from the checkpoint, to the bits of an uninterrupted shard.
-  exec {bin} resume "$out" --threads "$threads" --quiet
+  exec {bin} resume "$out" --threads "$threads"
 fi
 if [ -e "$out/summary.json" ] && grep -q '"status": "ok"' "$out/summary.json"; then
   echo "shard $i: already complete in $out"
@@ -110,7 +110,7 @@ if [ -e "$out/summary.json" ] && grep -q '"status": "ok"' "$out/summary.json"; t
 fi
 exec {bin} run {ensq}{sets} \
   --set ensemble.first_member=$(( {first} + lo )) --set ensemble.members=$(( hi - lo )) \
-  --threads "$threads" --quiet --force --out "$out"
+  --threads "$threads" --force --out "$out"
 "#,
         ens = ensemble.display(),
         last = k - 1,

@@ -157,7 +157,11 @@ fn integrate_d<const D: usize>(
         .filter(|k| **k == ParticleKind::Fluid)
         .count();
     let bins = Bins::new(&p);
-    let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
+    let pb = super::progress::bar(
+        crate::sde::march::step_count(&outputs, dt_max),
+        progress,
+        "step",
+    );
     let mut st = how.from.take().unwrap_or_else(|| checkpoint::ChannelState {
         y: y0,
         ..Default::default()
@@ -235,7 +239,7 @@ struct Members<'a, const D: usize> {
     outputs: &'a [f64],
     dt: f64,
     loaded: &'a Loaded,
-    pb: indicatif::ProgressBar,
+    pb: super::progress::Progress,
     failure: Option<(RunFailure, Vec<f64>, f64)>,
 }
 
@@ -272,8 +276,8 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
                 }
                 steps += 1;
                 if steps.is_multiple_of(64) {
-                    pb.set_position(steps);
                     pb.set_message(format!("t = {:.3} s", t + dt));
+                    pb.set_position(steps);
                 }
                 Ok(())
             });

@@ -242,7 +242,11 @@ fn integrate_d<const D: usize>(
         .iter()
         .map(|&k| (members[k].index, Vec::new(), Vec::new(), Vec::new()))
         .collect();
-    let pb = super::progress::bar(crate::sde::march::step_count(&outputs, dt_max), progress);
+    let pb = super::progress::bar(
+        crate::sde::march::step_count(&outputs, dt_max),
+        progress,
+        "step",
+    );
     let (mut t, mut steps) = (0.0, 0u64);
     let mut time = Vec::new();
     let mut sums = Vec::new();
@@ -344,7 +348,7 @@ struct Members<'a, const D: usize> {
     outputs: &'a [f64],
     dt: f64,
     loaded: &'a Loaded,
-    pb: indicatif::ProgressBar,
+    pb: super::progress::Progress,
 }
 
 impl<const D: usize> crate::sde::together::Member for Member<D> {
@@ -455,8 +459,8 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
                 self.steps += 1;
                 self.t = t + dt;
                 if self.steps.is_multiple_of(16) {
-                    self.pb.set_position(self.steps);
                     self.pb.set_message(format!("t = {:.3} s", t + dt));
+                    self.pb.set_position(self.steps);
                 }
                 Ok(())
             });

@@ -353,7 +353,7 @@ pub fn integrate_with(
             .map(|(i, rng)| MemberRun::start(first + i, ctx.scene, rng, first + i < store))
             .collect(),
     };
-    let pb = super::progress::bar((m * ctx.times.len()) as u64, progress);
+    let pb = super::progress::bar((m * ctx.times.len()) as u64, progress, "member output");
     let mut members = Members {
         ctx,
         runs,
@@ -383,7 +383,7 @@ struct Members<'a> {
     ctx: member::Context<'a>,
     runs: Vec<MemberRun>,
     loaded: &'a Loaded,
-    pb: indicatif::ProgressBar,
+    pb: super::progress::Progress,
     done: AtomicU64,
 }
 
