@@ -297,6 +297,9 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { spec } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
+            for n in &loaded.notes {
+                eprintln!("note: {n}");
+            }
             for w in run::preflight(&loaded)? {
                 eprintln!("{w}");
             }
@@ -399,6 +402,9 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
             // After the thread pool is set up (`options`): the preflight's solves use it.
             let mut opts = common.options(&spec.ensemble, None)?;
+            for n in &loaded.notes {
+                eprintln!("note: {n}");
+            }
             for w in run::preflight(&loaded)? {
                 eprintln!("{w}");
             }

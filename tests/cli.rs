@@ -89,11 +89,7 @@ fn bad_input_gets_a_clear_error_and_no_output() {
     one_line_error(
         &err,
         "eps equation on frozen-ou",
-        &[
-            "frozen-ou.toml",
-            "scene.epsilon_equation",
-            "false for frozen-ou",
-        ],
+        &["--set scene.epsilon_equation=true", "false for frozen-ou"],
     );
     let err = fails(
         &[
@@ -861,4 +857,44 @@ fn long_work_is_visible_without_a_terminal() {
             );
         }
     }
+}
+
+/// A `--set` mistake names `--set KEY=VALUE` (the file is fine), with the allowed range;
+/// a `--set` of one of two alternative keys replaces the file's other, and `check` says so
+/// (before, `--set scene.body_force` on a file with `scene.reynolds` was refused as "not
+/// both", and every `--set` mistake blamed the file).
+#[test]
+fn the_command_line_wins_and_is_named() {
+    let ml = common::repo().join("ensembles/channel-mixing-length.toml");
+    let ml = ml.to_str().unwrap();
+    let err = |set: &str| {
+        let o = bin().args(["check", ml, "--set", set]).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{set}");
+        String::from_utf8(o.stderr).unwrap()
+    };
+    let e = err("scene.nx=twenty");
+    one_line_error(
+        &e,
+        "a word for nx",
+        &["--set scene.nx=twenty:", "whole number"],
+    );
+    assert!(!e.contains(".toml"), "{e}");
+    let e = err("scene.nx=2");
+    one_line_error(
+        &e,
+        "nx below range",
+        &["--set scene.nx=2: allowed 4 to 4000"],
+    );
+    let o = bin()
+        .args(["check", ml, "--set", "scene.body_force=0.0637"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        e.contains("note: --set scene.body_force replaces the file's scene.reynolds"),
+        "{e}"
+    );
+    let resolved = String::from_utf8(o.stdout).unwrap();
+    assert!(resolved.contains("body_force = 0.0637") && !resolved.contains("reynolds = 64000"));
 }

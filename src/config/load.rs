@@ -10,6 +10,9 @@ pub struct Loaded {
     /// The resolved configuration as TOML text (card merged, overrides applied).
     pub resolved: String,
     pub spec: EnsembleSpec,
+    /// What the command line changed beyond its own keys (a `--set` of one of two
+    /// alternative keys replaces the file's other one), for `check` and `run` to say.
+    pub notes: Vec<String>,
 }
 
 impl Loaded {
@@ -24,6 +27,7 @@ impl Loaded {
             path: self.path.clone(),
             resolved,
             spec,
+            notes: self.notes.clone(),
         })
     }
 }
@@ -98,6 +102,83 @@ fn parse_value(raw: &str) -> Value {
     }
 }
 
+/// Keys of which a file may give one or the other, not both: a `--set` of one replaces
+/// the file's other.
+const ALTERNATIVES: [(&str, &str); 1] = [("scene.reynolds", "scene.body_force")];
+
+/// Apply every `--set` to `root`: the dotted keys set, with their arguments, and the notes
+/// on alternative keys the command line replaced.
+fn apply_sets(
+    root: &mut Table,
+    sets: &[String],
+) -> Result<(Vec<(String, String)>, Vec<String>), ConfigError> {
+    let mut keys = Vec::new();
+    for s in sets {
+        apply_set(root, s)?;
+        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        keys.push((key.to_string(), s.clone()));
+    }
+    let given = |k: &str| keys.iter().any(|(key, _)| key == k);
+    let mut notes = Vec::new();
+    for (a, b) in ALTERNATIVES {
+        for (set, other) in [(a, b), (b, a)] {
+            let (table, leaf) = other.split_once('.').expect("a dotted key");
+            if given(set) && !given(other) {
+                let removed = root
+                    .get_mut(table)
+                    .and_then(Value::as_table_mut)
+                    .and_then(|t| t.remove(leaf));
+                if removed.is_some() {
+                    notes.push(format!("--set {set} replaces the file's {other}"));
+                }
+            }
+        }
+    }
+    Ok((keys, notes))
+}
+
+/// An error about a key the command line set names `--set KEY=VALUE`, not the file.
+fn blame_set(e: ConfigError, keys: &[(String, String)]) -> ConfigError {
+    let arg = |key: &str| {
+        keys.iter()
+            .rev()
+            .find(|(k, _)| k == key)
+            .map(|(_, a)| a.clone())
+    };
+    match e {
+        ConfigError::Key {
+            ref key,
+            ref message,
+            ..
+        } => match arg(key) {
+            Some(arg) => ConfigError::Set {
+                arg,
+                message: message.clone(),
+            },
+            None => e,
+        },
+        ConfigError::Range {
+            ref key,
+            ref value,
+            ref allowed,
+            ..
+        } => match arg(key) {
+            Some(arg) => {
+                // The value is said again only when it is not the argument's own.
+                let raw = arg.split_once('=').map_or("", |(_, v)| v.trim());
+                let message = if value.trim() == raw {
+                    format!("allowed {allowed}")
+                } else {
+                    format!("{value}: allowed {allowed}")
+                };
+                ConfigError::Set { arg, message }
+            }
+            None => e,
+        },
+        other => other,
+    }
+}
+
 fn apply_set(root: &mut Table, arg: &str) -> Result<(), ConfigError> {
     let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::Set {
         arg: arg.to_string(),
@@ -129,9 +210,7 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
     let mut root = read_table(path)?;
     // Overrides first, so that `--set model.card=...` chooses the card and every
     // `--set model.*` key wins over the card's.
-    for s in sets {
-        apply_set(&mut root, s)?;
-    }
+    let (keys, notes) = apply_sets(&mut root, sets)?;
     // Model card: its keys fill in what the ensemble's [model] and the overrides leave
     // unset. A card describes one variant: when [model] or `--set model.variant` asks for
     // another, the card does not apply (that variant's defaults do) and is dropped from the
@@ -175,7 +254,7 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
             }
         }
     }
-    finish(root, path)
+    finish(root, path, notes).map_err(|e| blame_set(e, &keys))
 }
 
 /// Load a resolved configuration (a run's or checkpoint's `config`, its card already
@@ -189,14 +268,12 @@ pub fn load_text(text: &str, origin: &Path, sets: &[String]) -> Result<Loaded, C
             message: format!("its configuration does not parse: {}", e.message()),
         })?;
     // `model.card` stays (as in the run it came from) but is not read: its keys are merged.
-    for s in sets {
-        apply_set(&mut root, s)?;
-    }
-    finish(root, origin)
+    let (keys, notes) = apply_sets(&mut root, sets)?;
+    finish(root, origin, notes).map_err(|e| blame_set(e, &keys))
 }
 
 /// Deserialise and validate the merged table.
-fn finish(root: Table, path: &Path) -> Result<Loaded, ConfigError> {
+fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Loaded, ConfigError> {
     // SPH numerics left the model card: say where they went.
     for key in ["viscous_form", "wall_beta_max"] {
         if root.get("model").and_then(|m| m.get(key)).is_some() {
@@ -242,6 +319,7 @@ fn finish(root: Table, path: &Path) -> Result<Loaded, ConfigError> {
         path: path.to_path_buf(),
         resolved,
         spec,
+        notes,
     })
 }
 

@@ -314,6 +314,7 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
         path,
         resolved: toml::to_string(&config)?,
         spec,
+        notes: Vec::new(),
     };
     if loaded.spec.members() == crate::config::MemberKind::GlmParticles {
         let r = merge_glm(&shards, &loaded.spec)?;
