@@ -106,12 +106,12 @@ fn parse_value(raw: &str) -> Value {
 /// the file's other.
 const ALTERNATIVES: [(&str, &str); 1] = [("scene.reynolds", "scene.body_force")];
 
+/// The dotted keys the command line set, each with its `KEY=VALUE` argument.
+type SetKeys = Vec<(String, String)>;
+
 /// Apply every `--set` to `root`: the dotted keys set, with their arguments, and the notes
 /// on alternative keys the command line replaced.
-fn apply_sets(
-    root: &mut Table,
-    sets: &[String],
-) -> Result<(Vec<(String, String)>, Vec<String>), ConfigError> {
+fn apply_sets(root: &mut Table, sets: &[String]) -> Result<(SetKeys, Vec<String>), ConfigError> {
     let mut keys = Vec::new();
     for s in sets {
         apply_set(root, s)?;
