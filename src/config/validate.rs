@@ -118,7 +118,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 &format!(
                     "a divisor of time.end = {} (with {e} the last output would be {}), e.g. {} or {}",
                     t.end,
-                    k.floor() * e,
+                    crate::io::plot::short(k.floor() * e),
                     crate::io::plot::short(fine),
                     crate::io::plot::short(coarse)
                 ),

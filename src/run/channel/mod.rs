@@ -78,7 +78,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let mut v = json!({
         "scene": p,
         "wall_layers": p.wall_layers(),
-        "reynolds_number": p.reynolds,
+        "reynolds_number": spec.scene.reynolds.unwrap_or(p.reynolds),
         "body_force": p.body_force,
         "sound_speed": p.sound_speed,
         "scheme": spec.scheme().name(),
@@ -506,7 +506,9 @@ pub fn resume(
         "wall_seconds": r.wall_seconds,
         "threads": rayon::current_num_threads(),
         "particle_steps_per_second": rate,
-        "reynolds_target": r.scene.reynolds,
+        // The file's own value where it gives one (the solved 1-D channel's is that to
+        // rounding: 63999.999999999935).
+        "reynolds_target": spec.scene.reynolds.unwrap_or(r.scene.reynolds),
     });
     if turbulent {
         // A bin no fluid particle is in has no profile (NaN): say where and when, so that

@@ -686,7 +686,9 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "wall_seconds": r.wall_seconds,
         "threads": rayon::current_num_threads(),
         "particle_steps_per_second": (r.fluid * m) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12),
-        "reynolds_target": r.scene.reynolds,
+        // The file's own value where it gives one (the solved 1-D channel's is that to
+        // rounding: 63999.999999999935).
+        "reynolds_target": spec.scene.reynolds.unwrap_or(r.scene.reynolds),
         "own_weight": own_weight_summary(&r.own_weight),
     });
     if let Some(a) = &avg {
