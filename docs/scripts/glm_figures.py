@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""The GLM channel's quoted figures from a run directory (docs/validation.md, issue 21).
+
+    python3 docs/scripts/glm_figures.py summary OUT [T1,T2,...] [LO-HI ...]
+        u*, bulk Re, Re_tau, turbulent share, the budget, log slope, C0 clipped, own
+        weight; the bulk velocity at the times T and its least-squares slope (%/s) over
+        each window LO-HI; the Reynolds stresses in wall units at y+ = 100, 200 and
+        y/e = 0.2 (the README's tables; ± 1 SE across members)
+    python3 docs/scripts/glm_figures.py momentum OUT...
+        each member's dU_b/dt over the run against F + f_w + f_L (mean ± SE across members)
+    python3 docs/scripts/glm_figures.py lyapunov OUT...
+        -<u'v'> pooled over the bins off the walls against the implied closure's r_12 k
+
+Needs h5py and numpy (pip install h5py numpy). The channel's u* = sqrt(F e) for the
+paper's case (Re = 64,000, e = 0.05 m, nu = 1e-6 m^2/s) is read from summary.json.
+"""
+import json
+import sys
+
+import h5py
+import numpy as np
+
+BIN_SUMS = 34  # src/run/glm/stats.rs
+
+
+def load(d):
+    return json.load(open(f"{d}/summary.json")), h5py.File(f"{d}/run.h5", "r")
+
+
+def bulk(f):
+    t = f["profiles/time"][:]
+    s = f["per_member/sums"][:]
+    return t, (s[:, :, -2] / s[:, :, -1]).mean(0)
+
+
+def summary(d, times=None, windows=()):
+    s, f = load(d)
+    us = s["u_star"]["force_balance"]
+    nu, e = 1e-6, 0.05
+    ls, b = s["log_law_slope"], s["shear_stress_budget_se"] or {}
+    print(f"{d}: steps {s['steps']}, dt {s['dt']:.3e} s, wall {s['wall_seconds']:.0f} s, averaged {s.get('average_time_range')}")
+    print(f"  u* (log law) / sqrt(F e) {100 * (s['u_star']['lower'] / us - 1):+.1f} %, bulk Re {s['re_bulk']:.0f} "
+          f"({100 * (s['re_bulk'] / s['reynolds_target'] - 1):+.1f} %), Re_tau {s['re_tau']:.0f}")
+    print(f"  turbulent share {s['turbulent_share_of_shear_stress']:.2f}, budget error {s['shear_stress_budget_error']:.2f}, "
+          f"budget rms {b.get('rms', float('nan')):.2f} SE (closed: {b.get('rms_if_closed', float('nan')):.2f})")
+    print(f"  log slope {ls['glm']:.2f} ± {ls['glm_stderr'] or 0:.2f} (implied closure {ls['glm_implied_1d']:.2f}, 1-D mixing length {ls['reference_1d']:.2f})")
+    print(f"  C0 clipped {100 * s.get('c0_clipped_fraction', 0):.1f} %, own weight {s.get('own_weight')}")
+    t, u = bulk(f)
+    if times:
+        print("  bulk (m/s): " + ", ".join(f"{u[np.argmin(abs(t - x))]:.3f} at {x:g} s" for x in times))
+    for w in windows:
+        lo, hi = w
+        sel = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+        p = np.polyfit(t[sel], u[sel], 1)
+        res = u[sel] - np.polyval(p, t[sel])
+        print(f"  dU_b/dt over {lo:g}-{hi:g} s: {100 * p[0] / u[sel].mean():+.3f} %/s (outputs scatter {100 * res.std() / u[sel].mean():.2f} %)")
+    half = len(f["profiles/y"]) // 2
+    y = f["profiles/y"][:half]
+    r = f["profiles/average/reynolds_stress"][:half]
+    se = f["profiles/average/reynolds_stress_stderr"][:half]
+    for yp in [100, 200, 0.2 * e * us / nu]:
+        z = yp * nu / us
+        vals = []
+        for i, j, sign in [(0, 0, 1), (1, 1, 1), (2, 2, 1), (0, 1, -1)]:
+            vals.append(f"{sign * np.interp(z, y, r[:, i, j]) / us**2:.2f} ± {np.interp(z, y, se[:, i, j]) / us**2:.2f}")
+        print(f"  y+ = {yp:.0f}: <u'u'>+, <v'v'>+, <w'w'>+, -<u'v'>+ = " + " | ".join(vals))
+
+
+def momentum(d):
+    s, f = load(d)
+    force = s["u_star"]["force_balance"] ** 2 / 0.05
+    t = f["profiles/time"][:]
+    sums = f["per_member/sums"][:]
+    nb = len(f["profiles/y"])
+    m, nt, _ = sums.shape
+    bins = sums[:, :, : BIN_SUMS * nb].reshape(m, nt, nb, BIN_SUMS)
+    uniform = bins[..., 0].sum(-1) / nb
+    fw = (bins[..., 31] / uniform[..., None]).mean(-1)
+    fl = (bins[..., 32] / uniform[..., None]).mean(-1)
+    u = sums[:, :, -2] / sums[:, :, -1]
+    span = t[-1] - t[0]
+    integ = lambda x: (0.5 * (x[:, 1:] + x[:, :-1]) * np.diff(t)).sum(-1) / span
+    dub = (u[:, -1] - u[:, 0]) / span
+    w, lg = integ(fw), integ(fl)
+    res = dub - (force + w + lg)
+    se = lambda v: v.std(ddof=1) / np.sqrt(len(v))
+    print(f"{d}: dU_b/dt {dub.mean():.4f} ± {se(dub):.4f}, f_w {w.mean():+.4f}, f_L {lg.mean():+.4f}, "
+          f"dU_b/dt - (F + f_w + f_L) {res.mean():+.4f} ± {se(res):.4f} m/s^2, f_L / F {lg.mean() / force:+.2f}")
+
+
+def lyapunov(d):
+    s, f = load(d)
+    y = f["profiles/y"][:]
+    uv = f["profiles/average/shear_stress/turbulent"][:]
+    se = f["profiles/average/shear_stress/turbulent_stderr"][:]
+    k = f["profiles/average/k_closure"][:]
+    r12 = s["glm_implied_1d"]["stress_over_k"][0][1]
+    half = 0.5 * (y[0] + y[-1])
+    t = e = v = 0.0
+    for b in range(1, len(y) - 1):
+        t += (1.0 if y[b] < half else -1.0) * uv[b]
+        e += -r12 * k[b]
+        v += se[b] ** 2
+    print(f"{d}: -<u'v'> / (r_12 k) = {t / e:.2f} ± {np.sqrt(v) / e:.2f}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 3 or sys.argv[1] not in ("summary", "momentum", "lyapunov"):
+        sys.exit(__doc__)
+    cmd, args = sys.argv[1], sys.argv[2:]
+    if cmd == "summary":
+        times = [float(x) for x in args[1].split(",")] if len(args) > 1 else None
+        windows = [tuple(map(float, w.split("-"))) for w in args[2:]]
+        summary(args[0], times, windows)
+    else:
+        for d in args:
+            (momentum if cmd == "momentum" else lyapunov)(d)
