@@ -178,6 +178,18 @@ fn main() -> ExitCode {
     }
 }
 
+/// Say what the command line replaced and what `run::preflight` warns of, or refuse: the
+/// same for `check` and `run`.
+fn preflight(loaded: &config::Loaded) -> anyhow::Result<()> {
+    for n in &loaded.notes {
+        eprintln!("note: {n}");
+    }
+    for w in run::preflight(loaded)? {
+        eprintln!("{w}");
+    }
+    Ok(())
+}
+
 /// A run interrupted by a signal: nothing was written.
 #[derive(Debug, thiserror::Error)]
 #[error("{what}; nothing was written and {target} is unchanged")]
@@ -297,12 +309,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Check { spec } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
-            for n in &loaded.notes {
-                eprintln!("note: {n}");
-            }
-            for w in run::preflight(&loaded)? {
-                eprintln!("{w}");
-            }
+            preflight(&loaded)?;
             println!("# resolved configuration of {}", spec.ensemble.display());
             println!("{}", loaded.resolved);
             println!("# derived");
@@ -402,12 +409,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
             // After the thread pool is set up (`options`): the preflight's solves use it.
             let mut opts = common.options(&spec.ensemble, None)?;
-            for n in &loaded.notes {
-                eprintln!("note: {n}");
-            }
-            for w in run::preflight(&loaded)? {
-                eprintln!("{w}");
-            }
+            preflight(&loaded)?;
             if !common.quiet {
                 if let Some(e) = run::estimate(&loaded) {
                     eprintln!(

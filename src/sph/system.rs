@@ -905,7 +905,7 @@ impl<const D: usize> SphSystem<D> {
     /// and the run has them (eq. 8), else None.
     fn boundary_velocity(&self, a: usize, walls: bool) -> Option<[f64; D]> {
         let tm = self.turbulence.as_ref()?;
-        (walls && tm.wall_function == WallFunction::Paper).then(|| self.paper_boundary(tm, a).0)
+        (walls && self.boundary_velocity_possible()).then(|| self.paper_boundary(tm, a).0)
     }
 
     /// At fluid particle `a`, from the neighbours' means `mean`: the corrected eq. 7 of

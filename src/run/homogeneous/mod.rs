@@ -106,17 +106,7 @@ pub fn scheme_bias(loaded: &Loaded, setup: &Setup) -> Option<String> {
     if loaded.spec.scheme() != Scheme::EulerMaruyama {
         return None;
     }
-    let (mf, closure, dt) = (&setup.mf, &setup.closure, setup.dt);
-    let k = setup.scene.k;
-    let r0 = [
-        [2.0 / 3.0 * k, 0.0, 0.0],
-        [0.0, 2.0 / 3.0 * k, 0.0],
-        [0.0, 0.0, 2.0 / 3.0 * k],
-    ];
-    let (k0, eps0) = mf.k_eps(&r0);
-    let c0 = closure.c0_for(&r0, k0, crate::closure::production(&r0, &mf.grad_u) / eps0);
-    let a = closure.drift_matrix(mf.omega, &mf.grad_u, c0);
-    let q = c0 * eps0;
+    let (a, q, dt) = (setup.initial_drift, setup.initial_noise, setup.dt);
     let exact = moments::lyapunov(&a, &[[q, 0.0, 0.0], [0.0, q, 0.0], [0.0, 0.0, q]])?;
     let m: M3 = std::array::from_fn(|i| {
         std::array::from_fn(|j| f64::from(u8::from(i == j)) + a[i][j] * dt)
@@ -204,6 +194,10 @@ pub struct Setup {
     pub reference_eps: Vec<f64>,
     pub eddy_viscosity: Vec<MemberState>,
     pub lrr_ip: Vec<M3>,
+    /// The drift matrix of `u'` and the noise intensity `C0 eps` at the isotropic start
+    /// (what Euler–Maruyama's stability and bias are judged on).
+    pub initial_drift: M3,
+    pub initial_noise: f64,
 }
 
 /// The set-up of a Langevin ensemble (the eddy-viscosity variant has its own driver).
@@ -230,11 +224,8 @@ pub fn setup(loaded: &Loaded) -> Result<Setup> {
     };
     let (k0, eps0) = mf.k_eps(&r0);
     let c0_init = closure.c0_for(&r0, k0, crate::closure::production(&r0, &mf.grad_u) / eps0);
-    check_stability(
-        spec.scheme(),
-        &closure.drift_matrix(mf.omega, &mf.grad_u, c0_init),
-        dt,
-    )?;
+    let initial_drift = closure.drift_matrix(mf.omega, &mf.grad_u, c0_init);
+    check_stability(spec.scheme(), &initial_drift, dt)?;
     let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
     let exact = moments::integrate_moments(
         &mf,
@@ -265,6 +256,8 @@ pub fn setup(loaded: &Loaded) -> Result<Setup> {
         reference_eps,
         eddy_viscosity,
         lrr_ip,
+        initial_drift,
+        initial_noise: c0_init * eps0,
     })
 }
 

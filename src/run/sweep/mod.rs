@@ -35,29 +35,26 @@ pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Resu
             bail!("{file}: --nx applies to the channels; a homogeneous sweep takes --particles and --members");
         }
         let rows = homogeneous::run(&base, axes, opts)?;
-        every_row_failed(rows.iter().map(|r| (r.status, r.message.as_str())))?;
+        some_row_ran(rows.iter().map(|r| (r.status, r.message.as_str())))?;
     } else {
         if !axes.particles.is_empty() || !axes.members.is_empty() {
             bail!("{file}: --particles and --members apply to homogeneous ensembles; a channel sweep takes --nx (particles across)");
         }
-        if crate::scene::poiseuille::Poiseuille::from_spec(&base.spec)
-            .langevin
-            .is_some()
-        {
+        if base.spec.members() == config::MemberKind::GlmParticles {
             bail!(
                 "{file}: key model.variant: sweep serves the laminar and eddy-viscosity channels and the homogeneous ensembles, not yet a GLM channel (\"{}\"); run each point with `run` and compare their summary.json",
                 base.spec.model.variant.name()
             );
         }
         let rows = channel::run(&base, axes, opts)?;
-        every_row_failed(rows.iter().map(|r| (r.status, r.message.as_str())))?;
+        some_row_ran(rows.iter().map(|r| (r.status, r.message.as_str())))?;
     }
     Ok(())
 }
 
 /// `Err` when no row of a sweep ran to its end, naming the first row's reason: a sweep
 /// of nothing but failures is a failed command, not a result.
-fn every_row_failed<'a>(rows: impl Iterator<Item = (&'a str, &'a str)>) -> Result<()> {
+fn some_row_ran<'a>(rows: impl Iterator<Item = (&'a str, &'a str)>) -> Result<()> {
     let mut first = None;
     for (status, message) in rows {
         if status == "ok" {
