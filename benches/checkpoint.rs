@@ -8,7 +8,6 @@
 
 use langevin_sph::config::{self, Loaded};
 use langevin_sph::run::{channel, glm, homogeneous};
-use rand::SeedableRng;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -150,7 +149,7 @@ fn main() {
         .map(|k| glm::checkpoint::MemberState {
             index: k,
             y: vec![0.5; len],
-            rng: rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(k as u64),
+            noise: langevin_sph::sde::Brownian::new(k as u64, 0),
             cached_y: vec![0.5; len],
             rates: vec![0.5; len],
             carried: vec![0.5; n * langevin_sph::sph::SphSystem::<2>::carried_len()],

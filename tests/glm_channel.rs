@@ -50,14 +50,16 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
             sys.lfields.mean_u[i] = [y[n * 2 + 2 * i], 0.0, 0.0];
             sys.lfields.coef[i] = Coefficients { k, eps, c0, g };
         }
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut noise = langevin_sph::sde::Brownian::new(11, 0);
+        let mut xi = Vec::new();
         // Relax for 10/omega, then sample every 3/omega: second moments decorrelate as
         // exp(-2 (C1/2) omega t) = 0.004 between samples, so they are independent.
         let relax = ((10.0 / omega) / dt).ceil() as usize;
         let every = ((3.0 / omega) / dt).ceil() as usize;
         let mut samples: Vec<[f64; 3]> = Vec::new();
         for step in 0..relax + 20 * every {
-            sys.ornstein_uhlenbeck(0.0, dt, &mut y, &mut rng).unwrap();
+            noise.next_into(sys.noise_dim(), &mut xi);
+            sys.ornstein_uhlenbeck(0.0, dt, &mut y, &xi).unwrap();
             if step >= relax && (step - relax).is_multiple_of(every) {
                 let w = &y[y.len() - n..];
                 for &i in &fluid {

@@ -390,8 +390,6 @@ fn fused_block_path_equals_the_general_path_for_every_scheme() {
     use langevin_sph::config::Variant;
     use langevin_sph::scene::homogeneous::LangevinMember;
     use langevin_sph::sde::{Integrator, Scheme, SdeSystem};
-    use rand::SeedableRng;
-    use rand_xoshiro::Xoshiro256PlusPlus;
     let closure = Closure {
         variant: Variant::LrrIp,
         c0: C0Mode::Consistent,
@@ -407,7 +405,7 @@ fn fused_block_path_equals_the_general_path_for_every_scheme() {
     fn go(scheme: Scheme, sys: &mut impl SdeSystem, y0: &[f64]) -> Vec<f64> {
         let mut y = y0.to_vec();
         let mut integ = Integrator::new(scheme, y.len());
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut rng = langevin_sph::sde::Brownian::new(9, 0);
         for s in 0..20 {
             integ
                 .step(sys, s as f64 * 0.25, 0.25, &mut y, Some(&mut rng))

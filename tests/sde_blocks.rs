@@ -4,9 +4,7 @@
 //! frozen linear system and the stationary covariance of each block (Lyapunov, faer).
 
 use langevin_sph::closure::moments::lyapunov;
-use langevin_sph::sde::{BlockGroup, Integrator, LinearPart, Scheme, SdeSystem};
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use langevin_sph::sde::{BlockGroup, Brownian, Integrator, LinearPart, Scheme, SdeSystem};
 
 /// The drift matrix of block `b`: a damped rotation in the (0, 1) plane, its own damping
 /// and frequency per block, with a third decoupled component.
@@ -113,13 +111,7 @@ fn each_block_is_stepped_exactly_with_its_own_matrix_for_any_dt() {
         let mut integ = Integrator::new(Scheme::Exponential, n);
         for s in 0..steps {
             integ
-                .step(
-                    &mut sys,
-                    s as f64 * dt,
-                    dt,
-                    &mut y,
-                    None::<&mut Xoshiro256PlusPlus>,
-                )
+                .step(&mut sys, s as f64 * dt, dt, &mut y, None)
                 .unwrap();
         }
         let t = steps as f64 * dt;
@@ -161,7 +153,7 @@ fn each_block_reaches_the_stationary_covariance_of_its_own_matrix() {
     };
     let n = sys.dim();
     let mut y = vec![0.0; n];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut rng = Brownian::new(11, 0);
     let mut integ = Integrator::new(Scheme::Exponential, n);
     integ
         .step(&mut sys, 0.0, 10.0, &mut y, Some(&mut rng))
@@ -224,7 +216,7 @@ fn a_linear_part_that_leaves_the_state_is_refused() {
     }
     let mut y = vec![0.0; 4];
     let e = Integrator::new(Scheme::Exponential, 4)
-        .step(&mut Bad, 0.0, 0.1, &mut y, None::<&mut Xoshiro256PlusPlus>)
+        .step(&mut Bad, 0.0, 0.1, &mut y, None)
         .unwrap_err();
     assert!(e.message.contains("leave the state"), "{}", e.message);
 }

@@ -6,9 +6,7 @@
 
 mod common;
 use common::{mean_var, Ou};
-use langevin_sph::sde::{Integrator, Scheme};
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use langevin_sph::sde::{Brownian, Integrator, Scheme};
 
 /// Variance after `steps` steps from y = 0, over `n` independent paths.
 fn variance(
@@ -27,7 +25,7 @@ fn variance(
         shared: false,
     };
     let mut y = vec![0.0; n];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut rng = Brownian::new(seed, 0);
     let mut integ = Integrator::new(scheme, n);
     for k in 0..steps {
         integ
@@ -70,15 +68,7 @@ fn euler_maruyama_diverges_beyond_two_relaxation_times() {
     let mut y = vec![1.0];
     let mut integ = Integrator::new(Scheme::EulerMaruyama, 1);
     for k in 0..50 {
-        integ
-            .step(
-                &mut sys,
-                k as f64,
-                2.5,
-                &mut y,
-                None::<&mut Xoshiro256PlusPlus>,
-            )
-            .unwrap();
+        integ.step(&mut sys, k as f64, 2.5, &mut y, None).unwrap();
     }
     // |1 - dt/T|^50 = 1.5^50
     assert!((y[0].abs() - 1.5f64.powi(50)).abs() < 1e-6 * 1.5f64.powi(50));

@@ -9,10 +9,7 @@
 
 mod common;
 use common::mean_var;
-use langevin_sph::sde::{Integrator, Scheme, SdeSystem, Split, StepError};
-use rand::{Rng, RngExt, SeedableRng};
-use rand_distr::StandardNormal;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use langevin_sph::sde::{Brownian, Integrator, Scheme, SdeSystem, Split, StepError};
 
 /// `n` independent oscillators: positions `[0, n)`, velocities `[n, 2n)`. Without noise
 /// the damping is part of the force; with noise it is the O step's.
@@ -44,17 +41,19 @@ impl SdeSystem for Oscillator {
             velocities: self.n..2 * self.n,
         })
     }
-    fn ornstein_uhlenbeck<R: Rng + ?Sized>(
+    fn noise_dim(&self) -> usize {
+        self.n
+    }
+    fn ornstein_uhlenbeck(
         &mut self,
         _t: f64,
         dt: f64,
         y: &mut [f64],
-        rng: &mut R,
+        xi: &[f64],
     ) -> Result<(), StepError> {
         let c = (-self.gamma * dt).exp();
         let s = (self.kt * (1.0 - c * c)).sqrt();
-        for v in &mut y[self.n..] {
-            let xi: f64 = rng.sample(StandardNormal);
+        for (v, xi) in y[self.n..].iter_mut().zip(xi) {
             *v = c * *v + s * xi;
         }
         Ok(())
@@ -62,7 +61,7 @@ impl SdeSystem for Oscillator {
 }
 
 fn run(sys: &mut Oscillator, scheme: Scheme, y: &mut [f64], dt: f64, steps: usize, seed: u64) {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut rng = Brownian::new(seed, 0);
     let mut integ = Integrator::new(scheme, y.len());
     for k in 0..steps {
         integ
@@ -183,8 +182,6 @@ fn kick_drift_kick_refuses_a_system_without_positions() {
     };
     let mut y = vec![1.0; 4];
     let mut integ = Integrator::new(Scheme::KickDriftKick, 4);
-    let err = integ
-        .step(&mut sys, 0.0, 0.1, &mut y, None::<&mut Xoshiro256PlusPlus>)
-        .unwrap_err();
+    let err = integ.step(&mut sys, 0.0, 0.1, &mut y, None).unwrap_err();
     assert!(err.message.contains("needs a particle system"), "{err}");
 }

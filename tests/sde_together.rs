@@ -8,7 +8,6 @@ use langevin_sph::sde::together::{self, Member, Parts};
 use langevin_sph::sde::{
     BlockGroup, Integrator, LinearPart, Scheme, SdeSystem, Split, Stage, StepError,
 };
-use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// One oscillator `(x, v)`; `mean` is the ensemble's mean position, set by the coupling.
 struct Oscillator {
@@ -57,13 +56,12 @@ struct Plain<S> {
 
 impl<S: SdeSystem + Send> Member for Plain<S> {
     type System = S;
-    type Rng = Xoshiro256PlusPlus;
-    fn parts(&mut self) -> Parts<'_, S, Xoshiro256PlusPlus> {
+    fn parts(&mut self) -> Parts<'_, S> {
         Parts {
             integ: &mut self.integ,
             sys: &mut self.sys,
             y: &mut self.y,
-            rng: None,
+            noise: None,
         }
     }
 }
@@ -167,13 +165,7 @@ fn stepping_together_is_heun_on_the_whole_ensemble_bit_for_bit() {
     let mut integ = Integrator::new(Scheme::Weak2, 2 * M);
     for n in 0..20 {
         integ
-            .step(
-                &mut Whole,
-                n as f64 * dt,
-                dt,
-                &mut y,
-                None::<&mut Xoshiro256PlusPlus>,
-            )
+            .step(&mut Whole, n as f64 * dt, dt, &mut y, None)
             .unwrap();
     }
     let whole: Vec<[f64; 2]> = y.chunks(2).map(|c| [c[0], c[1]]).collect();

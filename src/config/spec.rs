@@ -388,6 +388,11 @@ pub struct IntegratorSpec {
     /// Fraction of the stability limits used for the automatic step.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
+    /// The base step of every member's Wiener process (s), for runs with noise: `dt` must
+    /// be `brownian_step / 2^L` (L = 0 to 20), and then runs at `dt` and `dt / 2` see
+    /// increments that sum pairwise (a refinement study on one path; `sweep` sets it).
+    /// Default: `dt` itself.
+    pub brownian_step: Option<f64>,
 }
 
 fn default_cfl() -> f64 {
@@ -400,6 +405,7 @@ impl Default for IntegratorSpec {
             scheme: None,
             dt: None,
             cfl: default_cfl(),
+            brownian_step: None,
         }
     }
 }
@@ -497,6 +503,15 @@ impl EnsembleSpec {
             _ if self.no_linear_part().is_some() => Scheme::Weak2,
             _ => Scheme::Exponential,
         })
+    }
+
+    /// How many times the members' Wiener process is refined below its base step
+    /// (`integrator.brownian_step`, validated to be `dt x 2^L`): `L`, 0 by default.
+    pub fn noise_refine(&self) -> u32 {
+        match (self.integrator.brownian_step, self.integrator.dt) {
+            (Some(h), Some(dt)) => crate::sde::noise::refinement(h, dt).unwrap_or(0),
+            _ => 0,
+        }
     }
 
     /// Which members the spec's scene and closure make, resolved once: every command

@@ -128,6 +128,34 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
     c.positive("output.checkpoint_every", spec.output.checkpoint_every)?;
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
+    if let Some(h) = spec.integrator.brownian_step {
+        c.positive("integrator.brownian_step", Some(h))?;
+        if matches!(
+            spec.members(),
+            MemberKind::SphChannel | MemberKind::EddyViscosityOde
+        ) {
+            return Err(c.key(
+                "integrator.brownian_step",
+                "only for members with noise (a Langevin model): this run draws no random numbers",
+            ));
+        }
+        let Some(dt) = spec.integrator.dt else {
+            return Err(c.key(
+                "integrator.brownian_step",
+                "needs integrator.dt: the run steps at dt = brownian_step / 2^L",
+            ));
+        };
+        if crate::sde::noise::refinement(h, dt).is_none() {
+            return Err(c.range(
+                "integrator.brownian_step",
+                h,
+                &format!(
+                    "integrator.dt x 2^L with L = 0 to {} (integrator.dt = {dt})",
+                    crate::sde::noise::MAX_REFINE
+                ),
+            ));
+        }
+    }
     let e = &spec.ensemble;
     c.count("ensemble.members", Some(e.members), 1, 1_000_000)?;
     c.count("ensemble.first_member", Some(e.first_member), 0, 10_000_000)?;

@@ -6,8 +6,6 @@
 //! (`scheme.rs`), in fewer passes over memory.
 
 use super::{midpoint, rms, LinearPart, LinearStep, Scheme, SdeSystem, Stage, StepError};
-use rand::{Rng, RngExt};
-use rand_distr::StandardNormal;
 
 /// Whether a linear part qualifies: one matrix on every block of the state of `n`
 /// components, blocks of 1 to 3 components (unrolled kernels), no remainder, and the noise
@@ -26,15 +24,15 @@ pub(super) struct Buffers<'a> {
 }
 
 /// The first stage of `scheme` from the linear part `lin` at `(t, y)` (already
-/// prepared): the predicted state in `buf.ybar`, drawing the normals. `true`: the step is
-/// complete (Euler–Maruyama), `y` updated.
-pub(super) fn begin<R: Rng + ?Sized>(
+/// prepared): the predicted state in `buf.ybar`, from the step's normals in `buf.xi`
+/// (drawn by the integrator when `noisy`). `true`: the step is complete
+/// (Euler–Maruyama), `y` updated.
+pub(super) fn begin(
     scheme: Scheme,
     dt: f64,
     y: &mut [f64],
     noisy: bool,
     lin: &LinearPart,
-    rng: Option<&mut R>,
     buf: Buffers,
 ) -> bool {
     let n = y.len();
@@ -42,7 +40,6 @@ pub(super) fn begin<R: Rng + ?Sized>(
         .uniform_matrix(n)
         .expect("eligible() admits one matrix over the whole state");
     buf.ybar.resize(n, 0.0);
-    buf.xi.resize(if noisy { n } else { 0 }, 0.0);
     let b0 = noisy.then_some(lin.shared_noise.as_deref()).flatten();
     let sq = dt.sqrt();
     // First stage: ybar = E0 y + L0 xi, drawing xi.
@@ -54,7 +51,7 @@ pub(super) fn begin<R: Rng + ?Sized>(
         // Euler–Maruyama and the weak2 predictor: E0 = I + A dt, L0 = diag(b) sqrt(dt).
         _ => (identity_plus(k, a0, dt), diagonal(k, b0, sq)),
     };
-    predict(k, &e0, noisy.then_some(&l0[..]), rng, buf.xi, y, buf.ybar);
+    predict(k, &e0, noisy.then_some(&l0[..]), buf.xi, y, buf.ybar);
     if scheme == Scheme::EulerMaruyama {
         y.copy_from_slice(buf.ybar);
         return true;
@@ -149,20 +146,12 @@ fn fixed<const K: usize>(m: &[f64]) -> [[f64; K]; K] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[i * K + j]))
 }
 
-/// `out = E y + L xi` block by block, drawing `xi` as it goes (when `l` is given).
-fn predict<R: Rng + ?Sized>(
-    k: usize,
-    e: &[f64],
-    l: Option<&[f64]>,
-    rng: Option<&mut R>,
-    xi: &mut [f64],
-    y: &[f64],
-    out: &mut [f64],
-) {
+/// `out = E y + L xi` block by block (`L xi` when `l` is given).
+fn predict(k: usize, e: &[f64], l: Option<&[f64]>, xi: &[f64], y: &[f64], out: &mut [f64]) {
     match k {
-        1 => predict_fixed::<1, R>(e, l, rng, xi, y, out),
-        2 => predict_fixed::<2, R>(e, l, rng, xi, y, out),
-        3 => predict_fixed::<3, R>(e, l, rng, xi, y, out),
+        1 => predict_fixed::<1>(e, l, xi, y, out),
+        2 => predict_fixed::<2>(e, l, xi, y, out),
+        3 => predict_fixed::<3>(e, l, xi, y, out),
         _ => unreachable!("eligible() admits blocks of 1 to 3"),
     }
 }
@@ -186,29 +175,25 @@ fn update(
 }
 
 /// Fixed block size, so that the block products unroll.
-fn predict_fixed<const K: usize, R: Rng + ?Sized>(
+fn predict_fixed<const K: usize>(
     e: &[f64],
     l: Option<&[f64]>,
-    rng: Option<&mut R>,
-    xi: &mut [f64],
+    xi: &[f64],
     y: &[f64],
     out: &mut [f64],
 ) {
     let e = fixed::<K>(e);
     let (yb, _) = y.as_chunks::<K>();
     let (ob, _) = out.as_chunks_mut::<K>();
-    match (l, rng) {
-        (Some(l), Some(rng)) => {
+    match l {
+        Some(l) => {
             let l = fixed::<K>(l);
-            let (xb, _) = xi.as_chunks_mut::<K>();
-            for ((u, o), x) in yb.iter().zip(ob.iter_mut()).zip(xb.iter_mut()) {
-                for xj in x.iter_mut() {
-                    *xj = rng.sample(StandardNormal);
-                }
+            let (xb, _) = xi.as_chunks::<K>();
+            for ((u, o), x) in yb.iter().zip(ob.iter_mut()).zip(xb.iter()) {
                 *o = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j] + l[i][j] * x[j]).sum());
             }
         }
-        _ => {
+        None => {
             for (u, o) in yb.iter().zip(ob.iter_mut()) {
                 *o = std::array::from_fn(|i| (0..K).map(|j| e[i][j] * u[j]).sum());
             }

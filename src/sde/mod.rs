@@ -8,12 +8,14 @@
 mod blocks;
 pub mod linear;
 pub mod march;
+pub mod noise;
 pub mod scheme;
 pub mod split;
 pub mod together;
 
 pub use linear::LinearStep;
 pub use march::march;
+pub use noise::Brownian;
 pub use scheme::{Integrator, Scheme};
 pub use split::Split;
 
@@ -184,6 +186,13 @@ pub trait SdeSystem {
         false
     }
 
+    /// How many Wiener increments a step draws ([`Brownian`]): one per state component
+    /// (the default; the general and block paths need it), or, for a system stepped by the
+    /// splitting, as many as its O step uses, in the layout it reads them.
+    fn noise_dim(&self) -> usize {
+        self.dim()
+    }
+
     /// The velocity rates the kick–drift–kick splitting kicks with: the drift less what
     /// its O step ([`Self::ornstein_uhlenbeck`]) takes exactly. The default, the whole
     /// drift, serves every system without an O step.
@@ -191,9 +200,9 @@ pub trait SdeSystem {
         self.drift(t, y, a)
     }
 
-    /// Additive diagonal diffusion amplitudes `b_i` (length `dim`). A component whose
-    /// amplitude is zero at a step's start draws no normal in that step (its stages
-    /// share the first stage's normals).
+    /// Additive diagonal diffusion amplitudes `b_i` (length `dim`). Every component has
+    /// its increment drawn, so that the normals do not depend on the state; one whose
+    /// amplitude is zero ignores it (a step's stages share the first stage's normals).
     fn diffusion(&mut self, _t: f64, _y: &[f64], _b: &mut [f64]) {}
 
     /// The linear part of the drift, used by the exponential scheme.
@@ -224,14 +233,15 @@ pub trait SdeSystem {
     }
 
     /// The exact Ornstein–Uhlenbeck step of the velocity fluctuation over `dt` (the "O"
-    /// of the BAOAB splitting), drawing its normals from `rng`; only a system with
-    /// diffusion that is stepped by [`Scheme::KickDriftKick`] is asked for it.
-    fn ornstein_uhlenbeck<R: rand::Rng + ?Sized>(
+    /// of the BAOAB splitting), from the step's unit normals `xi` ([`Self::noise_dim`] of
+    /// them, drawn by the integrator); only a system with diffusion that is stepped by
+    /// [`Scheme::KickDriftKick`] is asked for it.
+    fn ornstein_uhlenbeck(
         &mut self,
         _t: f64,
         _dt: f64,
         _y: &mut [f64],
-        _rng: &mut R,
+        _xi: &[f64],
     ) -> Result<(), StepError> {
         Err(StepError::new(
             "this system has diffusion but no Ornstein–Uhlenbeck step for kick-drift-kick",

@@ -1,8 +1,6 @@
 //! Time-stepping schemes for [`SdeSystem`]s.
 
-use super::{blocks, midpoint, rms, LinearStep, SdeSystem, Stage, StepError};
-use rand::{Rng, RngExt};
-use rand_distr::StandardNormal;
+use super::{blocks, midpoint, rms, Brownian, LinearStep, SdeSystem, Stage, StepError};
 use serde::{Deserialize, Serialize};
 
 /// A scheme, chosen per run (`integrator.scheme`).
@@ -131,16 +129,17 @@ impl Integrator {
         self.kdk.restore(cached_y, rates);
     }
 
-    /// One step from `t` to `t + dt`. `rng` may be `None` only for systems without diffusion.
-    pub fn step<S: SdeSystem, R: Rng + ?Sized>(
+    /// One step from `t` to `t + dt`, driven by the next increments of `noise`, which may
+    /// be `None` only for systems without diffusion.
+    pub fn step<S: SdeSystem>(
         &mut self,
         sys: &mut S,
         t: f64,
         dt: f64,
         y: &mut [f64],
-        rng: Option<&mut R>,
+        noise: Option<&mut Brownian>,
     ) -> Result<(), StepError> {
-        self.begin(sys, t, dt, y, rng)?;
+        self.begin(sys, t, dt, y, noise)?;
         self.finish(sys, y)
     }
 
@@ -149,25 +148,34 @@ impl Integrator {
     /// same `y`. Between the two, systems stepped together can compute what couples them
     /// from every member's stage state ([`super::together`]). A scheme without a second
     /// evaluation (Euler–Maruyama) completes the step here.
-    pub fn begin<S: SdeSystem, R: Rng + ?Sized>(
+    ///
+    /// A system with diffusion draws the step's increments here, once, whatever the scheme
+    /// ([`Brownian`]): `sys.noise_dim()` unit normals, one per state component on the
+    /// general and block paths, the system's own layout for the splitting's O step.
+    pub fn begin<S: SdeSystem>(
         &mut self,
         sys: &mut S,
         t: f64,
         dt: f64,
         y: &mut [f64],
-        rng: Option<&mut R>,
+        noise: Option<&mut Brownian>,
     ) -> Result<(), StepError> {
         assert!(self.pending.is_none(), "a step was begun and not finished");
         let n = y.len();
         debug_assert_eq!(n, sys.dim());
         let noisy = sys.has_diffusion();
-        if noisy && rng.is_none() {
-            return Err(StepError::new(
-                "a system with diffusion needs a random stream",
-            ));
+        match noise {
+            Some(w) if noisy => w.next_into(sys.noise_dim(), &mut self.xi),
+            None if noisy => {
+                return Err(StepError::new(
+                    "a system with diffusion needs a Wiener process (a member's noise)",
+                ))
+            }
+            _ => {}
         }
         if self.scheme == Scheme::KickDriftKick {
-            self.kdk.begin(sys, t, dt, y, rng)?;
+            self.kdk
+                .begin(sys, t, dt, y, noisy.then_some(&self.xi[..]))?;
             self.pending = Some(Pending::new(t, dt, Stage2::Split));
             return Ok(());
         }
@@ -176,13 +184,20 @@ impl Integrator {
         if let Some(lin) = lin.as_ref() {
             lin.check(n)?;
         }
+        if noisy && self.xi.len() != n {
+            return Err(StepError::new(format!(
+                "a system stepped by {} draws one increment per component ({n}), not {}",
+                self.scheme.name(),
+                self.xi.len()
+            )));
+        }
         let lin = match lin {
             Some(lin) if blocks::eligible(&lin, n, noisy) => {
                 let buf = blocks::Buffers {
                     xi: &mut self.xi,
                     ybar: &mut self.ybar,
                 };
-                if blocks::begin(self.scheme, dt, y, noisy, &lin, rng, buf) {
+                if blocks::begin(self.scheme, dt, y, noisy, &lin, buf) {
                     return sys.after_step(t + dt, y);
                 }
                 self.pending = Some(Pending::new(t, dt, Stage2::Blocks { noisy, lin }));
@@ -190,19 +205,9 @@ impl Integrator {
             }
             other => other,
         };
-        if let Some(rng) = rng.filter(|_| noisy) {
-            // Normals only where there is noise at the step's start (an SPH particle
-            // system's positions, densities and walls have none).
+        if noisy {
             self.b0.resize(n, 0.0);
-            self.xi.resize(n, 0.0);
             sys.diffusion(t, y, &mut self.b0);
-            for (x, b) in self.xi.iter_mut().zip(&self.b0) {
-                *x = if *b != 0.0 {
-                    rng.sample(StandardNormal)
-                } else {
-                    0.0
-                };
-            }
         }
         let stage2 = match (self.scheme, lin) {
             (Scheme::Weak2, _) => {

@@ -23,7 +23,6 @@
 //! step, so where the positions stand does not enter it.
 
 use super::{SdeSystem, Stage, StepError};
-use rand::Rng;
 use std::ops::Range;
 
 /// Where a particle system keeps its positions and velocities: component
@@ -63,13 +62,15 @@ impl KickDriftKick {
     /// The first part of a step: the first kick, the O step and the drift. The state at
     /// which the step's rates are then evaluated is [`Self::stage_state`]; `y` holds the
     /// drifted state until [`Self::finish`].
-    pub(super) fn begin<S: SdeSystem, R: Rng + ?Sized>(
+    /// `xi`: the step's unit normals (the system's [`SdeSystem::noise_dim`]), for a
+    /// system with diffusion.
+    pub(super) fn begin<S: SdeSystem>(
         &mut self,
         sys: &mut S,
         t: f64,
         dt: f64,
         y: &mut [f64],
-        rng: Option<&mut R>,
+        xi: Option<&[f64]>,
     ) -> Result<(), StepError> {
         let Some(split) = sys.split() else {
             return Err(StepError::new(
@@ -94,9 +95,9 @@ impl KickDriftKick {
         // velocity of the step.
         self.predicted.clear();
         self.predicted.extend_from_slice(y);
-        // `Integrator::step` has refused a noisy system without a stream.
-        if let Some(rng) = rng.filter(|_| sys.has_diffusion()) {
-            sys.ornstein_uhlenbeck(t, dt, y, rng)?;
+        // `Integrator::begin` has refused a noisy system without a Wiener process.
+        if let Some(xi) = xi.filter(|_| sys.has_diffusion()) {
+            sys.ornstein_uhlenbeck(t, dt, y, xi)?;
             for (m, v) in self.predicted[vel.clone()].iter_mut().zip(&y[vel.clone()]) {
                 *m = 0.5 * (*m + v);
             }

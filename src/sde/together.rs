@@ -5,21 +5,20 @@
 //! finished. So a coupled mean is never older than the stage it serves, and Heun's or the
 //! splitting's second order holds for the ensemble as a whole (test
 //! `tests/sde_together.rs`), where a mean frozen over the step would make it first order.
-//! Each member keeps its own stream: its normals do not depend on what else runs.
+//! Each member keeps its own Wiener process: its normals do not depend on what else runs.
 
-use super::{Integrator, SdeSystem, Stage, StepError};
-use rand::Rng;
+use super::{Brownian, Integrator, SdeSystem, Stage, StepError};
 use rayon::prelude::*;
 
-/// One member's integrator, system, state and stream.
-pub struct Parts<'a, S, R: ?Sized> {
+/// One member's integrator, system, state and Wiener process.
+pub struct Parts<'a, S> {
     pub integ: &'a mut Integrator,
     pub sys: &'a mut S,
     pub y: &'a mut [f64],
-    pub rng: Option<&'a mut R>,
+    pub noise: Option<&'a mut Brownian>,
 }
 
-impl<'a, S, R: ?Sized> Parts<'a, S, R> {
+impl<'a, S> Parts<'a, S> {
     /// The system and the state a coupling is computed from: the stage state while a
     /// step is begun, the member's state otherwise.
     pub fn view(self) -> (&'a S, &'a [f64]) {
@@ -32,8 +31,7 @@ impl<'a, S, R: ?Sized> Parts<'a, S, R> {
 /// A member of an ensemble stepped together.
 pub trait Member: Send {
     type System: SdeSystem;
-    type Rng: Rng + ?Sized;
-    fn parts(&mut self) -> Parts<'_, Self::System, Self::Rng>;
+    fn parts(&mut self) -> Parts<'_, Self::System>;
 }
 
 /// One step of every member from `t` by `dt`, in parallel, with `couple(members,
@@ -51,7 +49,7 @@ pub fn step<M: Member>(
     couple(members, Stage::Start);
     let begun = first_error(members.par_iter_mut().map(|m| {
         let p = m.parts();
-        p.integ.begin(p.sys, t, dt, p.y, p.rng)
+        p.integ.begin(p.sys, t, dt, p.y, p.noise)
     }));
     if let Err(e) = begun {
         abandon(members);

@@ -169,7 +169,6 @@ pub struct SphSystem<const D: usize> {
     pub cloud: Option<std::sync::Arc<EnsembleCloud<D>>>,
     /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
     extra: usize,
-    normals: Vec<f64>,
     /// The state whose field passes `linear_part` just ran, for the drift at the same
     /// state that follows it in a stage (the exponential scheme asks for both).
     /// (`fields_fresh`: until the next drift takes them; the buffer is kept.)
@@ -276,7 +275,6 @@ impl<const D: usize> SphSystem<D> {
             langevin,
             slab: None,
             cloud: None,
-            normals: Vec::new(),
             fields_for: Vec::new(),
             fields_fresh: false,
             pending: None,
@@ -1273,36 +1271,40 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         }
     }
 
+    /// Three increments per particle (`u`, `v`, and `w` or `w'`), in particle order; the
+    /// O step of a wall particle ignores its three.
+    fn noise_dim(&self) -> usize {
+        3 * self.n()
+    }
+
     /// The exact step of each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
     /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
-    /// evaluation (the slab profile refreshed to this step's): the O of BAOAB. Three
-    /// normals per fluid particle, drawn in particle order from the member's stream.
-    fn ornstein_uhlenbeck<R: rand::Rng + ?Sized>(
+    /// evaluation (the slab profile refreshed to this step's): the O of BAOAB. Particle
+    /// `i` takes the normals `xi[3i..3i + 3]` the integrator drew.
+    fn ornstein_uhlenbeck(
         &mut self,
         _t: f64,
         dt: f64,
         y: &mut [f64],
-        rng: &mut R,
+        xi: &[f64],
     ) -> Result<(), StepError> {
-        use rand::RngExt;
         if self.langevin.is_none() {
             return Err(StepError::new("this SPH system has no Langevin model"));
         }
         let n = self.n();
+        if xi.len() != 3 * n {
+            return Err(StepError::new(format!(
+                "the O step needs {} normals, was given {}",
+                3 * n,
+                xi.len()
+            )));
+        }
         if self.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab) {
             let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
             self.slab_fields(&pos);
             self.langevin_coefficients();
             if let Some(e) = self.pending.take() {
                 return Err(StepError::new(e));
-            }
-        }
-        self.normals.resize(3 * n, 0.0);
-        for (i, k) in self.kind.iter().enumerate() {
-            if *k == ParticleKind::Fluid {
-                for c in 0..3 {
-                    self.normals[3 * i + c] = rng.sample(rand_distr::StandardNormal);
-                }
             }
         }
         let (_, rest) = y.split_at_mut(n * D);
@@ -1320,7 +1322,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 let mean = &this.lfields.mean_u[i];
                 let f = this.fluctuation(uv, wv, i);
                 let (e, l) = crate::sde::linear::ou_step3(&c.g, c.c0 * c.eps, dt);
-                let xi = &this.normals[3 * i..3 * i + 3];
+                let xi = &xi[3 * i..3 * i + 3];
                 std::array::from_fn(|k| {
                     mean[k]
                         + (0..3)

@@ -15,7 +15,6 @@ use crate::sde::{march, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use profiles::{Bins, ProfileFrame};
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::json;
 use std::time::Instant;
 
@@ -264,7 +263,7 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
             let marched = march::<Stop>(&mut t, t_out, self.dt, |t, dt| {
                 super::runner::check()?;
                 last_good.copy_from_slice(y);
-                if let Err(e) = integ.step(sys, t, dt, y, None::<&mut Xoshiro256PlusPlus>) {
+                if let Err(e) = integ.step(sys, t, dt, y, None) {
                     let f = RunFailure {
                         step: steps + 1,
                         time: t + dt,

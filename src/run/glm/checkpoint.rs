@@ -1,5 +1,5 @@
-//! The checkpoint of a GLM channel ensemble: every member's SPH state, random-stream
-//! position, kick–drift–kick cache and the fields its next step uses before any new
+//! The checkpoint of a GLM channel ensemble: every member's SPH state, Wiener process
+//! (key, refinement, steps), kick–drift–kick cache and the fields its next step uses before any new
 //! evaluation ([`SphSystem::carried`](crate::sph::SphSystem::carried)), the clock, and
 //! everything recorded at the outputs so far, in one HDF5 file written atomically.
 
@@ -7,16 +7,16 @@ use super::stats::MemberSums;
 use super::StoredMember;
 use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
-use crate::run::homogeneous::checkpoint::{rng_from, rng_state, KIND};
+use crate::run::homogeneous::checkpoint::{noise_states, KIND};
+use crate::sde::Brownian;
 use anyhow::{anyhow, bail, Result};
-use rand_xoshiro::Xoshiro256PlusPlus;
 use std::path::Path;
 
 /// One member between two steps.
 pub struct MemberState {
     pub index: usize,
     pub y: Vec<f64>,
-    pub rng: Xoshiro256PlusPlus,
+    pub noise: Brownian,
     pub cached_y: Vec<f64>,
     pub rates: Vec<f64>,
     pub carried: Vec<f64>,
@@ -57,9 +57,9 @@ pub fn write(path: &Path, loaded: &Loaded, s: &GlmState, nb: usize) -> Result<()
         m.iter().map(|x| x.index as u64).collect(),
     ));
     f.push(Dataset::u64(
-        "/glm/rng",
-        vec![m.len(), 4],
-        m.iter().flat_map(|x| rng_state(&x.rng)).collect(),
+        "/glm/noise",
+        vec![m.len(), 3],
+        m.iter().flat_map(|x| x.noise.state()).collect(),
     ));
     f.push(matrix(
         "/glm/y",
@@ -127,7 +127,13 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
     };
     let index = u64s("glm/index")?;
     let m = index.len();
-    let rng = u64s("glm/rng")?;
+    let noise = noise_states(file, shown, "glm/noise")?;
+    if noise.len() != m {
+        bail!(
+            "{shown}: glm/noise for {} members, glm/index for {m}",
+            noise.len()
+        );
+    }
     let (y, cached_y, rates, carried) = (
         rows("glm/y", m)?,
         rows("glm/cached_y", m)?,
@@ -138,7 +144,7 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
     for k in 0..m {
         members.push(MemberState {
             index: index[k] as usize,
-            rng: rng_from([rng[4 * k], rng[4 * k + 1], rng[4 * k + 2], rng[4 * k + 3]])?,
+            noise: noise[k].clone(),
             y: y[k].clone(),
             cached_y: cached_y[k].clone(),
             rates: rates[k].clone(),

@@ -20,7 +20,7 @@ use crate::io::{Dataset, RunFile};
 use crate::run::channel::profiles::Bins;
 use crate::run::runner::{Outcome, Stop};
 use crate::scene::poiseuille::Poiseuille;
-use crate::sde::{march, Integrator, SdeSystem};
+use crate::sde::{march, Brownian, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use rand::RngExt;
@@ -29,13 +29,13 @@ use serde_json::json;
 use stats::{MemberProfile, MemberSums};
 use std::time::Instant;
 
-/// One member: its SPH system, integrator, state and stream.
+/// One member: its SPH system, integrator, state and Wiener process.
 struct Member<const D: usize> {
     index: usize,
     sys: SphSystem<D>,
     integ: Integrator,
     y: Vec<f64>,
-    rng: Xoshiro256PlusPlus,
+    noise: Brownian,
     last_good: Vec<f64>,
 }
 
@@ -180,7 +180,7 @@ fn snapshot<const D: usize>(
                 checkpoint::MemberState {
                     index: m.index,
                     y: m.y.clone(),
-                    rng: m.rng.clone(),
+                    noise: m.noise.clone(),
                     cached_y: cy.to_vec(),
                     rates: r.to_vec(),
                     carried: m.sys.carried(),
@@ -218,13 +218,14 @@ fn integrate_d<const D: usize>(
                 let (sys, mut y) = p.build::<D>();
                 initial_fluctuations(&p, &sys, &mut y, &mut rng);
                 let integ = Integrator::new(spec.scheme(), sys.dim());
+                let index = e.first_member + k;
                 Member {
-                    index: e.first_member + k,
+                    index,
                     last_good: y.clone(),
                     sys,
                     integ,
                     y,
-                    rng,
+                    noise: Brownian::member(e.seed, index, spec.noise_refine()),
                 }
             })
             .collect();
@@ -257,7 +258,7 @@ fn integrate_d<const D: usize>(
             assert_eq!(m.index, s.index, "a checkpoint of other members");
             m.y = s.y;
             m.last_good.clone_from(&m.y);
-            m.rng = s.rng;
+            m.noise = s.noise;
             if !s.cached_y.is_empty() {
                 m.integ.restore_split_cache(s.cached_y, s.rates);
             }
@@ -353,13 +354,12 @@ struct Members<'a, const D: usize> {
 
 impl<const D: usize> crate::sde::together::Member for Member<D> {
     type System = SphSystem<D>;
-    type Rng = Xoshiro256PlusPlus;
-    fn parts(&mut self) -> crate::sde::together::Parts<'_, SphSystem<D>, Xoshiro256PlusPlus> {
+    fn parts(&mut self) -> crate::sde::together::Parts<'_, SphSystem<D>> {
         crate::sde::together::Parts {
             integ: &mut self.integ,
             sys: &mut self.sys,
             y: &mut self.y,
-            rng: Some(&mut self.rng),
+            noise: Some(&mut self.noise),
         }
     }
 }

@@ -1,6 +1,6 @@
 //! The checkpoint of a homogeneous Langevin ensemble: one HDF5 file, written atomically,
 //! holding the resolved configuration and every member's resumable state
-//! ([`MemberRun`]): clock, step count, `u'`, the xoshiro256++ state of its stream, the eps
+//! ([`MemberRun`]): clock, step count, `u'`, its Wiener process (key, refinement, steps), the eps
 //! it carries, and its record at the outputs reached (docs/output.md).
 
 use super::member::MemberRun;
@@ -8,20 +8,30 @@ use super::STATE_LEN;
 use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
 use crate::scene::homogeneous::MemberState;
-use anyhow::{bail, Result};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use crate::sde::Brownian;
+use anyhow::{anyhow, bail, Result};
 use std::path::Path;
 
 /// Marks the file as a checkpoint (root attribute `kind`).
 pub const KIND: &str = "langevin-sph checkpoint";
 
-pub(crate) fn rng_state(g: &Xoshiro256PlusPlus) -> [u64; 4] {
-    let v = serde_json::to_value(g).expect("the generator serialises");
-    serde_json::from_value(v["s"].clone()).expect("xoshiro256++ holds four words")
-}
-
-pub(crate) fn rng_from(s: [u64; 4]) -> Result<Xoshiro256PlusPlus> {
-    Ok(serde_json::from_value(serde_json::json!({ "s": s }))?)
+/// Every member's Wiener process from the `[M, 3]` dataset `path` (key, refinement,
+/// steps); a checkpoint written before the integrator owned the noise has none.
+pub(crate) fn noise_states(f: &hdf5::File, shown: &str, path: &str) -> Result<Vec<Brownian>> {
+    if f.dataset(path).is_err() {
+        bail!(
+            "{shown}: no {path}: a checkpoint written by an earlier version (members drew their normals from a generator's state); it cannot be continued with the same increments: re-run it"
+        );
+    }
+    let v = crate::io::h5::read_all::<u64>(f, path, shown)?;
+    if v.len() % 3 != 0 {
+        bail!("{shown}: {path} holds {} values, not 3 per member", v.len());
+    }
+    v.chunks_exact(3)
+        .map(|s| {
+            Brownian::from_state([s[0], s[1], s[2]]).map_err(|e| anyhow!("{shown}: {path}: {e}"))
+        })
+        .collect()
 }
 
 /// Write every member's state to `path` (a temporary file renamed into place).
@@ -66,9 +76,9 @@ pub fn write(path: &Path, loaded: &Loaded, runs: &[MemberRun]) -> Result<()> {
         runs.iter().map(|r| r.states.len() as u64).collect(),
     ));
     f.push(Dataset::u64(
-        "/members/rng",
-        vec![m, 4],
-        runs.iter().flat_map(|r| rng_state(&r.rng)).collect(),
+        "/members/noise",
+        vec![m, 3],
+        runs.iter().flat_map(|r| r.noise.state()).collect(),
     ));
     f.push(Dataset::f64(
         "/members/velocity",
@@ -104,12 +114,12 @@ pub fn read(f: &hdf5::File, shown: &str) -> Result<Vec<MemberRun>> {
     let f64s = |p: &str| crate::io::h5::read_all::<f64>(f, p, shown);
     let times = f64s("times")?;
     let index = u64s("members/index")?;
-    let (t, step, eps, outputs, rng) = (
+    let noise = noise_states(f, shown, "members/noise")?;
+    let (t, step, eps, outputs) = (
         f64s("members/t")?,
         u64s("members/step")?,
         f64s("members/eps")?,
         u64s("members/outputs")?,
-        u64s("members/rng")?,
     );
     let velocity = f64s("members/velocity")?;
     let states = f64s("members/state")?;
@@ -118,7 +128,7 @@ pub fn read(f: &hdf5::File, shown: &str) -> Result<Vec<MemberRun>> {
     if [t.len(), step.len(), eps.len(), outputs.len()]
         .iter()
         .any(|&l| l != m)
-        || rng.len() != 4 * m
+        || noise.len() != m
         || states.len() != m * nt * STATE_LEN
         || (m > 0 && velocity.len() % m != 0)
     {
@@ -140,7 +150,7 @@ pub fn read(f: &hdf5::File, shown: &str) -> Result<Vec<MemberRun>> {
             t: t[i],
             step: step[i],
             y: velocity[i * n3..(i + 1) * n3].to_vec(),
-            rng: rng_from(std::array::from_fn(|k| rng[4 * i + k]))?,
+            noise: noise[i].clone(),
             eps: eps[i],
             states: recorded,
             velocities,

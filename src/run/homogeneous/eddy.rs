@@ -203,8 +203,7 @@ impl Ensemble for EddyRun<'_> {
             let (ev, integ) = (&mut self.ev, &mut self.integ);
             let marched = march::<Stop>(t, tt, self.dt, |t, h| {
                 crate::run::runner::check()?;
-                let none = None::<&mut rand_xoshiro::Xoshiro256PlusPlus>;
-                if let Err(e) = integ.step(ev, t, h, y, none) {
+                if let Err(e) = integ.step(ev, t, h, y, None) {
                     self.failure = Some(format!("step {}, t = {}: {e}", *steps + 1, t + h));
                     return Err(Stop::Failed);
                 }

@@ -1,5 +1,5 @@
 //! One member of a homogeneous Langevin ensemble as a resumable state: its particles'
-//! `u'`, its random stream, its clock, the eps its eps equation carries, and its record at
+//! `u'`, its Wiener process, its clock, the eps its eps equation carries, and its record at
 //! the outputs so far. Advancing it to an output and writing it in a checkpoint are the
 //! same data, so that a resumed member takes the same steps with the same normals.
 
@@ -8,7 +8,7 @@ use crate::closure::moments::MeanField;
 use crate::closure::Closure;
 use crate::error::RunFailure;
 use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
-use crate::sde::{march, Integrator, Scheme, SdeSystem, Stage};
+use crate::sde::{march, Brownian, Integrator, Scheme, SdeSystem, Stage};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -31,7 +31,7 @@ pub struct MemberRun {
     pub step: u64,
     /// `u'` of every particle, `[N, 3]`.
     pub y: Vec<f64>,
-    pub rng: Xoshiro256PlusPlus,
+    pub noise: Brownian,
     pub eps: f64,
     /// The record at the outputs reached (`states.len()` of them).
     pub states: Vec<MemberState>,
@@ -42,11 +42,12 @@ pub struct MemberRun {
 
 impl MemberRun {
     /// Member `index` at t = 0: isotropic Gaussian `u'` with variance `2k/3`, drawn from
-    /// its own stream.
+    /// its own stream `rng`; `noise` drives its steps.
     pub fn start(
         index: usize,
         scene: &Homogeneous,
         mut rng: Xoshiro256PlusPlus,
+        noise: Brownian,
         store: bool,
     ) -> Self {
         let sd = (2.0 / 3.0 * scene.k).sqrt();
@@ -58,7 +59,7 @@ impl MemberRun {
             t: 0.0,
             step: 0,
             y,
-            rng,
+            noise,
             eps: f64::NAN,
             states: Vec::new(),
             velocities: store.then(Vec::new),
@@ -82,13 +83,13 @@ impl MemberRun {
         let idx = self.index;
         while !self.reached(n) {
             let t_out = ctx.times[self.states.len()];
-            let (y, rng) = (&mut self.y, &mut self.rng);
+            let (y, noise) = (&mut self.y, &mut self.noise);
             let marched = march(&mut t, t_out, ctx.dt, |t, h| {
                 if crate::run::interrupt::requested().is_some() {
                     return Err(None);
                 }
                 integ
-                    .step(&mut sys, t, h, y, Some(&mut *rng))
+                    .step(&mut sys, t, h, y, Some(&mut *noise))
                     .map_err(|e| {
                         Some(RunFailure {
                             step: step + 1,

@@ -19,6 +19,7 @@ use crate::error::RunFailure;
 use crate::run::runner::{Outcome, Stop};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::linear::euler_spectral_radius;
+use crate::sde::Brownian;
 use crate::sde::Scheme;
 use anyhow::{bail, Result};
 use rayon::prelude::*;
@@ -343,7 +344,10 @@ pub fn integrate_with(
             .enumerate()
             // The stored members are the first `store_members` of the whole ensemble, by
             // index, so that shards store what one run would.
-            .map(|(i, rng)| MemberRun::start(first + i, ctx.scene, rng, first + i < store))
+            .map(|(i, rng)| {
+                let noise = Brownian::member(spec.ensemble.seed, first + i, spec.noise_refine());
+                MemberRun::start(first + i, ctx.scene, rng, noise, first + i < store)
+            })
             .collect(),
     };
     let pb = super::progress::bar((m * ctx.times.len()) as u64, progress, "member output");
