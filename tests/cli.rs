@@ -375,7 +375,7 @@ fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
     let out = dir.path().join("sweep");
     let o = common::command("sweep", "frozen-ou.toml", &["time.end=10"])
         .args(["--schemes", "exponential,euler-maruyama"])
-        .args(["--dt", "5,0.5", "--particles", "300", "--members", "4,8"])
+        .args(["--dt", "4,0.5", "--particles", "300", "--members", "4,8"])
         .arg("--out")
         .arg(&out)
         .output()
@@ -392,11 +392,34 @@ fn sweep_writes_a_csv_and_plots_and_records_refused_runs() {
             .map(|l| l.split(',').nth(6).unwrap())
             .collect()
     };
-    // Euler–Maruyama at omega dt = 5 is refused before it runs; every other run is ok.
-    assert_eq!(status("euler-maruyama", "5"), ["refused", "refused"]);
+    // Euler–Maruyama at omega dt = 4 is refused before it runs; every other run is ok.
+    assert_eq!(status("euler-maruyama", "4"), ["refused", "refused"]);
     assert_eq!(status("euler-maruyama", "0.5"), ["ok", "ok"]);
-    assert_eq!(status("exponential", "5"), ["ok", "ok"]);
-    for png in ["sweep-relative-error.png", "sweep-standard-errors.png"] {
+    assert_eq!(status("exponential", "4"), ["ok", "ok"]);
+    // The steps are a dyadic ladder (4 = 0.5 x 2^3): every ok row has its strong error
+    // against the reference on the same path, and it falls with the step.
+    let strong = |scheme: &str, dt: &str| -> Vec<f64> {
+        lines[1..]
+            .iter()
+            .filter(|l| l.starts_with(&format!("{scheme},{dt},")))
+            .map(|l| l.split(',').nth(13).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (coarse, fine) = (strong("exponential", "4"), strong("exponential", "0.5"));
+    for (c, f) in coarse.iter().zip(&fine) {
+        assert!(
+            c.is_finite() && f.is_finite() && *f < 0.5 * c,
+            "{coarse:?} {fine:?}"
+        );
+    }
+    assert!(strong("euler-maruyama", "0.5")
+        .iter()
+        .all(|e| e.is_finite()));
+    for png in [
+        "sweep-relative-error.png",
+        "sweep-standard-errors.png",
+        "sweep-strong-error.png",
+    ] {
         assert!(std::fs::metadata(out.join(png)).unwrap().len() > 1000);
     }
     // The rows go to stdout as they complete, so `> file` keeps them.

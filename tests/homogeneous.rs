@@ -514,7 +514,12 @@ fn eps_equation_homogeneous_shear_follows_the_moments_to_the_k_eps_equilibrium()
         "shear with the eps equation: R within {dev:.2} SE, eps within {dev_eps:.2} SE; \
          P/eps at S t = 60: {p_eps:.4} (ensemble), {p_eps_ref:.4} (moments), 2.0909 (theory)"
     );
-    assert!(dev < 4.0 && dev_eps < 4.0, "{dev} {dev_eps}");
+    // `dev` is the largest |t| of 31 outputs x 6 components, each t with 31 degrees of
+    // freedom (32 members): a family-wise false alarm of 1e-3 (Bonferroni) is 5.48. (A 4-SE
+    // bound alarms for one seed in ten: seeds 1 to 10 gave 1.99 to 4.73, median 3.2, and
+    // 256 members 3.63 and 2.61 for seeds 2 and 3: no bias growing with the ensemble.)
+    // eps is one component: 4 SE.
+    assert!(dev < 5.48 && dev_eps < 4.0, "{dev} {dev_eps}");
     assert!((p_eps_ref - 0.92 / 0.44).abs() < 0.01 * 2.09, "{p_eps_ref}");
     assert!((p_eps - 0.92 / 0.44).abs() < 0.02 * 2.09, "{p_eps}");
 }
@@ -739,15 +744,15 @@ fn time_averaged_stationary_covariance_is_tighter_and_on_the_lyapunov_solution()
     // one output when the outputs decorrelate, and still on the Lyapunov solution.
     let r = run(
         "frozen-ou.toml",
-        &["ensemble.members=16", "scene.particles=4000"],
+        &["ensemble.members=64", "scene.particles=4000"],
     )
     .unwrap();
     let (lyap, _) = stationary(&r.closure, &r.scene).unwrap();
     let avg = r.time_average(5.0).unwrap();
     assert_eq!(avg.outputs, 10);
     let s = r.stats();
-    // One output's SE, averaged over the 10 outputs (each estimate scatters by ~18 % with
-    // 16 members); the time average's should be ~1/sqrt(10) = 0.32 of it.
+    // One output's SE, averaged over the 10 outputs (each estimate scatters by ~9 % with
+    // 64 members); the time average's should be ~1/sqrt(10) = 0.32 of it.
     let single: [[f64; 3]; 3] = std::array::from_fn(|i| {
         std::array::from_fn(|j| s.r_se[1..].iter().map(|x| x[i][j]).sum::<f64>() / 10.0)
     });
@@ -764,7 +769,10 @@ fn time_averaged_stationary_covariance_is_tighter_and_on_the_lyapunov_solution()
         "time average over {} outputs: {worst:.2} SE from the Lyapunov solution; SE(u'u') {:.2e} against {:.2e} at one output",
         avg.outputs, avg.stderr[0][0], single[0][0]
     );
-    assert!(worst < 3.0, "{worst}");
+    // The largest |t| of 6 components, each with 63 degrees of freedom (64 members): a
+    // family-wise false alarm of 1e-3 (Bonferroni) is 4.0. (With 16 members and a 3-SE
+    // bound, one seed in twenty would alarm.)
+    assert!(worst < 4.0, "{worst}");
 }
 
 #[test]

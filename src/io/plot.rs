@@ -18,6 +18,8 @@ pub struct Series {
     pub y_err: Vec<f64>,
     /// The marker of a marker series.
     pub shape: Shape,
+    /// Optional text beside each point (a sweep's dt), one per point.
+    pub labels: Vec<String>,
 }
 
 /// Marker shapes, so that series that lie on each other stay distinguishable.
@@ -70,6 +72,7 @@ impl Series {
             band: Vec::new(),
             y_err: Vec::new(),
             shape: Shape::Circle,
+            labels: Vec::new(),
         }
     }
     pub fn markers(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
@@ -81,6 +84,10 @@ impl Series {
     /// This series with marker `shape`.
     pub fn shaped(self, shape: Shape) -> Self {
         Self { shape, ..self }
+    }
+    /// This series with `labels` written beside its points (one per point).
+    pub fn labelled(self, labels: Vec<String>) -> Self {
+        Self { labels, ..self }
     }
 }
 
@@ -160,6 +167,24 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
         .map(|x| x.1)
         .collect();
     let grid: Vec<f64> = all.iter().map(|x| x.1).collect();
+    if grid.len() < 3 && lo > 0.0 && hi > lo && hi.is_finite() {
+        // Less than a factor of about 3: linear steps of 1, 2 or 5 times a power of ten,
+        // so that at least three ticks carry a label.
+        let p = 10f64.powf((hi - lo).log10().floor());
+        let ticks_of = |step: f64| -> Vec<f64> {
+            ((lo / step).ceil() as i64..=(hi / step).floor() as i64)
+                .map(|k| k as f64 * step)
+                .filter(|v| *v > 0.0)
+                .collect()
+        };
+        // The largest step of 5, 2, 1 times a power of ten that leaves three ticks.
+        let ticks = [5.0, 2.0, 1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01]
+            .iter()
+            .map(|m| ticks_of(m * p))
+            .find(|t| t.len() >= 3)
+            .unwrap_or_default();
+        return (ticks.clone(), ticks);
+    }
     if sparse.len() < 3 {
         return (grid.clone(), grid);
     }
@@ -303,6 +328,18 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                         .map_err(|e| anyhow!("{e:?}"))?;
                 }
                 let shape = s.shape;
+                for (&p, text) in s.points.iter().zip(&s.labels) {
+                    chart
+                        .draw_series(std::iter::once(
+                            EmptyElement::at(p)
+                                + Text::new(
+                                    text.clone(),
+                                    (6, -16),
+                                    ("sans-serif", 12).into_font().color(&c),
+                                ),
+                        ))
+                        .map_err(|e| anyhow!("{e:?}"))?;
+                }
                 let anno = if s.markers {
                     let pts = s.points.iter().copied();
                     match shape {
@@ -469,4 +506,25 @@ fn draw_side_legend(
         y += 24;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_log_axis_carries_at_least_three_labelled_ticks_inside_it() {
+        for lo in [1.1e-7, 0.011, 0.3, 1.0, 7.7, 123.0] {
+            for ratio in [1.05, 1.2, 1.6, 2.0, 3.0, 10.0, 1e3, 1e30] {
+                let hi = lo * ratio;
+                let (labels, grid) = super::log_ticks(lo, hi);
+                assert!(labels.len() >= 3, "[{lo}, {hi}]: {labels:?}");
+                assert!(labels.len() <= 12, "[{lo}, {hi}]: {labels:?}");
+                for v in labels.iter().chain(&grid) {
+                    assert!(
+                        *v >= lo * (1.0 - 1e-9) && *v <= hi * (1.0 + 1e-9),
+                        "[{lo}, {hi}]: {v}"
+                    );
+                }
+            }
+        }
+    }
 }

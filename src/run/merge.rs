@@ -91,6 +91,7 @@ fn homogeneous_members(s: &Shard) -> Result<Vec<MemberResult>> {
             .map(|d| d.read_raw::<f64>())
             .transpose()?;
         members.push(MemberResult {
+            last: Vec::new(),
             states,
             velocities,
             steps: steps[i] as u64,

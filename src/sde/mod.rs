@@ -193,6 +193,13 @@ pub trait SdeSystem {
         self.dim()
     }
 
+    /// The state component increment `j` drives on the general and block paths, for a
+    /// system that draws fewer than `dim` increments ([`Self::noise_dim`]): so that the
+    /// splitting's O step and the other schemes see the same increments. Default: `j`.
+    fn noise_component(&self, j: usize) -> usize {
+        j
+    }
+
     /// The velocity rates the kick–drift–kick splitting kicks with: the drift less what
     /// its O step ([`Self::ornstein_uhlenbeck`]) takes exactly. The default, the whole
     /// drift, serves every system without an O step.

@@ -70,6 +70,8 @@ pub struct Integrator {
     b0: Vec<f64>,
     b1: Vec<f64>,
     xi: Vec<f64>,
+    /// The step's increments spread over the components (a system drawing fewer).
+    scatter: Vec<f64>,
     ybar: Vec<f64>,
     kdk: super::split::KickDriftKick,
     pending: Option<Pending>,
@@ -114,6 +116,7 @@ impl Integrator {
             b0: Vec::new(),
             b1: Vec::new(),
             xi: Vec::new(),
+            scatter: Vec::new(),
             ybar: Vec::new(),
             kdk: Default::default(),
             pending: None,
@@ -185,11 +188,13 @@ impl Integrator {
             lin.check(n)?;
         }
         if noisy && self.xi.len() != n {
-            return Err(StepError::new(format!(
-                "a system stepped by {} draws one increment per component ({n}), not {}",
-                self.scheme.name(),
-                self.xi.len()
-            )));
+            // The system's own layout, spread over the components it drives.
+            self.scatter.clear();
+            self.scatter.resize(n, 0.0);
+            for (j, x) in self.xi.iter().enumerate() {
+                self.scatter[sys.noise_component(j)] = *x;
+            }
+            std::mem::swap(&mut self.xi, &mut self.scatter);
         }
         let lin = match lin {
             Some(lin) if blocks::eligible(&lin, n, noisy) => {

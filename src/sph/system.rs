@@ -1277,6 +1277,17 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         3 * self.n()
     }
 
+    /// Increment `3i + c` drives particle `i`'s velocity component `c` (in 2-D, `c = 2`
+    /// its `w'`), as in the O step.
+    fn noise_component(&self, j: usize) -> usize {
+        let (n, i, c) = (self.n(), j / 3, j % 3);
+        if c < D {
+            n * D + i * D + c
+        } else {
+            n * (2 * D + 1) + i
+        }
+    }
+
     /// The exact step of each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
     /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
     /// evaluation (the slab profile refreshed to this step's): the O of BAOAB. Particle

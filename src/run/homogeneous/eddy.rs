@@ -163,6 +163,7 @@ pub(super) fn integrate_eddy(
         scene: sc,
         closure,
         members: vec![MemberResult {
+            last: Vec::new(),
             states: st.states,
             velocities: None,
             steps: st.steps,

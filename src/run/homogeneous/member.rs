@@ -130,6 +130,7 @@ impl MemberRun {
 
     pub fn result(self) -> MemberResult {
         MemberResult {
+            last: self.y,
             states: self.states,
             velocities: self.velocities,
             steps: self.step,

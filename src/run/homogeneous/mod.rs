@@ -31,6 +31,9 @@ use std::time::Instant;
 pub struct MemberResult {
     pub states: Vec<MemberState>,
     pub velocities: Option<Vec<f64>>,
+    /// Every particle's `u'` at the end (empty where not kept: a merged run, the
+    /// eddy-viscosity model), for the pathwise error of a sweep.
+    pub last: Vec<f64>,
     /// Steps taken (the same for every member that did not fail).
     pub steps: u64,
     pub failure: Option<RunFailure>,

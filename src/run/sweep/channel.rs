@@ -150,25 +150,30 @@ fn plots(
     nxs: &[usize],
     out: &std::path::Path,
 ) -> Result<()> {
+    // Colour: the scheme; marker shape: nx; each point labelled with its dt.
     let mut series = Vec::new();
-    let mut colour = 0;
-    for (k, &scheme) in schemes.iter().enumerate() {
-        let shape = Shape::ALL[k % Shape::ALL.len()];
-        for &nx in nxs {
-            let mut pts: Vec<(f64, f64)> = rows
+    for (colour, &scheme) in schemes.iter().enumerate() {
+        for (k, &nx) in nxs.iter().enumerate() {
+            let shape = Shape::ALL[k % Shape::ALL.len()];
+            let mut pts: Vec<&Row> = rows
                 .iter()
                 .filter(|r| r.scheme == scheme && r.nx == nx && r.status == "ok")
-                .map(|r| (r.wall_seconds, r.error))
                 .collect();
             if pts.is_empty() {
                 continue;
             }
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            series.push(Series::line("", pts.clone(), colour));
+            pts.sort_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds));
+            let xy: Vec<(f64, f64)> = pts.iter().map(|r| (r.wall_seconds, r.error)).collect();
+            let labels = pts
+                .iter()
+                .map(|r| format!("dt {}", crate::io::plot::short(r.dt)))
+                .collect();
+            series.push(Series::line("", xy.clone(), colour));
             series.push(
-                Series::markers(format!("{} nx={nx}", scheme.name()), pts, colour).shaped(shape),
+                Series::markers(format!("{} nx={nx}", scheme.name()), xy, colour)
+                    .shaped(shape)
+                    .labelled(labels),
             );
-            colour += 1;
         }
     }
     if series.is_empty() {
