@@ -551,9 +551,9 @@ fn homogeneous_output_contract() {
     let idx = f
         .dataset("per_member/index")
         .unwrap()
-        .read_raw::<f64>()
+        .read_raw::<u64>()
         .unwrap();
-    assert_eq!(idx, vec![5.0, 6.0, 7.0]);
+    assert_eq!(idx, vec![5, 6, 7]);
     assert_eq!(shape("particles/kind"), vec![50]);
     let s = read_summary(&out);
     for key in [

@@ -20,7 +20,7 @@ fn shard(out: &Path, first: usize, members: usize, extra: &[&str]) {
     let mut sets: Vec<&str> = BASE.to_vec();
     sets.extend([f.as_str(), m.as_str()]);
     sets.extend(extra);
-    let o = common::run_cli("homogeneous-shear.toml", &sets, &[], out);
+    let o = common::run_cli("homogeneous-shear.toml", &sets, &["--threads", "1"], out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -60,6 +60,11 @@ fn shards_merge_into_the_bits_of_one_run() {
     let o = merge(&[&d("t2"), &d("t0"), &d("t1")], &d("merged"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     common::same_result(&d("one"), &d("merged"));
+    // The merged summary names the threads the shards ran on (1), not the merge's own.
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d("merged").join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["threads"], 1, "{s}");
 }
 
 #[test]

@@ -75,7 +75,7 @@ fn homogeneous_members(s: &Shard) -> Result<Vec<MemberResult>> {
     })?;
     let shape = per.shape();
     let data = per.read_raw::<f64>()?;
-    let steps = f.dataset("per_member/steps")?.read_raw::<f64>()?;
+    let steps = f.dataset("per_member/steps")?.read_raw::<u64>()?;
     let (m, nt) = (shape[0], shape[1]);
     if m != count || shape[2] != STATE_LEN {
         bail!("{shown}: /per_member/state has shape {shape:?}, expected [{count}, T, {STATE_LEN}]");
@@ -94,7 +94,7 @@ fn homogeneous_members(s: &Shard) -> Result<Vec<MemberResult>> {
             last: Vec::new(),
             states,
             velocities,
-            steps: steps[i] as u64,
+            steps: steps[i],
             failure: None,
         });
     }
@@ -199,12 +199,23 @@ fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
             .iter()
             .map(|s| s.summary["wall_seconds"].as_f64().unwrap_or(0.0))
             .sum(),
+        threads: shard_threads(shards),
         fluid: head.kind.iter().filter(|k| **k == 0).count(),
         failure: None,
         // The kernel mean's own weight does not depend on the members (the coupled
         // means are refused above): every shard's is the run's.
         own_weight: parts[0].own_weight.clone(),
     })
+}
+
+/// The threads the shards ran on (their largest), for the merged summary: the merge's own
+/// thread count says nothing of the runs.
+fn shard_threads(shards: &[Shard]) -> usize {
+    shards
+        .iter()
+        .filter_map(|s| s.summary["threads"].as_u64())
+        .max()
+        .unwrap_or(0) as usize
 }
 
 /// The configuration without the keys shards may differ in.
@@ -332,7 +343,7 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
         .into_iter()
         .flatten()
         .collect();
-    let merged = homogeneous::setup(&loaded)?.with_members(members, wall);
+    let merged = homogeneous::setup(&loaded)?.with_members(members, wall, shard_threads(&shards));
     homogeneous::write(&loaded, merged, opts)
 }
 

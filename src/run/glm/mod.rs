@@ -56,6 +56,8 @@ pub struct GlmRun {
     pub steps: u64,
     pub dt: f64,
     pub wall_seconds: f64,
+    /// The threads it ran on (a merged run: the shards' largest).
+    pub threads: usize,
     pub fluid: usize,
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
     /// Per bin, a particle's own weight in its mean at the start (the lattice of member
@@ -317,6 +319,7 @@ fn integrate_d<const D: usize>(
         steps: run.steps,
         dt: dt_max,
         wall_seconds: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
         fluid,
         failure: run.failure,
         own_weight,
@@ -684,7 +687,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "dt": r.dt,
         "scheme": spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
-        "threads": rayon::current_num_threads(),
+        "threads": r.threads,
         "particle_steps_per_second": (r.fluid * m) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12),
         // The file's own value where it gives one (the solved 1-D channel's is that to
         // rounding: 63999.999999999935).

@@ -176,6 +176,7 @@ pub(super) fn integrate_eddy(
         steps: st.steps,
         dt,
         wall_seconds: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
     })
 }
 

@@ -56,6 +56,8 @@ pub struct HomogeneousRun {
     pub steps: u64,
     pub dt: f64,
     pub wall_seconds: f64,
+    /// The threads it ran on (a merged run: the shards' largest).
+    pub threads: usize,
 }
 
 /// The default step: `cfl / max(omega, |S|)`.
@@ -267,7 +269,12 @@ pub fn setup(loaded: &Loaded) -> Result<Setup> {
 
 impl Setup {
     /// The run of these members.
-    pub fn with_members(self, members: Vec<MemberResult>, wall_seconds: f64) -> HomogeneousRun {
+    pub fn with_members(
+        self,
+        members: Vec<MemberResult>,
+        wall_seconds: f64,
+        threads: usize,
+    ) -> HomogeneousRun {
         let steps = members.iter().map(|m| m.steps).max().unwrap_or(0);
         HomogeneousRun {
             scene: self.scene,
@@ -281,6 +288,7 @@ impl Setup {
             steps,
             dt: self.dt,
             wall_seconds,
+            threads,
         }
     }
 }
@@ -374,7 +382,11 @@ pub fn integrate_with(
         Outcome::CheckpointFailed(e) => return Err(e),
     }
     let members = members.runs.into_iter().map(MemberRun::result).collect();
-    Ok(setup.with_members(members, start.elapsed().as_secs_f64()))
+    Ok(setup.with_members(
+        members,
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads(),
+    ))
 }
 
 /// The Langevin members of a homogeneous run, as the runner drives them: each marches on

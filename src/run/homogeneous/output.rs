@@ -101,15 +101,15 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
         vec![ms, nt, STATE_LEN],
         per,
     ));
-    file.push(Dataset::f64(
+    file.push(Dataset::u64(
         "/per_member/index",
         vec![ms],
-        (0..ms).map(|i| (first + i) as f64).collect(),
+        (0..ms).map(|i| (first + i) as u64).collect(),
     ));
-    file.push(Dataset::f64(
+    file.push(Dataset::u64(
         "/per_member/steps",
         vec![ms],
-        r.members.iter().map(|m| m.steps as f64).collect(),
+        r.members.iter().map(|m| m.steps).collect(),
     ));
     file.push(Dataset::f64("/stats/time", vec![nt], r.times.clone()));
     file.push(Dataset::f64(
@@ -242,7 +242,7 @@ fn summarize(
         "omega_dt": r.scene.omega * r.dt,
         "scheme": loaded.spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
-        "threads": rayon::current_num_threads(),
+        "threads": r.threads,
         "particle_steps_per_second": ps,
         "max_deviation_from_reference_in_se": if m > 1 { s.max_deviation_in_se(&r.reference) } else { f64::NAN },
         "max_deviation_from_lrr_ip_in_se": if m > 1 && !r.lrr_ip.is_empty() { s.max_deviation_in_se(&r.lrr_ip) } else { f64::NAN },
