@@ -166,10 +166,13 @@ fn main() -> ExitCode {
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
             if let Some(i) = e.downcast_ref::<Interrupted>() {
-                ExitCode::from((128 + i.signal) as u8)
-            } else if e.downcast_ref::<Stopped>().is_some() {
+                // Asked for, not a failure: said as what happened.
+                eprintln!("stopped: {e:#}");
+                return ExitCode::from((128 + i.signal) as u8);
+            }
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<Stopped>().is_some() {
                 ExitCode::from(3)
             } else {
                 ExitCode::from(2)
@@ -225,7 +228,11 @@ fn staged<T>(
     if let Some(signal) = run::interrupt::requested() {
         drop(staging);
         let what = match &result {
-            Err(e) => format!("{e:#}"),
+            // The stop's own message carries the clock: name the step, not the time twice.
+            Err(e) => match e.downcast_ref::<langevin_sph::error::RunFailure>() {
+                Some(f) => format!("run stopped at step {}: {}", f.step, f.message),
+                None => format!("{e:#}"),
+            },
             Ok(_) => format!(
                 "interrupted by {} while writing the output",
                 run::interrupt::name(signal)

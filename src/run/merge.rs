@@ -195,6 +195,7 @@ fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
         stored: parts.iter().flat_map(|p| p.stored.clone()).collect(),
         steps: head.steps,
         dt,
+        steps_resumed: 0,
         wall_seconds: shards
             .iter()
             .map(|s| s.summary["wall_seconds"].as_f64().unwrap_or(0.0))

@@ -51,6 +51,9 @@ pub struct ChannelRun {
     /// Fluid particles put back above the reflection plane (turbulent channel; 0 while
     /// the particles keep their layers).
     pub wall_reflections: u64,
+    /// Steps already taken when this process began (a resumed run): the speed counts
+    /// only the steps over `wall_seconds`, which is this process's.
+    pub steps_resumed: u64,
     pub wall_seconds: f64,
     pub fluid: usize,
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
@@ -165,6 +168,7 @@ fn integrate_d<const D: usize>(
         y: y0,
         ..Default::default()
     });
+    let steps_resumed = st.steps;
     if !st.cached_y.is_empty() {
         integ.restore_split_cache(
             std::mem::take(&mut st.cached_y),
@@ -220,6 +224,7 @@ fn integrate_d<const D: usize>(
         dt: dt_max,
         drift_evaluations: sys.evaluations,
         wall_reflections: sys.reflections,
+        steps_resumed,
         wall_seconds: start.elapsed().as_secs_f64(),
         fluid,
         failure,
@@ -488,7 +493,7 @@ pub fn resume(
     }
     file.write(&opts.out.join("run.h5"))?;
 
-    let rate = r.fluid as f64 * r.steps as f64 / r.wall_seconds.max(1e-12);
+    let rate = r.fluid as f64 * (r.steps - r.steps_resumed) as f64 / r.wall_seconds.max(1e-12);
     let mut summary = json!({
         "status": if r.failure.is_some() { "failed" } else { "ok" },
         "failure": r.failure.as_ref().map(|f| f.0.to_string()),

@@ -55,6 +55,9 @@ pub struct GlmRun {
     pub stored: Vec<StoredMember>,
     pub steps: u64,
     pub dt: f64,
+    /// Steps already taken when this process began (a resumed run): the speed counts
+    /// only the steps over `wall_seconds`, which is this process's.
+    pub steps_resumed: u64,
     pub wall_seconds: f64,
     /// The threads it ran on (a merged run: the shards' largest).
     pub threads: usize,
@@ -270,6 +273,7 @@ fn integrate_d<const D: usize>(
         }
         (t, steps, time, sums, stored) = (st.t, st.steps, st.time, st.sums, st.stored);
     }
+    let steps_resumed = steps;
     pb.set_position(steps);
     let start = Instant::now();
     let mut run = Members {
@@ -318,6 +322,7 @@ fn integrate_d<const D: usize>(
         stored: run.stored,
         steps: run.steps,
         dt: dt_max,
+        steps_resumed,
         wall_seconds: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
         fluid,
@@ -688,7 +693,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "scheme": spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
         "threads": r.threads,
-        "particle_steps_per_second": (r.fluid * m) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12),
+        "particle_steps_per_second": (r.fluid * m) as f64 * (r.steps - r.steps_resumed) as f64 / r.wall_seconds.max(1e-12),
         // The file's own value where it gives one (the solved 1-D channel's is that to
         // rounding: 63999.999999999935).
         "reynolds_target": spec.scene.reynolds.unwrap_or(r.scene.reynolds),

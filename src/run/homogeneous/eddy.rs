@@ -137,6 +137,7 @@ pub(super) fn integrate_eddy(
             ..Default::default()
         }
     });
+    let steps_resumed = st.steps;
     let integ = Integrator::new(spec.scheme(), st.y.len());
     let start = Instant::now();
     let mut run = EddyRun {
@@ -175,6 +176,7 @@ pub(super) fn integrate_eddy(
         times,
         steps: st.steps,
         dt,
+        steps_resumed,
         wall_seconds: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     })

@@ -55,6 +55,10 @@ pub struct HomogeneousRun {
     pub lrr_ip: Vec<M3>,
     pub steps: u64,
     pub dt: f64,
+    /// Member-steps (summed over the members) already taken when this process began (a
+    /// resumed run): the speed counts only the later ones over `wall_seconds`, which is
+    /// this process's.
+    pub steps_resumed: u64,
     pub wall_seconds: f64,
     /// The threads it ran on (a merged run: the shards' largest).
     pub threads: usize,
@@ -287,6 +291,7 @@ impl Setup {
             lrr_ip: self.lrr_ip,
             steps,
             dt: self.dt,
+            steps_resumed: 0,
             wall_seconds,
             threads,
         }
@@ -361,6 +366,7 @@ pub fn integrate_with(
             })
             .collect(),
     };
+    let resumed: u64 = runs.iter().map(|r| r.step).sum();
     let pb = super::progress::bar((m * ctx.times.len()) as u64, progress, "member output");
     let mut members = Members {
         ctx,
@@ -382,11 +388,13 @@ pub fn integrate_with(
         Outcome::CheckpointFailed(e) => return Err(e),
     }
     let members = members.runs.into_iter().map(MemberRun::result).collect();
-    Ok(setup.with_members(
+    let mut run = setup.with_members(
         members,
         start.elapsed().as_secs_f64(),
         rayon::current_num_threads(),
-    ))
+    );
+    run.steps_resumed = resumed;
+    Ok(run)
 }
 
 /// The Langevin members of a homogeneous run, as the runner drives them: each marches on

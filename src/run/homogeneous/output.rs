@@ -218,7 +218,9 @@ fn summarize(
     } else {
         f64::NAN
     };
-    let ps = (m * r.scene.particles) as f64 * r.steps as f64 / r.wall_seconds.max(1e-12);
+    let member_steps: u64 = r.members.iter().map(|mm| mm.steps).sum();
+    let ps = r.scene.particles as f64 * member_steps.saturating_sub(r.steps_resumed) as f64
+        / r.wall_seconds.max(1e-12);
     // Frozen scenes are stationary after ~5 relaxation times (1/omega): average from there.
     let lyap = if r.scene.frozen {
         stationary(&r.closure, &r.scene).ok()
