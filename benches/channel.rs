@@ -21,7 +21,8 @@ fn main() {
         "output.average_from=0.1",
     ];
     let short_laminar = ["time.end=500", "time.output_times=[500]"];
-    let heun = ["integrator.scheme=\"weak2\"", "integrator.cfl=0.5"];
+    // Half a base step: 0.625 of Heun's own stable step (0.8 base steps).
+    let heun = ["integrator.scheme=\"weak2\"", "integrator.cfl=0.625"];
     let cases: [(&str, &str, &[&str], &[&str]); 4] = [
         (
             "laminar, kdk 0.8 [default]",

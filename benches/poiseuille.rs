@@ -22,17 +22,19 @@ fn main() {
     let cases: &[(&str, &[&str])] = &[
         ("kick-drift-kick, cfl 0.8 [default]", &[]),
         ("kick-drift-kick, cfl 1.0 (limit)", &["integrator.cfl=1.0"]),
-        ("weak2 (Heun), cfl 0.5", &[heun, "integrator.cfl=0.5"]),
+        // cfl is a fraction of each scheme's own stable step: Heun's is 0.8 base steps,
+        // forward Euler's 0.125.
         (
-            "weak2 (Heun), cfl 0.8 (limit)",
-            &[heun, "integrator.cfl=0.8"],
+            "weak2 (Heun), cfl 0.625 (half a base step)",
+            &[heun, "integrator.cfl=0.625"],
         ),
         (
-            "euler, cfl 0.125 (limit)",
-            &[
-                "integrator.scheme=\"euler-maruyama\"",
-                "integrator.cfl=0.125",
-            ],
+            "weak2 (Heun), cfl 1.0 (limit)",
+            &[heun, "integrator.cfl=1.0"],
+        ),
+        (
+            "euler, cfl 1.0 (limit)",
+            &["integrator.scheme=\"euler-maruyama\"", "integrator.cfl=1.0"],
         ),
     ];
     for (name, sets) in cases {

@@ -169,8 +169,21 @@ fn a_finished_run_is_extended_to_the_same_bits() {
     let o = resume(&short, &[], "1");
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--set time.end"));
+    let summary = |d: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let steps_to_10 = summary(&short)["steps"].as_u64().unwrap();
     ok(&resume(&short, &["time.end=30"], "2"), "extend to 30");
     common::same_result(&long, &short);
+    // The extension's speed counts the member-steps it took, not those it found.
+    let s = summary(&short);
+    let members = s["members"].as_u64().unwrap();
+    assert_eq!(
+        s["steps_resumed"].as_u64(),
+        Some(steps_to_10 * members),
+        "{s}"
+    );
+    assert_eq!(summary(&long)["steps_resumed"].as_u64(), Some(0));
 }
 
 #[test]

@@ -105,17 +105,17 @@ fn bad_input_gets_a_clear_error_and_no_output() {
         "kick-drift-kick on a homogeneous ensemble",
         &["integrator.scheme", "\"weak2\"", "no positions"],
     );
-    // A cfl above the scheme's stable step, not only a dt.
+    // A cfl is a fraction of the scheme's own stable step: above 1 is refused.
     let o = run_default(
-        &["integrator.cfl=1.0", "integrator.scheme=\"weak2\""],
+        &["integrator.cfl=1.2", "integrator.scheme=\"weak2\""],
         &[],
         &out,
     );
     assert!(!o.status.success() && !out.exists());
     one_line_error(
         &String::from_utf8(o.stderr).unwrap(),
-        "cfl above Heun's limit",
-        &["integrator.cfl", "allowed <= 0.8", "weak2"],
+        "cfl above 1",
+        &["integrator.cfl", "1.2"],
     );
     let err = fails(&["sweep", frozen, "--members", "1"], &out);
     one_line_error(&err, "sweep with one member", &["--members 1", "2 or more"]);
@@ -455,14 +455,14 @@ fn channel_sweep_runs_each_scheme_at_fractions_of_its_own_stable_step() {
             .map(|l| l.split(',').collect())
             .collect()
     };
-    // cfl 1, 1/2, 1/4 of kick-drift-kick's limit and 0.8, 0.4, 0.2 for Heun: all run; the
+    // cfl 1, 1/2, 1/4 of each scheme's own stable step (the column is that fraction): all run; the
     // error is mostly the spatial one (the same to 1 %), and its time part is second order:
     // the change per halving of dt falls by about 4 (2 would be first order).
     let cfl = |r: &Vec<&str>| r[2].parse::<f64>().unwrap();
     let err = |r: &Vec<&str>| r[9].parse::<f64>().unwrap();
     let (kdk, heun) = (rows("kick-drift-kick"), rows("weak2"));
     assert_eq!(kdk.iter().map(cfl).collect::<Vec<_>>(), [1.0, 0.5, 0.25]);
-    assert_eq!(heun.iter().map(cfl).collect::<Vec<_>>(), [0.8, 0.4, 0.2]);
+    assert_eq!(heun.iter().map(cfl).collect::<Vec<_>>(), [1.0, 0.5, 0.25]);
     let e0 = err(&kdk[2]);
     for rows in [&kdk, &heun] {
         for r in rows.iter() {
@@ -920,4 +920,41 @@ fn the_command_line_wins_and_is_named() {
     );
     let resolved = String::from_utf8(o.stdout).unwrap();
     assert!(resolved.contains("body_force = 0.0637") && !resolved.contains("reynolds = 64000"));
+}
+
+/// `integrator.cfl` is a fraction of each scheme's own stable step, so the shipped files
+/// run at any resolution their scene allows (before: `--set scene.nx=80` on the laminar
+/// file was refused at its own cfl, "allowed <= 0.61875", and nx = 160 at 0.309): `check`
+/// accepts them, and the step it will take is the file's cfl times the scheme's limit.
+#[test]
+fn resolution_changes_just_work_at_the_files_cfl() {
+    // The turbulent channels allow nx <= 94 at Re = 64,000 (first layer at y+ >= 30).
+    for (file, cfl, nxs) in [
+        ("poiseuille-laminar.toml", 0.8, &[20, 80, 160][..]),
+        ("channel-mixing-length.toml", 0.8, &[20, 80]),
+        ("channel-glm.toml", 0.5, &[20, 80]),
+    ] {
+        for &nx in nxs {
+            for scheme in ["kick-drift-kick", "weak2", "euler-maruyama"] {
+                let nx_set = format!("scene.nx={nx}");
+                let sch = format!("integrator.scheme=\"{scheme}\"");
+                let o = common::command("check", file, &[&nx_set, &sch])
+                    .output()
+                    .unwrap();
+                let out = String::from_utf8_lossy(&o.stdout);
+                assert!(
+                    o.status.success(),
+                    "{file} nx = {nx} {scheme}: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                let derived = out.split_once("# derived").expect("derived values").1;
+                let d: serde_json::Value = serde_json::from_str(derived).unwrap();
+                let (dt, limit) = (d["dt"].as_f64().unwrap(), d["dt_limit"].as_f64().unwrap());
+                assert!(
+                    (dt / limit - cfl).abs() < 1e-12,
+                    "{file} nx = {nx} {scheme}: dt {dt} against the limit {limit}"
+                );
+            }
+        }
+    }
 }

@@ -39,11 +39,9 @@ fn default_case_is_within_the_resolution_study_bounds() {
 fn eq2_viscous_form_shows_its_lattice_viscosity_deficit() {
     // Eq. 2 on a square lattice: sum_b V x^2 y^2 W'/r^3 gives nu_eff = 0.886 nu at
     // h/dx = 1.5 (Wendland C2), so the flow runs fast: at t = 2000 s u_max is ~4 % high.
-    // Its stronger damping along r_ab limits kick-drift-kick to cfl 0.315 here.
-    let r = channel::integrate(
-        &spec(&["scene.viscous_form=\"monaghan\"", "integrator.cfl=0.3"]),
-        false,
-    );
+    // Its stronger damping along r_ab limits kick-drift-kick to 0.315 of the base step
+    // here; the file's cfl is a fraction of that limit.
+    let r = channel::integrate(&spec(&["scene.viscous_form=\"monaghan\""]), false);
     let e = r.errors.last().unwrap().rel_l2;
     assert!(e > 0.02 && e < 0.06, "{e}");
 }

@@ -383,9 +383,12 @@ pub struct IntegratorSpec {
     /// Default: the scene's own (`weak2` for SPH channels, `exponential` for
     /// homogeneous ensembles); see [`EnsembleSpec::scheme`].
     pub scheme: Option<Scheme>,
-    /// Time step (s); default from the stability limits.
+    /// Time step (s); default `cfl` times the scheme's stable step.
     pub dt: Option<f64>,
-    /// Fraction of the stability limits used for the automatic step.
+    /// The automatic step as a fraction (0 to 1] of the scheme's own stable step on the
+    /// scene: for a channel the acoustic, viscous, body-force and density-diffusion limits
+    /// as the scheme tolerates them (`Poiseuille::stable_step_limit`), so the same value
+    /// serves every resolution; for a homogeneous ensemble `cfl / max(omega, |S|)`.
     #[serde(default = "default_cfl")]
     pub cfl: f64,
     /// The base step of every member's Wiener process (s), for runs with noise: `dt` must

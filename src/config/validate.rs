@@ -415,19 +415,10 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 "the stable step of scheme {} on this scene (from the acoustic, viscous and body-force limits)",
                 spec.scheme().name()
             );
-            match spec.integrator.dt {
-                Some(dt) if dt > limit => {
-                    return Err(c.range("integrator.dt", dt, &format!("<= {limit:.4e} s, {why}")));
-                }
-                None if spec.integrator.cfl * scene.base_step() > limit => {
-                    let cfl_max = limit / scene.base_step();
-                    return Err(c.range(
-                        "integrator.cfl",
-                        spec.integrator.cfl,
-                        &format!("<= {cfl_max} (dt <= {limit:.4e} s), {why}"),
-                    ));
-                }
-                _ => {}
+            // `integrator.cfl` (at most 1) is a fraction of this limit: only a given dt can
+            // exceed it.
+            if let Some(dt) = spec.integrator.dt.filter(|dt| *dt > limit) {
+                return Err(c.range("integrator.dt", dt, &format!("<= {limit:.4e} s, {why}")));
             }
         }
         kind => {

@@ -151,7 +151,14 @@ pub fn same_bits(one: &std::path::Path, merged: &std::path::Path) {
         let mut v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
                 .unwrap();
-        for k in ["wall_seconds", "particle_steps_per_second", "threads"] {
+        // How the result was made, not what it is: time, speed, threads, and the steps a
+        // resumed run found already taken.
+        for k in [
+            "wall_seconds",
+            "particle_steps_per_second",
+            "threads",
+            "steps_resumed",
+        ] {
             v.as_object_mut().unwrap().remove(k);
         }
         v

@@ -59,11 +59,12 @@ pub struct ChannelRun {
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
 }
 
-/// The step the run uses: `integrator.dt`, or `cfl` times the scene's base step.
+/// The step the run uses: `integrator.dt`, or `cfl` times the scheme's stable step on
+/// the scene (so a resolution change keeps the same fraction of it).
 pub fn step_size(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
     spec.integrator
         .dt
-        .unwrap_or_else(|| spec.integrator.cfl * scene.base_step())
+        .unwrap_or_else(|| spec.integrator.cfl * scene.stable_step_limit(spec.scheme()))
 }
 
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
@@ -509,6 +510,7 @@ pub fn resume(
         "wall_reflections": r.wall_reflections,
         "wall_seconds": r.wall_seconds,
         "threads": rayon::current_num_threads(),
+        "steps_resumed": r.steps_resumed,
         "particle_steps_per_second": rate,
         // The file's own value where it gives one (the solved 1-D channel's is that to
         // rounding: 63999.999999999935).

@@ -693,6 +693,7 @@ pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json
         "scheme": spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
         "threads": r.threads,
+        "steps_resumed": r.steps_resumed,
         "particle_steps_per_second": (r.fluid * m) as f64 * (r.steps - r.steps_resumed) as f64 / r.wall_seconds.max(1e-12),
         // The file's own value where it gives one (the solved 1-D channel's is that to
         // rounding: 63999.999999999935).

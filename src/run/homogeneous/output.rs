@@ -245,6 +245,7 @@ fn summarize(
         "scheme": loaded.spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
         "threads": r.threads,
+        "steps_resumed": r.steps_resumed,
         "particle_steps_per_second": ps,
         "max_deviation_from_reference_in_se": if m > 1 { s.max_deviation_in_se(&r.reference) } else { f64::NAN },
         "max_deviation_from_lrr_ip_in_se": if m > 1 && !r.lrr_ip.is_empty() { s.max_deviation_in_se(&r.lrr_ip) } else { f64::NAN },

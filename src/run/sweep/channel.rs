@@ -19,7 +19,7 @@ use anyhow::{Context, Result};
 pub struct Row {
     pub scheme: Scheme,
     pub dt: f64,
-    /// `dt` over the scene's base step (`h/c0`, viscous and body-force limits).
+    /// `dt` over the scheme's stable step on the scene (what `integrator.cfl` means).
     pub cfl: f64,
     pub nx: usize,
     /// `ok`, `refused` (before the run) or `failed` (during it).
@@ -90,7 +90,7 @@ pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
                     s.integrator.dt = Some(dt);
                     s.scene.nx = Some(nx);
                 });
-                let row = one(point, scheme, dt, dt / scene.base_step(), nx);
+                let row = one(point, scheme, dt, dt / scene.stable_step_limit(scheme), nx);
                 if opts.progress {
                     println!("{}", row.csv());
                 }
