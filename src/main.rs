@@ -46,6 +46,9 @@ struct RunArgs {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Print the configuration reference (every key: meaning, unit, default, allowed
+    /// values, scenes) as Markdown; docs/configuration.md is its output.
+    Keys,
     /// Run an ensemble and write run.h5, summary.json and plots.
     Run {
         #[command(flatten)]
@@ -153,7 +156,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // `check` computes nothing worth stopping cleanly for: signals keep their default.
-    let stepping = !matches!(cli.command, Command::Check { .. });
+    let stepping = !matches!(cli.command, Command::Check { .. } | Command::Keys);
     if stepping {
         if let Err(e) = run::interrupt::install() {
             eprintln!("error: cannot install the SIGINT/SIGTERM handler: {e}");
@@ -314,6 +317,10 @@ impl RunArgs {
 
 fn real_main(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Keys => {
+            print!("{}", config::reference::markdown());
+            Ok(())
+        }
         Command::Check { spec } => {
             let loaded = config::load(&spec.ensemble, &spec.set)?;
             preflight(&loaded)?;

@@ -7,6 +7,7 @@
 //! stored with every run.
 
 mod load;
+pub mod reference;
 mod spec;
 pub mod validate;
 
