@@ -194,3 +194,61 @@ fn turbulent_channel_same_bits_on_one_and_two_threads_for_both_schemes() {
         assert_eq!(bits(&a.frames.nu_t), bits(&b.frames.nu_t), "{scheme}");
     }
 }
+
+/// The stress the particles exchange against their own estimate of it. Near each wall
+/// the bin mean of `(nu + nu_T) du/dy` of each particle (SPH gradient, `nu_T` from it)
+/// exceeds the force balance `u*^2 (1 - y/e)` by 7-14 % where the mixing length is not
+/// capped (z < 0.2 e): it is each particle's estimate, its SPH gradient and a `nu_T`
+/// computed from the same gradient (the estimate goes with its square). The momentum the pair
+/// forces carry across each plane, which is what balances the body force, keeps to the
+/// force balance, and the wall pairs pass the wall stress (the stress wall function's
+/// `u*^2`) across the wall's plane. The default case, averaged over 0.5-1 s (over 0.1-0.2 s
+/// the near-wall flow is still adjusting from the 1-D profile: the flux there is 0.03 u*^2
+/// above the steady balance). Bound 0.02 u*^2: measured 0.007-0.008.
+#[test]
+fn the_pair_forces_carry_the_force_balance_where_the_particles_estimate_overshoots() {
+    let loaded = load(&[]);
+    let r = channel::integrate(&loaded, false);
+    assert!(r.failure.is_none());
+    let scene = &r.scene;
+    let bins = channel::profiles::Bins::new(scene);
+    let avg: Vec<&channel::profiles::ProfileFrame> = r
+        .profiles
+        .iter()
+        .filter(|f| f.time >= 0.5 - 1e-12)
+        .collect();
+    let n = avg.len() as f64;
+    let u2 = scene.body_force * 0.5 * scene.width;
+    let mean = |get: &dyn Fn(&channel::profiles::ProfileFrame) -> f64| {
+        avg.iter().map(|f| get(f)).sum::<f64>() / n
+    };
+    for w in 0..2 {
+        let wall = mean(&|f| f.pair_wall[w]) / u2 * if w == 0 { 1.0 } else { -1.0 };
+        assert!((wall - 1.0).abs() < 0.02, "wall {w}: {wall}");
+    }
+    let e = 0.5 * scene.width;
+    let (mut worst_pair, mut worst_estimate) = (0.0f64, 0.0f64);
+    for (b, y) in bins.centres().iter().enumerate() {
+        let z = y.min(scene.width - y);
+        if z > 0.2 * e {
+            continue;
+        }
+        let balance = 1.0 - y / e;
+        let pair = mean(&|f| f.pair[b]) / u2;
+        let estimate = mean(&|f| f.total[b]) / u2;
+        eprintln!(
+            "y = {:.2} mm: balance {balance:.3}, pair {pair:.3}, estimate {estimate:.3}",
+            y * 1e3
+        );
+        worst_pair = worst_pair.max((pair - balance).abs());
+        worst_estimate = worst_estimate.max((estimate - balance).abs());
+    }
+    assert!(
+        worst_pair < 0.02,
+        "pair flux off the force balance by {worst_pair}"
+    );
+    assert!(
+        worst_estimate > 0.05,
+        "the estimate's near-wall excess is gone: {worst_estimate}"
+    );
+}

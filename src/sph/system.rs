@@ -547,6 +547,83 @@ impl<const D: usize> SphSystem<D> {
         acc
     }
 
+    /// The streamwise momentum flux the particles' pair forces carry across each plane
+    /// `y = planes[k]`, per unit mass and area (a kinematic shear stress, m^2/s^2): for
+    /// every pair with one particle below the plane and one above, the x-force on the
+    /// lower one from the upper (pressure and viscous term of [`Self::rates`], the wall
+    /// pairs' as the wall treatment sets them: the stress wall function's pairs carry
+    /// `u*^2`), over `rho_0` and the plane's area (the periodic length, times the depth
+    /// in 3-D). In a steady channel it is `u*^2 (1 - y/e)` whatever the particles'
+    /// arrangement: the momentum the particles exchange, where `(nu + nu_T) du/dy` of
+    /// each particle is only an estimate of it. Uses the fields of the last evaluation.
+    pub fn pair_shear_flux(&self, y: &[f64], planes: &[f64]) -> Vec<f64> {
+        let mut flux = vec![0.0; planes.len()];
+        if !self.cells.is_built() {
+            return flux;
+        }
+        let p = &self.p;
+        let (pos, vel, rho) = self.unpack(y);
+        let turb = self.turbulence.as_ref();
+        let area: f64 = (0..D)
+            .filter(|&d| d != 1)
+            .map(|d| p.period[d].unwrap_or(1.0))
+            .product();
+        let scale = p.mass / (p.eos.rho0 * area);
+        for a in 0..self.n() {
+            if self.kind[a] != ParticleKind::Fluid {
+                continue;
+            }
+            let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
+            let pa2 = self.pressure[a] / (ra * ra);
+            let nu_a = self.total_nu(a);
+            self.cells.for_each_neighbour(xa, |b, r, r2| {
+                if b == a {
+                    return;
+                }
+                let yb = xa[1] - r[1];
+                let fluid = self.kind[b] == ParticleKind::Fluid;
+                // A fluid pair is counted once, from its lower particle.
+                if fluid && yb <= xa[1] {
+                    return;
+                }
+                let (lo, hi) = if yb > xa[1] { (xa[1], yb) } else { (yb, xa[1]) };
+                if !planes.iter().any(|&q| lo < q && q < hi) {
+                    return;
+                }
+                let f = p.kernel.grad_factor(r2.sqrt());
+                let (uv, nu_ab, pb2, rb) = if fluid {
+                    let du: [f64; D] = std::array::from_fn(|i| ua[i] - vel[b][i]);
+                    let nu_ab = match turb {
+                        None => p.nu,
+                        Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
+                    };
+                    (du, nu_ab, self.pressure[b] / (rho[b] * rho[b]), rho[b])
+                } else {
+                    let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
+                    (uv, nu_ab, pb2, ra)
+                };
+                let pair = Pair {
+                    pa2,
+                    pb2,
+                    ra,
+                    rb,
+                    nu_ab,
+                };
+                let mut acc = [0.0; D];
+                self.pair_acceleration(&mut acc, &pair, &uv, &r, r2, f);
+                // The force on the lower particle from the upper: `a`'s own when `a` is
+                // below, the reaction on the wall particle when the wall is below.
+                let sign = if yb > xa[1] { 1.0 } else { -1.0 };
+                for (k, &q) in planes.iter().enumerate() {
+                    if lo < q && q < hi {
+                        flux[k] += sign * scale * acc[0];
+                    }
+                }
+            });
+        }
+        flux
+    }
+
     /// One pair's share of `drho_a/dt`: continuity (eq. 3) with the velocity difference
     /// `du` (a wall particle stands at rest and at `rho_a`), and the delta-SPH density
     /// diffusion `2 delta h c0 V_b (rho_a - rho_b) f` (Molteni & Colagrossi 2009).

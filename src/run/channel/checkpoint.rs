@@ -89,6 +89,27 @@ pub fn write(
         vec![s.profiles.len(), frame_len(bins)],
         pf,
     ));
+    // The pair forces' momentum flux (turbulent channel: the bins', then the two
+    // walls'; empty rows for a laminar one).
+    let pw = s
+        .profiles
+        .first()
+        .map_or(0, |p| p.pair.len() + 2 * usize::from(!p.pair.is_empty()));
+    f.push(Dataset::f64(
+        "/channel/pair_flux",
+        vec![s.profiles.len(), pw],
+        s.profiles
+            .iter()
+            .flat_map(|p| {
+                let walls = if p.pair.is_empty() {
+                    &[][..]
+                } else {
+                    &p.pair_wall[..]
+                };
+                p.pair.iter().chain(walls).copied().collect::<Vec<f64>>()
+            })
+            .collect(),
+    ));
     f.write_checkpoint(path)
 }
 
@@ -112,12 +133,28 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
         .map_err(|e| anyhow!("{shown}: channel/profiles: {e}"))?;
     let width = pd.shape().get(1).copied().unwrap_or(4);
     let nb = width.saturating_sub(4) / 6;
+    // Absent from a checkpoint written before it was recorded: NaN there.
+    let pair: Option<(usize, Vec<f64>)> = file.dataset("channel/pair_flux").ok().and_then(|d| {
+        let w = d.shape().get(1).copied().unwrap_or(0);
+        d.read_raw::<f64>().ok().map(|v| (w, v))
+    });
     let profiles = pd
         .read_raw::<f64>()?
         .chunks_exact(width.max(1))
-        .map(|c| {
+        .enumerate()
+        .map(|(t, c)| {
             let v = |k: usize| c[4 + k * nb..4 + (k + 1) * nb].to_vec();
+            let (pair, pair_wall) = match &pair {
+                Some((w, p)) if *w == nb + 2 && p.len() >= (t + 1) * w => {
+                    let row = &p[t * w..(t + 1) * w];
+                    (row[..nb].to_vec(), [row[nb], row[nb + 1]])
+                }
+                Some((0, _)) => (Vec::new(), [f64::NAN; 2]),
+                _ => (vec![f64::NAN; nb], [f64::NAN; 2]),
+            };
             ProfileFrame {
+                pair,
+                pair_wall,
                 time: c[0],
                 u_star: [c[1], c[2]],
                 bulk: c[3],

@@ -436,6 +436,22 @@ pub fn resume(
             mean,
         ));
     }
+    if turbulent {
+        // The pair forces' flux across the two walls' planes: what the wall pairs pass.
+        file.push(Dataset::f64(
+            "/profiles/shear_stress/pair_flux_wall",
+            vec![t_count, 2],
+            r.profiles.iter().flat_map(|f| f.pair_wall).collect(),
+        ));
+        let n = avg.len().max(1) as f64;
+        file.push(Dataset::f64(
+            "/profiles/average/shear_stress/pair_flux_wall",
+            vec![2],
+            (0..2)
+                .map(|w| avg.iter().map(|f| f.pair_wall[w]).sum::<f64>() / n)
+                .collect(),
+        ));
+    }
     file.push(Dataset::f64(
         "/profiles/average/time_range",
         vec![2],

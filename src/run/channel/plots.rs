@@ -202,11 +202,26 @@ pub fn turbulent(
             .map(|(y, m)| (y * 1e3, m / u2))
             .collect()
     };
-    let (visc, eddy, total) = (
+    let (visc, eddy, total, pair) = (
         scaled(|f| &f.viscous),
         scaled(|f| &f.eddy),
         scaled(|f| &f.total),
+        scaled(|f| &f.pair),
     );
+    // What the wall pairs pass: the pair forces' flux across each wall's plane, drawn on
+    // the walls (the stress wall function makes it the near-wall particles' u*^2).
+    let n = avg.len().max(1) as f64;
+    let wall_flux: [f64; 2] =
+        std::array::from_fn(|w| avg.iter().map(|f| f.pair_wall[w]).sum::<f64>() / n);
+    let wall = Series::markers(
+        "passed by the wall pairs (across y = 0 and y = W)",
+        vec![
+            (0.0, wall_flux[0] / u2),
+            (r.scene.width * 1e3, wall_flux[1] / u2),
+        ],
+        3,
+    )
+    .shaped(crate::io::plot::Shape::Diamond);
     let exact = Series::line(
         "force balance (1 - y/e)",
         vec![(0.0, 1.0), (r.scene.width * 1e3, -1.0)],
@@ -215,7 +230,7 @@ pub fn turbulent(
     plot(
         &out.join("shear_stress.png"),
         &Figure {
-            title: "Turbulent channel: shear stress / u*^2 (time-averaged bin means)",
+            title: "Turbulent channel: shear stress / u*^2 (time-averaged)",
             x_label: "height y (mm)",
             y_label: "stress / u*^2",
             log_x: false,
@@ -224,9 +239,16 @@ pub fn turbulent(
         },
         &[
             exact,
-            Series::line("total nu dU/dy + nu_T dU/dy (line)", total, 0),
-            Series::markers("eddy nu_T dU/dy", eddy, 1),
-            Series::markers("viscous nu dU/dy", visc, 2),
+            Series::line(
+                "(nu + nu_T) du/dy of each particle, bin mean (line)",
+                total,
+                0,
+            ),
+            Series::markers("eddy nu_T du/dy", eddy, 1),
+            Series::markers("viscous nu du/dy", visc, 2),
+            Series::markers("carried by the pair forces across each bin centre", pair, 4)
+                .shaped(crate::io::plot::Shape::Square),
+            wall,
         ],
     )
 }

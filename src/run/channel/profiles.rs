@@ -18,6 +18,14 @@ pub struct ProfileFrame {
     pub eddy: Vec<f64>,
     /// `viscous + eddy`.
     pub total: Vec<f64>,
+    /// The streamwise momentum flux the pair forces carry across the plane at each bin
+    /// centre ([`SphSystem::pair_shear_flux`]; turbulent channel, else empty): what the
+    /// particles exchange, of which `total` is each particle's own estimate. The mean of
+    /// the fluxes across the bin's two edges (planes between particle rows).
+    pub pair: Vec<f64>,
+    /// The flux across the lower and the upper wall's plane (`y = 0`, `y = W`): the
+    /// stress the wall pairs pass (NaN for a laminar channel).
+    pub pair_wall: [f64; 2],
     /// Mean friction velocity of the near-wall particles of the lower and upper wall.
     pub u_star: [f64; 2],
     /// Mean streamwise velocity of all fluid particles.
@@ -92,7 +100,21 @@ pub fn sample<const D: usize>(
             .collect()
     };
     let (viscous, eddy) = (col(3), col(4));
+    // Across the bin edges (between the particle rows of the lattice), then each bin's
+    // two edges averaged: exact for a stress linear in y.
+    let edges: Vec<f64> = (0..=bins.count).map(|k| k as f64 * bins.width).collect();
+    let (pair, pair_wall) = if turb {
+        let e = sys.pair_shear_flux(y, &edges);
+        (
+            (0..bins.count).map(|b| 0.5 * (e[b] + e[b + 1])).collect(),
+            [e[0], e[bins.count]],
+        )
+    } else {
+        (Vec::new(), [f64::NAN; 2])
+    };
     ProfileFrame {
+        pair,
+        pair_wall,
         time: t,
         u: col(0),
         u_ref: col(1),
@@ -133,6 +155,7 @@ pub fn quantities(turbulent: bool) -> Vec<(&'static str, Quantity)> {
             ("shear_stress/viscous", |f| &f.viscous),
             ("shear_stress/eddy", |f| &f.eddy),
             ("shear_stress/total", |f| &f.total),
+            ("shear_stress/pair_flux", |f| &f.pair),
         ]);
     }
     q
