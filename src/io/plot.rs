@@ -113,6 +113,15 @@ pub enum Legend {
     LowerLeft,
 }
 
+/// A derived ratio for a summary (`omega dt`): 12 significant digits, so that the
+/// product's last-bit rounding (0.15000000000000002) does not show.
+pub fn tidy(v: f64) -> f64 {
+    if !v.is_finite() || v == 0.0 {
+        return v;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 /// A number for a message: six significant digits at most, trailing zeros dropped.
 pub fn short(v: f64) -> String {
     linear_label(v)
@@ -510,6 +519,14 @@ fn draw_side_legend(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_tidy_ratio_drops_the_products_last_bit() {
+        assert_eq!(super::tidy(3.0 * 0.05), 0.15);
+        assert_eq!(super::tidy(0.1 + 0.2), 0.3);
+        assert_eq!(super::tidy(1.0 / 3.0), 0.333333333333);
+        assert!(super::tidy(f64::NAN).is_nan());
+    }
+
     #[test]
     fn every_log_axis_carries_at_least_three_labelled_ticks_inside_it() {
         for lo in [1.1e-7, 0.011, 0.3, 1.0, 7.7, 123.0] {

@@ -241,7 +241,7 @@ fn summarize(
         "particles": r.scene.particles,
         "steps": r.steps,
         "dt": r.dt,
-        "omega_dt": r.scene.omega * r.dt,
+        "omega_dt": crate::io::plot::tidy(r.scene.omega * r.dt),
         "scheme": loaded.spec.scheme().name(),
         "wall_seconds": r.wall_seconds,
         "threads": r.threads,

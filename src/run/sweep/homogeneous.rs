@@ -230,8 +230,8 @@ fn one(
         }
     };
     let sc = Homogeneous::from_spec(&loaded.spec);
-    row.omega_dt = sc.omega * dt;
-    row.shear_dt = sc.shear_rate * dt;
+    row.omega_dt = crate::io::plot::tidy(sc.omega * dt);
+    row.shear_dt = crate::io::plot::tidy(sc.shear_rate * dt);
     let r = match integrate(&loaded, false) {
         Ok(r) => r,
         Err(e) => {
