@@ -899,7 +899,11 @@ fn the_command_line_wins_and_is_named() {
     one_line_error(
         &e,
         "a word for nx",
-        &["--set scene.nx=twenty:", "whole number"],
+        &[
+            "--set scene.nx=twenty:",
+            "whole number",
+            "allowed 4 to 4000",
+        ],
     );
     assert!(!e.contains(".toml"), "{e}");
     let e = err("scene.nx=2");

@@ -307,6 +307,13 @@ fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Loaded, Config
                 "missing (required)".into()
             };
         }
+        // A value of the wrong type: say what the key allows (the configuration
+        // reference's range), not only the type the parser wanted.
+        if message.starts_with("invalid type") || message.starts_with("invalid value") {
+            if let Some(k) = super::reference::KEYS.iter().find(|k| k.key == key) {
+                message = format!("{message}; allowed {}", k.allowed);
+            }
+        }
         ConfigError::Key {
             file: path.to_path_buf(),
             key,
