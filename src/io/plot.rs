@@ -122,6 +122,26 @@ pub fn tidy(v: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
+/// A point's label on a plot: three significant digits (`5.08e-4`, `0.025`, `2.5`).
+pub fn brief(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if v.abs() < 1e-2 || v.abs() >= 1e4 {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        return format!("{m}e{e}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// A number for a message: six significant digits at most, trailing zeros dropped.
 pub fn short(v: f64) -> String {
     linear_label(v)
@@ -519,6 +539,15 @@ fn draw_side_legend(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_points_label_has_three_significant_digits() {
+        assert_eq!(super::brief(0.000507905), "5.08e-4");
+        assert_eq!(super::brief(0.025), "0.025");
+        assert_eq!(super::brief(0.078125), "0.0781");
+        assert_eq!(super::brief(2.5), "2.5");
+        assert_eq!(super::brief(1.25), "1.25");
+    }
+
     #[test]
     fn a_tidy_ratio_drops_the_products_last_bit() {
         assert_eq!(super::tidy(3.0 * 0.05), 0.15);

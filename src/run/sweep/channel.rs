@@ -166,7 +166,7 @@ fn plots(
             let xy: Vec<(f64, f64)> = pts.iter().map(|r| (r.wall_seconds, r.error)).collect();
             let labels = pts
                 .iter()
-                .map(|r| format!("dt {}", crate::io::plot::short(r.dt)))
+                .map(|r| format!("dt {}", crate::io::plot::brief(r.dt)))
                 .collect();
             series.push(Series::line("", xy.clone(), colour));
             series.push(

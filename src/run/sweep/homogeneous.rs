@@ -290,7 +290,9 @@ fn plots(rows: &[Row], axes: &Axes, out: &Path) -> Result<()> {
             }
             let name = format!("{} N={n} M={m}", scheme.name());
             let dt_labels = |pts: &[&Row]| -> Vec<String> {
-                pts.iter().map(|r| format!("dt {}", short(r.dt))).collect()
+                pts.iter()
+                    .map(|r| format!("dt {}", crate::io::plot::brief(r.dt)))
+                    .collect()
             };
             pts.sort_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds));
             let xy = |f: &dyn Fn(&Row) -> f64| -> Vec<(f64, f64)> {
