@@ -215,6 +215,9 @@ fn an_interrupt_stops_cleanly_and_leaves_the_previous_result_untouched() {
             err.contains("run stopped at step") && err.contains("unchanged"),
             "{err}"
         );
+        // Asked for, not an error: said as what happened, with the time once.
+        assert!(err.trim_start().starts_with("stopped: "), "{err}");
+        assert_eq!(err.matches("t = ").count(), 1, "{err}");
         assert_eq!(snapshot(&out), before);
         no_leftovers(dir.path());
     }
