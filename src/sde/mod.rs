@@ -239,10 +239,18 @@ pub trait SdeSystem {
         out[s.positions.clone()].copy_from_slice(&y[s.velocities.clone()]);
     }
 
+    /// The blocks of the splitting's O step at `y` (the coefficients of the last
+    /// evaluation, refreshed where the system keeps a mean that moves with the positions):
+    /// the integrator takes the exact Ornstein–Uhlenbeck step of each ([`split::ou_step`]).
+    /// `None`: the system takes its O step itself ([`Self::ornstein_uhlenbeck`]).
+    fn ou_blocks(&mut self, _t: f64, _y: &[f64]) -> Result<Option<split::OuBlocks>, StepError> {
+        Ok(None)
+    }
+
     /// The exact Ornstein–Uhlenbeck step of the velocity fluctuation over `dt` (the "O"
     /// of the BAOAB splitting), from the step's unit normals `xi` ([`Self::noise_dim`] of
-    /// them, drawn by the integrator); only a system with diffusion that is stepped by
-    /// [`Scheme::KickDriftKick`] is asked for it.
+    /// them, drawn by the integrator), for a system without [`Self::ou_blocks`]; only a
+    /// system with diffusion that is stepped by [`Scheme::KickDriftKick`] is asked for it.
     fn ornstein_uhlenbeck(
         &mut self,
         _t: f64,

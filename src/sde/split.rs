@@ -23,7 +23,61 @@
 //! step, so where the positions stand does not enter it.
 
 use super::{SdeSystem, Stage, StepError};
+use rayon::prelude::*;
 use std::ops::Range;
+
+/// The O step of a particle system as blocks of three components: block `b` moves the
+/// components `comps[b]` about `mean[b]` under `dx = g[b] (x - mean[b]) dt + sqrt(q[b]) dW`,
+/// driven by the step's increments `xi[xi_at[b] .. xi_at[b] + 3]` (an SPH particle's `u`,
+/// `v` and `w` or `w'`, with its own G and `C0 eps`).
+#[derive(Clone, Debug, Default)]
+pub struct OuBlocks {
+    pub comps: Vec<[usize; 3]>,
+    pub mean: Vec<[f64; 3]>,
+    pub g: Vec<[[f64; 3]; 3]>,
+    pub q: Vec<f64>,
+    pub xi_at: Vec<usize>,
+}
+
+/// The exact step of every block over `dt` with the coefficients frozen:
+/// `x = m + exp(G dt) (x - m) + L xi`, `L L^T` the step's covariance
+/// ([`super::linear::ou_step3`]); blocks in parallel (each its own, so the same bits on any
+/// thread count).
+pub fn ou_step(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Result<(), StepError> {
+    let nb = b.comps.len();
+    if [b.mean.len(), b.g.len(), b.q.len(), b.xi_at.len()]
+        .iter()
+        .any(|&l| l != nb)
+    {
+        return Err(StepError::new("the O step's blocks disagree in length"));
+    }
+    if let Some(k) =
+        (0..nb).find(|&k| b.xi_at[k] + 3 > xi.len() || b.comps[k].iter().any(|&c| c >= y.len()))
+    {
+        return Err(StepError::new(format!(
+            "the O step's block {k} leaves the state or the step's increments"
+        )));
+    }
+    let y0: &[f64] = y;
+    let new: Vec<[f64; 3]> = (0..nb)
+        .into_par_iter()
+        .map(|k| {
+            let (mean, c) = (&b.mean[k], &b.comps[k]);
+            let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
+            let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
+            let x = &xi[b.xi_at[k]..b.xi_at[k] + 3];
+            std::array::from_fn(|i| {
+                mean[i] + (0..3).map(|j| e[i][j] * f[j] + l[i][j] * x[j]).sum::<f64>()
+            })
+        })
+        .collect();
+    for (c, v) in b.comps.iter().zip(&new) {
+        for j in 0..3 {
+            y[c[j]] = v[j];
+        }
+    }
+    Ok(())
+}
 
 /// Where a particle system keeps its positions and velocities: component
 /// `positions.start + i` moves with velocity component `velocities.start + i`. Every
@@ -97,7 +151,10 @@ impl KickDriftKick {
         self.predicted.extend_from_slice(y);
         // `Integrator::begin` has refused a noisy system without a Wiener process.
         if let Some(xi) = xi.filter(|_| sys.has_diffusion()) {
-            sys.ornstein_uhlenbeck(t, dt, y, xi)?;
+            match sys.ou_blocks(t, y)? {
+                Some(blocks) => ou_step(&blocks, dt, y, xi)?,
+                None => sys.ornstein_uhlenbeck(t, dt, y, xi)?,
+            }
             for (m, v) in self.predicted[vel.clone()].iter_mut().zip(&y[vel.clone()]) {
                 *m = 0.5 * (*m + v);
             }

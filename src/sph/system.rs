@@ -1365,28 +1365,20 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         }
     }
 
-    /// The exact step of each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
+    /// The O step's blocks: each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
     /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
-    /// evaluation (the slab profile refreshed to this step's): the O of BAOAB. Particle
-    /// `i` takes the normals `xi[3i..3i + 3]` the integrator drew.
-    fn ornstein_uhlenbeck(
+    /// evaluation (the slab profile refreshed to this step's positions), driven by the
+    /// particle's three increments `xi[3i..3i + 3]`; the integrator takes the exact step
+    /// ([`crate::sde::split::ou_step`]).
+    fn ou_blocks(
         &mut self,
         _t: f64,
-        dt: f64,
-        y: &mut [f64],
-        xi: &[f64],
-    ) -> Result<(), StepError> {
+        y: &[f64],
+    ) -> Result<Option<crate::sde::split::OuBlocks>, StepError> {
         if self.langevin.is_none() {
             return Err(StepError::new("this SPH system has no Langevin model"));
         }
         let n = self.n();
-        if xi.len() != 3 * n {
-            return Err(StepError::new(format!(
-                "the O step needs {} normals, was given {}",
-                3 * n,
-                xi.len()
-            )));
-        }
         if self.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab) {
             let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
             self.slab_fields(&pos);
@@ -1395,42 +1387,20 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 return Err(StepError::new(e));
             }
         }
-        let (_, rest) = y.split_at_mut(n * D);
-        let (u, rest) = rest.split_at_mut(n * D);
-        let wp = &mut rest[n..];
-        let this = &*self;
-        let (uv, wv) = (as_vectors::<D>(u), &*wp);
-        let new: Vec<[f64; 3]> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                if this.kind[i] != ParticleKind::Fluid {
-                    return [0.0; 3];
-                }
-                let c = &this.lfields.coef[i];
-                let mean = &this.lfields.mean_u[i];
-                let f = this.fluctuation(uv, wv, i);
-                let (e, l) = crate::sde::linear::ou_step3(&c.g, c.c0 * c.eps, dt);
-                let xi = &xi[3 * i..3 * i + 3];
-                std::array::from_fn(|k| {
-                    mean[k]
-                        + (0..3)
-                            .map(|j| e[k][j] * f[j] + l[k][j] * xi[j])
-                            .sum::<f64>()
-                })
-            })
+        let fluid: Vec<usize> = (0..n)
+            .filter(|&i| self.kind[i] == ParticleKind::Fluid)
             .collect();
-        for (i, v) in new.iter().enumerate() {
-            if self.kind[i] != ParticleKind::Fluid {
-                continue;
-            }
-            for k in 0..D {
-                u[i * D + k] = v[k];
-            }
-            if D == 2 {
-                wp[i] = v[2];
-            }
-        }
-        Ok(())
+        let coef = &self.lfields.coef;
+        Ok(Some(crate::sde::split::OuBlocks {
+            comps: fluid
+                .iter()
+                .map(|&i| std::array::from_fn(|c| self.noise_component(3 * i + c)))
+                .collect(),
+            mean: fluid.iter().map(|&i| self.lfields.mean_u[i]).collect(),
+            g: fluid.iter().map(|&i| coef[i].g).collect(),
+            q: fluid.iter().map(|&i| coef[i].c0 * coef[i].eps).collect(),
+            xi_at: fluid.iter().map(|&i| 3 * i).collect(),
+        }))
     }
 
     /// The SPH forces and, with the GLM, the Langevin drift `G_a (u_a - <u>_a)` of each
