@@ -951,8 +951,7 @@ fn resolution_changes_just_work_at_the_files_cfl() {
                     "{file} nx = {nx} {scheme}: {}",
                     String::from_utf8_lossy(&o.stderr)
                 );
-                let derived = out.split_once("# derived").expect("derived values").1;
-                let d: serde_json::Value = serde_json::from_str(derived).unwrap();
+                let d = common::derived(&out);
                 let (dt, limit) = (d["dt"].as_f64().unwrap(), d["dt_limit"].as_f64().unwrap());
                 assert!(
                     (dt / limit - cfl).abs() < 1e-12,

@@ -255,11 +255,7 @@ fn every_scheme_serves_the_glm_and_check_says_which() {
             "{scheme}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        let derived = out
-            .split_once("# derived")
-            .expect("check prints the derived values")
-            .1;
-        let d: serde_json::Value = serde_json::from_str(derived).unwrap();
+        let d = common::derived(&out);
         assert_eq!(d["scheme"], scheme, "{out}");
         assert!(
             d["dt"].as_f64().unwrap() <= d["dt_limit"].as_f64().unwrap(),

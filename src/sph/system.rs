@@ -394,7 +394,7 @@ impl<const D: usize> SphSystem<D> {
         record: &mut Vec<(u32, [f64; D], f64)>,
     ) -> ([f64; D], f64) {
         let p = &self.p;
-        let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
+        let (xa, ra) = (&pos[a], rho[a]);
         let pa2 = self.pressure[a] / (ra * ra);
         let turb = if TURB { self.turbulence.as_ref() } else { None };
         let nu_a = if TURB { self.total_nu(a) } else { p.nu };
@@ -408,34 +408,57 @@ impl<const D: usize> SphSystem<D> {
             if REC {
                 record.push((b as u32, r, f));
             }
-            let (rb, pb2, u_cont, u_visc, nu_ab) = match self.kind[b] {
-                ParticleKind::Fluid => {
-                    let mut du = [0.0; D];
-                    for i in 0..D {
-                        du[i] = ua[i] - vel[b][i];
-                    }
-                    let nu_ab = match turb {
-                        None => p.nu,
-                        Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
-                    };
-                    (rho[b], self.pressure[b] / (rho[b] * rho[b]), du, du, nu_ab)
+            let (pair, u_cont, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb);
+            drho += self.density_pair(ra, pair.rb, &u_cont, &r, f);
+            self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
+        });
+        (acc, drho)
+    }
+
+    /// What fluid particle `a` (`p_a / rho_a^2 = pa2`, total viscosity `nu_a`) pairs with
+    /// in particle `b`: the [`Pair`], the velocity difference continuity acts on and the
+    /// one the viscous term acts on (a wall particle's from [`Self::wall_pair`]). The one
+    /// place [`Self::rates`] and the diagnostics form a pair.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn pair_with(
+        &self,
+        a: usize,
+        b: usize,
+        pa2: f64,
+        nu_a: f64,
+        (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
+        turb: Option<&EddyViscosityModel>,
+    ) -> (Pair, [f64; D], [f64; D]) {
+        let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
+        let (rb, pb2, u_cont, u_visc, nu_ab) = match self.kind[b] {
+            ParticleKind::Fluid => {
+                let mut du = [0.0; D];
+                for i in 0..D {
+                    du[i] = ua[i] - vel[b][i];
                 }
-                ParticleKind::Wall => {
-                    let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
-                    (ra, pb2, *ua, uv, nu_ab)
-                }
-            };
-            drho += self.density_pair(ra, rb, &u_cont, &r, f);
-            let pair = Pair {
+                let nu_ab = match turb {
+                    None => self.p.nu,
+                    Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
+                };
+                (rho[b], self.pressure[b] / (rho[b] * rho[b]), du, du, nu_ab)
+            }
+            ParticleKind::Wall => {
+                let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
+                (ra, pb2, *ua, uv, nu_ab)
+            }
+        };
+        (
+            Pair {
                 pa2,
                 pb2,
                 ra,
                 rb,
                 nu_ab,
-            };
-            self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
-        });
-        (acc, drho)
+            },
+            u_cont,
+            u_visc,
+        )
     }
 
     /// One pair's pressure (eq. 4) and viscous term (eq. 2 or Morris's) added to `acc`,
@@ -573,7 +596,7 @@ impl<const D: usize> SphSystem<D> {
             if self.kind[a] != ParticleKind::Fluid {
                 continue;
             }
-            let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
+            let (xa, ra) = (&pos[a], rho[a]);
             let pa2 = self.pressure[a] / (ra * ra);
             let nu_a = self.total_nu(a);
             self.cells.for_each_neighbour(xa, |b, r, r2| {
@@ -591,26 +614,9 @@ impl<const D: usize> SphSystem<D> {
                     return;
                 }
                 let f = p.kernel.grad_factor(r2.sqrt());
-                let (uv, nu_ab, pb2, rb) = if fluid {
-                    let du: [f64; D] = std::array::from_fn(|i| ua[i] - vel[b][i]);
-                    let nu_ab = match turb {
-                        None => p.nu,
-                        Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
-                    };
-                    (du, nu_ab, self.pressure[b] / (rho[b] * rho[b]), rho[b])
-                } else {
-                    let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
-                    (uv, nu_ab, pb2, ra)
-                };
-                let pair = Pair {
-                    pa2,
-                    pb2,
-                    ra,
-                    rb,
-                    nu_ab,
-                };
+                let (pair, _, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb);
                 let mut acc = [0.0; D];
-                self.pair_acceleration(&mut acc, &pair, &uv, &r, r2, f);
+                self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
                 // The force on the lower particle from the upper: `a`'s own when `a` is
                 // below, the reaction on the wall particle when the wall is below.
                 let sign = if yb > xa[1] { 1.0 } else { -1.0 };

@@ -165,3 +165,12 @@ pub fn same_bits(one: &std::path::Path, merged: &std::path::Path) {
     };
     assert_eq!(json(one), json(merged));
 }
+
+/// The derived values `check` prints after its `# derived` line.
+pub fn derived(check_stdout: &str) -> serde_json::Value {
+    let text = check_stdout
+        .split_once("# derived")
+        .expect("check prints the derived values")
+        .1;
+    serde_json::from_str(text).unwrap()
+}
