@@ -9,7 +9,8 @@
 //! rows step the slab-pressure case with the exponential scheme (each particle's velocity
 //! block with its own G, two force evaluations per step) and with Heun.
 //!
-//! `cargo bench --bench glm` (each case to t = 0.05 s).
+//! `cargo bench --bench glm [-- --threads N]` (each case to t = 0.05 s; `/ EV` is the
+//! ratio to the eddy-viscosity channel's fluid particle-steps per second).
 
 use langevin_sph::config;
 use langevin_sph::run::{channel, glm};
@@ -27,11 +28,19 @@ fn main() {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "{:<44} {:>7} {:>7} {:>9} {:>12}",
-        "case", "members", "steps", "wall (s)", "p-steps/s"
+        "{:<44} {:>7} {:>7} {:>9} {:>12} {:>8}",
+        "case", "members", "steps", "wall (s)", "p-steps/s", "/ EV"
     );
+    // `-- --threads N` (default 2): the speed targets are for one thread.
+    let args: Vec<String> = std::env::args().collect();
+    let threads = args
+        .iter()
+        .position(|a| a == "--threads")
+        .and_then(|i| args.get(i + 1))
+        .map_or(2, |n| n.parse().expect("--threads N"));
+    println!("threads: {threads}");
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
+        .num_threads(threads)
         .build()
         .unwrap();
     // The eddy-viscosity channel on kick-drift-kick, one member.
@@ -39,13 +48,10 @@ fn main() {
     sets.push("integrator.scheme=\"kick-drift-kick\"".into());
     let loaded = config::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
     let r = pool.install(|| channel::integrate(&loaded, false));
+    let ev = r.fluid as f64 * r.steps as f64 / r.wall_seconds;
     println!(
-        "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e}",
-        "mixing length, kdk 0.5",
-        1,
-        r.steps,
-        r.wall_seconds,
-        r.fluid as f64 * r.steps as f64 / r.wall_seconds
+        "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e} {:>8.3}",
+        "mixing length, kdk 0.5", 1, r.steps, r.wall_seconds, ev, 1.0
     );
     for (name, mean, members) in [
         ("GLM, kernel mean", "kernel", 1),
@@ -86,13 +92,15 @@ fn main() {
         sets.push(format!("ensemble.members={members}"));
         let loaded = config::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
         let r = pool.install(|| glm::integrate(&loaded, false));
+        let ps = (r.fluid * members) as f64 * r.steps as f64 / r.wall_seconds;
         println!(
-            "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e}{}",
+            "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e} {:>8.3}{}",
             name,
             members,
             r.steps,
             r.wall_seconds,
-            (r.fluid * members) as f64 * r.steps as f64 / r.wall_seconds,
+            ps,
+            ps / ev,
             if r.failure.is_some() { "  FAILED" } else { "" }
         );
     }

@@ -71,7 +71,7 @@ pub fn kernel_average<const D: usize, const C: usize>(
         .into_par_iter()
         .map(|a| {
             let mut s = [0.0; C];
-            cells.for_each_neighbour(&pos[a], |b, _, r2| {
+            cells.for_each_neighbour_of(a, pos, |b, _, r2| {
                 let w = volume[b] * kernel.w(r2.sqrt());
                 for c in 0..C {
                     s[c] += w * f[b][c];
@@ -94,13 +94,80 @@ pub fn velocity_gradient<const D: usize, const C: usize>(
 ) -> Vec<[[f64; D]; C]> {
     (0..pos.len())
         .into_par_iter()
-        .map(|a| gradient_at(cells, kernel, pos, rho, a, &u[a], |b| Some((mass[b], u[b]))).0)
+        .map(|a| gradient_at(cells, kernel, pos, rho, a, &u[a], |b| Some((mass[b], u[b]))).g)
         .collect()
 }
 
-/// Eq. 7 at particle `a` with velocity `u_a`, and its moment matrix
-/// `M_kj = -(1/rho_a) sum_b m_b r_k r_j f` (what eq. 7 multiplies the gradient of a linear
-/// field by). `neighbour(b)` gives `(m_b, u_b)` as `a` sees it, or `None` to leave `b` out.
+/// One particle's eq. 7 as it is summed: `g_ij = -(1/rho_a) sum_b m_b (u_a - u_b)_i
+/// dW/dx_j` and the moment matrix `M_kj = -(1/rho_a) sum_b m_b r_k r_j f` (what eq. 7
+/// multiplies the gradient of a linear field by). A pass that gathers several fields at a
+/// particle adds its pairs to this beside its other sums, so every gradient in the code is
+/// this one sum.
+#[derive(Clone, Copy, Debug)]
+pub struct GradientSum<const D: usize, const C: usize> {
+    pub g: [[f64; D]; C],
+    pub m: [[f64; D]; D],
+}
+
+impl<const D: usize, const C: usize> Default for GradientSum<D, C> {
+    fn default() -> Self {
+        Self {
+            g: [[0.0; D]; C],
+            m: [[0.0; D]; D],
+        }
+    }
+}
+
+impl<const D: usize, const C: usize> GradientSum<D, C> {
+    /// The pair `(a, b)`: `u_ab = u_a - u_b`, `r_ab`, and `f = m_b W'(r)/(r rho_a)`.
+    #[inline]
+    pub fn add(&mut self, u_ab: &[f64; C], r: &[f64; D], f: f64) {
+        for i in 0..C {
+            let du = u_ab[i];
+            for j in 0..D {
+                self.g[i][j] -= du * r[j] * f;
+            }
+        }
+        for k in 0..D {
+            for j in 0..D {
+                self.m[k][j] -= r[k] * r[j] * f;
+            }
+        }
+    }
+
+    /// The pair `b` of particle `a` (`u_a`, density `rho_a`) with mass `m_b`, velocity
+    /// `u_b`, separation `r` and `|r|^2 = r2`.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_pair(
+        &mut self,
+        kernel: &Kernel,
+        rho_a: f64,
+        u_a: &[f64; C],
+        m_b: f64,
+        u_b: &[f64; C],
+        r: &[f64; D],
+        r2: f64,
+    ) {
+        let f = m_b * kernel.grad_factor(r2.sqrt()) / rho_a;
+        let du: [f64; C] = std::array::from_fn(|i| u_a[i] - u_b[i]);
+        self.add(&du, r, f);
+    }
+
+    /// Eq. 7 corrected by the inverse of its moment matrix (Bonet & Lok 1999): exact for
+    /// a linear field on any particle arrangement (sliding layers, truncated supports);
+    /// the plain eq. 7 where `M` is singular.
+    pub fn corrected(&self) -> [[f64; D]; C] {
+        invert(&self.m).map_or(self.g, |inv| {
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..D).map(|k| self.g[i][k] * inv[k][j]).sum())
+            })
+        })
+    }
+}
+
+/// Eq. 7 at particle `a` with velocity `u_a`, and its moment matrix ([`GradientSum`]).
+/// `neighbour(b)` gives `(m_b, u_b)` as `a` sees it, or `None` to leave `b` out.
 pub fn gradient_at<const D: usize, const C: usize>(
     cells: &CellList<D>,
     kernel: &Kernel,
@@ -109,35 +176,20 @@ pub fn gradient_at<const D: usize, const C: usize>(
     a: usize,
     u_a: &[f64; C],
     neighbour: impl Fn(usize) -> Option<(f64, [f64; C])>,
-) -> ([[f64; D]; C], [[f64; D]; D]) {
-    let mut g = [[0.0; D]; C];
-    let mut m = [[0.0; D]; D];
-    cells.for_each_neighbour(&pos[a], |b, r, r2| {
+) -> GradientSum<D, C> {
+    let mut sum = GradientSum::default();
+    cells.for_each_neighbour_of(a, pos, |b, r, r2| {
         if b == a {
             return;
         }
-        let Some((m_b, u_b)) = neighbour(b) else {
-            return;
-        };
-        let f = m_b * kernel.grad_factor(r2.sqrt()) / rho[a];
-        for i in 0..C {
-            let du = u_a[i] - u_b[i];
-            for j in 0..D {
-                g[i][j] -= du * r[j] * f;
-            }
-        }
-        for k in 0..D {
-            for j in 0..D {
-                m[k][j] -= r[k] * r[j] * f;
-            }
+        if let Some((m_b, u_b)) = neighbour(b) {
+            sum.add_pair(kernel, rho[a], u_a, m_b, &u_b, &r, r2);
         }
     });
-    (g, m)
+    sum
 }
 
-/// Eq. 7 corrected by the inverse of its moment matrix (Bonet & Lok 1999): exact for a
-/// linear field on any particle arrangement (sliding layers, truncated supports); the
-/// plain eq. 7 where `M` is singular.
+/// Eq. 7 corrected by the inverse of its moment matrix ([`GradientSum::corrected`]).
 pub fn corrected_gradient_at<const D: usize, const C: usize>(
     cells: &CellList<D>,
     kernel: &Kernel,
@@ -147,10 +199,7 @@ pub fn corrected_gradient_at<const D: usize, const C: usize>(
     u_a: &[f64; C],
     neighbour: impl Fn(usize) -> Option<(f64, [f64; C])>,
 ) -> [[f64; D]; C] {
-    let (g, m) = gradient_at(cells, kernel, pos, rho, a, u_a, neighbour);
-    invert(&m).map_or(g, |inv| {
-        std::array::from_fn(|i| std::array::from_fn(|j| (0..D).map(|k| g[i][k] * inv[k][j]).sum()))
-    })
+    gradient_at(cells, kernel, pos, rho, a, u_a, neighbour).corrected()
 }
 
 /// The inverse of a 2 x 2 or 3 x 3 matrix, `None` when (nearly) singular.
@@ -278,7 +327,7 @@ mod tests {
         let plain = gradient_at(&cells2, &kernel, &shifted, &vec![1.0; n], a, &us[a], |b| {
             Some((m, us[b]))
         })
-        .0;
+        .g;
         let corr =
             corrected_gradient_at(&cells2, &kernel, &shifted, &vec![1.0; n], a, &us[a], |b| {
                 Some((m, us[b]))

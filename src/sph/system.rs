@@ -146,13 +146,6 @@ pub struct SphSystem<const D: usize> {
     eta2: f64,
     cells: CellList<D>,
     pressure: Vec<f64>,
-    /// Per fluid particle, its neighbours `(b, r_ab, F_ab)` as the last pair pass found
-    /// them, kept once the splitting asks for position rates (continuity then sums over
-    /// them instead of searching again); `pairs_valid` while they belong to the current
-    /// cell list.
-    pairs: Vec<Vec<(u32, [f64; D], f64)>>,
-    record_pairs: bool,
-    pairs_valid: bool,
     /// Drift evaluations so far (neighbour-search builds).
     pub evaluations: u64,
     /// Fluid particles put back above the reflection plane so far ([`SphParams::reflect_at`]).
@@ -230,8 +223,14 @@ impl<const D: usize> SphSystem<D> {
             .collect();
         let h = p.kernel.h;
         let eta2 = p.eta_over_h * p.eta_over_h * h * h;
-        let cells = CellList::new(p.kernel.support(), p.lo, p.period);
+        let mut cells = CellList::new(p.kernel.support(), p.lo, p.period);
         let n = kind.len();
+        if turbulence.is_some() || langevin.is_some() {
+            // Several passes gather at each fluid particle per build: one search serves
+            // them all (a laminar system keeps its pairs once the splitting asks for
+            // position rates, [`SdeSystem::position_rates`]).
+            cells.keep_pairs(kind.iter().map(|k| *k == ParticleKind::Fluid).collect());
+        }
         let passes = Pass::list(
             turbulence.as_ref().map(|t| t.wall_function),
             langevin.is_some(),
@@ -261,9 +260,6 @@ impl<const D: usize> SphSystem<D> {
             eta2,
             cells,
             pressure: vec![0.0; n],
-            pairs: Vec::new(),
-            record_pairs: false,
-            pairs_valid: false,
             evaluations: 0,
             reflections: 0,
             extra: if langevin.is_some() && D == 2 { n } else { 0 },
@@ -385,29 +381,25 @@ impl<const D: usize> SphSystem<D> {
     /// system has an eddy-viscosity model: monomorphised, so that the laminar pair loop
     /// carries none of its branches.
     #[inline]
-    fn rates<const TURB: bool, const REC: bool>(
+    fn rates<const TURB: bool>(
         &self,
         a: usize,
         pos: &[[f64; D]],
         vel: &[[f64; D]],
         rho: &[f64],
-        record: &mut Vec<(u32, [f64; D], f64)>,
     ) -> ([f64; D], f64) {
         let p = &self.p;
-        let (xa, ra) = (&pos[a], rho[a]);
+        let ra = rho[a];
         let pa2 = self.pressure[a] / (ra * ra);
         let turb = if TURB { self.turbulence.as_ref() } else { None };
         let nu_a = if TURB { self.total_nu(a) } else { p.nu };
         let mut acc = p.body_force;
         let mut drho = 0.0;
-        self.cells.for_each_neighbour(xa, |b, r, r2| {
+        self.cells.for_each_neighbour_of(a, pos, |b, r, r2| {
             if b == a {
                 return;
             }
             let f = p.kernel.grad_factor(r2.sqrt());
-            if REC {
-                record.push((b as u32, r, f));
-            }
             let (pair, u_cont, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb);
             drho += self.density_pair(ra, pair.rb, &u_cont, &r, f);
             self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
@@ -654,14 +646,8 @@ impl<const D: usize> SphSystem<D> {
             }
             ParticleKind::Wall => self.density_pair(ra, ra, ua, r, f),
         };
-        if self.pairs_valid {
-            return self.pairs[a]
-                .iter()
-                .map(|&(b, r, f)| pair(b as usize, &r, f))
-                .sum();
-        }
         let mut drho = 0.0;
-        self.cells.for_each_neighbour(&pos[a], |b, r, r2| {
+        self.cells.for_each_neighbour_of(a, pos, |b, r, r2| {
             if b != a {
                 drho += pair(b, &r, self.p.kernel.grad_factor(r2.sqrt()));
             }
@@ -922,7 +908,7 @@ impl<const D: usize> SphSystem<D> {
         let m = self.p.mass;
         let wall_u = self.boundary_velocity(a, walls);
         let (mut su, mut sp, mut sw, mut swu) = ([0.0; 3], 0.0, 0.0, 0.0);
-        self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+        self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
             let wt = m / rho[b] * self.p.kernel.w(r2.sqrt());
             match (self.kind[b], wall_u) {
                 (ParticleKind::Fluid, _) => {
@@ -955,7 +941,6 @@ impl<const D: usize> SphSystem<D> {
         let (pos, _, rho) = self.unpack(y);
         if !self.cells.is_built_at(pos) {
             self.cells.build(pos);
-            self.pairs_valid = false;
         }
         let walls = self.boundary_velocity_possible();
         let m = self.p.mass;
@@ -965,7 +950,7 @@ impl<const D: usize> SphSystem<D> {
                     return f64::NAN;
                 }
                 let mut sum = 0.0;
-                self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+                self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
                     if self.kind[b] == ParticleKind::Fluid || walls {
                         sum += m / rho[b] * self.p.kernel.w(r2.sqrt());
                     }
@@ -1005,34 +990,28 @@ impl<const D: usize> SphSystem<D> {
         walls: bool,
     ) -> (M3, M3) {
         let m = self.p.mass;
-        let fluid = |b: usize| self.kind[b] == ParticleKind::Fluid;
+        let kernel = &self.p.kernel;
         let wall_u = self.boundary_velocity(a, walls);
         let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c]) };
-        let g =
-            corrected_gradient_at(
-                &self.cells,
-                &self.p.kernel,
-                pos,
-                rho,
-                a,
-                &mean_d(a),
-                |b| match (self.kind[b], wall_u) {
-                    (ParticleKind::Fluid, _) => Some((m, mean_d(b))),
-                    (ParticleKind::Wall, uw) => uw.map(|uw| (m, uw)),
-                },
-            );
-        let mut g3 = [[0.0; 3]; 3];
-        for i in 0..D {
-            for j in 0..D {
-                g3[i][j] = g[i][j];
-            }
-        }
+        let mean_a = mean_d(a);
+        // One gather: eq. 7 of `<u>` and the stress sum, each in the neighbours' order.
+        let mut grad = GradientSum::<D, D>::default();
         let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
-        self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
-            if !fluid(b) {
+        self.cells.for_each_neighbour_of(a, pos, |b, rab, r2| {
+            let fluid = self.kind[b] == ParticleKind::Fluid;
+            if b != a {
+                let u_b = match (fluid, wall_u) {
+                    (true, _) => Some(mean_d(b)),
+                    (false, uw) => uw,
+                };
+                if let Some(u_b) = u_b {
+                    grad.add_pair(kernel, rho[a], &mean_a, m, &u_b, &rab, r2);
+                }
+            }
+            if !fluid {
                 return;
             }
-            let wt = m / rho[b] * self.p.kernel.w(r2.sqrt());
+            let wt = m / rho[b] * kernel.w(r2.sqrt());
             let ub = self.velocity3(vel, w, b);
             let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
             for i in 0..3 {
@@ -1042,6 +1021,13 @@ impl<const D: usize> SphSystem<D> {
             }
             sw += wt;
         });
+        let g = grad.corrected();
+        let mut g3 = [[0.0; 3]; 3];
+        for i in 0..D {
+            for j in 0..D {
+                g3[i][j] = g[i][j];
+            }
+        }
         (g3, r.map(|row| row.map(|v| v / sw)))
     }
 
@@ -1049,7 +1035,7 @@ impl<const D: usize> SphSystem<D> {
     /// particle `a`'s fluid neighbours: what the GLM's pressure force is built on.
     fn kernel_pressure(&self, pos: &[[f64; D]], rho: &[f64], a: usize) -> f64 {
         let (mut sp, mut sw) = (0.0, 0.0);
-        self.cells.for_each_neighbour(&pos[a], |b, _, r2| {
+        self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
             if self.kind[b] == ParticleKind::Fluid {
                 let wt = self.p.mass / rho[b] * self.p.kernel.w(r2.sqrt());
                 sp += wt * self.pressure[b];
@@ -1315,7 +1301,6 @@ impl<const D: usize> SphSystem<D> {
             match self.passes[k] {
                 Pass::DensityPressure => {
                     self.cells.build(pos);
-                    self.pairs_valid = false;
                     let eos = self.p.eos;
                     self.pressure
                         .par_iter_mut()
@@ -1529,9 +1514,6 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         aw.iter_mut().for_each(|v| *v = 0.0);
         // dx/dt = u for fluid; walls are fixed.
         ax.copy_from_slice(&y[n * D..2 * n * D]);
-        let record = self.record_pairs;
-        let mut pairs = std::mem::take(&mut self.pairs);
-        pairs.resize_with(if record { n } else { 0 }, Vec::new);
         let this = &*self;
         let turbulent = this.turbulence.is_some();
         as_vectors_mut::<D>(ax)
@@ -1539,31 +1521,17 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             .zip(&this.kind)
             .filter(|(_, k)| **k == ParticleKind::Wall)
             .for_each(|(v, _)| *v = [0.0; D]);
-        let kernel = |i: usize, rec: &mut Vec<(u32, [f64; D], f64)>| {
-            rec.clear();
-            match (this.kind[i], turbulent, record) {
-                (ParticleKind::Wall, ..) => ([0.0; D], 0.0),
-                (_, true, true) => this.rates::<true, true>(i, pos, vel, rho, rec),
-                (_, true, false) => this.rates::<true, false>(i, pos, vel, rho, rec),
-                (_, false, true) => this.rates::<false, true>(i, pos, vel, rho, rec),
-                (_, false, false) => this.rates::<false, false>(i, pos, vel, rho, rec),
-            }
-        };
-        let rates = as_vectors_mut::<D>(au)
+        as_vectors_mut::<D>(au)
             .par_iter_mut()
-            .zip(arho.par_iter_mut());
-        if record {
-            rates
-                .zip(pairs.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, ((acc, dr), rec))| (*acc, *dr) = kernel(i, rec));
-        } else {
-            rates
-                .enumerate()
-                .for_each_init(Vec::new, |rec, (i, (acc, dr))| (*acc, *dr) = kernel(i, rec));
-        }
-        self.pairs = pairs;
-        self.pairs_valid = record;
+            .zip(arho.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (acc, dr))| {
+                (*acc, *dr) = match (this.kind[i], turbulent) {
+                    (ParticleKind::Wall, _) => ([0.0; D], 0.0),
+                    (_, true) => this.rates::<true>(i, pos, vel, rho),
+                    (_, false) => this.rates::<false>(i, pos, vel, rho),
+                }
+            });
         if self.slab_pressure() {
             // The particles are samples of the flow's PDF, not fluid volumes: their SPH
             // density would only wander (continuity of random velocities), and no force
@@ -1594,12 +1562,18 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     fn position_rates(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
         let n = self.n();
         let (pos, vel, rho) = self.unpack(y);
+        if !self.cells.keeps_pairs() {
+            // From the next build on, the pair pass and this one share one search.
+            let fluid = self
+                .kind
+                .iter()
+                .map(|k| *k == ParticleKind::Fluid)
+                .collect();
+            self.cells.keep_pairs(fluid);
+        }
         if !self.cells.is_built_at(pos) {
             self.cells.build(pos);
-            self.pairs_valid = false;
         }
-        // From now on the pair pass keeps its neighbours for the next call.
-        self.record_pairs = true;
         let (ox, rest) = out.split_at_mut(n * D);
         let (ou, orho) = rest.split_at_mut(n * D);
         let (orho, ow) = orho.split_at_mut(n);
