@@ -4,10 +4,12 @@
 //!
 //! A list can also keep every particle's neighbours as its build found them
 //! ([`CellList::keep_pairs`]): one search per build, then each further pass over the same
-//! positions reads the pairs back ([`CellList::for_each_neighbour_of`]) in the search's
-//! own order and with its own arithmetic, so the sums keep their bits. A pair costs 4
-//! bytes (its neighbour's slot in the sorted positions and its periodic image), not the
-//! separation and kernel values, which are recomputed from the sorted positions.
+//! positions reads the pairs back ([`CellList::for_each_neighbour_of`],
+//! [`CellList::for_each_pair_of`]) in the search's own order and with its own arithmetic,
+//! so the sums keep their bits. A pair costs 12 bytes: its neighbour's slot in the sorted
+//! positions with its periodic image (4), from which the separation is recomputed, and the
+//! kernel's gradient factor `F = W'(r)/r` (8), which the pair forces and the density rate
+//! both read.
 
 use rayon::prelude::*;
 
@@ -16,12 +18,29 @@ const CHUNK: usize = 256;
 /// Bits of a kept pair's code that hold its periodic image (2 per direction).
 const IMAGE_BITS: u32 = 6;
 
-/// One chunk of particles' kept pairs: `code[start[i]..start[i + 1]]` are the pairs of the
-/// chunk's `i`-th particle.
+#[cold]
+#[inline(never)]
+fn not_kept(a: usize) -> ! {
+    panic!("the pairs of particle {a} are not kept for this build")
+}
+
+/// When a list that keeps pairs records them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeepAt {
+    /// In the build: several passes gather at each particle (eddy viscosity, GLM).
+    Build,
+    /// In the first pass after the build, as it searches ([`CellList::recorder`]): the
+    /// pair pass of a laminar splitting, whose only other gather is the density rate.
+    FirstPass,
+}
+
+/// One chunk of particles' kept pairs: `code[start[i]..start[i + 1]]` (and the same range
+/// of `grad`) are the pairs of the chunk's `i`-th particle.
 #[derive(Clone, Debug, Default)]
-struct PairChunk {
+pub struct PairChunk {
     start: Vec<u32>,
     code: Vec<u32>,
+    grad: Vec<f64>,
 }
 
 /// Geometry of the search: the box, which directions are periodic, the search radius.
@@ -41,11 +60,16 @@ pub struct CellList<const D: usize> {
     fast_images: bool,
     /// Whose pairs each build keeps (empty: none).
     keep: Vec<bool>,
+    /// The kernel whose gradient factor the kept pairs hold.
+    kernel: Option<super::Kernel>,
+    keep_at: KeepAt,
     /// Where each particle stands in `sorted` (kept with the pairs).
     slot_of: Vec<u32>,
     chunks: Vec<PairChunk>,
     /// The kept pairs belong to the last build.
     kept: bool,
+    /// The shift of each periodic image code, per direction: `[0, -L, L]`.
+    images: [[f64; 4]; D],
 }
 
 impl<const D: usize> CellList<D> {
@@ -63,17 +87,50 @@ impl<const D: usize> CellList<D> {
             spos: Vec::new(),
             fast_images: false,
             keep: Vec::new(),
+            kernel: None,
+            keep_at: KeepAt::Build,
             slot_of: Vec::new(),
             chunks: Vec::new(),
             kept: false,
+            images: std::array::from_fn(|d| {
+                let l = period[d].unwrap_or(0.0);
+                [0.0, -l, l, 0.0]
+            }),
         }
     }
 
     /// From the next build on, keep the pairs of every particle `i` with `of[i]` (the
-    /// points later passes gather at); the others are searched again when asked.
-    pub fn keep_pairs(&mut self, of: Vec<bool>) {
+    /// points later passes gather at), with `kernel`'s gradient factor; the others are
+    /// searched again when asked.
+    pub fn keep_pairs(&mut self, of: Vec<bool>, kernel: super::Kernel, at: KeepAt) {
         self.keep = of;
+        self.kernel = Some(kernel);
+        self.keep_at = at;
         self.kept = false;
+    }
+
+    /// Particles per chunk of a [`PairRecorder`].
+    pub const CHUNK: usize = CHUNK;
+
+    /// Where pairs are kept at the first pass and this build's are not yet: the chunks the
+    /// pass fills as it searches ([`PairChunk::record`], the chunk of particles
+    /// `c * CHUNK ..` in order), to be handed back with [`Self::recorded`].
+    pub fn recorder(&mut self) -> Option<PairRecorder> {
+        if self.keep.is_empty() || self.kept || self.keep_at != KeepAt::FirstPass {
+            return None;
+        }
+        self.prepare_slots();
+        let mut chunks = std::mem::take(&mut self.chunks);
+        for ch in &mut chunks {
+            ch.clear();
+        }
+        Some(PairRecorder { chunks })
+    }
+
+    /// The chunks a first pass filled: the pairs are kept from now until the next build.
+    pub fn recorded(&mut self, rec: PairRecorder) {
+        self.chunks = rec.chunks;
+        self.kept = true;
     }
 
     /// Whether builds keep pairs.
@@ -85,7 +142,7 @@ impl<const D: usize> CellList<D> {
     pub fn pair_bytes(&self) -> usize {
         self.chunks
             .iter()
-            .map(|c| 4 * (c.start.capacity() + c.code.capacity()))
+            .map(|c| 4 * (c.start.capacity() + c.code.capacity()) + 8 * c.grad.capacity())
             .sum::<usize>()
             + 4 * self.slot_of.capacity()
     }
@@ -154,13 +211,13 @@ impl<const D: usize> CellList<D> {
         }
         self.fast_images = (0..D).all(|d| self.period[d].is_none() || self.ncell[d] >= 3);
         self.kept = false;
-        if !self.keep.is_empty() {
+        if !self.keep.is_empty() && self.keep_at == KeepAt::Build {
             self.record_pairs();
         }
     }
 
-    /// Search once at every kept particle and store its pairs.
-    fn record_pairs(&mut self) {
+    /// `slot_of` for the kept pairs, and as many chunks as they need.
+    fn prepare_slots(&mut self) {
         let n = self.sorted.len();
         assert!(
             self.keep.len() == n,
@@ -178,21 +235,24 @@ impl<const D: usize> CellList<D> {
         }
         self.chunks
             .resize_with(n.div_ceil(CHUNK), PairChunk::default);
+    }
+
+    /// Search once at every kept particle and store its pairs.
+    fn record_pairs(&mut self) {
+        self.prepare_slots();
+        let n = self.sorted.len();
         let mut chunks = std::mem::take(&mut self.chunks);
         let this = &*self;
+        let kernel = self.kernel.expect("kept pairs have a kernel");
         chunks.par_iter_mut().enumerate().for_each(|(c, ch)| {
-            ch.start.clear();
-            ch.code.clear();
+            ch.clear();
             for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                ch.start.push(ch.code.len() as u32);
                 if this.keep[i] {
-                    let p = this.spos[this.slot_of[i] as usize];
-                    this.visit(&p, |k, image, _, _| {
-                        ch.code.push(((k as u32) << IMAGE_BITS) | image)
-                    });
+                    ch.record(this, i, &kernel, |_, _, _, _| {});
+                } else {
+                    ch.skip();
                 }
             }
-            ch.start.push(ch.code.len() as u32);
         });
         self.chunks = chunks;
         self.kept = true;
@@ -202,7 +262,7 @@ impl<const D: usize> CellList<D> {
     /// the positions `pos` of the last build, in [`Self::for_each_neighbour`]'s order and
     /// with its bits: from the kept pairs when the build kept `a`'s, else by a search at
     /// `pos[a]`.
-    #[inline]
+    #[inline(always)]
     pub fn for_each_neighbour_of(
         &self,
         a: usize,
@@ -210,23 +270,91 @@ impl<const D: usize> CellList<D> {
         mut f: impl FnMut(usize, [f64; D], f64),
     ) {
         if !(self.kept && self.keep[a]) {
-            return self.for_each_neighbour(&pos[a], f);
+            return self.search_neighbours(&pos[a], &mut f);
+        }
+        self.kept_pairs(a, pos, |b, r, r2, _| f(b, r, r2));
+    }
+
+    /// The search where no pairs are kept, out of line: a pass's closure is then inlined
+    /// once, into the loop over kept pairs.
+    #[cold]
+    #[inline(never)]
+    fn search_neighbours(&self, p: &[f64; D], f: &mut dyn FnMut(usize, [f64; D], f64)) {
+        self.for_each_neighbour(p, f);
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn search_pairs(
+        &self,
+        p: &[f64; D],
+        kernel: &super::Kernel,
+        f: &mut dyn FnMut(usize, [f64; D], f64, f64),
+    ) {
+        self.for_each_neighbour(p, |b, r, r2| f(b, r, r2, kernel.grad_factor(r2.sqrt())));
+    }
+
+    /// [`Self::for_each_neighbour_of`] with each pair's kernel gradient factor
+    /// `F = W'(r)/r` of `kernel` (kept, or computed as the search goes).
+    #[inline(always)]
+    pub fn for_each_pair_of(
+        &self,
+        a: usize,
+        pos: &[[f64; D]],
+        kernel: &super::Kernel,
+        mut f: impl FnMut(usize, [f64; D], f64, f64),
+    ) {
+        if !(self.kept && self.keep[a]) {
+            return self.search_pairs(&pos[a], kernel, &mut f);
+        }
+        debug_assert!(
+            self.kernel.is_some_and(|k| k.h == kernel.h),
+            "kept pairs of another kernel"
+        );
+        self.kept_pairs(a, pos, f);
+    }
+
+    #[inline(always)]
+    fn kept_pairs(&self, a: usize, pos: &[[f64; D]], f: impl FnMut(usize, [f64; D], f64, f64)) {
+        debug_assert!(
+            self.wrap(&pos[a]) == self.spos[self.slot_of[a] as usize],
+            "kept pairs of other positions"
+        );
+        self.kept_pairs_of(a, f)
+    }
+
+    /// Whether the last build's pairs are kept (of the particles [`Self::keep_pairs`] named).
+    #[inline]
+    pub fn has_pairs(&self) -> bool {
+        self.kept
+    }
+
+    /// Whether the last build's pairs of particle `a` are kept.
+    #[inline]
+    pub fn has_pairs_of(&self, a: usize) -> bool {
+        self.kept && self.keep[a]
+    }
+
+    /// `f(b, r_ab, |r_ab|^2, F_ab)` over the kept pairs of particle `a` (at the positions
+    /// of the last build), which must be kept ([`Self::has_pairs_of`]). A hot pass calls
+    /// this (through [`Kept`]) rather than [`Self::for_each_pair_of`]: with one call of
+    /// `f`, its body is inlined into the loop.
+    #[inline(always)]
+    pub fn kept_pairs_of(&self, a: usize, mut f: impl FnMut(usize, [f64; D], f64, f64)) {
+        if !self.has_pairs_of(a) {
+            not_kept(a);
         }
         let ch = &self.chunks[a / CHUNK];
         let i = a % CHUNK;
         let p = &self.spos[self.slot_of[a] as usize];
-        debug_assert!(self.wrap(&pos[a]) == *p, "kept pairs of other positions");
-        for &code in &ch.code[ch.start[i] as usize..ch.start[i + 1] as usize] {
+        let range = ch.start[i] as usize..ch.start[i + 1] as usize;
+        for (&code, &grad) in ch.code[range.clone()].iter().zip(&ch.grad[range]) {
             let k = (code >> IMAGE_BITS) as usize;
             let q = &self.spos[k];
             let mut r = [0.0; D];
             if self.fast_images {
                 for d in 0..D {
-                    let shift = match (code >> (2 * d)) & 3 {
-                        1 => -self.period[d].unwrap_or(0.0),
-                        2 => self.period[d].unwrap_or(0.0),
-                        _ => 0.0,
-                    };
+                    let shift = self.images[d][((code >> (2 * d)) & 3) as usize];
                     r[d] = p[d] - (q[d] + shift);
                 }
             } else {
@@ -236,7 +364,7 @@ impl<const D: usize> CellList<D> {
             for d in 0..D {
                 r2 += r[d] * r[d];
             }
-            f(self.sorted[k] as usize, r, r2);
+            f(self.sorted[k] as usize, r, r2, grad);
         }
     }
 
@@ -295,7 +423,7 @@ impl<const D: usize> CellList<D> {
     /// Call `f(b, r_ab, |r_ab|^2)` for every particle `b` (itself included) within the
     /// radius of the point `p`, in a fixed order (the positions are those of the last
     /// [`build`](Self::build)).
-    #[inline]
+    #[inline(always)]
     pub fn for_each_neighbour(&self, p: &[f64; D], mut f: impl FnMut(usize, [f64; D], f64)) {
         let p = self.wrap(p);
         self.visit(&p, |k, _, r, r2| f(self.sorted[k] as usize, r, r2));
@@ -304,7 +432,7 @@ impl<const D: usize> CellList<D> {
     /// The search at the wrapped point `p`: `f(slot, image, r, r2)` for every sorted slot
     /// within the radius, `image` the periodic image as 2 bits per direction (0: none, 1:
     /// `-L`, 2: `+L`).
-    #[inline]
+    #[inline(always)]
     fn visit(&self, p: &[f64; D], mut f: impl FnMut(usize, u32, [f64; D], f64)) {
         let c = self.cell_coords(p);
         let r2max = self.radius * self.radius;
@@ -365,6 +493,107 @@ impl<const D: usize> CellList<D> {
                 }
             }
         }
+    }
+}
+
+/// The chunks of pairs a first pass fills ([`CellList::recorder`]).
+pub struct PairRecorder {
+    chunks: Vec<PairChunk>,
+}
+
+impl PairRecorder {
+    /// The chunks, each with its index `c` (particles `c * CHUNK ..`).
+    pub fn chunks_mut(&mut self) -> &mut [PairChunk] {
+        &mut self.chunks
+    }
+}
+
+/// The pairs of one particle as a pass visits them: `each(f)` calls `f(b, r_ab,
+/// |r_ab|^2, F_ab)` for every neighbour `b` (itself included), in the search's order.
+pub trait Around<const D: usize> {
+    fn each(self, f: impl FnMut(usize, [f64; D], f64, f64));
+}
+
+/// Particle `a`'s kept pairs ([`CellList::kept_pairs_of`]).
+pub struct Kept<'c, const D: usize> {
+    pub cells: &'c CellList<D>,
+    pub a: usize,
+}
+
+impl<const D: usize> Around<D> for Kept<'_, D> {
+    #[inline(always)]
+    fn each(self, f: impl FnMut(usize, [f64; D], f64, f64)) {
+        self.cells.kept_pairs_of(self.a, f)
+    }
+}
+
+/// The pairs of the point `p` by a search of the last build, with `kernel`'s `F`.
+pub struct Search<'c, const D: usize> {
+    pub cells: &'c CellList<D>,
+    pub p: &'c [f64; D],
+    pub kernel: &'c super::Kernel,
+}
+
+impl<const D: usize> Around<D> for Search<'_, D> {
+    #[inline(always)]
+    fn each(self, mut f: impl FnMut(usize, [f64; D], f64, f64)) {
+        let kernel = self.kernel;
+        self.cells.for_each_neighbour(self.p, |b, r, r2| {
+            f(b, r, r2, kernel.grad_factor(r2.sqrt()))
+        })
+    }
+}
+
+/// Particle `a`'s pairs by a search that a first pass records ([`PairChunk::record`]).
+pub struct Recording<'c, const D: usize> {
+    pub chunk: &'c mut PairChunk,
+    pub cells: &'c CellList<D>,
+    pub a: usize,
+    pub kernel: &'c super::Kernel,
+}
+
+impl<const D: usize> Around<D> for Recording<'_, D> {
+    #[inline(always)]
+    fn each(self, f: impl FnMut(usize, [f64; D], f64, f64)) {
+        self.chunk.record(self.cells, self.a, self.kernel, f)
+    }
+}
+
+impl PairChunk {
+    /// The chunk's next particle has no pairs kept (a pass that does not gather there).
+    pub fn skip(&mut self) {
+        self.start.push(self.code.len() as u32);
+    }
+
+    fn clear(&mut self) {
+        self.start.clear();
+        self.code.clear();
+        self.grad.clear();
+        self.start.push(0);
+    }
+
+    /// The search at particle `a` (the chunk's next one, in order) with `f(b, r, r2, F)` on
+    /// every neighbour, keeping its pairs when the list keeps `a`'s.
+    #[inline(always)]
+    pub fn record<const D: usize>(
+        &mut self,
+        cells: &CellList<D>,
+        a: usize,
+        kernel: &super::Kernel,
+        mut f: impl FnMut(usize, [f64; D], f64, f64),
+    ) {
+        debug_assert_eq!(self.start.len() - 1, a % CHUNK, "particles out of order");
+        let keep = cells.keep[a];
+        let p = cells.spos[cells.slot_of[a] as usize];
+        cells.visit(&p, |k, image, r, r2| {
+            let g = kernel.grad_factor(r2.sqrt());
+            if keep {
+                self.code.push(((k as u32) << IMAGE_BITS) | image);
+                self.grad.push(g);
+            }
+            f(cells.sorted[k] as usize, r, r2, g);
+        });
+        self.start.push(self.code.len() as u32);
     }
 }
 
@@ -430,16 +659,53 @@ mod tests {
                 std::array::from_fn(|d| rng.random_range(-0.1..1.1) * period[d].unwrap_or(0.7))
             })
             .collect();
-        let mut cl = CellList::new(radius, [0.0; D], period);
-        cl.keep_pairs((0..n).map(|i| i % 5 != 0).collect());
-        cl.build(&pos);
-        assert!(cl.pair_bytes() > 0);
-        for a in 0..n {
-            let (mut got, mut want) = (Vec::new(), Vec::new());
-            cl.for_each_neighbour_of(a, &pos, |b, r, r2| got.push((b, r, r2)));
-            cl.for_each_neighbour(&pos[a], |b, r, r2| want.push((b, r, r2)));
-            assert!(!want.is_empty());
-            assert_eq!(got, want, "particle {a}");
+        let kernel = crate::sph::Kernel::new(crate::sph::KernelKind::WendlandC2, radius / 2.0, D);
+        let keep: Vec<bool> = (0..n).map(|i| i % 5 != 0).collect();
+        for at in [KeepAt::Build, KeepAt::FirstPass] {
+            let mut cl = CellList::new(radius, [0.0; D], period);
+            cl.keep_pairs(keep.clone(), kernel, at);
+            cl.build(&pos);
+            // A first pass records as it searches, and sees what the search sees.
+            if let Some(mut rec) = cl.recorder() {
+                assert_eq!(at, KeepAt::FirstPass);
+                for (c, chunk) in rec.chunks_mut().iter_mut().enumerate() {
+                    for a in c * CellList::<D>::CHUNK..((c + 1) * CellList::<D>::CHUNK).min(n) {
+                        let mut got = Vec::new();
+                        chunk.record(&cl, a, &kernel, |b, r, r2, f| got.push((b, r, r2, f)));
+                        let mut want = Vec::new();
+                        cl.for_each_neighbour(&pos[a], |b, r, r2| {
+                            want.push((b, r, r2, kernel.grad_factor(r2.sqrt())))
+                        });
+                        assert_eq!(got, want, "first pass, particle {a}");
+                    }
+                }
+                cl.recorded(rec);
+            }
+            assert!(cl.has_pairs() && cl.recorder().is_none());
+            assert!(cl.pair_bytes() > 0);
+            for a in 0..n {
+                assert_eq!(cl.has_pairs_of(a), keep[a]);
+                let (mut got, mut want, mut pairs) = (Vec::new(), Vec::new(), Vec::new());
+                cl.for_each_neighbour_of(a, &pos, |b, r, r2| got.push((b, r, r2)));
+                cl.for_each_neighbour(&pos[a], |b, r, r2| {
+                    want.push((b, r, r2));
+                    pairs.push((b, r, r2, kernel.grad_factor(r2.sqrt())));
+                });
+                assert!(!want.is_empty());
+                assert_eq!(got, want, "{at:?}, particle {a}");
+                let mut got = Vec::new();
+                cl.for_each_pair_of(a, &pos, &kernel, |b, r, r2, f| got.push((b, r, r2, f)));
+                assert_eq!(got, pairs, "{at:?}, particle {a}");
+                if keep[a] {
+                    let mut got = Vec::new();
+                    Kept { cells: &cl, a }.each(|b, r, r2, f| got.push((b, r, r2, f)));
+                    assert_eq!(got, pairs, "{at:?}, particle {a}");
+                }
+            }
+            // A new build at other positions forgets the old pairs.
+            let moved: Vec<[f64; D]> = pos.iter().map(|p| p.map(|x| x * 0.99)).collect();
+            cl.build(&moved);
+            assert_eq!(cl.has_pairs(), at == KeepAt::Build);
         }
     }
 

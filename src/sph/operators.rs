@@ -2,6 +2,7 @@
 //! used by the fused drift pass ([`super::system`]); whole-field operators gather over a
 //! [`CellList`] and are used for diagnostics and by closures.
 
+use super::neighbours::{Around, Search};
 use super::{dot, CellList, Kernel};
 use rayon::prelude::*;
 
@@ -94,7 +95,14 @@ pub fn velocity_gradient<const D: usize, const C: usize>(
 ) -> Vec<[[f64; D]; C]> {
     (0..pos.len())
         .into_par_iter()
-        .map(|a| gradient_at(cells, kernel, pos, rho, a, &u[a], |b| Some((mass[b], u[b]))).g)
+        .map(|a| {
+            let around = Search {
+                cells,
+                p: &pos[a],
+                kernel,
+            };
+            gradient_at(rho, a, &u[a], around, |b| Some((mass[b], u[b]))).g
+        })
         .collect()
 }
 
@@ -136,20 +144,18 @@ impl<const D: usize, const C: usize> GradientSum<D, C> {
     }
 
     /// The pair `b` of particle `a` (`u_a`, density `rho_a`) with mass `m_b`, velocity
-    /// `u_b`, separation `r` and `|r|^2 = r2`.
+    /// `u_b`, separation `r` and kernel gradient factor `f_ab = W'(r)/r`.
     #[inline]
-    #[allow(clippy::too_many_arguments)]
     pub fn add_pair(
         &mut self,
-        kernel: &Kernel,
         rho_a: f64,
         u_a: &[f64; C],
         m_b: f64,
         u_b: &[f64; C],
         r: &[f64; D],
-        r2: f64,
+        f_ab: f64,
     ) {
-        let f = m_b * kernel.grad_factor(r2.sqrt()) / rho_a;
+        let f = m_b * f_ab / rho_a;
         let du: [f64; C] = std::array::from_fn(|i| u_a[i] - u_b[i]);
         self.add(&du, r, f);
     }
@@ -169,21 +175,19 @@ impl<const D: usize, const C: usize> GradientSum<D, C> {
 /// Eq. 7 at particle `a` with velocity `u_a`, and its moment matrix ([`GradientSum`]).
 /// `neighbour(b)` gives `(m_b, u_b)` as `a` sees it, or `None` to leave `b` out.
 pub fn gradient_at<const D: usize, const C: usize>(
-    cells: &CellList<D>,
-    kernel: &Kernel,
-    pos: &[[f64; D]],
     rho: &[f64],
     a: usize,
     u_a: &[f64; C],
+    around: impl Around<D>,
     neighbour: impl Fn(usize) -> Option<(f64, [f64; C])>,
 ) -> GradientSum<D, C> {
     let mut sum = GradientSum::default();
-    cells.for_each_neighbour_of(a, pos, |b, r, r2| {
+    around.each(|b, r, _, f| {
         if b == a {
             return;
         }
         if let Some((m_b, u_b)) = neighbour(b) {
-            sum.add_pair(kernel, rho[a], u_a, m_b, &u_b, &r, r2);
+            sum.add_pair(rho[a], u_a, m_b, &u_b, &r, f);
         }
     });
     sum
@@ -191,15 +195,13 @@ pub fn gradient_at<const D: usize, const C: usize>(
 
 /// Eq. 7 corrected by the inverse of its moment matrix ([`GradientSum::corrected`]).
 pub fn corrected_gradient_at<const D: usize, const C: usize>(
-    cells: &CellList<D>,
-    kernel: &Kernel,
-    pos: &[[f64; D]],
     rho: &[f64],
     a: usize,
     u_a: &[f64; C],
+    around: impl Around<D>,
     neighbour: impl Fn(usize) -> Option<(f64, [f64; C])>,
 ) -> [[f64; D]; C] {
-    gradient_at(cells, kernel, pos, rho, a, u_a, neighbour).corrected()
+    gradient_at(rho, a, u_a, around, neighbour).corrected()
 }
 
 /// The inverse of a 2 x 2 or 3 x 3 matrix, `None` when (nearly) singular.
@@ -324,14 +326,14 @@ mod tests {
         };
         let us: Vec<[f64; 2]> = shifted.iter().map(lin).collect();
         let m = dx * dx;
-        let plain = gradient_at(&cells2, &kernel, &shifted, &vec![1.0; n], a, &us[a], |b| {
-            Some((m, us[b]))
-        })
-        .g;
-        let corr =
-            corrected_gradient_at(&cells2, &kernel, &shifted, &vec![1.0; n], a, &us[a], |b| {
-                Some((m, us[b]))
-            });
+        let around = || Search {
+            cells: &cells2,
+            p: &shifted[a],
+            kernel: &kernel,
+        };
+        let ones = vec![1.0; n];
+        let plain = gradient_at(&ones, a, &us[a], around(), |b| Some((m, us[b]))).g;
+        let corr = corrected_gradient_at(&ones, a, &us[a], around(), |b| Some((m, us[b])));
         for i in 0..2 {
             for j in 0..2 {
                 assert!((corr[i][j] - gm[i][j]).abs() < 1e-10, "{corr:?}");

@@ -17,6 +17,7 @@
 //! kick–drift–kick.
 
 use super::langevin::{EnsembleCloud, LangevinFields, LangevinModel, SlabMean};
+use super::neighbours::{Around, KeepAt, Kept, Recording, Search};
 use super::operators::*;
 use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
@@ -229,7 +230,11 @@ impl<const D: usize> SphSystem<D> {
             // Several passes gather at each fluid particle per build: one search serves
             // them all (a laminar system keeps its pairs once the splitting asks for
             // position rates, [`SdeSystem::position_rates`]).
-            cells.keep_pairs(kind.iter().map(|k| *k == ParticleKind::Fluid).collect());
+            cells.keep_pairs(
+                kind.iter().map(|k| *k == ParticleKind::Fluid).collect(),
+                p.kernel,
+                KeepAt::Build,
+            );
         }
         let passes = Pass::list(
             turbulence.as_ref().map(|t| t.wall_function),
@@ -387,6 +392,7 @@ impl<const D: usize> SphSystem<D> {
         pos: &[[f64; D]],
         vel: &[[f64; D]],
         rho: &[f64],
+        around: impl Around<D>,
     ) -> ([f64; D], f64) {
         let p = &self.p;
         let ra = rho[a];
@@ -395,16 +401,33 @@ impl<const D: usize> SphSystem<D> {
         let nu_a = if TURB { self.total_nu(a) } else { p.nu };
         let mut acc = p.body_force;
         let mut drho = 0.0;
-        self.cells.for_each_neighbour_of(a, pos, |b, r, r2| {
+        around.each(|b, r, r2, f| {
             if b == a {
                 return;
             }
-            let f = p.kernel.grad_factor(r2.sqrt());
             let (pair, u_cont, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb);
             drho += self.density_pair(ra, pair.rb, &u_cont, &r, f);
             self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
         });
         (acc, drho)
+    }
+
+    /// [`Self::rates`] of particle `a` (zero for a wall particle).
+    #[inline]
+    fn particle_rates(
+        &self,
+        turbulent: bool,
+        a: usize,
+        pos: &[[f64; D]],
+        vel: &[[f64; D]],
+        rho: &[f64],
+        around: impl Around<D>,
+    ) -> ([f64; D], f64) {
+        match (self.kind[a], turbulent) {
+            (ParticleKind::Wall, _) => ([0.0; D], 0.0),
+            (_, true) => self.rates::<true>(a, pos, vel, rho, around),
+            (_, false) => self.rates::<false>(a, pos, vel, rho, around),
+        }
     }
 
     /// What fluid particle `a` (`p_a / rho_a^2 = pa2`, total viscosity `nu_a`) pairs with
@@ -637,7 +660,8 @@ impl<const D: usize> SphSystem<D> {
 
     /// `drho/dt` of fluid particle `a` alone (the density pairs of [`Self::rates`]), for
     /// the position-like half of the kick–drift–kick splitting.
-    fn density_rate(&self, a: usize, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) -> f64 {
+    #[inline]
+    fn density_rate(&self, a: usize, vel: &[[f64; D]], rho: &[f64], around: impl Around<D>) -> f64 {
         let (ua, ra) = (&vel[a], rho[a]);
         let pair = |b: usize, r: &[f64; D], f: f64| match self.kind[b] {
             ParticleKind::Fluid => {
@@ -647,9 +671,9 @@ impl<const D: usize> SphSystem<D> {
             ParticleKind::Wall => self.density_pair(ra, ra, ua, r, f),
         };
         let mut drho = 0.0;
-        self.cells.for_each_neighbour_of(a, pos, |b, r, r2| {
+        around.each(|b, r, _, f| {
             if b != a {
-                drho += pair(b, &r, self.p.kernel.grad_factor(r2.sqrt()));
+                drho += pair(b, &r, f);
             }
         });
         drho
@@ -703,7 +727,7 @@ impl<const D: usize> SphSystem<D> {
     /// Pass [`Pass::VelocityGradient`]: the corrected eq. 7 at each fluid particle, over
     /// its fluid neighbours and, under the paper's wall function, the boundary particles
     /// with their wall-function velocity.
-    fn velocity_gradient(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) {
+    fn velocity_gradient(&mut self, vel: &[[f64; D]], rho: &[f64]) {
         let Some(tm) = self.turbulence.as_ref() else {
             return;
         };
@@ -715,7 +739,11 @@ impl<const D: usize> SphSystem<D> {
                 if this.kind[a] != ParticleKind::Fluid {
                     return [[0.0; D]; D];
                 }
-                corrected_gradient_at(&this.cells, &this.p.kernel, pos, rho, a, &vel[a], |b| {
+                let around = Kept {
+                    cells: &this.cells,
+                    a,
+                };
+                corrected_gradient_at(rho, a, &vel[a], around, |b| {
                     match (this.kind[b], tm.wall_function) {
                         (ParticleKind::Fluid, _) => Some((m, vel[b])),
                         // The stress wall function takes near-wall nu_T from the log law.
@@ -824,12 +852,12 @@ impl<const D: usize> SphSystem<D> {
     /// the sum, 0.246 with Wendland C2 at `h = 1.5 dx` in 2-D, 0.33 in the first row,
     /// whose sum has no wall particles) damps its fluctuation about that mean by that
     /// fraction.
-    fn kernel_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+    fn kernel_means(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let this = &*self;
         let first: Vec<([f64; 3], f64)> = (0..self.n())
             .into_par_iter()
             .map(|a| match this.kind[a] {
-                ParticleKind::Fluid => this.kernel_mean_at(pos, vel, rho, a, false),
+                ParticleKind::Fluid => this.kernel_mean_at(vel, rho, a, false),
                 ParticleKind::Wall => ([0.0; 3], this.pressure[a]),
             })
             .collect();
@@ -841,7 +869,7 @@ impl<const D: usize> SphSystem<D> {
         }
         // With the paper's boundary particles the means change near the walls first.
         if !self.passes.contains(&Pass::WallMeans) {
-            self.kernel_closures(pos, vel, rho, w, false);
+            self.kernel_closures(vel, rho, w, false);
         }
     }
 
@@ -852,13 +880,13 @@ impl<const D: usize> SphSystem<D> {
     /// particles among the neighbours) and the stress about the new means, which
     /// [`Pass::MeanFields`] left to this pass. The stress sums the fluid only: the
     /// boundary particles carry no fluctuation.
-    fn wall_means(&mut self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+    fn wall_means(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let this = &*self;
         let near: Vec<Option<[f64; 3]>> = (0..self.n())
             .into_par_iter()
             .map(|a| {
                 (this.kind[a] == ParticleKind::Fluid && this.is_near_wall(a))
-                    .then(|| this.kernel_mean_at(pos, vel, rho, a, true).0)
+                    .then(|| this.kernel_mean_at(vel, rho, a, true).0)
             })
             .collect();
         for (a, u) in near.into_iter().enumerate() {
@@ -866,25 +894,18 @@ impl<const D: usize> SphSystem<D> {
                 self.lfields.mean_u[a] = u;
             }
         }
-        self.kernel_closures(pos, vel, rho, w, true);
+        self.kernel_closures(vel, rho, w, true);
     }
 
     /// `grad <u>` and the stress of every fluid particle from the means in
     /// `lfields.mean_u` ([`Self::kernel_closure_at`]).
-    fn kernel_closures(
-        &mut self,
-        pos: &[[f64; D]],
-        vel: &[[f64; D]],
-        rho: &[f64],
-        w: &[f64],
-        walls: bool,
-    ) {
+    fn kernel_closures(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64], walls: bool) {
         let this = &*self;
         let mean = &self.lfields.mean_u;
         let out: Vec<(M3, M3)> = (0..self.n())
             .into_par_iter()
             .map(|a| match this.kind[a] {
-                ParticleKind::Fluid => this.kernel_closure_at(pos, vel, rho, w, a, mean, walls),
+                ParticleKind::Fluid => this.kernel_closure_at(vel, rho, w, a, mean, walls),
                 ParticleKind::Wall => ([[0.0; 3]; 3], [[0.0; 3]; 3]),
             })
             .collect();
@@ -899,7 +920,6 @@ impl<const D: usize> SphSystem<D> {
     /// paper's wall-function velocity.
     fn kernel_mean_at(
         &self,
-        pos: &[[f64; D]],
         vel: &[[f64; D]],
         rho: &[f64],
         a: usize,
@@ -908,7 +928,7 @@ impl<const D: usize> SphSystem<D> {
         let m = self.p.mass;
         let wall_u = self.boundary_velocity(a, walls);
         let (mut su, mut sp, mut sw, mut swu) = ([0.0; 3], 0.0, 0.0, 0.0);
-        self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
+        self.cells.kept_pairs_of(a, |b, _, r2, _| {
             let wt = m / rho[b] * self.p.kernel.w(r2.sqrt());
             match (self.kind[b], wall_u) {
                 (ParticleKind::Fluid, _) => {
@@ -981,7 +1001,6 @@ impl<const D: usize> SphSystem<D> {
     #[allow(clippy::too_many_arguments)]
     fn kernel_closure_at(
         &self,
-        pos: &[[f64; D]],
         vel: &[[f64; D]],
         rho: &[f64],
         w: &[f64],
@@ -997,7 +1016,7 @@ impl<const D: usize> SphSystem<D> {
         // One gather: eq. 7 of `<u>` and the stress sum, each in the neighbours' order.
         let mut grad = GradientSum::<D, D>::default();
         let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
-        self.cells.for_each_neighbour_of(a, pos, |b, rab, r2| {
+        self.cells.kept_pairs_of(a, |b, rab, r2, fab| {
             let fluid = self.kind[b] == ParticleKind::Fluid;
             if b != a {
                 let u_b = match (fluid, wall_u) {
@@ -1005,7 +1024,7 @@ impl<const D: usize> SphSystem<D> {
                     (false, uw) => uw,
                 };
                 if let Some(u_b) = u_b {
-                    grad.add_pair(kernel, rho[a], &mean_a, m, &u_b, &rab, r2);
+                    grad.add_pair(rho[a], &mean_a, m, &u_b, &rab, fab);
                 }
             }
             if !fluid {
@@ -1033,9 +1052,9 @@ impl<const D: usize> SphSystem<D> {
 
     /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid
     /// particle `a`'s fluid neighbours: what the GLM's pressure force is built on.
-    fn kernel_pressure(&self, pos: &[[f64; D]], rho: &[f64], a: usize) -> f64 {
+    fn kernel_pressure(&self, rho: &[f64], a: usize) -> f64 {
         let (mut sp, mut sw) = (0.0, 0.0);
-        self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
+        self.cells.kept_pairs_of(a, |b, _, r2, _| {
             if self.kind[b] == ParticleKind::Fluid {
                 let wt = self.p.mass / rho[b] * self.p.kernel.w(r2.sqrt());
                 sp += wt * self.pressure[b];
@@ -1062,7 +1081,7 @@ impl<const D: usize> SphSystem<D> {
             let pressure: Vec<f64> = (0..self.n())
                 .into_par_iter()
                 .map(|a| match this.kind[a] {
-                    ParticleKind::Fluid => this.kernel_pressure(pos, rho, a),
+                    ParticleKind::Fluid => this.kernel_pressure(rho, a),
                     ParticleKind::Wall => this.pressure[a],
                 })
                 .collect();
@@ -1097,7 +1116,7 @@ impl<const D: usize> SphSystem<D> {
                 if !fluid(a) {
                     return Ok((this.pressure[a], empty));
                 }
-                let p = this.kernel_pressure(pos, rho, a);
+                let p = this.kernel_pressure(rho, a);
                 let mut u_ref = this.velocity3(vel, w, a);
                 if D == 2 {
                     u_ref[2] = 0.0;
@@ -1308,14 +1327,14 @@ impl<const D: usize> SphSystem<D> {
                         .for_each(|(p, &r)| *p = eos.pressure(r));
                 }
                 Pass::WallFriction => self.wall_friction(pos, vel),
-                Pass::VelocityGradient => self.velocity_gradient(pos, vel, rho),
+                Pass::VelocityGradient => self.velocity_gradient(vel, rho),
                 Pass::EddyViscosity => self.eddy_viscosity(),
                 Pass::MeanFields => match self.langevin.as_ref().map(|l| l.mean) {
                     Some(MeanKind::Slab) => self.slab_means(pos, rho),
                     Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
-                    _ => self.kernel_means(pos, vel, rho, w),
+                    _ => self.kernel_means(vel, rho, w),
                 },
-                Pass::WallMeans => self.wall_means(pos, vel, rho, w),
+                Pass::WallMeans => self.wall_means(vel, rho, w),
                 Pass::LangevinCoefficients => self.langevin_coefficients(),
                 Pass::PairForces => {}
             }
@@ -1514,6 +1533,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         aw.iter_mut().for_each(|v| *v = 0.0);
         // dx/dt = u for fluid; walls are fixed.
         ax.copy_from_slice(&y[n * D..2 * n * D]);
+        let mut recorder = self.cells.recorder();
         let this = &*self;
         let turbulent = this.turbulence.is_some();
         as_vectors_mut::<D>(ax)
@@ -1521,17 +1541,54 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             .zip(&this.kind)
             .filter(|(_, k)| **k == ParticleKind::Wall)
             .for_each(|(v, _)| *v = [0.0; D]);
-        as_vectors_mut::<D>(au)
-            .par_iter_mut()
-            .zip(arho.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (acc, dr))| {
-                (*acc, *dr) = match (this.kind[i], turbulent) {
-                    (ParticleKind::Wall, _) => ([0.0; D], 0.0),
-                    (_, true) => this.rates::<true>(i, pos, vel, rho),
-                    (_, false) => this.rates::<false>(i, pos, vel, rho),
-                }
-            });
+        let kernel = &this.p.kernel;
+        let cells = &this.cells;
+        match recorder.as_mut() {
+            // The first pass after a build that keeps pairs at its first pass: records
+            // them as it searches, chunk by chunk.
+            Some(rec) => as_vectors_mut::<D>(au)
+                .par_chunks_mut(CellList::<D>::CHUNK)
+                .zip(arho.par_chunks_mut(CellList::<D>::CHUNK))
+                .zip(rec.chunks_mut().par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((acc, dr), chunk))| {
+                    for j in 0..acc.len() {
+                        let i = c * CellList::<D>::CHUNK + j;
+                        if this.kind[i] == ParticleKind::Wall {
+                            chunk.skip();
+                            (acc[j], dr[j]) = ([0.0; D], 0.0);
+                            continue;
+                        }
+                        let around = Recording {
+                            chunk: &mut *chunk,
+                            cells,
+                            a: i,
+                            kernel,
+                        };
+                        (acc[j], dr[j]) = this.particle_rates(turbulent, i, pos, vel, rho, around);
+                    }
+                }),
+            None if cells.has_pairs() => as_vectors_mut::<D>(au)
+                .par_iter_mut()
+                .zip(arho.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (acc, dr))| {
+                    let around = Kept { cells, a: i };
+                    (*acc, *dr) = this.particle_rates(turbulent, i, pos, vel, rho, around)
+                }),
+            None => as_vectors_mut::<D>(au)
+                .par_iter_mut()
+                .zip(arho.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (acc, dr))| {
+                    let p = &pos[i];
+                    let around = Search { cells, p, kernel };
+                    (*acc, *dr) = this.particle_rates(turbulent, i, pos, vel, rho, around)
+                }),
+        }
+        if let Some(rec) = recorder {
+            self.cells.recorded(rec);
+        }
         if self.slab_pressure() {
             // The particles are samples of the flow's PDF, not fluid volumes: their SPH
             // density would only wander (continuity of random velocities), and no force
@@ -1569,7 +1626,8 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 .iter()
                 .map(|k| *k == ParticleKind::Fluid)
                 .collect();
-            self.cells.keep_pairs(fluid);
+            self.cells
+                .keep_pairs(fluid, self.p.kernel, KeepAt::FirstPass);
         }
         if !self.cells.is_built_at(pos) {
             self.cells.build(pos);
@@ -1583,12 +1641,31 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let this = &*self;
         // With the slab's mean pressure no force reads the density: it stays rho_0.
         let frozen = self.slab_pressure();
-        orho.par_iter_mut().enumerate().for_each(|(i, d)| {
-            *d = match this.kind[i] {
-                ParticleKind::Fluid if !frozen => this.density_rate(i, pos, vel, rho),
-                _ => 0.0,
-            }
-        });
+        let fluid = |i: usize| !frozen && this.kind[i] == ParticleKind::Fluid;
+        let (cells, kernel) = (&this.cells, &this.p.kernel);
+        if cells.has_pairs() {
+            orho.par_iter_mut().enumerate().for_each(|(i, d)| {
+                let around = Kept { cells, a: i };
+                *d = if fluid(i) {
+                    this.density_rate(i, vel, rho, around)
+                } else {
+                    0.0
+                };
+            });
+        } else {
+            orho.par_iter_mut().enumerate().for_each(|(i, d)| {
+                let around = Search {
+                    cells,
+                    p: &pos[i],
+                    kernel,
+                };
+                *d = if fluid(i) {
+                    this.density_rate(i, vel, rho, around)
+                } else {
+                    0.0
+                };
+            });
+        }
     }
 
     fn after_step(&mut self, _t: f64, y: &mut [f64]) -> Result<(), StepError> {
