@@ -131,8 +131,13 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
     ];
     let one = dir.path().join("one");
     let two = dir.path().join("two");
+    let three = dir.path().join("three");
     assert!(run(&one, &short, 1).status.success());
     assert!(run(&two, &short, 2).status.success());
+    // On 1 and 2 threads the two members run in parallel, each on one thread; on 3 they
+    // run one after another, each spreading its passes over the threads
+    // (`sde::together::step`): one level of parallelism either way, the same bits.
+    assert!(run(&three, &short, 3).status.success());
     for name in [
         "/members/0/velocity",
         "/members/1/velocity",
@@ -143,6 +148,11 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
         assert!(
             a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
             "{name} differs between 1 and 2 threads"
+        );
+        let c = dataset(&three, name);
+        assert!(
+            a.iter().zip(&c).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{name} differs between 1 and 3 threads"
         );
     }
     // Member 1 alone (kernel mean: members do not interact) has the same bits.

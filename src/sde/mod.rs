@@ -181,6 +181,11 @@ pub trait SdeSystem {
     /// The drift `a(t, y)`, written into `a` (length `dim`).
     fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]);
 
+    /// Whether the system may spread its own work over threads (default: it does not
+    /// parallelise, or decides alone). A driver that runs members in parallel turns it off,
+    /// so that there is one level of parallelism ([`together::step`]).
+    fn set_inner_parallel(&mut self, _on: bool) {}
+
     /// `false` makes the system an ODE: no random numbers are drawn at all.
     fn has_diffusion(&self) -> bool {
         false

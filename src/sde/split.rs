@@ -37,6 +37,9 @@ pub struct OuBlocks {
     pub g: Vec<[[f64; 3]; 3]>,
     pub q: Vec<f64>,
     pub xi_at: Vec<usize>,
+    /// The fewest blocks one parallel task takes (1: rayon's choice; every block: the
+    /// caller's thread, when members run in parallel).
+    pub grain: usize,
 }
 
 /// The exact step of every block over `dt` with the coefficients frozen:
@@ -61,6 +64,7 @@ pub fn ou_step(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Result<(), S
     let y0: &[f64] = y;
     let new: Vec<[f64; 3]> = (0..nb)
         .into_par_iter()
+        .with_min_len(b.grain.max(1))
         .map(|k| {
             let (mean, c) = (&b.mean[k], &b.comps[k]);
             let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);

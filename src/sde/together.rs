@@ -46,8 +46,15 @@ pub fn step<M: Member>(
     dt: f64,
     mut couple: impl FnMut(&mut [M], Stage),
 ) -> Result<(), (usize, StepError)> {
+    // One level of parallelism: the members when there are enough of them to keep every
+    // thread busy, else each member's own passes, members one after another.
+    let outer = members.len() >= rayon::current_num_threads();
+    for m in members.iter_mut() {
+        m.parts().sys.set_inner_parallel(!outer);
+    }
+    let grain = if outer { 1 } else { members.len().max(1) };
     couple(members, Stage::Start);
-    let begun = first_error(members.par_iter_mut().map(|m| {
+    let begun = first_error(members.par_iter_mut().with_min_len(grain).map(|m| {
         let p = m.parts();
         p.integ.begin(p.sys, t, dt, p.y, p.noise)
     }));
@@ -61,7 +68,7 @@ pub fn step<M: Member>(
     {
         couple(members, Stage::Predicted { from: t });
     }
-    let finished = first_error(members.par_iter_mut().map(|m| {
+    let finished = first_error(members.par_iter_mut().with_min_len(grain).map(|m| {
         let p = m.parts();
         p.integ.finish(p.sys, p.y)
     }));

@@ -70,6 +70,9 @@ pub struct CellList<const D: usize> {
     kept: bool,
     /// The shift of each periodic image code, per direction: `[0, -L, L]`.
     images: [[f64; 4]; D],
+    /// The fewest particles one task of the parallel recording takes (see
+    /// `SphSystem`'s `grain`).
+    grain: usize,
 }
 
 impl<const D: usize> CellList<D> {
@@ -96,7 +99,14 @@ impl<const D: usize> CellList<D> {
                 let l = period[d].unwrap_or(0.0);
                 [0.0, -l, l, 0.0]
             }),
+            grain: 1,
         }
+    }
+
+    /// The fewest particles one task of the parallel recording takes (1: rayon's choice;
+    /// every particle: on the caller's thread).
+    pub fn set_grain(&mut self, grain: usize) {
+        self.grain = grain.max(1);
     }
 
     /// From the next build on, keep the pairs of every particle `i` with `of[i]` (the
@@ -244,16 +254,21 @@ impl<const D: usize> CellList<D> {
         let mut chunks = std::mem::take(&mut self.chunks);
         let this = &*self;
         let kernel = self.kernel.expect("kept pairs have a kernel");
-        chunks.par_iter_mut().enumerate().for_each(|(c, ch)| {
-            ch.clear();
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                if this.keep[i] {
-                    ch.record(this, i, &kernel, |_, _, _, _| {});
-                } else {
-                    ch.skip();
+        let grain = self.grain.div_ceil(CHUNK);
+        chunks
+            .par_iter_mut()
+            .with_min_len(grain)
+            .enumerate()
+            .for_each(|(c, ch)| {
+                ch.clear();
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    if this.keep[i] {
+                        ch.record(this, i, &kernel, |_, _, _, _| {});
+                    } else {
+                        ch.skip();
+                    }
                 }
-            }
-        });
+            });
         self.chunks = chunks;
         self.kept = true;
     }

@@ -171,6 +171,11 @@ pub struct SphSystem<const D: usize> {
     /// A closure failure found in a field pass (C0 < 0), reported by the next
     /// `prepare` or `after_step`.
     pending: Option<String>,
+    /// The fewest particles a parallel pass gives one task: 1 (rayon splits as it sees
+    /// fit) when the system's passes are the run's parallelism, every particle (each pass
+    /// one task, on its caller's thread) when the members run in parallel instead
+    /// ([`SdeSystem::set_inner_parallel`]): one level of parallelism, never two.
+    grain: usize,
 }
 
 /// The stop of a run whose fluid particle `i` (at `x`) is behind wall `w`.
@@ -279,6 +284,7 @@ impl<const D: usize> SphSystem<D> {
             fields_for: Vec::new(),
             fields_fresh: false,
             pending: None,
+            grain: 1,
         }
     }
 
@@ -694,6 +700,7 @@ impl<const D: usize> SphSystem<D> {
             .par_iter_mut()
             .zip(self.fields.u_star.par_iter_mut())
             .zip(self.tangent.par_iter_mut())
+            .with_min_len(self.grain)
             .enumerate()
             .for_each(|(i, ((wall, us), t))| {
                 *us = f64::NAN;
@@ -735,6 +742,7 @@ impl<const D: usize> SphSystem<D> {
         let m = self.p.mass;
         let grad: Vec<[[f64; D]; D]> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| {
                 if this.kind[a] != ParticleKind::Fluid {
                     return [[0.0; D]; D];
@@ -770,6 +778,7 @@ impl<const D: usize> SphSystem<D> {
         let this = &*self;
         let out: Vec<(f64, f64)> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| {
                 if this.kind[a] != ParticleKind::Fluid {
                     return (0.0, 0.0);
@@ -856,6 +865,7 @@ impl<const D: usize> SphSystem<D> {
         let this = &*self;
         let first: Vec<([f64; 3], f64)> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| match this.kind[a] {
                 ParticleKind::Fluid => this.kernel_mean_at(vel, rho, a, false),
                 ParticleKind::Wall => ([0.0; 3], this.pressure[a]),
@@ -884,6 +894,7 @@ impl<const D: usize> SphSystem<D> {
         let this = &*self;
         let near: Vec<Option<[f64; 3]>> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| {
                 (this.kind[a] == ParticleKind::Fluid && this.is_near_wall(a))
                     .then(|| this.kernel_mean_at(vel, rho, a, true).0)
@@ -904,6 +915,7 @@ impl<const D: usize> SphSystem<D> {
         let mean = &self.lfields.mean_u;
         let out: Vec<(M3, M3)> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| match this.kind[a] {
                 ParticleKind::Fluid => this.kernel_closure_at(vel, rho, w, a, mean, walls),
                 ParticleKind::Wall => ([[0.0; 3]; 3], [[0.0; 3]; 3]),
@@ -1080,6 +1092,7 @@ impl<const D: usize> SphSystem<D> {
             let this = &*self;
             let pressure: Vec<f64> = (0..self.n())
                 .into_par_iter()
+                .with_min_len(this.grain)
                 .map(|a| match this.kind[a] {
                     ParticleKind::Fluid => this.kernel_pressure(rho, a),
                     ParticleKind::Wall => this.pressure[a],
@@ -1107,6 +1120,7 @@ impl<const D: usize> SphSystem<D> {
         let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
         let out: Vec<Result<(f64, super::langevin::LocalFit), String>> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| {
                 let empty = super::langevin::LocalFit {
                     mean: [0.0; 3],
@@ -1197,6 +1211,7 @@ impl<const D: usize> SphSystem<D> {
         let this = &*self;
         let out: Vec<Result<(M3, super::langevin::Coefficients), String>> = (0..self.n())
             .into_par_iter()
+            .with_min_len(this.grain)
             .map(|a| {
                 if this.kind[a] != ParticleKind::Fluid {
                     return Ok(([[0.0; 3]; 3], Default::default()));
@@ -1324,6 +1339,7 @@ impl<const D: usize> SphSystem<D> {
                     self.pressure
                         .par_iter_mut()
                         .zip(rho)
+                        .with_min_len(self.grain)
                         .for_each(|(p, &r)| *p = eos.pressure(r));
                 }
                 Pass::WallFriction => self.wall_friction(pos, vel),
@@ -1345,6 +1361,11 @@ impl<const D: usize> SphSystem<D> {
 impl<const D: usize> SdeSystem for SphSystem<D> {
     fn dim(&self) -> usize {
         self.n() * (2 * D + 1) + self.extra
+    }
+
+    fn set_inner_parallel(&mut self, on: bool) {
+        self.grain = if on { 1 } else { self.n().max(1) };
+        self.cells.set_grain(self.grain);
     }
 
     fn has_diffusion(&self) -> bool {
@@ -1410,6 +1431,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             g: fluid.iter().map(|&i| coef[i].g).collect(),
             q: fluid.iter().map(|&i| coef[i].c0 * coef[i].eps).collect(),
             xi_at: fluid.iter().map(|&i| 3 * i).collect(),
+            grain: self.grain,
         }))
     }
 
@@ -1539,6 +1561,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         as_vectors_mut::<D>(ax)
             .par_iter_mut()
             .zip(&this.kind)
+            .with_min_len(this.grain)
             .filter(|(_, k)| **k == ParticleKind::Wall)
             .for_each(|(v, _)| *v = [0.0; D]);
         let kernel = &this.p.kernel;
@@ -1550,6 +1573,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 .par_chunks_mut(CellList::<D>::CHUNK)
                 .zip(arho.par_chunks_mut(CellList::<D>::CHUNK))
                 .zip(rec.chunks_mut().par_iter_mut())
+                .with_min_len(this.grain.div_ceil(CellList::<D>::CHUNK))
                 .enumerate()
                 .for_each(|(c, ((acc, dr), chunk))| {
                     for j in 0..acc.len() {
@@ -1571,6 +1595,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             None if cells.has_pairs() => as_vectors_mut::<D>(au)
                 .par_iter_mut()
                 .zip(arho.par_iter_mut())
+                .with_min_len(this.grain)
                 .enumerate()
                 .for_each(|(i, (acc, dr))| {
                     let around = Kept { cells, a: i };
@@ -1579,6 +1604,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             None => as_vectors_mut::<D>(au)
                 .par_iter_mut()
                 .zip(arho.par_iter_mut())
+                .with_min_len(this.grain)
                 .enumerate()
                 .for_each(|(i, (acc, dr))| {
                     let p = &pos[i];
@@ -1644,27 +1670,35 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let fluid = |i: usize| !frozen && this.kind[i] == ParticleKind::Fluid;
         let (cells, kernel) = (&this.cells, &this.p.kernel);
         if cells.has_pairs() {
-            orho.par_iter_mut().enumerate().for_each(|(i, d)| {
-                let around = Kept { cells, a: i };
-                *d = if fluid(i) {
-                    this.density_rate(i, vel, rho, around)
-                } else {
-                    0.0
-                };
-            });
+            let g = this.grain;
+            orho.par_iter_mut()
+                .with_min_len(g)
+                .enumerate()
+                .for_each(|(i, d)| {
+                    let around = Kept { cells, a: i };
+                    *d = if fluid(i) {
+                        this.density_rate(i, vel, rho, around)
+                    } else {
+                        0.0
+                    };
+                });
         } else {
-            orho.par_iter_mut().enumerate().for_each(|(i, d)| {
-                let around = Search {
-                    cells,
-                    p: &pos[i],
-                    kernel,
-                };
-                *d = if fluid(i) {
-                    this.density_rate(i, vel, rho, around)
-                } else {
-                    0.0
-                };
-            });
+            let g = this.grain;
+            orho.par_iter_mut()
+                .with_min_len(g)
+                .enumerate()
+                .for_each(|(i, d)| {
+                    let around = Search {
+                        cells,
+                        p: &pos[i],
+                        kernel,
+                    };
+                    *d = if fluid(i) {
+                        this.density_rate(i, vel, rho, around)
+                    } else {
+                        0.0
+                    };
+                });
         }
     }
 
