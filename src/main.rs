@@ -166,7 +166,30 @@ fn main() -> ExitCode {
         eprintln!("error: cannot install the SIGPIPE handler: {e}");
         return ExitCode::from(2);
     }
-    match real_main(cli) {
+    // The work runs on a worker of the global pool, not on this thread: each parallel
+    // pass is then forked from inside the pool, where a call from outside it would hand
+    // every pass to the pool and wait (measurable at a few thousand particles a step).
+    let threads = match &cli.command {
+        Command::Run { common, .. }
+        | Command::C0Check { common, .. }
+        | Command::Sweep { common, .. } => common.threads,
+        Command::Resume { threads, .. } => *threads,
+        _ => None,
+    };
+    if let Some(n) = threads {
+        let pool = match n {
+            0 => Err("--threads 0: allowed 1 or more".to_string()),
+            n => rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global()
+                .map_err(|e| format!("--threads {n}: {e}")),
+        };
+        if let Err(e) = pool {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    match rayon::scope(|_| real_main(cli)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             if let Some(i) = e.downcast_ref::<Interrupted>() {
@@ -292,17 +315,10 @@ fn default_out(ensemble: &Path, suffix: Option<&str>) -> PathBuf {
 }
 
 impl RunArgs {
-    /// Set up the thread pool and resolve the output directory: `--out`, or
+    /// Resolve the output directory: `--out`, or
     /// `out/<ensemble name>` with `suffix` as its extension.
     fn options(&self, ensemble: &Path, suffix: Option<&str>) -> anyhow::Result<RunOptions> {
-        if let Some(n) = self.threads {
-            if n == 0 {
-                anyhow::bail!("--threads 0: allowed 1 or more");
-            }
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build_global()?;
-        }
+        // `--threads` set up the pool in `main`.
         let out = self
             .out
             .clone()
