@@ -41,6 +41,8 @@ pub struct PairChunk {
     start: Vec<u32>,
     code: Vec<u32>,
     grad: Vec<f64>,
+    /// The kernel `W(r)` of each pair, where the list keeps weights too.
+    weight: Vec<f64>,
 }
 
 /// Geometry of the search: the box, which directions are periodic, the search radius.
@@ -63,6 +65,8 @@ pub struct CellList<const D: usize> {
     /// The kernel whose gradient factor the kept pairs hold.
     kernel: Option<super::Kernel>,
     keep_at: KeepAt,
+    /// The kept pairs hold `W(r)` too ([`Self::keep_weights`]).
+    weights: bool,
     /// Where each particle stands in `sorted` (kept with the pairs).
     slot_of: Vec<u32>,
     chunks: Vec<PairChunk>,
@@ -92,6 +96,7 @@ impl<const D: usize> CellList<D> {
             keep: Vec::new(),
             kernel: None,
             keep_at: KeepAt::Build,
+            weights: false,
             slot_of: Vec::new(),
             chunks: Vec::new(),
             kept: false,
@@ -143,6 +148,28 @@ impl<const D: usize> CellList<D> {
         self.kept = true;
     }
 
+    /// The kept pairs hold each pair's kernel value `W(r)` too (8 bytes more a pair), for
+    /// the kernel means of the GLM (eq. 16), which would otherwise evaluate it again in
+    /// each pass.
+    pub fn keep_weights(&mut self) {
+        self.weights = true;
+        self.kept = false;
+    }
+
+    /// `f(b, r_ab, F_ab, W_ab)` over the kept pairs of particle `a`, which must be kept
+    /// with their weights ([`Self::keep_weights`]).
+    #[inline(always)]
+    pub fn kept_weighted_pairs_of(&self, a: usize, mut f: impl FnMut(usize, [f64; D], f64, f64)) {
+        assert!(self.weights, "the kept pairs hold no weights");
+        let ch = &self.chunks[a / CHUNK];
+        let start = ch.start[a % CHUNK] as usize;
+        let mut k = start;
+        self.kept_pairs_of(a, |b, r, _, grad| {
+            f(b, r, grad, ch.weight[k]);
+            k += 1;
+        });
+    }
+
     /// Whether builds keep pairs.
     pub fn keeps_pairs(&self) -> bool {
         !self.keep.is_empty()
@@ -152,7 +179,10 @@ impl<const D: usize> CellList<D> {
     pub fn pair_bytes(&self) -> usize {
         self.chunks
             .iter()
-            .map(|c| 4 * (c.start.capacity() + c.code.capacity()) + 8 * c.grad.capacity())
+            .map(|c| {
+                4 * (c.start.capacity() + c.code.capacity())
+                    + 8 * (c.grad.capacity() + c.weight.capacity())
+            })
             .sum::<usize>()
             + 4 * self.slot_of.capacity()
     }
@@ -584,6 +614,7 @@ impl PairChunk {
         self.start.clear();
         self.code.clear();
         self.grad.clear();
+        self.weight.clear();
         self.start.push(0);
     }
 
@@ -599,12 +630,16 @@ impl PairChunk {
     ) {
         debug_assert_eq!(self.start.len() - 1, a % CHUNK, "particles out of order");
         let keep = cells.keep[a];
+        let weights = cells.weights;
         let p = cells.spos[cells.slot_of[a] as usize];
         cells.visit(&p, |k, image, r, r2| {
             let g = kernel.grad_factor(r2.sqrt());
             if keep {
                 self.code.push(((k as u32) << IMAGE_BITS) | image);
                 self.grad.push(g);
+                if weights {
+                    self.weight.push(kernel.w(r2.sqrt()));
+                }
             }
             f(cells.sorted[k] as usize, r, r2, g);
         });

@@ -240,6 +240,9 @@ impl<const D: usize> SphSystem<D> {
                 p.kernel,
                 KeepAt::Build,
             );
+            if langevin.is_some() {
+                cells.keep_weights();
+            }
         }
         let passes = Pass::list(
             turbulence.as_ref().map(|t| t.wall_function),
@@ -940,8 +943,8 @@ impl<const D: usize> SphSystem<D> {
         let m = self.p.mass;
         let wall_u = self.boundary_velocity(a, walls);
         let (mut su, mut sp, mut sw, mut swu) = ([0.0; 3], 0.0, 0.0, 0.0);
-        self.cells.kept_pairs_of(a, |b, _, r2, _| {
-            let wt = m / rho[b] * self.p.kernel.w(r2.sqrt());
+        self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
+            let wt = m / rho[b] * wab;
             match (self.kind[b], wall_u) {
                 (ParticleKind::Fluid, _) => {
                     let ub = self.velocity3(vel, &[], b);
@@ -1021,14 +1024,13 @@ impl<const D: usize> SphSystem<D> {
         walls: bool,
     ) -> (M3, M3) {
         let m = self.p.mass;
-        let kernel = &self.p.kernel;
         let wall_u = self.boundary_velocity(a, walls);
         let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c]) };
         let mean_a = mean_d(a);
         // One gather: eq. 7 of `<u>` and the stress sum, each in the neighbours' order.
         let mut grad = GradientSum::<D, D>::default();
         let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
-        self.cells.kept_pairs_of(a, |b, rab, r2, fab| {
+        self.cells.kept_weighted_pairs_of(a, |b, rab, fab, wab| {
             let fluid = self.kind[b] == ParticleKind::Fluid;
             if b != a {
                 let u_b = match (fluid, wall_u) {
@@ -1042,7 +1044,7 @@ impl<const D: usize> SphSystem<D> {
             if !fluid {
                 return;
             }
-            let wt = m / rho[b] * kernel.w(r2.sqrt());
+            let wt = m / rho[b] * wab;
             let ub = self.velocity3(vel, w, b);
             let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
             for i in 0..3 {
@@ -1066,9 +1068,9 @@ impl<const D: usize> SphSystem<D> {
     /// particle `a`'s fluid neighbours: what the GLM's pressure force is built on.
     fn kernel_pressure(&self, rho: &[f64], a: usize) -> f64 {
         let (mut sp, mut sw) = (0.0, 0.0);
-        self.cells.kept_pairs_of(a, |b, _, r2, _| {
+        self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
             if self.kind[b] == ParticleKind::Fluid {
-                let wt = self.p.mass / rho[b] * self.p.kernel.w(r2.sqrt());
+                let wt = self.p.mass / rho[b] * wab;
                 sp += wt * self.pressure[b];
                 sw += wt;
             }
