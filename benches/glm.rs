@@ -47,8 +47,17 @@ fn main() {
     let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
     sets.push("integrator.scheme=\"kick-drift-kick\"".into());
     let loaded = config::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
-    let r = pool.install(|| channel::integrate(&loaded, false));
-    let ev = r.fluid as f64 * r.steps as f64 / r.wall_seconds;
+    // The yardstick: best of three (its run is the shortest, so the most at the mercy of
+    // the machine).
+    let runs: Vec<_> = (0..3)
+        .map(|_| pool.install(|| channel::integrate(&loaded, false)))
+        .collect();
+    let speed = |r: &channel::ChannelRun| r.fluid as f64 * r.steps as f64 / r.wall_seconds;
+    let r = runs
+        .into_iter()
+        .max_by(|a, b| speed(a).total_cmp(&speed(b)))
+        .expect("three runs");
+    let ev = speed(&r);
     println!(
         "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e} {:>8.3}",
         "mixing length, kdk 0.5", 1, r.steps, r.wall_seconds, ev, 1.0

@@ -714,6 +714,7 @@ mod tests {
         for at in [KeepAt::Build, KeepAt::FirstPass] {
             let mut cl = CellList::new(radius, [0.0; D], period);
             cl.keep_pairs(keep.clone(), kernel, at);
+            cl.keep_weights();
             cl.build(&pos);
             // A first pass records as it searches, and sees what the search sees.
             if let Some(mut rec) = cl.recorder() {
@@ -750,6 +751,13 @@ mod tests {
                     let mut got = Vec::new();
                     Kept { cells: &cl, a }.each(|b, r, r2, f| got.push((b, r, r2, f)));
                     assert_eq!(got, pairs, "{at:?}, particle {a}");
+                    let mut got = Vec::new();
+                    cl.kept_weighted_pairs_of(a, |b, r, f, w| got.push((b, r, f, w)));
+                    let want: Vec<_> = pairs
+                        .iter()
+                        .map(|&(b, r, r2, f)| (b, r, f, kernel.w(r2.sqrt())))
+                        .collect();
+                    assert_eq!(got, want, "{at:?}, particle {a}");
                 }
             }
             // A new build at other positions forgets the old pairs.
