@@ -231,7 +231,12 @@ impl<const D: usize> SphSystem<D> {
         let eta2 = p.eta_over_h * p.eta_over_h * h * h;
         let mut cells = CellList::new(p.kernel.support(), p.lo, p.period);
         let n = kind.len();
-        if turbulence.is_some() || langevin.is_some() {
+        // The slab's mean pressure leaves the pair pass as the only gather of a build (no
+        // pair pressure, no continuity): nothing to keep.
+        let slab_pressure = langevin
+            .as_ref()
+            .is_some_and(|l| l.pressure == crate::config::PressureKind::Slab);
+        if (turbulence.is_some() || langevin.is_some()) && !slab_pressure {
             // Several passes gather at each fluid particle per build: one search serves
             // them all (a laminar system keeps its pairs once the splitting asks for
             // position rates, [`SdeSystem::position_rates`]).
@@ -1647,7 +1652,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     fn position_rates(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
         let n = self.n();
         let (pos, vel, rho) = self.unpack(y);
-        if !self.cells.keeps_pairs() {
+        if !self.cells.keeps_pairs() && !self.slab_pressure() {
             // From the next build on, the pair pass and this one share one search.
             let fluid = self
                 .kind
