@@ -4,8 +4,8 @@
 //!
 //! A list can also keep every particle's neighbours as its build found them
 //! ([`CellList::keep_pairs`]): one search per build, then each further pass over the same
-//! positions reads the pairs back ([`CellList::for_each_neighbour_of`],
-//! [`CellList::for_each_pair_of`]) in the search's own order and with its own arithmetic,
+//! positions reads the pairs back ([`CellList::for_each_neighbour_of`], [`Kept`]) in the
+//! search's own order and with its own arithmetic,
 //! so the sums keep their bits. A pair costs 12 bytes: its neighbour's slot in the sorted
 //! positions with its periodic image (4), from which the separation is recomputed, and the
 //! kernel's gradient factor `F = W'(r)/r` (8), which the pair forces and the density rate
@@ -13,8 +13,9 @@
 
 use rayon::prelude::*;
 
-/// Particles per chunk of the kept pairs (chunks are filled in parallel).
-const CHUNK: usize = 256;
+/// Particles per chunk of the kept pairs (chunks are filled in parallel; a
+/// [`PairRecorder`]'s chunk `c` holds particles `c * CHUNK ..`).
+pub const CHUNK: usize = 256;
 /// Bits of a kept pair's code that hold its periodic image (2 per direction).
 const IMAGE_BITS: u32 = 6;
 
@@ -124,9 +125,6 @@ impl<const D: usize> CellList<D> {
         self.kept = false;
     }
 
-    /// Particles per chunk of a [`PairRecorder`].
-    pub const CHUNK: usize = CHUNK;
-
     /// Where pairs are kept at the first pass and this build's are not yet: the chunks the
     /// pass fills as it searches ([`PairChunk::record`], the chunk of particles
     /// `c * CHUNK ..` in order), to be handed back with [`Self::recorded`].
@@ -173,18 +171,6 @@ impl<const D: usize> CellList<D> {
     /// Whether builds keep pairs.
     pub fn keeps_pairs(&self) -> bool {
         !self.keep.is_empty()
-    }
-
-    /// Bytes the kept pairs take.
-    pub fn pair_bytes(&self) -> usize {
-        self.chunks
-            .iter()
-            .map(|c| {
-                4 * (c.start.capacity() + c.code.capacity())
-                    + 8 * (c.grad.capacity() + c.weight.capacity())
-            })
-            .sum::<usize>()
-            + 4 * self.slot_of.capacity()
     }
 
     /// `p` wrapped into the periodic box.
@@ -314,10 +300,14 @@ impl<const D: usize> CellList<D> {
         pos: &[[f64; D]],
         mut f: impl FnMut(usize, [f64; D], f64),
     ) {
-        if !(self.kept && self.keep[a]) {
+        if !self.has_pairs_of(a) {
             return self.search_neighbours(&pos[a], &mut f);
         }
-        self.kept_pairs(a, pos, |b, r, r2, _| f(b, r, r2));
+        debug_assert!(
+            self.wrap(&pos[a]) == self.spos[self.slot_of[a] as usize],
+            "kept pairs of other positions"
+        );
+        self.kept_pairs_of(a, |b, r, r2, _| f(b, r, r2));
     }
 
     /// The search where no pairs are kept, out of line: a pass's closure is then inlined
@@ -326,46 +316,6 @@ impl<const D: usize> CellList<D> {
     #[inline(never)]
     fn search_neighbours(&self, p: &[f64; D], f: &mut dyn FnMut(usize, [f64; D], f64)) {
         self.for_each_neighbour(p, f);
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn search_pairs(
-        &self,
-        p: &[f64; D],
-        kernel: &super::Kernel,
-        f: &mut dyn FnMut(usize, [f64; D], f64, f64),
-    ) {
-        self.for_each_neighbour(p, |b, r, r2| f(b, r, r2, kernel.grad_factor(r2.sqrt())));
-    }
-
-    /// [`Self::for_each_neighbour_of`] with each pair's kernel gradient factor
-    /// `F = W'(r)/r` of `kernel` (kept, or computed as the search goes).
-    #[inline(always)]
-    pub fn for_each_pair_of(
-        &self,
-        a: usize,
-        pos: &[[f64; D]],
-        kernel: &super::Kernel,
-        mut f: impl FnMut(usize, [f64; D], f64, f64),
-    ) {
-        if !(self.kept && self.keep[a]) {
-            return self.search_pairs(&pos[a], kernel, &mut f);
-        }
-        debug_assert!(
-            self.kernel.is_some_and(|k| k.h == kernel.h),
-            "kept pairs of another kernel"
-        );
-        self.kept_pairs(a, pos, f);
-    }
-
-    #[inline(always)]
-    fn kept_pairs(&self, a: usize, pos: &[[f64; D]], f: impl FnMut(usize, [f64; D], f64, f64)) {
-        debug_assert!(
-            self.wrap(&pos[a]) == self.spos[self.slot_of[a] as usize],
-            "kept pairs of other positions"
-        );
-        self.kept_pairs_of(a, f)
     }
 
     /// Whether the last build's pairs are kept (of the particles [`Self::keep_pairs`] named).
@@ -382,8 +332,8 @@ impl<const D: usize> CellList<D> {
 
     /// `f(b, r_ab, |r_ab|^2, F_ab)` over the kept pairs of particle `a` (at the positions
     /// of the last build), which must be kept ([`Self::has_pairs_of`]). A hot pass calls
-    /// this (through [`Kept`]) rather than [`Self::for_each_pair_of`]: with one call of
-    /// `f`, its body is inlined into the loop.
+    /// this (through [`Kept`]) rather than [`Self::for_each_neighbour_of`], whose search
+    /// fallback is a second call of `f`: with one, its body is inlined into the loop.
     #[inline(always)]
     pub fn kept_pairs_of(&self, a: usize, mut f: impl FnMut(usize, [f64; D], f64, f64)) {
         if !self.has_pairs_of(a) {
@@ -395,22 +345,30 @@ impl<const D: usize> CellList<D> {
         let range = ch.start[i] as usize..ch.start[i + 1] as usize;
         for (&code, &grad) in ch.code[range.clone()].iter().zip(&ch.grad[range]) {
             let k = (code >> IMAGE_BITS) as usize;
-            let q = &self.spos[k];
-            let mut r = [0.0; D];
-            if self.fast_images {
-                for d in 0..D {
-                    let shift = self.images[d][((code >> (2 * d)) & 3) as usize];
-                    r[d] = p[d] - (q[d] + shift);
-                }
-            } else {
-                r = self.separation(p, q);
-            }
-            let mut r2 = 0.0;
-            for d in 0..D {
-                r2 += r[d] * r[d];
-            }
+            let shift = std::array::from_fn(|d| self.images[d][((code >> (2 * d)) & 3) as usize]);
+            let (r, r2) = self.offset(p, &self.spos[k], &shift);
             f(self.sorted[k] as usize, r, r2, grad);
         }
+    }
+
+    /// `r = p - q` for the image of `q` shifted by `shift` (by minimum image where a
+    /// periodic direction has too few cells for shifts), and `|r|^2`: the one place the
+    /// search and the kept pairs form a separation, so both give the same bits.
+    #[inline(always)]
+    fn offset(&self, p: &[f64; D], q: &[f64; D], shift: &[f64; D]) -> ([f64; D], f64) {
+        let mut r = [0.0; D];
+        if self.fast_images {
+            for d in 0..D {
+                r[d] = p[d] - (q[d] + shift[d]);
+            }
+        } else {
+            r = self.separation(p, q);
+        }
+        let mut r2 = 0.0;
+        for d in 0..D {
+            r2 += r[d] * r[d];
+        }
+        (r, r2)
     }
 
     /// Whether the list has been built at all.
@@ -486,24 +444,22 @@ impl<const D: usize> CellList<D> {
             let mut code = o;
             let mut idx = 0usize;
             let mut cc = [0usize; D];
-            // Where the images of this cell's particles stand, relative to p's box.
-            let mut shift = [0.0; D];
+            // Where the images of this cell's particles stand, relative to p's box
+            // (`images[d][code]`, the code kept with a pair).
             let mut image = 0u32;
             for d in 0..D {
                 let off = (code % 3) as isize - 1;
                 code /= 3;
                 let n = self.ncell[d] as isize;
                 let mut x = c[d] as isize + off;
-                if let Some(l) = self.period[d] {
+                if self.period[d].is_some() {
                     if n < 3 && off != 0 && (n == 1 || off == 1) {
                         // Too few cells to hold three distinct neighbours: skip duplicates.
                         continue 'offsets;
                     }
                     if x < 0 {
-                        shift[d] = -l;
                         image |= 1 << (2 * d);
                     } else if x >= n {
-                        shift[d] = l;
                         image |= 2 << (2 * d);
                     }
                     x = x.rem_euclid(n);
@@ -519,20 +475,9 @@ impl<const D: usize> CellList<D> {
                 self.cell_start[idx] as usize,
                 self.cell_start[idx + 1] as usize,
             );
+            let shift = std::array::from_fn(|d| self.images[d][((image >> (2 * d)) & 3) as usize]);
             for k in s..e {
-                let q = &self.spos[k];
-                let mut r = [0.0; D];
-                if self.fast_images {
-                    for d in 0..D {
-                        r[d] = p[d] - (q[d] + shift[d]);
-                    }
-                } else {
-                    r = self.separation(p, q);
-                }
-                let mut r2 = 0.0;
-                for d in 0..D {
-                    r2 += r[d] * r[d];
-                }
+                let (r, r2) = self.offset(p, &self.spos[k], &shift);
                 if r2 < r2max {
                     f(k, image, r, r2);
                 }
@@ -633,12 +578,13 @@ impl PairChunk {
         let weights = cells.weights;
         let p = cells.spos[cells.slot_of[a] as usize];
         cells.visit(&p, |k, image, r, r2| {
-            let g = kernel.grad_factor(r2.sqrt());
+            let dist = r2.sqrt();
+            let g = kernel.grad_factor(dist);
             if keep {
                 self.code.push(((k as u32) << IMAGE_BITS) | image);
                 self.grad.push(g);
                 if weights {
-                    self.weight.push(kernel.w(r2.sqrt()));
+                    self.weight.push(kernel.w(dist));
                 }
             }
             f(cells.sorted[k] as usize, r, r2, g);
@@ -720,7 +666,7 @@ mod tests {
             if let Some(mut rec) = cl.recorder() {
                 assert_eq!(at, KeepAt::FirstPass);
                 for (c, chunk) in rec.chunks_mut().iter_mut().enumerate() {
-                    for a in c * CellList::<D>::CHUNK..((c + 1) * CellList::<D>::CHUNK).min(n) {
+                    for a in c * CHUNK..((c + 1) * CHUNK).min(n) {
                         let mut got = Vec::new();
                         chunk.record(&cl, a, &kernel, |b, r, r2, f| got.push((b, r, r2, f)));
                         let mut want = Vec::new();
@@ -733,7 +679,6 @@ mod tests {
                 cl.recorded(rec);
             }
             assert!(cl.has_pairs() && cl.recorder().is_none());
-            assert!(cl.pair_bytes() > 0);
             for a in 0..n {
                 assert_eq!(cl.has_pairs_of(a), keep[a]);
                 let (mut got, mut want, mut pairs) = (Vec::new(), Vec::new(), Vec::new());
@@ -745,7 +690,13 @@ mod tests {
                 assert!(!want.is_empty());
                 assert_eq!(got, want, "{at:?}, particle {a}");
                 let mut got = Vec::new();
-                cl.for_each_pair_of(a, &pos, &kernel, |b, r, r2, f| got.push((b, r, r2, f)));
+                let p = &pos[a];
+                Search {
+                    cells: &cl,
+                    p,
+                    kernel: &kernel,
+                }
+                .each(|b, r, r2, f| got.push((b, r, r2, f)));
                 assert_eq!(got, pairs, "{at:?}, particle {a}");
                 if keep[a] {
                     let mut got = Vec::new();

@@ -17,7 +17,7 @@
 //! kick–drift–kick.
 
 use super::langevin::{EnsembleCloud, LangevinFields, LangevinModel, SlabMean};
-use super::neighbours::{Around, KeepAt, Kept, Recording, Search};
+use super::neighbours::{Around, KeepAt, Kept, PairRecorder, Recording, Search, CHUNK};
 use super::operators::*;
 use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
@@ -178,6 +178,11 @@ pub struct SphSystem<const D: usize> {
     grain: usize,
 }
 
+/// Whether each particle is a fluid one: the particles whose pairs are kept.
+fn fluid_flags(kind: &[ParticleKind]) -> Vec<bool> {
+    kind.iter().map(|k| *k == ParticleKind::Fluid).collect()
+}
+
 /// The stop of a run whose fluid particle `i` (at `x`) is behind wall `w`.
 fn left_through<const D: usize>(w: &Wall, i: usize, x: &[f64; D]) -> StepError {
     StepError::new(format!(
@@ -240,11 +245,7 @@ impl<const D: usize> SphSystem<D> {
             // Several passes gather at each fluid particle per build: one search serves
             // them all (a laminar system keeps its pairs once the splitting asks for
             // position rates, [`SdeSystem::position_rates`]).
-            cells.keep_pairs(
-                kind.iter().map(|k| *k == ParticleKind::Fluid).collect(),
-                p.kernel,
-                KeepAt::Build,
-            );
+            cells.keep_pairs(fluid_flags(&kind), p.kernel, KeepAt::Build);
             if langevin.is_some() {
                 cells.keep_weights();
             }
@@ -442,6 +443,84 @@ impl<const D: usize> SphSystem<D> {
             (_, true) => self.rates::<true>(a, pos, vel, rho, around),
             (_, false) => self.rates::<false>(a, pos, vel, rho, around),
         }
+    }
+
+    /// The pair pass over every particle with the pairs `around(a)` visits (kept or
+    /// searched): `au`, `arho` get each particle's [`Self::rates`].
+    fn pair_pass<A: Around<D>>(
+        &self,
+        au: &mut [f64],
+        arho: &mut [f64],
+        (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
+        around: impl Fn(usize) -> A + Sync,
+    ) {
+        let turbulent = self.turbulence.is_some();
+        as_vectors_mut::<D>(au)
+            .par_iter_mut()
+            .zip(arho.par_iter_mut())
+            .with_min_len(self.grain)
+            .enumerate()
+            .for_each(|(i, (acc, dr))| {
+                (*acc, *dr) = self.particle_rates(turbulent, i, pos, vel, rho, around(i))
+            });
+    }
+
+    /// [`Self::pair_pass`] as the first pass after a build that keeps pairs at its first
+    /// pass ([`KeepAt::FirstPass`]): it records them as it searches, chunk by chunk.
+    fn recording_pair_pass(
+        &self,
+        au: &mut [f64],
+        arho: &mut [f64],
+        (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
+        rec: &mut PairRecorder,
+    ) {
+        let turbulent = self.turbulence.is_some();
+        let (cells, kernel) = (&self.cells, &self.p.kernel);
+        as_vectors_mut::<D>(au)
+            .par_chunks_mut(CHUNK)
+            .zip(arho.par_chunks_mut(CHUNK))
+            .zip(rec.chunks_mut().par_iter_mut())
+            .with_min_len(self.grain.div_ceil(CHUNK))
+            .enumerate()
+            .for_each(|(c, ((acc, dr), chunk))| {
+                for j in 0..acc.len() {
+                    let a = c * CHUNK + j;
+                    if self.kind[a] == ParticleKind::Wall {
+                        chunk.skip();
+                        (acc[j], dr[j]) = ([0.0; D], 0.0);
+                        continue;
+                    }
+                    let around = Recording {
+                        chunk: &mut *chunk,
+                        cells,
+                        a,
+                        kernel,
+                    };
+                    (acc[j], dr[j]) = self.particle_rates(turbulent, a, pos, vel, rho, around);
+                }
+            });
+    }
+
+    /// `drho/dt` of every fluid particle ([`Self::density_rate`], zero with `frozen`
+    /// densities and for wall particles) with the pairs `around(a)` visits.
+    fn density_pass<A: Around<D>>(
+        &self,
+        orho: &mut [f64],
+        vel: &[[f64; D]],
+        rho: &[f64],
+        frozen: bool,
+        around: impl Fn(usize) -> A + Sync,
+    ) {
+        orho.par_iter_mut()
+            .with_min_len(self.grain)
+            .enumerate()
+            .for_each(|(i, d)| {
+                *d = if !frozen && self.kind[i] == ParticleKind::Fluid {
+                    self.density_rate(i, vel, rho, around(i))
+                } else {
+                    0.0
+                };
+            });
     }
 
     /// What fluid particle `a` (`p_a / rho_a^2 = pa2`, total viscosity `nu_a`) pairs with
@@ -1564,60 +1643,21 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         ax.copy_from_slice(&y[n * D..2 * n * D]);
         let mut recorder = self.cells.recorder();
         let this = &*self;
-        let turbulent = this.turbulence.is_some();
         as_vectors_mut::<D>(ax)
             .par_iter_mut()
             .zip(&this.kind)
             .with_min_len(this.grain)
             .filter(|(_, k)| **k == ParticleKind::Wall)
             .for_each(|(v, _)| *v = [0.0; D]);
-        let kernel = &this.p.kernel;
-        let cells = &this.cells;
+        let (cells, kernel, state) = (&this.cells, &this.p.kernel, (pos, vel, rho));
         match recorder.as_mut() {
-            // The first pass after a build that keeps pairs at its first pass: records
-            // them as it searches, chunk by chunk.
-            Some(rec) => as_vectors_mut::<D>(au)
-                .par_chunks_mut(CellList::<D>::CHUNK)
-                .zip(arho.par_chunks_mut(CellList::<D>::CHUNK))
-                .zip(rec.chunks_mut().par_iter_mut())
-                .with_min_len(this.grain.div_ceil(CellList::<D>::CHUNK))
-                .enumerate()
-                .for_each(|(c, ((acc, dr), chunk))| {
-                    for j in 0..acc.len() {
-                        let i = c * CellList::<D>::CHUNK + j;
-                        if this.kind[i] == ParticleKind::Wall {
-                            chunk.skip();
-                            (acc[j], dr[j]) = ([0.0; D], 0.0);
-                            continue;
-                        }
-                        let around = Recording {
-                            chunk: &mut *chunk,
-                            cells,
-                            a: i,
-                            kernel,
-                        };
-                        (acc[j], dr[j]) = this.particle_rates(turbulent, i, pos, vel, rho, around);
-                    }
-                }),
-            None if cells.has_pairs() => as_vectors_mut::<D>(au)
-                .par_iter_mut()
-                .zip(arho.par_iter_mut())
-                .with_min_len(this.grain)
-                .enumerate()
-                .for_each(|(i, (acc, dr))| {
-                    let around = Kept { cells, a: i };
-                    (*acc, *dr) = this.particle_rates(turbulent, i, pos, vel, rho, around)
-                }),
-            None => as_vectors_mut::<D>(au)
-                .par_iter_mut()
-                .zip(arho.par_iter_mut())
-                .with_min_len(this.grain)
-                .enumerate()
-                .for_each(|(i, (acc, dr))| {
-                    let p = &pos[i];
-                    let around = Search { cells, p, kernel };
-                    (*acc, *dr) = this.particle_rates(turbulent, i, pos, vel, rho, around)
-                }),
+            Some(rec) => this.recording_pair_pass(au, arho, state, rec),
+            None if cells.has_pairs() => this.pair_pass(au, arho, state, |a| Kept { cells, a }),
+            None => this.pair_pass(au, arho, state, |a| Search {
+                cells,
+                p: &pos[a],
+                kernel,
+            }),
         }
         if let Some(rec) = recorder {
             self.cells.recorded(rec);
@@ -1654,13 +1694,8 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let (pos, vel, rho) = self.unpack(y);
         if !self.cells.keeps_pairs() && !self.slab_pressure() {
             // From the next build on, the pair pass and this one share one search.
-            let fluid = self
-                .kind
-                .iter()
-                .map(|k| *k == ParticleKind::Fluid)
-                .collect();
             self.cells
-                .keep_pairs(fluid, self.p.kernel, KeepAt::FirstPass);
+                .keep_pairs(fluid_flags(&self.kind), self.p.kernel, KeepAt::FirstPass);
         }
         if !self.cells.is_built_at(pos) {
             self.cells.build(pos);
@@ -1674,38 +1709,16 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let this = &*self;
         // With the slab's mean pressure no force reads the density: it stays rho_0.
         let frozen = self.slab_pressure();
-        let fluid = |i: usize| !frozen && this.kind[i] == ParticleKind::Fluid;
         let (cells, kernel) = (&this.cells, &this.p.kernel);
         if cells.has_pairs() {
-            let g = this.grain;
-            orho.par_iter_mut()
-                .with_min_len(g)
-                .enumerate()
-                .for_each(|(i, d)| {
-                    let around = Kept { cells, a: i };
-                    *d = if fluid(i) {
-                        this.density_rate(i, vel, rho, around)
-                    } else {
-                        0.0
-                    };
-                });
+            this.density_pass(orho, vel, rho, frozen, |a| Kept { cells, a });
         } else {
-            let g = this.grain;
-            orho.par_iter_mut()
-                .with_min_len(g)
-                .enumerate()
-                .for_each(|(i, d)| {
-                    let around = Search {
-                        cells,
-                        p: &pos[i],
-                        kernel,
-                    };
-                    *d = if fluid(i) {
-                        this.density_rate(i, vel, rho, around)
-                    } else {
-                        0.0
-                    };
-                });
+            let around = |a| Search {
+                cells,
+                p: &pos[a],
+                kernel,
+            };
+            this.density_pass(orho, vel, rho, frozen, around);
         }
     }
 
