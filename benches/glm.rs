@@ -12,6 +12,7 @@
 //! `cargo bench --bench glm [-- --threads N]` (each case to t = 0.05 s; `/ EV` is the
 //! ratio to the eddy-viscosity channel's fluid particle-steps per second).
 
+mod args;
 use langevin_sph::config;
 use langevin_sph::run::{channel, glm};
 use std::path::PathBuf;
@@ -32,12 +33,7 @@ fn main() {
         "case", "members", "steps", "wall (s)", "p-steps/s", "/ EV"
     );
     // `-- --threads N` (default 2): the speed targets are for one thread.
-    let args: Vec<String> = std::env::args().collect();
-    let threads = args
-        .iter()
-        .position(|a| a == "--threads")
-        .and_then(|i| args.get(i + 1))
-        .map_or(2, |n| n.parse().expect("--threads N"));
+    let threads = args::arg("--threads", 2);
     println!("threads: {threads}");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

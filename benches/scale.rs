@@ -5,8 +5,9 @@
 //! first, so each peak is that run's). Each size runs once to warm up (its first steps
 //! fault in fresh pages), then `--repeat` times (default 2): the best is printed.
 //!
-//! `cargo bench --bench scale [-- --repeat N] [-- --max-nx N]`
+//! `cargo bench --bench scale [-- --repeat N --max-nx N]`
 
+mod args;
 use langevin_sph::config;
 use langevin_sph::run::channel;
 use std::path::PathBuf;
@@ -18,17 +19,9 @@ fn peak_rss_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
-fn arg(name: &str, default: usize) -> usize {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .map_or(default, |v| v.parse().expect("a whole number"))
-}
-
 fn main() {
-    let repeat = arg("--repeat", 2);
-    let max_nx = arg("--max-nx", 640);
+    let repeat = args::arg("--repeat", 2);
+    let max_nx = args::arg("--max-nx", 640);
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("ensembles/poiseuille-laminar.toml");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
