@@ -292,9 +292,11 @@ pub fn plot(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
 
 fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     let (x0, x1, y0, y1) = bounds(series);
-    // A log x axis keeps a margin so that the first and last markers are not on its ends.
+    // A log x axis keeps a margin so that the first and last markers are not on its ends,
+    // and the labels written to the right of the last points stay inside it.
+    let labelled = series.iter().any(|s| !s.labels.is_empty());
     let lx0 = x0.max(1e-300) / 1.12;
-    let lx1 = x1 * 1.12;
+    let lx1 = x1 * if labelled { 1.6 } else { 1.12 };
     let (ly0, ly1) = positive_y_range(series).unwrap_or((1e-3, 1.0));
     let outside = matches!(fig.legend, Legend::Right);
     let full =
@@ -357,13 +359,16 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                         .map_err(|e| anyhow!("{e:?}"))?;
                 }
                 let shape = s.shape;
-                for (&p, text) in s.points.iter().zip(&s.labels) {
+                // Alternately above and below their points, so that the labels of close
+                // points (one scheme's dt beside another's) do not run into each other.
+                for (k, (&p, text)) in s.points.iter().zip(&s.labels).enumerate() {
+                    let dy = if k % 2 == 0 { -16 } else { 6 };
                     chart
                         .draw_series(std::iter::once(
                             EmptyElement::at(p)
                                 + Text::new(
                                     text.clone(),
-                                    (6, -16),
+                                    (6, dy),
                                     ("sans-serif", 12).into_font().color(&c),
                                 ),
                         ))
