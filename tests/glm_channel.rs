@@ -32,7 +32,7 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
     let (s, omega) = (40.0, 12.0);
     let grad = [[0.0, s, 0.0], [0.0; 3], [0.0; 3]];
     let (k, c0) = (0.01, 0.9333333333);
-    let g = lm.closure.g(omega, &grad, c0);
+    let g = lm.closure.g(omega, &grad, c0, 0.0);
     let eps = omega * k;
     let q = [
         [c0 * eps, 0.0, 0.0],

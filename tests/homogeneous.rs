@@ -148,7 +148,9 @@ fn scheme_bias_on_frozen_ou_matches_the_discrete_lyapunov_equation() {
         )
         .unwrap();
         let (lyap, c0) = stationary(&r.closure, &r.scene).unwrap();
-        let a = r.closure.drift_matrix(r.scene.omega, &r.scene.grad_u(), c0);
+        let a = r
+            .closure
+            .drift_matrix(r.scene.omega, &r.scene.grad_u(), c0, 0.0);
         let adt = add(&[[0.0; 3]; 3], &a, r.dt);
         let (m, n) = if scheme == "weak2" {
             (
@@ -391,7 +393,7 @@ fn fused_block_path_equals_the_general_path_for_every_scheme() {
     use langevin_sph::scene::homogeneous::LangevinMember;
     use langevin_sph::sde::{Integrator, Scheme, SdeSystem};
     let closure = Closure {
-        variant: Variant::LrrIp,
+        variant: Variant::from_name("lrr-ip").unwrap(),
         c0: C0Mode::Consistent,
         c1: 1.8,
         c2: 0.6,
@@ -652,6 +654,34 @@ fn user_g_reproduces_lrr_ip_with_the_same_g_and_its_consistent_c0() {
 }
 
 #[test]
+fn ssg_ip_card_follows_its_moment_equations_and_is_not_lrr_ip() {
+    // models/ssg-ip.toml (closure/variant/ssg_ip.rs): G reads P/eps of each member's own
+    // stress. Its exact moment equations are LRR-IP's with C1 -> C1 + 0.9 P/eps (a
+    // property test, tests/properties.rs); the particles must follow them in shear, and
+    // the stresses must differ from LRR-IP's by many SE (the variant is not a copy).
+    let sets = [
+        "model.card=\"../models/ssg-ip.toml\"",
+        "ensemble.members=8",
+        "scene.particles=2000",
+        "time.end=6",
+        "time.output_every=1",
+    ];
+    let r = run("homogeneous-shear.toml", &sets).unwrap();
+    assert_eq!(r.closure.variant.name(), "ssg-ip");
+    let st = r.stats();
+    let dev = st.max_deviation_in_se(&r.reference);
+    let lrr = run("homogeneous-shear.toml", &sets[1..]).unwrap();
+    let apart = st.max_deviation_in_se(&lrr.reference);
+    eprintln!(
+        "ssg-ip: max deviation {dev:.2} SE from its moment equations, {apart:.1} SE from LRR-IP's"
+    );
+    // Six components at six outputs: 4 SE; the mean field from 2000 particles a member
+    // biases P/eps by O(1/N), far below the SE.
+    assert!(dev < 4.0, "{dev}");
+    assert!(apart > 10.0, "{apart}");
+}
+
+#[test]
 fn small_members_are_unbiased_with_their_own_mean_fields() {
     // With LRR-IP and omega fixed, the noise variance C0 eps = (2/3)((C1 - 1) eps + C2 P)
     // is linear in a member's own stresses, so the exact N-particle dynamics keeps <R> on
@@ -778,13 +808,12 @@ fn time_averaged_stationary_covariance_is_tighter_and_on_the_lyapunov_solution()
 #[test]
 fn set_model_variant_switches_closure_with_its_defaults() {
     use langevin_sph::closure::C0Mode;
-    use langevin_sph::config::Variant;
     let small = ["ensemble.members=2", "scene.particles=50", "time.end=1"];
     // The ensemble's card is LRR-IP with the consistent C0; asking for SLM drops the card.
     let mut s = small.to_vec();
     s.push("model.variant=\"slm\"");
     let r = run("homogeneous-shear.toml", &s).unwrap();
-    assert_eq!(r.closure.variant, Variant::Slm);
+    assert_eq!(r.closure.variant.name(), "slm");
     assert_eq!(r.closure.c0, C0Mode::Fixed(2.1));
     // The card's own variant keeps the card.
     let mut s = small.to_vec();

@@ -8,7 +8,9 @@
 //!   solution (faer LU of the Kronecker system): two independent methods;
 //! - eq. 14: with the consistent C0 the Langevin moment equations equal LRR-IP (eq. 13)
 //!   for any stresses and mean gradient; SLM closes `dk/dt = P - eps` for any C0, and a
-//!   user G closes it with its consistent C0 `-(2/3)(1 + tr(G R)/eps)`.
+//!   user G closes it with its consistent C0 `-(2/3)(1 + tr(G R)/eps)`; every variant of
+//!   the table (a new one too) closes it with its consistent C0; SSG-IP's moments are the
+//!   LRR-IP model with the return-to-isotropy coefficient `C1 + C1* P/eps`.
 
 use langevin_sph::closure::moments::{langevin_rhs, lrr_ip_rhs, lyapunov, MeanField};
 use langevin_sph::closure::{production, C0Mode, Closure, M3};
@@ -46,6 +48,10 @@ fn spd() -> impl Strategy<Value = M3> {
             std::array::from_fn(|j| llt[i * 3 + j] + if i == j { 0.1 } else { 0.0 })
         })
     })
+}
+
+fn v(name: &str) -> Variant {
+    Variant::from_name(name).unwrap()
 }
 
 fn lrr(c0: C0Mode, variant: Variant) -> Closure {
@@ -109,9 +115,9 @@ proptest! {
         let grad_u: M3 = std::array::from_fn(|i| std::array::from_fn(|j| 0.3 * g[i * 3 + j]));
         let mf = MeanField { omega, frozen_k: None, grad_u, eps_equation: None };
         let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
-        let cl = lrr(C0Mode::Consistent, Variant::LrrIp);
+        let cl = lrr(C0Mode::Consistent, v("lrr-ip"));
         // only where the consistent C0 is admissible (>= 0)
-        prop_assume!(cl.c0(production(&r, &grad_u) / (omega * k)) >= 0.0);
+        prop_assume!(cl.c0_for(&r, k, production(&r, &grad_u) / (omega * k)) >= 0.0);
         let (d, _) = langevin_rhs(&cl, &mf, &r);
         let e = lrr_ip_rhs(1.8, 0.6, &mf, &r);
         let d: Vec<f64> = d.iter().flatten().copied().collect();
@@ -124,7 +130,7 @@ proptest! {
         let grad_u: M3 = std::array::from_fn(|i| std::array::from_fn(|j| 0.3 * g[i * 3 + j]));
         let mf = MeanField { omega, frozen_k: None, grad_u, eps_equation: None };
         let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
-        let (d, _) = langevin_rhs(&lrr(C0Mode::Fixed(c0), Variant::Slm), &mf, &r);
+        let (d, _) = langevin_rhs(&lrr(C0Mode::Fixed(c0), v("slm")), &mf, &r);
         let dk = 0.5 * (d[0][0] + d[1][1] + d[2][2]);
         let budget = production(&r, &grad_u) - omega * k;
         prop_assert!((dk - budget).abs() <= 1e-12 * (dk.abs() + budget.abs() + omega * k));
@@ -135,7 +141,7 @@ proptest! {
         let grad_u: M3 = std::array::from_fn(|i| std::array::from_fn(|j| 0.3 * g[i * 3 + j]));
         let mf = MeanField { omega, frozen_k: None, grad_u, eps_equation: None };
         let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
-        let mut cl = lrr(C0Mode::Consistent, Variant::UserG);
+        let mut cl = lrr(C0Mode::Consistent, v("user-g"));
         cl.g_user = Some(std::array::from_fn(|i| std::array::from_fn(|j| gu[i * 3 + j])));
         let (d, c0) = langevin_rhs(&cl, &mf, &r);
         let dk = 0.5 * (d[0][0] + d[1][1] + d[2][2]);
@@ -143,4 +149,55 @@ proptest! {
         let scale = dk.abs() + budget.abs() + omega * k * (1.0 + c0.abs());
         prop_assert!((dk - budget).abs() <= 1e-12 * scale, "{} vs {}", dk, budget);
     }
+
+    #[test]
+    fn every_variants_consistent_c0_closes_the_energy_budget(r in spd(), g in matrix(), gu in matrix(), omega in 0.05f64..3.0) {
+        let grad_u: M3 = std::array::from_fn(|i| std::array::from_fn(|j| 0.3 * g[i * 3 + j]));
+        let mf = MeanField { omega, frozen_k: None, grad_u, eps_equation: None };
+        let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
+        for variant in langevin_sph::closure::variant::ALL {
+            // A variant that refuses "consistent" (SLM) is consistent for its fixed C0.
+            let c0 = match variant.refuse(&card(variant.name(), true)) {
+                Some(_) => C0Mode::Fixed(2.1),
+                None => C0Mode::Consistent,
+            };
+            let mut cl = Closure::of(*variant, c0, variant.default_c1(), variant.default_c2());
+            if variant.takes_g() {
+                cl.g_user = Some(std::array::from_fn(|i| std::array::from_fn(|j| gu[i * 3 + j])));
+            }
+            let (d, c0) = langevin_rhs(&cl, &mf, &r);
+            let dk = 0.5 * (d[0][0] + d[1][1] + d[2][2]);
+            let budget = production(&r, &grad_u) - omega * k;
+            let scale = dk.abs() + budget.abs() + omega * k * (1.0 + c0.abs());
+            prop_assert!((dk - budget).abs() <= 1e-12 * scale, "{}: {} vs {}", variant.name(), dk, budget);
+        }
+    }
+
+    #[test]
+    fn ssg_ip_moments_are_lrr_ip_with_a_production_dependent_c1(r in spd(), g in matrix(), omega in 0.05f64..3.0) {
+        let grad_u: M3 = std::array::from_fn(|i| std::array::from_fn(|j| 0.3 * g[i * 3 + j]));
+        let mf = MeanField { omega, frozen_k: None, grad_u, eps_equation: None };
+        let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
+        let cl = Closure::of(v("ssg-ip").langevin().unwrap(), C0Mode::Consistent, 1.7, 0.6);
+        let p_over_eps = production(&r, &grad_u) / (omega * k);
+        prop_assume!(cl.c0_for(&r, k, p_over_eps) >= 0.0);
+        let (d, _) = langevin_rhs(&cl, &mf, &r);
+        let e = lrr_ip_rhs(1.7 + 0.9 * p_over_eps, 0.6, &mf, &r);
+        let d: Vec<f64> = d.iter().flatten().copied().collect();
+        let e: Vec<f64> = e.iter().flatten().copied().collect();
+        prop_assert!(close(&d, &e, 1e-12), "{:?} vs {:?}", d, e);
+    }
+}
+
+/// A card of variant `name`, with `c0 = "consistent"` when `consistent`.
+fn card(name: &str, consistent: bool) -> langevin_sph::config::ModelSpec {
+    let text = format!(
+        "variant = \"{name}\"\n{}",
+        if consistent {
+            "c0 = \"consistent\""
+        } else {
+            ""
+        }
+    );
+    toml::from_str(&text).unwrap()
 }

@@ -42,6 +42,7 @@ impl EddyViscosity {
             grad_u: self.grad_u,
             k,
             eps,
+            omega: eps / k,
             reynolds_stress: None,
             wall_distance: f64::INFINITY,
         })
@@ -74,6 +75,7 @@ impl PointClosure for EddyViscosity {
         };
         PointTerm {
             drift_matrix: [[0.0; 3]; 3],
+            g: [[0.0; 3]; 3],
             c0: 0.0,
             noise_variance: 0.0,
             nu_t,

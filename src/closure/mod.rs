@@ -5,6 +5,7 @@
 pub mod eddy;
 pub mod moments;
 pub mod point;
+pub mod variant;
 pub mod wall;
 
 use crate::config::{C0Spec, ModelSpec, Variant};
@@ -40,11 +41,12 @@ pub fn transpose(a: &M3) -> M3 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum C0Mode {
     Fixed(f64),
-    /// Eq. 14: `C0 = (2/3)(C1 - 1 + C2 P/eps)`.
+    /// The value that closes the energy budget: eq. 14 for LRR-IP, each variant's own
+    /// ([`variant::GModel::consistent_c0`]).
     Consistent,
 }
 
-/// A Langevin closure: the G tensor and C0.
+/// A Langevin closure: the G tensor of its variant ([`variant`]) and C0.
 #[derive(Clone, Debug)]
 pub struct Closure {
     pub variant: Variant,
@@ -52,89 +54,74 @@ pub struct Closure {
     pub c1: f64,
     pub c2: f64,
     pub c_mu: f64,
-    /// User G in units of omega (variant user-g).
+    /// User G in units of omega (a variant that [`variant::GModel::takes_g`]).
     pub g_user: Option<M3>,
 }
 
 impl Closure {
+    /// The card's constants, each default the variant's own.
     pub fn from_spec(m: &ModelSpec) -> Self {
+        let v = m.variant.langevin();
         let c0 = match m.c0 {
             Some(C0Spec::Value(x)) => C0Mode::Fixed(x),
             Some(C0Spec::Word(_)) => C0Mode::Consistent,
-            None => match m.variant {
-                Variant::LrrIp => C0Mode::Consistent,
-                _ => C0Mode::Fixed(2.1),
-            },
+            None => v.map_or(C0Mode::Fixed(2.1), |v| v.default_c0()),
         };
         Self {
             variant: m.variant,
             c0,
-            c1: m.c1.unwrap_or(1.8),
-            c2: m.c2.unwrap_or(0.6),
+            c1: m.c1.unwrap_or(v.map_or(1.8, |v| v.default_c1())),
+            c2: m.c2.unwrap_or(v.map_or(0.6, |v| v.default_c2())),
             c_mu: m.c_mu.unwrap_or(0.09),
             g_user: m.g,
         }
     }
 
-    /// C0 at production-to-dissipation ratio `p_over_eps`: the number, or eq. 14
-    /// (LRR-IP's consistent value). See [`Closure::c0_for`] for any G.
-    pub fn c0(&self, p_over_eps: f64) -> f64 {
-        match self.c0 {
-            C0Mode::Fixed(x) => x,
-            C0Mode::Consistent => 2.0 / 3.0 * (self.c1 - 1.0 + self.c2 * p_over_eps),
+    /// The closure of G variant `v` with these constants (tests, references).
+    pub fn of(v: &'static dyn variant::GModel, c0: C0Mode, c1: f64, c2: f64) -> Self {
+        Self {
+            variant: Variant::Langevin(v),
+            c0,
+            c1,
+            c2,
+            c_mu: 0.09,
+            g_user: None,
         }
     }
 
-    /// C0 for stresses `r` with mean-field `k`: the number, or the value that closes the
-    /// energy budget `dk/dt = P - eps`. The trace of the moment equations gives
-    /// `C0 = -(2/3)(1 + tr(G R)/eps)`: eq. 14 for LRR-IP, and for a user G (`G = g omega`)
-    /// `-(2/3)(1 + tr(g R)/k)`.
+    /// C0 for stresses `r` with mean-field `k` at production-to-dissipation ratio
+    /// `p_over_eps`: the number, or the variant's consistent value (eq. 14 for LRR-IP;
+    /// in general the value that closes `dk/dt = P - eps`,
+    /// `C0 = -(2/3)(1 + tr(G R)/eps)`).
     pub fn c0_for(&self, r: &M3, k: f64, p_over_eps: f64) -> f64 {
-        match (self.c0, self.variant, self.g_user) {
-            (C0Mode::Consistent, Variant::UserG, Some(g)) => {
-                let tr: f64 = (0..3)
-                    .map(|i| (0..3).map(|j| g[i][j] * r[j][i]).sum::<f64>())
-                    .sum();
-                -2.0 / 3.0 * (1.0 + tr / k)
-            }
-            _ => self.c0(p_over_eps),
+        match (self.c0, self.variant.langevin()) {
+            (C0Mode::Fixed(x), _) => x,
+            (C0Mode::Consistent, Some(v)) => v.consistent_c0(self, r, k, p_over_eps),
+            (C0Mode::Consistent, None) => f64::NAN,
         }
     }
 
     /// The G tensor at turbulence frequency `omega = eps/k` and mean gradient `grad_u`
-    /// (`grad_u[i][j] = dU_i/dx_j`), given C0 (used by SLM).
-    pub fn g(&self, omega: f64, grad_u: &M3, c0: f64) -> M3 {
-        let mut g = [[0.0; 3]; 3];
-        match self.variant {
-            Variant::Slm => {
-                for i in 0..3 {
-                    g[i][i] = -(0.5 + 0.75 * c0) * omega;
-                }
-            }
-            Variant::LrrIp => {
-                for i in 0..3 {
-                    for j in 0..3 {
-                        g[i][j] = self.c2 * grad_u[i][j];
-                    }
-                    g[i][i] -= 0.5 * self.c1 * omega;
-                }
-            }
-            Variant::UserG => {
-                let gu = self.g_user.expect("validated: user-g has model.g");
-                for i in 0..3 {
-                    for j in 0..3 {
-                        g[i][j] = gu[i][j] * omega;
-                    }
-                }
-            }
-            Variant::Laminar | Variant::EddyViscosity => {}
+    /// (`grad_u[i][j] = dU_i/dx_j`), given C0 and `P/eps` (zero for the zero-noise
+    /// variants).
+    pub fn g(&self, omega: f64, grad_u: &M3, c0: f64, p_over_eps: f64) -> M3 {
+        match self.variant.langevin() {
+            Some(v) => v.g(
+                self,
+                &variant::GAt {
+                    omega,
+                    grad_u,
+                    c0,
+                    p_over_eps,
+                },
+            ),
+            None => [[0.0; 3]; 3],
         }
-        g
     }
 
     /// The drift matrix of the fluctuation, `A = G - grad U`.
-    pub fn drift_matrix(&self, omega: f64, grad_u: &M3, c0: f64) -> M3 {
-        let g = self.g(omega, grad_u, c0);
+    pub fn drift_matrix(&self, omega: f64, grad_u: &M3, c0: f64, p_over_eps: f64) -> M3 {
+        let g = self.g(omega, grad_u, c0, p_over_eps);
         let mut a = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
@@ -142,6 +129,15 @@ impl Closure {
             }
         }
         a
+    }
+
+    /// The Reynolds stress of local equilibrium in a simple shear `dU/dy = dudy` with
+    /// energy `k` (the variant's; isotropic without one).
+    pub fn equilibrium_stress(&self, k: f64, dudy: f64) -> M3 {
+        match self.variant.langevin() {
+            Some(v) => v.equilibrium_stress(self, k, dudy),
+            None => variant::isotropic(k),
+        }
     }
 }
 
@@ -180,7 +176,7 @@ mod tests {
             card: None,
             name: None,
             description: None,
-            variant: Variant::Slm,
+            variant: Variant::from_name("slm").unwrap(),
             c0: Some(C0Spec::Value(c0)),
             c1: None,
             c2: None,
@@ -201,14 +197,18 @@ mod tests {
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {
-            variant: Variant::LrrIp,
+            variant: Variant::from_name("lrr-ip").unwrap(),
             c0: None,
             c1: Some(1.0 + 1.5 * c0),
             c2: Some(0.0),
             ..base
         });
         let gu = [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]];
-        assert_eq!(slm.g(0.7, &gu, c0), lrr.g(0.7, &gu, lrr.c0(0.3)));
-        assert!((lrr.c0(0.3) - c0).abs() < 1e-14);
+        let r = variant::isotropic(1.0);
+        assert_eq!(
+            slm.g(0.7, &gu, c0, 0.3),
+            lrr.g(0.7, &gu, lrr.c0_for(&r, 1.0, 0.3), 0.3)
+        );
+        assert!((lrr.c0_for(&r, 1.0, 0.3) - c0).abs() < 1e-14);
     }
 }

@@ -39,7 +39,7 @@ pub fn langevin_rhs_at(cl: &Closure, mf: &MeanField, r: &M3, eps: f64) -> (M3, f
     let (k, _) = mf.k_eps(r);
     let p = production(r, &mf.grad_u);
     let c0 = cl.c0_for(r, k, p / eps);
-    let a = cl.drift_matrix(eps / k, &mf.grad_u, c0);
+    let a = cl.drift_matrix(eps / k, &mf.grad_u, c0, p / eps);
     let ar = mat_mul(&a, r);
     let mut d = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -172,7 +172,7 @@ mod tests {
 
     fn lrr(c0: C0Mode) -> Closure {
         Closure {
-            variant: Variant::LrrIp,
+            variant: Variant::from_name("lrr-ip").unwrap(),
             c0,
             c1: 1.8,
             c2: 0.6,

@@ -14,6 +14,9 @@ pub struct PointFields {
     pub grad_u: M3,
     pub k: f64,
     pub eps: f64,
+    /// The turbulence frequency `omega = eps / k`, as the point's model forms it (eq. 17:
+    /// `sqrt(C_mu) S`).
+    pub omega: f64,
     /// `<u'_i u'_j>` where the point carries one.
     pub reynolds_stress: Option<M3>,
     /// Distance to the nearer wall (infinite in homogeneous flow).
@@ -25,6 +28,8 @@ pub struct PointFields {
 pub struct PointTerm {
     /// Drift matrix of the fluctuation, `du' = A u' dt + ...`.
     pub drift_matrix: M3,
+    /// The G tensor in it (`A = G - grad U`; zero for closures without noise).
+    pub g: M3,
     /// C0 used (0 for closures without noise).
     pub c0: f64,
     /// Noise variance rate `C0 eps`: `du' = ... + sqrt(C0 eps) dW`.
@@ -63,6 +68,7 @@ impl PointClosure for MixingLength {
         let l = self.length(f.wall_distance);
         PointTerm {
             drift_matrix: [[0.0; 3]; 3],
+            g: [[0.0; 3]; 3],
             c0: 0.0,
             noise_variance: 0.0,
             nu_t: l * l * strain_magnitude(&f.grad_u),
@@ -74,13 +80,19 @@ impl PointClosure for Closure {
     /// `A = G - grad U` and `C0 eps` with C0 from the point's own stresses (eq. 14 when
     /// consistent): what a homogeneous member or a particle feeds its fluctuation.
     fn evaluate(&self, f: &PointFields) -> PointTerm {
-        let p = f.reynolds_stress.map_or(0.0, |r| production(&r, &f.grad_u));
-        let c0 = match f.reynolds_stress {
-            Some(r) => self.c0_for(&r, f.k, p / f.eps),
-            None => self.c0(p / f.eps),
-        };
+        // Without a stress of its own the point is taken isotropic (no production).
+        let r = f
+            .reynolds_stress
+            .unwrap_or_else(|| super::variant::isotropic(f.k));
+        let p = production(&r, &f.grad_u);
+        let p_over_eps = if f.eps > 0.0 { p / f.eps } else { 0.0 };
+        let c0 = self.c0_for(&r, f.k.max(f64::MIN_POSITIVE), p_over_eps);
+        let g = self.g(f.omega, &f.grad_u, c0, p_over_eps);
         PointTerm {
-            drift_matrix: self.drift_matrix(f.eps / f.k, &f.grad_u, c0),
+            drift_matrix: std::array::from_fn(|i| {
+                std::array::from_fn(|j| g[i][j] - f.grad_u[i][j])
+            }),
+            g,
             c0,
             noise_variance: c0 * f.eps,
             nu_t: 0.0,

@@ -311,7 +311,7 @@ fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Loaded, Config
         // reference's range), not only the type the parser wanted.
         if message.starts_with("invalid type") || message.starts_with("invalid value") {
             if let Some(k) = super::reference::KEYS.iter().find(|k| k.key == key) {
-                message = format!("{message}; allowed {}", k.allowed);
+                message = format!("{message}; allowed {}", k.allowed());
             }
         }
         ConfigError::Key {

@@ -17,6 +17,43 @@ pub struct Key {
     pub meaning: &'static str,
 }
 
+impl Key {
+    /// `allowed`, with the variant table's names in place of `{variants}`.
+    pub fn allowed(&self) -> String {
+        self.allowed
+            .replace("{variants}", &super::Variant::allowed())
+    }
+
+    /// `default`, with the variants' own defaults of C1 and C2 in place of
+    /// `{c1 defaults}`, `{c2 defaults}`.
+    pub fn default(&self) -> String {
+        let defaults = |base: f64, of: fn(&dyn crate::closure::variant::GModel) -> f64| {
+            let own: Vec<String> = crate::closure::variant::ALL
+                .iter()
+                .filter(|v| of(**v) != base)
+                .map(|v| format!("`{}` {}", v.name(), of(*v)))
+                .collect();
+            match own.is_empty() {
+                true => base.to_string(),
+                false => format!("{base} ({})", own.join(", ")),
+            }
+        };
+        self.default
+            .replace("{c1 defaults}", &defaults(1.8, |v| v.default_c1()))
+            .replace("{c2 defaults}", &defaults(0.6, |v| v.default_c2()))
+    }
+
+    /// `meaning`, with each Langevin variant's summary in place of `{variant summaries}`.
+    pub fn meaning(&self) -> String {
+        let summaries: Vec<String> = crate::closure::variant::ALL
+            .iter()
+            .map(|v| format!("`{}` {}", v.name(), v.summary()))
+            .collect();
+        self.meaning
+            .replace("{variant summaries}", &summaries.join("; "))
+    }
+}
+
 macro_rules! keys {
     ($(($k:expr, $s:expr, $u:expr, $d:expr, $a:expr, $m:expr)),* $(,)?) => {
         &[$(Key { key: $k, scenes: $s, unit: $u, default: $d, allowed: $a, meaning: $m }),*]
@@ -57,10 +94,10 @@ pub const KEYS: &[Key] = keys![
     ("model.card", "all", "", "none", "a path relative to the ensemble file", "the turbulence-model card (models/*.toml) whose keys fill this table; keys given here win"),
     ("model.name", "all", "", "none", "text", "the card's name"),
     ("model.description", "all", "", "none", "text", "free text"),
-    ("model.variant", "all", "", "required", "`laminar`, `slm`, `lrr-ip`, `user-g`, `eddy-viscosity`", "the closure: none, the simplified Langevin model, LRR-IP (C1, C2, eq. 14's C0), a user G, or the eddy-viscosity (mixing-length / k-eps) model"),
+    ("model.variant", "all", "", "required", "{variants}", "the closure: none (`laminar`), the eddy-viscosity (mixing-length / k-eps) model, or a Langevin G: {variant summaries}"),
     ("model.c0", "all", "", "lrr-ip `consistent`, else 2.1", "a number >= 0, or `consistent` (eq. 14)", "the diffusion constant C0"),
-    ("model.c1", "all", "", "1.8", "> 0", "return-to-isotropy constant C1"),
-    ("model.c2", "all", "", "0.6", "0 to 1", "isotropisation-of-production constant C2 (LRR-IP)"),
+    ("model.c1", "all", "", "{c1 defaults}", "> 0", "return-to-isotropy constant C1"),
+    ("model.c2", "all", "", "{c2 defaults}", "0 to 1", "isotropisation-of-production constant C2 (LRR-IP)"),
     ("model.c_mu", "all", "", "0.09", "> 0", "C_mu of the eddy viscosity and of eq. 17"),
     ("model.g", "all", "omega", "none", "a 3 x 3 array; variant `user-g` only (and needed there)", "the user-given G tensor, in units of omega = eps / k, row-major"),
     ("model.nu_t", "homogeneous", "", "`k-epsilon`", "`k-epsilon`, `mixing-length`", "(eddy-viscosity, homogeneous) nu_T = C_mu k^2 / eps, or L_m^2 |S|"),
@@ -125,9 +162,9 @@ pub fn markdown() -> String {
             k.key,
             k.scenes,
             k.unit,
-            k.default,
-            k.allowed.replace('|', "\\|"),
-            k.meaning
+            k.default(),
+            k.allowed().replace('|', "\\|"),
+            k.meaning()
         ));
     }
     s

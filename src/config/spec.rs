@@ -1,5 +1,6 @@
 //! The typed ensemble spec. Every table rejects unknown keys.
 
+use crate::closure::variant::GModel;
 use crate::sde::Scheme;
 use crate::sph::KernelKind;
 use serde::{Deserialize, Serialize};
@@ -130,19 +131,16 @@ pub enum InitialProfile {
     Parabolic,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// `model.variant`: no model, the eddy-viscosity model (the zero-noise case) or one of
+/// the Langevin G variants of [`crate::closure::variant::ALL`].
+#[derive(Clone, Copy)]
 pub enum Variant {
     /// No turbulence model: molecular viscosity only, no noise.
     Laminar,
-    /// Simplified Langevin Model.
-    Slm,
-    /// LRR-IP through C1, C2 (eq. 12).
-    LrrIp,
-    /// A user-given constant G tensor.
-    UserG,
     /// Boussinesq eddy viscosity: the zero-noise limit.
     EddyViscosity,
+    /// A Langevin closure with this G (SLM, LRR-IP, a user G, ...).
+    Langevin(&'static dyn GModel),
 }
 
 impl Variant {
@@ -150,11 +148,73 @@ impl Variant {
     pub fn name(self) -> &'static str {
         match self {
             Variant::Laminar => "laminar",
-            Variant::Slm => "slm",
-            Variant::LrrIp => "lrr-ip",
-            Variant::UserG => "user-g",
             Variant::EddyViscosity => "eddy-viscosity",
+            Variant::Langevin(v) => v.name(),
         }
+    }
+
+    /// The variant a card names, if any does.
+    pub fn from_name(name: &str) -> Option<Variant> {
+        match name {
+            "laminar" => Some(Variant::Laminar),
+            "eddy-viscosity" => Some(Variant::EddyViscosity),
+            _ => crate::closure::variant::by_name(name).map(Variant::Langevin),
+        }
+    }
+
+    /// Every name `model.variant` takes, quoted, comma-separated.
+    pub fn allowed() -> String {
+        std::iter::once("laminar")
+            .chain(crate::closure::variant::ALL.iter().map(|v| v.name()))
+            .chain(std::iter::once("eddy-viscosity"))
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The G variant, when this is a Langevin closure.
+    pub fn langevin(self) -> Option<&'static dyn GModel> {
+        match self {
+            Variant::Langevin(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    pub fn is_langevin(self) -> bool {
+        matches!(self, Variant::Langevin(_))
+    }
+}
+
+impl PartialEq for Variant {
+    fn eq(&self, other: &Self) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl Eq for Variant {}
+
+impl std::fmt::Debug for Variant {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "{:?}", self.name())
+    }
+}
+
+impl Serialize for Variant {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Variant {
+    /// One of the names, with an error that lists them all.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Variant::from_name(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown variant `{name}`, expected one of {}",
+                Variant::allowed()
+            ))
+        })
     }
 }
 
@@ -531,11 +591,7 @@ impl EnsembleSpec {
 
     /// Whether this is the GLM on SPH particles: a channel with a Langevin variant.
     pub fn glm_channel(&self) -> bool {
-        self.scene.kind == SceneKind::Poiseuille
-            && matches!(
-                self.model.variant,
-                Variant::Slm | Variant::LrrIp | Variant::UserG
-            )
+        self.scene.kind == SceneKind::Poiseuille && self.model.variant.is_langevin()
     }
 
     /// Why the kick–drift–kick splitting cannot serve this system, if it cannot: it needs

@@ -333,7 +333,13 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("model.c0_clip", m.c0_clip.is_some()),
                 ] {
                     if given {
-                        return Err(c.key(key, "only used by the GLM on SPH particles (model.variant = \"slm\", \"lrr-ip\" or \"user-g\")"));
+                        return Err(c.key(
+                            key,
+                            format!(
+                                "only used by the GLM on SPH particles (model.variant = {})",
+                                langevin_names(&[])
+                            ),
+                        ));
                     }
                 }
             }
@@ -383,7 +389,13 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("scene.pair_viscosity", s.pair_viscosity.is_some()),
                 ] {
                     if given {
-                        return Err(c.key(key, "only used by the turbulent channels (model.variant = \"eddy-viscosity\", \"slm\", \"lrr-ip\" or \"user-g\")"));
+                        return Err(c.key(
+                            key,
+                            format!(
+                                "only used by the turbulent channels (model.variant = {})",
+                                langevin_names(&["eddy-viscosity"])
+                            ),
+                        ));
                     }
                 }
                 if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
@@ -452,8 +464,20 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 return Err(c.range(
                     "model.variant",
                     "laminar",
-                    "\"slm\", \"lrr-ip\", \"user-g\" or \"eddy-viscosity\" for a homogeneous scene",
+                    &format!(
+                        "{} for a homogeneous scene",
+                        langevin_names(&["eddy-viscosity"])
+                    ),
                 ));
+            }
+            if let Some(v) = m.variant.langevin().filter(|v| v.reads_stress()) {
+                if kind == SceneKind::FrozenOu {
+                    return Err(c.range(
+                        "model.variant",
+                        format!("\"{}\"", v.name()),
+                        "a variant whose G does not read the stress for frozen-ou (this G follows P/eps, which frozen-ou cannot freeze); use homogeneous-shear",
+                    ));
+                }
             }
             if m.variant == Variant::EddyViscosity && e.members != 1 {
                 return Err(c.range(
@@ -479,8 +503,8 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 }
             }
             langevin_constants(&c, m)?;
-            if m.variant != Variant::UserG && m.g.is_some() {
-                return Err(c.key("model.g", "only used by variant \"user-g\""));
+            if !m.variant.langevin().is_some_and(|v| v.takes_g()) && m.g.is_some() {
+                return Err(c.key("model.g", takes_g()));
             }
         }
     }
@@ -489,15 +513,41 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
 
 /// What the Langevin variants need of their constants, on any scene.
 fn langevin_constants(c: &Check, m: &crate::config::ModelSpec) -> Result<(), ConfigError> {
-    if m.variant == Variant::Slm && matches!(m.c0, Some(C0Spec::Word(_))) {
-        return Err(c.range(
-            "model.c0",
-            "\"consistent\"",
-            "a number for SLM (consistent for any C0)",
+    let Some(v) = m.variant.langevin() else {
+        return Ok(());
+    };
+    if let Some((key, value, allowed)) = v.refuse(m) {
+        return Err(c.range(key, value, allowed));
+    }
+    if v.takes_g() && m.g.is_none() {
+        return Err(c.key(
+            "model.g",
+            format!("variant \"{}\" needs a 3 x 3 array model.g", v.name()),
         ));
     }
-    if m.variant == Variant::UserG && m.g.is_none() {
-        return Err(c.key("model.g", "variant \"user-g\" needs a 3 x 3 array model.g"));
-    }
     Ok(())
+}
+
+/// Which variants take `model.g`.
+fn takes_g() -> String {
+    let names: Vec<String> = crate::closure::variant::ALL
+        .iter()
+        .filter(|v| v.takes_g())
+        .map(|v| format!("\"{}\"", v.name()))
+        .collect();
+    format!("only used by variant {}", names.join(" or "))
+}
+
+/// `first` and every Langevin variant's name, quoted: `"a", "b" or "c"`.
+fn langevin_names(first: &[&str]) -> String {
+    let names: Vec<String> = first
+        .iter()
+        .copied()
+        .chain(crate::closure::variant::ALL.iter().map(|v| v.name()))
+        .map(|n| format!("\"{n}\""))
+        .collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
 }

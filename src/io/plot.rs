@@ -284,6 +284,44 @@ fn positive_y_range(series: &[Series]) -> Option<(f64, f64)> {
     (hi > 0.0).then(|| (lo / 1.3, if hi > lo { hi * 1.3 } else { lo * 10.0 }))
 }
 
+/// The offset of a point label (12 px text) from its point at pixel `at`: the first of a
+/// few places around it whose box meets no box in `placed` (else the least crowded), which
+/// it then joins.
+fn place_label(placed: &mut Vec<[i32; 4]>, at: (i32, i32), text: &str) -> (i32, i32) {
+    let (w, h) = (7 * text.chars().count() as i32, 13);
+    let offsets = [
+        (6, -16),
+        (6, 6),
+        (-6 - w, -16),
+        (-6 - w, 6),
+        (6, -30),
+        (6, 20),
+        (-6 - w, -30),
+        (-6 - w, 20),
+    ];
+    let boxed = |(dx, dy): (i32, i32)| [at.0 + dx, at.1 + dy, at.0 + dx + w, at.1 + dy + h];
+    let overlap = |a: &[i32; 4], b: &[i32; 4]| {
+        (a[2].min(b[2]) - a[0].max(b[0])).max(0) * (a[3].min(b[3]) - a[1].max(b[1])).max(0)
+    };
+    let crowding = |o: (i32, i32)| {
+        let r = boxed(o);
+        placed.iter().map(|q| overlap(&r, q)).sum::<i32>()
+    };
+    let best = offsets
+        .iter()
+        .copied()
+        .find(|&o| crowding(o) == 0)
+        .unwrap_or_else(|| {
+            offsets
+                .iter()
+                .copied()
+                .min_by_key(|&o| crowding(o))
+                .expect("offsets")
+        });
+    placed.push(boxed(best));
+    best
+}
+
 /// Draw `series` into a PNG at `path` (written atomically).
 pub fn plot(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
     register_font();
@@ -337,6 +375,7 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                 .label_style(("sans-serif", 15))
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
+            let mut placed: Vec<[i32; 4]> = Vec::new();
             for s in series {
                 let c = colour(s.color);
                 if !s.band.is_empty() {
@@ -359,16 +398,18 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                         .map_err(|e| anyhow!("{e:?}"))?;
                 }
                 let shape = s.shape;
-                // Alternately above and below their points, so that the labels of close
-                // points (one scheme's dt beside another's) do not run into each other.
-                for (k, (&p, text)) in s.points.iter().zip(&s.labels).enumerate() {
-                    let dy = if k % 2 == 0 { -16 } else { 6 };
+                // Each label where it overlaps no label placed before it (of any series):
+                // right of its point above or below, then left, then further out; so that
+                // the labels of close points (one scheme's dt beside another's) stay apart.
+                for (&p, text) in s.points.iter().zip(&s.labels) {
+                    let at = chart.backend_coord(&p);
+                    let (dx, dy) = place_label(&mut placed, at, text);
                     chart
                         .draw_series(std::iter::once(
                             EmptyElement::at(p)
                                 + Text::new(
                                     text.clone(),
-                                    (6, dy),
+                                    (dx, dy),
                                     ("sans-serif", 12).into_font().color(&c),
                                 ),
                         ))
@@ -378,7 +419,7 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                     let pts = s.points.iter().copied();
                     match shape {
                         Shape::Circle => {
-                            chart.draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
+                            chart.draw_series(pts.map(|p| Circle::new(p, 4, c.filled())))
                         }
                         Shape::Triangle => {
                             chart.draw_series(pts.map(|p| TriangleMarker::new(p, 5, c.filled())))

@@ -4,7 +4,7 @@
 
 use super::homogeneous::{integrate, HomogeneousRun};
 use super::RunOptions;
-use crate::config::{self, C0Spec, C0Word, Loaded, SceneKind, Variant};
+use crate::config::{self, C0Spec, C0Word, Loaded, SceneKind};
 use crate::io::plot::{plot, Figure, Series};
 use anyhow::{bail, Result};
 use serde_json::json;
@@ -44,14 +44,24 @@ pub fn run(
             "{file}: c0-check needs a homogeneous scene (homogeneous-shear or decaying-isotropic)"
         ),
     }
-    match spec.model.variant {
-        Variant::LrrIp | Variant::UserG => {}
-        Variant::Slm => bail!(
-            "{file}: `model.variant` = \"slm\": SLM satisfies eq. 14 for any C0, so there is nothing to check; \
-             allowed \"lrr-ip\" or \"user-g\" (e.g. --set model.card=\"../models/lrr-ip.toml\")"
-        ),
-        v => bail!(
-            "{file}: `model.variant` = {v:?}: c0-check needs a Langevin closure with a C0; allowed \"lrr-ip\" or \"user-g\""
+    let checkable: Vec<String> = crate::closure::variant::ALL
+        .iter()
+        .filter(|v| v.nothing_to_check().is_none())
+        .map(|v| format!("\"{}\"", v.name()))
+        .collect();
+    let allowed = checkable.join(", ");
+    match spec.model.variant.langevin() {
+        Some(v) => {
+            if let Some(why) = v.nothing_to_check() {
+                bail!(
+                    "{file}: `model.variant` = \"{}\": {why}; allowed {allowed} (e.g. --set model.card=\"../models/lrr-ip.toml\")",
+                    v.name()
+                );
+            }
+        }
+        None => bail!(
+            "{file}: `model.variant` = \"{}\": c0-check needs a Langevin closure with a C0; allowed {allowed}",
+            spec.model.variant.name()
         ),
     }
     if !(fixed_c0.is_finite() && fixed_c0 >= 0.0) {

@@ -255,15 +255,17 @@ impl SdeSystem for LangevinMember {
             grad_u: self.mf.grad_u,
             k,
             eps,
+            omega: eps / k,
             reynolds_stress: Some(r),
             wall_distance: f64::INFINITY,
         });
         let c0 = term.c0;
         if c0.is_nan() || c0 < 0.0 {
-            let hint = match self.closure.variant {
-                crate::config::Variant::LrrIp => "; LRR-IP needs P/eps >= -(C1 - 1)/C2",
-                _ => "",
-            };
+            let hint = self
+                .closure
+                .variant
+                .langevin()
+                .map_or("", |v| v.negative_c0_hint());
             return Err(StepError::new(format!(
                 "C0 = {c0:.4} < 0 at t = {t:.4e} (P/eps = {:.4}): the noise would be imaginary{hint}",
                 p / eps

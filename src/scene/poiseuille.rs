@@ -9,8 +9,9 @@ use crate::closure::wall::LogLaw;
 use crate::config::{EnsembleSpec, InitialProfile, Variant, ViscousForm};
 use crate::scene::mixing_length::MixingLengthChannel;
 use crate::sde::Scheme;
+use crate::sph::closure::ParticleClosure;
 use crate::sph::langevin::LangevinModel;
-use crate::sph::turbulence::{EddyViscosityModel, PairViscosity, WallFunction};
+use crate::sph::turbulence::{PairViscosity, WallFunction, WallModel};
 use crate::sph::{Kernel, KernelKind, ParticleKind, SphParams, SphSystem, Tait, Wall};
 use std::f64::consts::PI;
 
@@ -88,21 +89,18 @@ impl Poiseuille {
         let depth = s.depth.unwrap_or_else(|| (4.0 * h / dx).ceil() * dx);
         let viscosity = s.viscosity.unwrap_or(1e-6);
         let turbulent_model = m.variant != Variant::Laminar;
-        let langevin =
-            matches!(m.variant, Variant::Slm | Variant::LrrIp | Variant::UserG).then(|| {
-                LangevinModel {
-                    closure: crate::closure::Closure::from_spec(m),
-                    mixing: MixingLength {
-                        kappa: m.kappa.unwrap_or(crate::closure::wall::KAPPA),
-                        cap: m.mixing_length_cap.unwrap_or(0.2) * half,
-                    },
-                    k_from: m.k_from.unwrap_or_default(),
-                    eps_from: m.epsilon.unwrap_or_default(),
-                    mean: m.mean.unwrap_or_default(),
-                    pressure: m.pressure.unwrap_or_default(),
-                    c0_clip: m.c0_clip.unwrap_or(false),
-                }
-            });
+        let langevin = m.variant.is_langevin().then(|| LangevinModel {
+            closure: crate::closure::Closure::from_spec(m),
+            mixing: MixingLength {
+                kappa: m.kappa.unwrap_or(crate::closure::wall::KAPPA),
+                cap: m.mixing_length_cap.unwrap_or(0.2) * half,
+            },
+            k_from: m.k_from.unwrap_or_default(),
+            eps_from: m.epsilon.unwrap_or_default(),
+            mean: m.mean.unwrap_or_default(),
+            pressure: m.pressure.unwrap_or_default(),
+            c0_clip: m.c0_clip.unwrap_or(false),
+        });
         let (body_force, reynolds, turbulent) = if turbulent_model {
             let law = LogLaw::new(
                 m.kappa.unwrap_or(crate::closure::wall::KAPPA),
@@ -252,17 +250,26 @@ impl Poiseuille {
         Ok(())
     }
 
-    /// The eddy-viscosity model of the SPH system, if turbulent.
-    pub fn eddy_viscosity(&self) -> Option<EddyViscosityModel> {
-        self.turbulent.as_ref().map(|t| EddyViscosityModel {
-            closure: MixingLength {
-                kappa: t.reference.law.kappa,
-                cap: t.reference.cap * t.reference.half,
-            },
+    /// The wall treatment of the SPH system, if turbulent.
+    pub fn wall_model(&self) -> Option<WallModel> {
+        self.turbulent.as_ref().map(|t| WallModel {
             wall_function: t.wall_function,
             law: t.reference.law,
             pair_viscosity: t.pair_viscosity,
         })
+    }
+
+    /// The one closure the SPH particles carry: the GLM, the mixing length's eddy
+    /// viscosity (eq. 6) or none.
+    pub fn particle_closure(&self) -> ParticleClosure {
+        match (&self.langevin, &self.turbulent) {
+            (Some(l), _) => ParticleClosure::Langevin(l.clone()),
+            (None, Some(t)) => ParticleClosure::EddyViscosity(MixingLength {
+                kappa: t.reference.law.kappa,
+                cap: t.reference.cap * t.reference.half,
+            }),
+            (None, None) => ParticleClosure::Laminar,
+        }
     }
 
     /// Largest total viscosity the run expects, for the step limit: `nu`, or `nu` plus
@@ -506,8 +513,8 @@ impl Poiseuille {
             params,
             &pos,
             kind,
-            self.eddy_viscosity(),
-            self.langevin.clone(),
+            self.particle_closure(),
+            self.wall_model(),
         );
         let y = sys.pack(&pos, &vel, &vec![self.density; n]);
         (sys, y)

@@ -9,7 +9,7 @@
 //! ([`SlabMean`]). k and eps come from the mixing length (eq. 17, docs/theory.md) or k
 //! from the particles' own Reynolds stress.
 
-use crate::closure::point::{strain_magnitude, MixingLength};
+use crate::closure::point::{strain_magnitude, MixingLength, PointClosure, PointFields};
 use crate::closure::{production, Closure, M3};
 use crate::config::{EpsFrom, KFrom, MeanKind, PressureKind};
 
@@ -61,50 +61,46 @@ impl LangevinModel {
                 (k, eps, if k > 0.0 { eps / k } else { 0.0 })
             }
         };
-        let p = production(stress, grad);
-        let p_over_eps = if eps > 0.0 { p / eps } else { 0.0 };
-        let mut c0 = self
-            .closure
-            .c0_for(stress, k.max(f64::MIN_POSITIVE), p_over_eps);
+        // The closure's per-point term at the particle's mean fields.
+        let term = self.closure.evaluate(&PointFields {
+            grad_u: *grad,
+            k,
+            eps,
+            omega,
+            reynolds_stress: Some(*stress),
+            wall_distance: z,
+        });
+        let (mut c0, mut g) = (term.c0, term.g);
         if self.c0_clip && c0 < 0.0 {
             c0 = 0.0;
+            g = self
+                .closure
+                .g(omega, grad, c0, self.p_over_eps(grad, eps, stress));
         }
         if c0.is_nan() || c0 < 0.0 {
             return Err(format!(
-                "C0 = {c0:.4} < 0 (eq. 14 with P/eps = {p_over_eps:.3}: the noise does not exist)"
+                "C0 = {c0:.4} < 0 (eq. 14 with P/eps = {:.3}: the noise does not exist)",
+                self.p_over_eps(grad, eps, stress)
             ));
         }
-        Ok(Coefficients {
-            k,
-            eps,
-            c0,
-            g: self.closure.g(omega, grad, c0),
-        })
+        Ok(Coefficients { k, eps, c0, g })
+    }
+
+    /// `P/eps` at a particle, as its per-point term forms it.
+    fn p_over_eps(&self, grad: &M3, eps: f64, stress: &M3) -> f64 {
+        let p = production(stress, grad);
+        if eps > 0.0 {
+            p / eps
+        } else {
+            0.0
+        }
     }
 
     /// The Reynolds stress of local equilibrium (`P = eps`) in a simple shear
-    /// `dU/dy = dudy` with kinetic energy `k`, for initial fluctuations: LRR-IP's
-    /// (docs/theory.md; SLM is LRR-IP with `C2 = 0`, `C1 = 1 + 3/2 C0`), isotropic for a
-    /// user G.
+    /// `dU/dy = dudy` with kinetic energy `k`, for initial fluctuations: the variant's own
+    /// ([`crate::closure::variant::GModel::equilibrium_stress`]).
     pub fn equilibrium_stress(&self, k: f64, dudy: f64) -> M3 {
-        use crate::config::Variant;
-        let c = &self.closure;
-        let (c1, c2) = match c.variant {
-            Variant::LrrIp => (c.c1, c.c2),
-            Variant::Slm => (1.0 + 1.5 * c.c0(1.0), 0.0),
-            _ => {
-                return [
-                    [2.0 / 3.0 * k, 0.0, 0.0],
-                    [0.0, 2.0 / 3.0 * k, 0.0],
-                    [0.0, 0.0, 2.0 / 3.0 * k],
-                ]
-            }
-        };
-        let r = (1.0 - c2) / c1;
-        let vv = 2.0 / 3.0 * (1.0 - r) * k;
-        let uu = (2.0 / 3.0 + 4.0 / 3.0 * r) * k;
-        let uv = -dudy.signum() * (r * vv * k).sqrt();
-        [[uu, uv, 0.0], [uv, vv, 0.0], [0.0, 0.0, vv]]
+        self.closure.equilibrium_stress(k, dudy)
     }
 
     /// k of eq. 17 in a simple shear `dU/dy` at wall distance `z`.
@@ -341,7 +337,7 @@ mod tests {
     fn lrr() -> LangevinModel {
         LangevinModel {
             closure: Closure {
-                variant: Variant::LrrIp,
+                variant: Variant::from_name("lrr-ip").unwrap(),
                 c0: C0Mode::Consistent,
                 c1: 1.8,
                 c2: 0.6,
@@ -425,7 +421,7 @@ mod tests {
         };
         let c = clipped.coefficients(&g, 0.003, &r).unwrap();
         assert_eq!(c.c0, 0.0);
-        let want = m.closure.g(0.3 * 10.0, &g, 0.0);
+        let want = m.closure.g(0.3 * 10.0, &g, 0.0, 0.0);
         for i in 0..3 {
             for j in 0..3 {
                 assert!((c.g[i][j] - want[i][j]).abs() < 1e-12, "{:?}", c.g);

@@ -1,5 +1,6 @@
 //! The deterministic SPH operators: they supply the drift of the SDE integrator.
 
+pub mod closure;
 pub mod eos;
 pub mod kernel;
 pub mod langevin;

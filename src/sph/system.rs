@@ -16,10 +16,11 @@
 //! Ornstein–Uhlenbeck step of `u - <u>` with each particle's own G is the O of
 //! kick–drift–kick.
 
-use super::langevin::{EnsembleCloud, LangevinFields, LangevinModel, SlabMean};
+use super::closure::ParticleClosure;
+use super::langevin::{EnsembleCloud, LangevinFields, SlabMean};
 use super::neighbours::{Around, KeepAt, Kept, PairRecorder, Recording, Search, CHUNK};
 use super::operators::*;
-use super::turbulence::{EddyViscosityModel, TurbulenceFields, WallFunction};
+use super::turbulence::{TurbulenceFields, WallFunction, WallModel};
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
 use crate::closure::M3;
 use crate::config::{MeanKind, ViscousForm};
@@ -131,9 +132,11 @@ pub struct SphSystem<const D: usize> {
     pub kind: Vec<ParticleKind>,
     /// The drift's passes, in order.
     pub passes: Vec<Pass>,
-    /// The eddy-viscosity model, when the run has one.
-    pub turbulence: Option<EddyViscosityModel>,
-    /// Its per-particle fields (empty in a laminar run).
+    /// The one closure the particles carry (none, the eddy viscosity or the GLM).
+    pub closure: ParticleClosure,
+    /// The turbulent channel's wall treatment (None: laminar).
+    pub wall_model: Option<WallModel>,
+    /// The per-particle eddy viscosity and wall fields (empty in a laminar run).
     pub fields: TurbulenceFields,
     /// Per fluid particle: its nearer wall and the distance to it (empty in a laminar
     /// run). A particle is near-wall when its kernel support reaches that wall.
@@ -151,9 +154,7 @@ pub struct SphSystem<const D: usize> {
     pub evaluations: u64,
     /// Fluid particles put back above the reflection plane so far ([`SphParams::reflect_at`]).
     pub reflections: u64,
-    /// The GLM, when the particles carry it.
-    pub langevin: Option<LangevinModel>,
-    /// Its per-particle fields (empty without it).
+    /// The GLM's per-particle fields (empty without it).
     pub lfields: LangevinFields,
     /// The slab mean profile across members, set by the runner before each step and
     /// between its stages (`model.mean = "slab"`).
@@ -202,15 +203,20 @@ struct Pair {
 }
 
 impl<const D: usize> SphSystem<D> {
-    /// `positions` of all particles (fluid and wall), their kinds; `turbulence` adds the
-    /// eddy-viscosity passes (with `langevin`, only its wall law: no nu_T).
+    /// `positions` of all particles (fluid and wall), their kinds, the closure they carry
+    /// and the channel's wall treatment (`None`: laminar; a closure needs one).
     pub fn new(
         p: SphParams<D>,
         positions: &[[f64; D]],
         kind: Vec<ParticleKind>,
-        turbulence: Option<EddyViscosityModel>,
-        langevin: Option<LangevinModel>,
+        closure: ParticleClosure,
+        wall_model: Option<WallModel>,
     ) -> Self {
+        assert!(
+            matches!(closure, ParticleClosure::Laminar) || wall_model.is_some(),
+            "a turbulent closure needs the channel's wall treatment"
+        );
+        let langevin = closure.langevin();
         let wall_of = positions
             .iter()
             .zip(&kind)
@@ -241,7 +247,7 @@ impl<const D: usize> SphSystem<D> {
         let slab_pressure = langevin
             .as_ref()
             .is_some_and(|l| l.pressure == crate::config::PressureKind::Slab);
-        if (turbulence.is_some() || langevin.is_some()) && !slab_pressure {
+        if wall_model.is_some() && !slab_pressure {
             // Several passes gather at each fluid particle per build: one search serves
             // them all (a laminar system keeps its pairs once the splitting asks for
             // position rates, [`SdeSystem::position_rates`]).
@@ -251,12 +257,12 @@ impl<const D: usize> SphSystem<D> {
             }
         }
         let passes = Pass::list(
-            turbulence.as_ref().map(|t| t.wall_function),
+            wall_model.as_ref().map(|t| t.wall_function),
             langevin.is_some(),
         );
         let mut fields = TurbulenceFields::default();
         let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
-        if turbulence.is_some() {
+        if wall_model.is_some() {
             fields = TurbulenceFields {
                 nu_t: vec![0.0; n],
                 dudy: vec![0.0; n],
@@ -270,7 +276,7 @@ impl<const D: usize> SphSystem<D> {
             p,
             kind,
             passes,
-            turbulence,
+            wall_model,
             fields,
             wall,
             tangent,
@@ -287,7 +293,7 @@ impl<const D: usize> SphSystem<D> {
             } else {
                 LangevinFields::default()
             },
-            langevin,
+            closure,
             slab: None,
             cloud: None,
             fields_for: Vec::new(),
@@ -347,7 +353,7 @@ impl<const D: usize> SphSystem<D> {
     /// mean operator whose `<u>` is not the mean of the particles it acts on leaves its
     /// sum over the particles non-zero, a momentum source the shear-stress budget counts.
     pub fn langevin_drift(&self, a: usize, y: &[f64]) -> [f64; 3] {
-        if self.langevin.is_none() || self.kind[a] != ParticleKind::Fluid {
+        if self.closure.langevin().is_none() || self.kind[a] != ParticleKind::Fluid {
             return [0.0; 3];
         }
         let (_, vel, _) = self.unpack(y);
@@ -364,7 +370,7 @@ impl<const D: usize> SphSystem<D> {
     /// Total viscosity `nu + nu_T` of particle `a`.
     #[inline]
     fn total_nu(&self, a: usize) -> f64 {
-        match self.turbulence {
+        match self.wall_model {
             None => self.p.nu,
             Some(_) => self.p.nu + self.fields.nu_t[a],
         }
@@ -391,7 +397,7 @@ impl<const D: usize> SphSystem<D> {
     /// The velocity a boundary particle shows fluid particle `a` under the paper's wall
     /// function, and its total viscosity.
     #[inline]
-    fn paper_boundary(&self, tm: &EddyViscosityModel, a: usize) -> ([f64; D], f64) {
+    fn paper_boundary(&self, tm: &WallModel, a: usize) -> ([f64; D], f64) {
         let (speed, nu_t) = tm.paper_boundary(self.u_star(a), self.p.nu);
         let t = &self.tangent[a];
         (std::array::from_fn(|i| speed * t[i]), self.p.nu + nu_t)
@@ -412,7 +418,7 @@ impl<const D: usize> SphSystem<D> {
         let p = &self.p;
         let ra = rho[a];
         let pa2 = self.pressure[a] / (ra * ra);
-        let turb = if TURB { self.turbulence.as_ref() } else { None };
+        let turb = if TURB { self.wall_model.as_ref() } else { None };
         let nu_a = if TURB { self.total_nu(a) } else { p.nu };
         let mut acc = p.body_force;
         let mut drho = 0.0;
@@ -454,7 +460,7 @@ impl<const D: usize> SphSystem<D> {
         (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
         around: impl Fn(usize) -> A + Sync,
     ) {
-        let turbulent = self.turbulence.is_some();
+        let turbulent = self.wall_model.is_some();
         as_vectors_mut::<D>(au)
             .par_iter_mut()
             .zip(arho.par_iter_mut())
@@ -474,7 +480,7 @@ impl<const D: usize> SphSystem<D> {
         (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
         rec: &mut PairRecorder,
     ) {
-        let turbulent = self.turbulence.is_some();
+        let turbulent = self.wall_model.is_some();
         let (cells, kernel) = (&self.cells, &self.p.kernel);
         as_vectors_mut::<D>(au)
             .par_chunks_mut(CHUNK)
@@ -536,7 +542,7 @@ impl<const D: usize> SphSystem<D> {
         pa2: f64,
         nu_a: f64,
         (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
-        turb: Option<&EddyViscosityModel>,
+        turb: Option<&WallModel>,
     ) -> (Pair, [f64; D], [f64; D]) {
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let (rb, pb2, u_cont, u_visc, nu_ab) = match self.kind[b] {
@@ -614,7 +620,7 @@ impl<const D: usize> SphSystem<D> {
         pa2: f64,
         nu_a: f64,
         b: usize,
-        turb: Option<&EddyViscosityModel>,
+        turb: Option<&WallModel>,
     ) -> ([f64; D], f64, f64) {
         let p = &self.p;
         let (w, d_b) = self.wall_of[b];
@@ -656,7 +662,7 @@ impl<const D: usize> SphSystem<D> {
         let (pos, vel, rho) = self.unpack(y);
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let pa2 = self.pressure[a] / (ra * ra);
-        let (turb, nu_a) = (self.turbulence.as_ref(), self.total_nu(a));
+        let (turb, nu_a) = (self.wall_model.as_ref(), self.total_nu(a));
         let mut acc = [0.0; D];
         // The walls stand still, so the cells of the last evaluation hold them where
         // they are.
@@ -694,7 +700,7 @@ impl<const D: usize> SphSystem<D> {
         }
         let p = &self.p;
         let (pos, vel, rho) = self.unpack(y);
-        let turb = self.turbulence.as_ref();
+        let turb = self.wall_model.as_ref();
         let area: f64 = (0..D)
             .filter(|&d| d != 1)
             .map(|d| p.period[d].unwrap_or(1.0))
@@ -775,14 +781,14 @@ impl<const D: usize> SphSystem<D> {
     /// Pass [`Pass::WallFriction`]: each fluid particle's nearer wall, and `u*` and the
     /// flow direction of those whose kernel support reaches it.
     fn wall_friction(&mut self, pos: &[[f64; D]], vel: &[[f64; D]]) {
-        let Some(tm) = self.turbulence.as_ref() else {
+        let Some(tm) = self.wall_model.as_ref() else {
             return;
         };
         let (nu, law, support) = (self.p.nu, tm.law, self.p.kernel.support());
         let walls = &self.p.walls;
         let kind = &self.kind;
         // Under the GLM the log law sees the particle's mean velocity, not its own.
-        let mean_u = self.langevin.as_ref().map(|_| &self.lfields.mean_u);
+        let mean_u = self.closure.langevin().map(|_| &self.lfields.mean_u);
         self.wall
             .par_iter_mut()
             .zip(self.fields.u_star.par_iter_mut())
@@ -822,7 +828,7 @@ impl<const D: usize> SphSystem<D> {
     /// its fluid neighbours and, under the paper's wall function, the boundary particles
     /// with their wall-function velocity.
     fn velocity_gradient(&mut self, vel: &[[f64; D]], rho: &[f64]) {
-        let Some(tm) = self.turbulence.as_ref() else {
+        let Some(tm) = self.wall_model.as_ref() else {
             return;
         };
         let this = &*self;
@@ -859,7 +865,7 @@ impl<const D: usize> SphSystem<D> {
     /// gradient and wall distance; under the stress wall function, near-wall particles
     /// take the log-law gradient `u*/(kappa z)` instead.
     fn eddy_viscosity(&mut self) {
-        let Some(tm) = self.turbulence.as_ref() else {
+        let Some(tm) = self.wall_model.as_ref() else {
             return;
         };
         let this = &*self;
@@ -874,13 +880,15 @@ impl<const D: usize> SphSystem<D> {
                 if tm.wall_function == WallFunction::Stress && this.is_near_wall(a) {
                     // dU/dy seen from the lower wall is positive, from the upper negative.
                     let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
-                    return (tm.nu_t_log_law(us, z), sign * us / (tm.law.kappa * z));
+                    let g = tm.log_law_gradient(us, z);
+                    let nu_t = this.closure.nu_t([[0.0, g, 0.0], [0.0; 3], [0.0; 3]], z);
+                    return (nu_t, sign * us / (tm.law.kappa * z));
                 }
                 let g = &this.grad[a];
                 let g3 = std::array::from_fn(|i| {
                     std::array::from_fn(|j| if i < D && j < D { g[i][j] } else { 0.0 })
                 });
-                (tm.nu_t(g3, z), g[0][1])
+                (this.closure.nu_t(g3, z), g[0][1])
             })
             .collect();
         for (i, (nt, g)) in out.into_iter().enumerate() {
@@ -1081,7 +1089,7 @@ impl<const D: usize> SphSystem<D> {
 
     /// Whether the paper's boundary particles enter the kernel mean.
     fn boundary_velocity_possible(&self) -> bool {
-        self.turbulence
+        self.wall_model
             .as_ref()
             .is_some_and(|tm| tm.wall_function == WallFunction::Paper)
     }
@@ -1089,7 +1097,7 @@ impl<const D: usize> SphSystem<D> {
     /// The velocity the paper's boundary particles show fluid particle `a` when `walls`
     /// and the run has them (eq. 8), else None.
     fn boundary_velocity(&self, a: usize, walls: bool) -> Option<[f64; D]> {
-        let tm = self.turbulence.as_ref()?;
+        let tm = self.wall_model.as_ref()?;
         (walls && self.boundary_velocity_possible()).then(|| self.paper_boundary(tm, a).0)
     }
 
@@ -1191,7 +1199,7 @@ impl<const D: usize> SphSystem<D> {
 
     /// Whether the pressure force is the slab's mean pressure (`model.pressure = "slab"`).
     fn slab_pressure(&self) -> bool {
-        self.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab)
+        self.closure.langevin().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab)
     }
 
     /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel
@@ -1291,7 +1299,7 @@ impl<const D: usize> SphSystem<D> {
     /// enter eq. 7 themselves ([`Pass::WallMeans`]). A negative C0 is kept for the next `prepare` or
     /// `after_step` to report.
     fn langevin_coefficients(&mut self) {
-        let (Some(lm), Some(tm)) = (self.langevin.as_ref(), self.turbulence.as_ref()) else {
+        let (Some(lm), Some(tm)) = (self.closure.langevin(), self.wall_model.as_ref()) else {
             return;
         };
         let this = &*self;
@@ -1340,14 +1348,14 @@ impl<const D: usize> SphSystem<D> {
     /// at the particle's mean velocity, `<v'^2>` the mean operator's). Kick–drift–kick's
     /// cached forces stay those of the unreflected positions for the (few) particles moved.
     fn reflect(&mut self, y: &mut [f64]) -> Result<(), StepError> {
-        let Some(tm) = self.turbulence.as_ref() else {
+        let Some(tm) = self.wall_model.as_ref() else {
             return Ok(());
         };
         let y_p = self.p.reflect_at;
         if y_p <= 0.0 {
             return Ok(());
         }
-        let glm = self.langevin.is_some();
+        let glm = self.closure.langevin().is_some();
         let n = self.n();
         let (x, rest) = y.split_at_mut(n * D);
         let pos = as_vectors_mut::<D>(x);
@@ -1431,7 +1439,7 @@ impl<const D: usize> SphSystem<D> {
                 Pass::WallFriction => self.wall_friction(pos, vel),
                 Pass::VelocityGradient => self.velocity_gradient(vel, rho),
                 Pass::EddyViscosity => self.eddy_viscosity(),
-                Pass::MeanFields => match self.langevin.as_ref().map(|l| l.mean) {
+                Pass::MeanFields => match self.closure.langevin().map(|l| l.mean) {
                     Some(MeanKind::Slab) => self.slab_means(pos, rho),
                     Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
                     _ => self.kernel_means(vel, rho, w),
@@ -1455,7 +1463,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     }
 
     fn has_diffusion(&self) -> bool {
-        self.langevin.is_some()
+        self.closure.langevin().is_some()
     }
 
     fn prepare(&mut self, _t: f64, _y: &[f64], _stage: crate::sde::Stage) -> Result<(), StepError> {
@@ -1492,11 +1500,11 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         _t: f64,
         y: &[f64],
     ) -> Result<Option<crate::sde::split::OuBlocks>, StepError> {
-        if self.langevin.is_none() {
+        if self.closure.langevin().is_none() {
             return Err(StepError::new("this SPH system has no Langevin model"));
         }
         let n = self.n();
-        if self.langevin.as_ref().map(|l| l.mean) == Some(MeanKind::Slab) {
+        if self.closure.langevin().map(|l| l.mean) == Some(MeanKind::Slab) {
             let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
             self.slab_fields(&pos);
             self.langevin_coefficients();
@@ -1526,7 +1534,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     /// other than kick–drift–kick.
     fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
         self.kick_rates(t, y, a);
-        if self.langevin.is_none() {
+        if self.closure.langevin().is_none() {
             return;
         }
         let n = self.n();
@@ -1555,7 +1563,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
         let n = self.n();
         b.iter_mut().for_each(|v| *v = 0.0);
-        if self.langevin.is_none() {
+        if self.closure.langevin().is_none() {
             return;
         }
         let w0 = n * (2 * D + 1);
@@ -1579,7 +1587,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     /// exponential scheme steps each particle's fluctuation exactly. None without it.
     fn linear_part(&mut self, _t: f64, y: &[f64]) -> Option<crate::sde::LinearPart> {
         use crate::sde::{BlockGroup, LinearPart};
-        self.langevin.as_ref()?;
+        self.closure.langevin()?;
         let n = self.n();
         self.field_passes(y);
         self.fields_for.clear();

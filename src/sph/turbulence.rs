@@ -1,8 +1,7 @@
-//! The eddy-viscosity passes of the SPH drift (section 2): the friction velocity at the
-//! near-wall particles, the velocity gradient (eq. 7), the per-particle eddy viscosity
-//! from a [`PointClosure`] (eq. 6), and the wall function (eq. 8) in one of two forms.
+//! The turbulent channel's wall treatment (section 2): the wall function (eq. 8, the
+//! stress wall function or the reflection of particle PDF methods), its log law and the
+//! pair viscosity.
 
-use crate::closure::point::{MixingLength, PointClosure, PointFields};
 use crate::closure::wall::{LogLaw, DELTA_PLUS};
 use serde::{Deserialize, Serialize};
 
@@ -82,39 +81,27 @@ impl PairViscosity {
     }
 }
 
-/// The eddy-viscosity model acting on SPH particles.
+/// The channel's wall treatment: how the walls pass the shear stress to the fluid (the
+/// wall function, its log law, and how a pair's viscosity is formed). The closure the
+/// particles carry is [`super::closure::ParticleClosure`].
 #[derive(Clone, Debug)]
-pub struct EddyViscosityModel {
-    pub closure: MixingLength,
+pub struct WallModel {
     pub wall_function: WallFunction,
     pub law: LogLaw,
     pub pair_viscosity: PairViscosity,
 }
 
-impl EddyViscosityModel {
-    /// Eddy viscosity at a particle from its velocity gradient (2-D or 3-D, embedded in
-    /// 3 x 3) and its distance to the nearer wall.
-    pub fn nu_t(&self, grad_u: [[f64; 3]; 3], wall_distance: f64) -> f64 {
-        self.closure
-            .evaluate(&PointFields {
-                grad_u,
-                wall_distance,
-                ..Default::default()
-            })
-            .nu_t
-    }
-
-    /// Eddy viscosity with the log-law gradient `u*/(kappa z)` (a simple shear).
-    pub fn nu_t_log_law(&self, u_star: f64, z: f64) -> f64 {
-        let g = u_star / (self.law.kappa * z);
-        self.nu_t([[0.0, g, 0.0], [0.0; 3], [0.0; 3]], z)
-    }
-
+impl WallModel {
     /// The paper's boundary particle for friction velocity `u_star`: its speed along the
     /// flow and its eddy viscosity (eq. 8).
     pub fn paper_boundary(&self, u_star: f64, nu: f64) -> (f64, f64) {
         let delta_nu_t = self.law.kappa * DELTA_PLUS * nu;
         (u_star * self.law.u_plus(DELTA_PLUS), delta_nu_t)
+    }
+
+    /// The log-law gradient `u*/(kappa z)` at distance `z` (a simple shear).
+    pub fn log_law_gradient(&self, u_star: f64, z: f64) -> f64 {
+        u_star / (self.law.kappa * z)
     }
 }
 

@@ -88,6 +88,7 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
         "dt": dt,
         "dt_limit": p.stable_step_limit(spec.scheme()),
         "steps": crate::sde::march::step_count(&spec.time.outputs(), dt),
+        "particle_closure": p.particle_closure().name(),
         "passes": passes,
     });
     if let Some(t) = &p.turbulent {

@@ -68,7 +68,7 @@ pub fn sample<const D: usize>(
     let mut sums = vec![[0.0f64; 6]; nb];
     let mut us = [(0.0, 0usize); 2];
     let mut bulk = (0.0, 0usize);
-    let turb = sys.turbulence.is_some();
+    let turb = sys.wall_model.is_some();
     for i in 0..sys.n() {
         if sys.kind[i] != ParticleKind::Fluid {
             continue;

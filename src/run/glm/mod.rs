@@ -953,12 +953,19 @@ pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
     let (k, _) = stats::across(&refs, nb, |p, b| p.k_closure[b]);
     let (eps, _) = stats::across(&refs, nb, |p, b| p.eps[b]);
     let (c0, _) = stats::across(&refs, nb, |p, b| p.c0[b]);
+    let (u, _) = stats::across(&refs, nb, |p, b| p.u[b]);
+    let (uv, _) = stats::across(&refs, nb, |p, b| p.stress[b][0][1]);
     let band: Vec<usize> = (0..nb).filter(|&b| in_band(bins.centres()[b])).collect();
     let free = band
         .iter()
         .map(|&b| {
             let omega = eps[b] / k[b];
-            let g = lm.closure.g(omega, &[[0.0; 3]; 3], c0[b]);
+            // P/eps of the mean profile (a G that reads the stress needs it).
+            let (lo, hi) = (b.saturating_sub(1), (b + 1).min(nb - 1));
+            let dudy = (u[hi] - u[lo]) / (bins.width * (hi - lo).max(1) as f64);
+            let g = lm
+                .closure
+                .g(omega, &[[0.0; 3]; 3], c0[b], -uv[b] * dudy / eps[b]);
             vv[b] * (-1.0 / g[1][1])
         })
         .sum::<f64>()

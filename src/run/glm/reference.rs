@@ -118,7 +118,7 @@ mod tests {
         // stationary <v'v'> = <w'w'> = q/(2a), <u'v'> = -b q/(4 a^2),
         // <u'u'> = q/(2a) + b^2 q/(4 a^3), with S/omega = 1/sqrt(C_mu).
         let fixed = Closure {
-            variant: Variant::LrrIp,
+            variant: Variant::from_name("lrr-ip").unwrap(),
             c0: C0Mode::Fixed(2.0 / 3.0 * 1.4),
             c1: 1.8,
             c2: 0.6,

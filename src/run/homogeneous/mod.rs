@@ -148,12 +148,36 @@ pub fn scheme_bias(loaded: &Loaded, setup: &Setup) -> Option<String> {
 ///
 /// With a consistent C0 (LRR-IP, or a user G) the drift matrix does not depend on C0, so
 /// the Lyapunov solution is linear in it, `R = C0 R_1`, and the consistent value
-/// `C0 = f(R)` (affine in R) solves `C0 = f(0) + (f(R_1) - f(0)) C0` exactly.
+/// `C0 = f(R)` (affine in R) solves `C0 = f(0) + (f(R_1) - f(0)) C0` exactly. A G that
+/// reads the stress (through `P/eps`) is that solve at a given `P/eps`, iterated to the
+/// fixed point `P/eps = P(R)/eps`.
 pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
     let mf = sc.mean_field();
     let eps = sc.omega * sc.k;
+    if !closure.variant.langevin().is_some_and(|v| v.reads_stress()) {
+        return stationary_at(closure, sc, 0.0);
+    }
+    let mut x = 1.0;
+    for _ in 0..500 {
+        let (r, c0) = stationary_at(closure, sc, x)?;
+        let next = crate::closure::production(&r, &mf.grad_u) / eps;
+        if (next - x).abs() <= 1e-13 * x.abs().max(1.0) {
+            return Ok((r, c0));
+        }
+        x = 0.5 * (x + next);
+    }
+    bail!(
+        "the stationary P/eps of this G has no fixed point at S/omega = {:.3} (500 iterations)",
+        sc.shear_rate / sc.omega
+    )
+}
+
+/// [`stationary`] with G at `P/eps = p_over_eps`.
+fn stationary_at(closure: &Closure, sc: &Homogeneous, p_over_eps: f64) -> Result<(M3, f64)> {
+    let mf = sc.mean_field();
+    let eps = sc.omega * sc.k;
     let solve = |c0: f64| -> Result<M3> {
-        let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0);
+        let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0, p_over_eps);
         let q = [
             [c0 * eps, 0.0, 0.0],
             [0.0, c0 * eps, 0.0],
@@ -234,7 +258,12 @@ pub fn setup(loaded: &Loaded) -> Result<Setup> {
     };
     let (k0, eps0) = mf.k_eps(&r0);
     let c0_init = closure.c0_for(&r0, k0, crate::closure::production(&r0, &mf.grad_u) / eps0);
-    let initial_drift = closure.drift_matrix(mf.omega, &mf.grad_u, c0_init);
+    let initial_drift = closure.drift_matrix(
+        mf.omega,
+        &mf.grad_u,
+        c0_init,
+        crate::closure::production(&r0, &mf.grad_u) / eps0,
+    );
     check_stability(spec.scheme(), &initial_drift, dt)?;
     let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
     let exact = moments::integrate_moments(
