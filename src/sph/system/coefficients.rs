@@ -1,0 +1,102 @@
+//! [`Pass::LangevinCoefficients`]: k, eps, C0 and G at each fluid particle through the
+//! closure's per-point term, and what a GLM system carries from one evaluation to the next
+//! step (a checkpoint keeps it).
+
+use super::*;
+
+impl<const D: usize> SphSystem<D> {
+    /// Values per particle of [`Self::carried`].
+    pub const fn carried_len() -> usize {
+        3 + 9 + 9 + 3 + 9 + 1 + D + 2
+    }
+
+    /// What a GLM system carries from its last evaluation into the next step (the O step
+    /// and the reflection use it before any new evaluation): per particle `<u>`,
+    /// `grad <u>`, the stress, k, eps, C0, G, u*, the flow tangent and the nearer wall
+    /// with its distance. A checkpoint keeps it, so that a resumed run steps exactly as
+    /// an uninterrupted one.
+    pub fn carried(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(self.n() * Self::carried_len());
+        for i in 0..self.n() {
+            let c = &self.lfields.coef[i];
+            v.extend(self.lfields.mean_u[i]);
+            v.extend(self.lfields.grad[i].iter().flatten());
+            v.extend(self.lfields.stress[i].iter().flatten());
+            v.extend([c.k, c.eps, c.c0]);
+            v.extend(c.g.iter().flatten());
+            v.push(self.fields.u_star[i]);
+            v.extend(self.tangent[i]);
+            v.extend([f64::from(self.wall[i].0), self.wall[i].1]);
+        }
+        v
+    }
+
+    /// Restore [`Self::carried`]; `Err` when its length does not fit this system.
+    pub fn restore_carried(&mut self, v: &[f64]) -> Result<(), String> {
+        let len = Self::carried_len();
+        if v.len() != self.n() * len {
+            return Err(format!(
+                "{} carried values for {} particles of {len}",
+                v.len(),
+                self.n()
+            ));
+        }
+        let m3 =
+            |s: &[f64]| -> M3 { std::array::from_fn(|i| std::array::from_fn(|j| s[3 * i + j])) };
+        for (i, s) in v.chunks_exact(len).enumerate() {
+            self.lfields.mean_u[i] = [s[0], s[1], s[2]];
+            self.lfields.grad[i] = m3(&s[3..12]);
+            self.lfields.stress[i] = m3(&s[12..21]);
+            let c = &mut self.lfields.coef[i];
+            (c.k, c.eps, c.c0) = (s[21], s[22], s[23]);
+            c.g = m3(&s[24..33]);
+            self.fields.u_star[i] = s[33];
+            self.tangent[i] = std::array::from_fn(|k| s[34 + k]);
+            self.wall[i] = (s[34 + D] as u8, s[35 + D]);
+        }
+        Ok(())
+    }
+
+    /// Pass [`Pass::LangevinCoefficients`]: k, eps, C0 and G at each fluid particle; near
+    /// a wall the gradient is the log law's `u*/(kappa z)` (as for the eddy viscosity
+    /// under the stress wall function), except with the paper's boundary particles, which
+    /// enter eq. 7 themselves ([`Pass::WallMeans`]). A negative C0 is kept for the next `prepare` or
+    /// `after_step` to report.
+    pub(super) fn langevin_coefficients(&mut self) {
+        let (Some(lm), Some(tm)) = (self.closure.langevin(), self.wall_model.as_ref()) else {
+            return;
+        };
+        let this = &*self;
+        let out: Vec<Result<(M3, crate::sph::langevin::Coefficients), String>> = (0..self.n())
+            .into_par_iter()
+            .with_min_len(this.grain)
+            .map(|a| {
+                if this.kind[a] != ParticleKind::Fluid {
+                    return Ok(([[0.0; 3]; 3], Default::default()));
+                }
+                let (w, z) = this.wall[a];
+                let mut g = this.lfields.grad[a];
+                // The paper's boundary particles enter eq. 7 themselves.
+                if this.is_near_wall(a) && tm.wall_function != WallFunction::Paper {
+                    let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
+                    g = [[0.0; 3]; 3];
+                    g[0][1] = sign * us / (tm.law.kappa * z);
+                }
+                lm.coefficients(&g, z, &this.lfields.stress[a])
+                    .map(|c| (g, c))
+                    .map_err(|e| format!("fluid particle {a} at y = {:.4e} m: {e}", z))
+            })
+            .collect();
+        for (a, r) in out.into_iter().enumerate() {
+            match r {
+                Ok((g, c)) => {
+                    self.lfields.grad[a] = g;
+                    self.lfields.coef[a] = c;
+                }
+                Err(e) => {
+                    self.pending.get_or_insert(e);
+                }
+            }
+        }
+    }
+}

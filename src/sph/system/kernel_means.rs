@@ -1,0 +1,220 @@
+//! The GLM's kernel means ([`Pass::MeanFields`] with `model.mean = "kernel"`, eq. 16, and
+//! [`Pass::WallMeans`]): `<u>`, `<p>`, `grad <u>` (eq. 7) and the Reynolds stress at each
+//! fluid particle over its own neighbours.
+
+use super::*;
+
+impl<const D: usize> SphSystem<D> {
+    /// Pass [`Pass::MeanFields`] with the kernel mean (eq. 16, Shepard-normalised over the
+    /// fluid neighbours including the particle itself): `<u>` and `<p>`, then the
+    /// corrected eq. 7 of `<u>` and the kernel mean of `(u_b - <u>_b)(u_b - <u>_b)^T`.
+    /// The particle's own weight in its mean ([`Self::kernel_own_weight`]: `W(0)` against
+    /// the sum, 0.246 with Wendland C2 at `h = 1.5 dx` in 2-D, 0.33 in the first row,
+    /// whose sum has no wall particles) damps its fluctuation about that mean by that
+    /// fraction.
+    pub(super) fn kernel_means(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        let this = &*self;
+        let first: Vec<([f64; 3], f64)> = (0..self.n())
+            .into_par_iter()
+            .with_min_len(this.grain)
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this.kernel_mean_at(vel, rho, a, false),
+                ParticleKind::Wall => ([0.0; 3], this.pressure[a]),
+            })
+            .collect();
+        for (a, &(u, p)) in first.iter().enumerate() {
+            if self.kind[a] == ParticleKind::Fluid {
+                self.pressure[a] = p;
+            }
+            self.lfields.mean_u[a] = u;
+        }
+        // With the paper's boundary particles the means change near the walls first.
+        if !self.passes.contains(&Pass::WallMeans) {
+            self.kernel_closures(vel, rho, w, false);
+        }
+    }
+
+    /// Pass [`Pass::WallMeans`]: the kernel mean `<u>` of each fluid particle whose
+    /// support reaches a wall taken again with the boundary particles in it, each
+    /// carrying the paper's wall-function velocity (eq. 8) for that particle's `u*` (from
+    /// the fluid's own mean, [`Pass::WallFriction`]); then `grad <u>` (with the boundary
+    /// particles among the neighbours) and the stress about the new means, which
+    /// [`Pass::MeanFields`] left to this pass. The stress sums the fluid only: the
+    /// boundary particles carry no fluctuation.
+    pub(super) fn wall_means(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        let this = &*self;
+        let near: Vec<Option<[f64; 3]>> = (0..self.n())
+            .into_par_iter()
+            .with_min_len(this.grain)
+            .map(|a| {
+                (this.kind[a] == ParticleKind::Fluid && this.is_near_wall(a))
+                    .then(|| this.kernel_mean_at(vel, rho, a, true).0)
+            })
+            .collect();
+        for (a, u) in near.into_iter().enumerate() {
+            if let Some(u) = u {
+                self.lfields.mean_u[a] = u;
+            }
+        }
+        self.kernel_closures(vel, rho, w, true);
+    }
+
+    /// `grad <u>` and the stress of every fluid particle from the means in
+    /// `lfields.mean_u` ([`Self::kernel_closure_at`]).
+    pub(super) fn kernel_closures(
+        &mut self,
+        vel: &[[f64; D]],
+        rho: &[f64],
+        w: &[f64],
+        walls: bool,
+    ) {
+        let this = &*self;
+        let mean = &self.lfields.mean_u;
+        let out: Vec<(M3, M3)> = (0..self.n())
+            .into_par_iter()
+            .with_min_len(this.grain)
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this.kernel_closure_at(vel, rho, w, a, mean, walls),
+                ParticleKind::Wall => ([[0.0; 3]; 3], [[0.0; 3]; 3]),
+            })
+            .collect();
+        for (a, (g, r)) in out.into_iter().enumerate() {
+            self.lfields.grad[a] = g;
+            self.lfields.stress[a] = r;
+        }
+    }
+
+    /// Eq. 16 at fluid particle `a`: `<u>_a` (in-plane; `<w> = 0` in 2-D) and `<p>_a` over
+    /// its fluid neighbours, and with `walls` its boundary particles in `<u>` with the
+    /// paper's wall-function velocity.
+    pub(super) fn kernel_mean_at(
+        &self,
+        vel: &[[f64; D]],
+        rho: &[f64],
+        a: usize,
+        walls: bool,
+    ) -> ([f64; 3], f64) {
+        let m = self.p.mass;
+        let wall_u = self.boundary_velocity(a, walls);
+        let (mut su, mut sp, mut sw, mut swu) = ([0.0; 3], 0.0, 0.0, 0.0);
+        self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
+            let wt = m / rho[b] * wab;
+            match (self.kind[b], wall_u) {
+                (ParticleKind::Fluid, _) => {
+                    let ub = self.velocity3(vel, &[], b);
+                    for c in 0..3 {
+                        su[c] += wt * ub[c];
+                    }
+                    sp += wt * self.pressure[b];
+                    sw += wt;
+                    swu += wt;
+                }
+                (ParticleKind::Wall, Some(uw)) => {
+                    for c in 0..D {
+                        su[c] += wt * uw[c];
+                    }
+                    swu += wt;
+                }
+                (ParticleKind::Wall, None) => {}
+            }
+        });
+        (su.map(|v| v / swu), sp / sw)
+    }
+
+    /// Each fluid particle's own weight in its kernel mean (eq. 16, Shepard-normalised as
+    /// [`Self::kernel_mean_at`] normalises it, the paper's boundary particles counted when
+    /// the run has them): `(m/rho_a) W(0)` over the sum of `(m/rho_b) W(r_ab)`. NaN for a
+    /// wall particle. The mean `<u>_a` leans by this fraction towards the particle's own
+    /// velocity, so G relaxes only `1 - w` of its deviation.
+    pub fn kernel_own_weight(&mut self, y: &[f64]) -> Vec<f64> {
+        let (pos, _, rho) = self.unpack(y);
+        if !self.cells.is_built_at(pos) {
+            self.cells.build(pos);
+        }
+        let walls = self.boundary_velocity_possible();
+        let m = self.p.mass;
+        (0..self.n())
+            .map(|a| {
+                if self.kind[a] != ParticleKind::Fluid {
+                    return f64::NAN;
+                }
+                let mut sum = 0.0;
+                self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
+                    if self.kind[b] == ParticleKind::Fluid || walls {
+                        sum += m / rho[b] * self.p.kernel.w(r2.sqrt());
+                    }
+                });
+                m / rho[a] * self.p.kernel.w(0.0) / sum
+            })
+            .collect()
+    }
+
+    /// At fluid particle `a`, from the neighbours' means `mean`: the corrected eq. 7 of
+    /// `<u>` (with `walls`, the boundary particles among the neighbours with their
+    /// wall-function velocity) and the kernel mean of `(u_b - <u>_b)(u_b - <u>_b)^T` over
+    /// the fluid.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn kernel_closure_at(
+        &self,
+        vel: &[[f64; D]],
+        rho: &[f64],
+        w: &[f64],
+        a: usize,
+        mean: &[[f64; 3]],
+        walls: bool,
+    ) -> (M3, M3) {
+        let m = self.p.mass;
+        let wall_u = self.boundary_velocity(a, walls);
+        let mean_d = |b: usize| -> [f64; D] { std::array::from_fn(|c| mean[b][c]) };
+        let mean_a = mean_d(a);
+        // One gather: eq. 7 of `<u>` and the stress sum, each in the neighbours' order.
+        let mut grad = GradientSum::<D, D>::default();
+        let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
+        self.cells.kept_weighted_pairs_of(a, |b, rab, fab, wab| {
+            let fluid = self.kind[b] == ParticleKind::Fluid;
+            if b != a {
+                let u_b = match (fluid, wall_u) {
+                    (true, _) => Some(mean_d(b)),
+                    (false, uw) => uw,
+                };
+                if let Some(u_b) = u_b {
+                    grad.add_pair(rho[a], &mean_a, m, &u_b, &rab, fab);
+                }
+            }
+            if !fluid {
+                return;
+            }
+            let wt = m / rho[b] * wab;
+            let ub = self.velocity3(vel, w, b);
+            let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
+            for i in 0..3 {
+                for j in 0..3 {
+                    r[i][j] += wt * f[i] * f[j];
+                }
+            }
+            sw += wt;
+        });
+        let g = grad.corrected();
+        let mut g3 = [[0.0; 3]; 3];
+        for i in 0..D {
+            for j in 0..D {
+                g3[i][j] = g[i][j];
+            }
+        }
+        (g3, r.map(|row| row.map(|v| v / sw)))
+    }
+
+    /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid
+    /// particle `a`'s fluid neighbours: what the GLM's pressure force is built on.
+    pub(super) fn kernel_pressure(&self, rho: &[f64], a: usize) -> f64 {
+        let (mut sp, mut sw) = (0.0, 0.0);
+        self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
+            if self.kind[b] == ParticleKind::Fluid {
+                let wt = self.p.mass / rho[b] * wab;
+                sp += wt * self.pressure[b];
+                sw += wt;
+            }
+        });
+        sp / sw
+    }
+}

@@ -1,0 +1,439 @@
+//! Weakly compressible SPH as an [`SdeSystem`] without diffusion.
+//!
+//! State layout (flat): positions `[N*D]`, velocities `[N*D]`, densities `[N]`. The drift
+//! is an ordered list of [`Pass`]es: field passes (Tait pressure, eq. 4; with an eddy-
+//! viscosity model the near-wall friction velocity, the velocity gradient of eq. 7 and the
+//! per-particle `nu_T` of eq. 6), then one fused pair pass: continuity (eq. 3), pressure
+//! force (eq. 1), viscous term (eq. 2/5 or Morris) with the per-particle viscosity
+//! `nu + nu_T`, the wall model and the body force. A laminar system lists only the
+//! pressure and pair passes. Dummy wall particles are fixed (zero drift).
+//!
+//! With the GLM on the particles ([`LangevinModel`]) the state carries, in a 2-D scene,
+//! each particle's out-of-plane fluctuation `w'` after the densities; the field passes
+//! add the mean fields (`<u>`, `<p>`, `grad <u>`, the Reynolds stress) and the closure's
+//! coefficients, the pressure force uses `<p>`, the viscous term the molecular viscosity
+//! (the Reynolds stress is carried by the particles' motion), and the exact
+//! Ornstein–Uhlenbeck step of `u - <u>` with each particle's own G is the O of
+//! kick–drift–kick.
+
+use super::closure::ParticleClosure;
+use super::neighbours::{Around, KeepAt, Kept, PairRecorder, Recording, Search, CHUNK};
+use super::operators::*;
+use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
+use crate::closure::M3;
+use crate::config::{MeanKind, ViscousForm};
+use crate::sde::{SdeSystem, Split, StepError};
+use crate::sph::langevin::{EnsembleCloud, LangevinFields, SlabMean};
+use crate::sph::turbulence::{TurbulenceFields, WallFunction, WallModel};
+use rayon::prelude::*;
+
+// Each pass in its own file (the system owns the state layout and runs the pass list):
+mod coefficients;
+mod coupled_means;
+mod eddy;
+mod kernel_means;
+mod pairs;
+mod sde;
+mod walls;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParticleKind {
+    Fluid = 0,
+    Wall = 1,
+}
+
+/// Physical and numerical parameters of an SPH system.
+#[derive(Clone, Debug)]
+pub struct SphParams<const D: usize> {
+    pub kernel: Kernel,
+    pub eos: Tait,
+    pub nu: f64,
+    pub viscous_form: ViscousForm,
+    pub beta_max: f64,
+    /// `eta / h` in the viscous denominators `r^2 + eta^2`.
+    pub eta_over_h: f64,
+    /// delta of the delta-SPH density diffusion (0: none).
+    pub density_diffusion: f64,
+    /// Whether a dummy wall particle mirrors a negative pressure, and so pulls a fluid
+    /// particle in tension towards the wall. `false`: walls push but never pull, which
+    /// keeps fast sliding layers off the wall (turbulent channel).
+    pub wall_tension: bool,
+    /// Distance `y_p` of the turbulent channel's reflection plane from each wall (m; 0:
+    /// none): a fluid particle found below it after a step is mirrored back above it and
+    /// its velocity towards the wall reflected ([`SphSystem::reflect`]). A quarter of the
+    /// particle spacing, below the first fluid layer (at half a spacing): the lattice
+    /// never reaches it; only a particle of a disordered flow does.
+    pub reflect_at: f64,
+    pub body_force: [f64; D],
+    /// Particle mass (uniform).
+    pub mass: f64,
+    /// Periodic directions: `Some(length)` from `lo`.
+    pub period: [Option<f64>; D],
+    pub lo: [f64; D],
+    pub walls: Vec<Wall>,
+}
+
+/// One pass of the SPH drift, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    /// Neighbour search and the Tait pressure of every particle (eq. 4).
+    DensityPressure,
+    /// `u*` from the log law at each near-wall fluid particle's distance and velocity.
+    WallFriction,
+    /// The velocity gradient of eq. 7 at each fluid particle.
+    VelocityGradient,
+    /// The closure's eddy viscosity at each fluid particle (eq. 6).
+    EddyViscosity,
+    /// GLM: the mean fields at each fluid particle (eq. 16 over its neighbours, or the
+    /// slab profile): `<u>`, `<p>`, `grad <u>` (eq. 7 of `<u>`) and the Reynolds stress
+    /// (with the paper's boundary particles, the last two in [`Pass::WallMeans`]).
+    MeanFields,
+    /// GLM with the paper's boundary particles: their wall-function velocity (eq. 8)
+    /// enters the kernel mean (eq. 16) of each fluid particle whose support reaches them
+    /// and the gradient of `<u>` (eq. 7); the stress and `<p>` stay the fluid's.
+    WallMeans,
+    /// GLM: k, eps (eq. 17), C0 (eq. 14) and G (eq. 12) at each fluid particle.
+    LangevinCoefficients,
+    /// Continuity, pressure force, viscous term, wall model and body force (eqs. 1-5).
+    PairForces,
+}
+
+impl Pass {
+    /// The passes of a system, in order: a laminar one has no gradient and no nu_T.
+    /// `wall` is the turbulent channel's wall treatment (None: laminar). Under the GLM
+    /// with the paper's boundary particles, `u*` comes from the fluid's own kernel mean
+    /// and the wall-function velocity it sets is then added to that mean.
+    pub fn list(wall: Option<WallFunction>, langevin: bool) -> Vec<Pass> {
+        let mut p = vec![Pass::DensityPressure];
+        if langevin {
+            p.extend([Pass::MeanFields, Pass::WallFriction]);
+            if wall == Some(WallFunction::Paper) {
+                p.push(Pass::WallMeans);
+            }
+            p.push(Pass::LangevinCoefficients);
+        } else if wall.is_some() {
+            p.extend([
+                Pass::WallFriction,
+                Pass::VelocityGradient,
+                Pass::EddyViscosity,
+            ]);
+        }
+        p.push(Pass::PairForces);
+        p
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::DensityPressure => "density-pressure",
+            Pass::WallFriction => "wall-friction",
+            Pass::VelocityGradient => "velocity-gradient",
+            Pass::EddyViscosity => "eddy-viscosity",
+            Pass::MeanFields => "mean-fields",
+            Pass::WallMeans => "wall-means",
+            Pass::LangevinCoefficients => "langevin-coefficients",
+            Pass::PairForces => "pair-forces",
+        }
+    }
+}
+
+pub struct SphSystem<const D: usize> {
+    pub p: SphParams<D>,
+    pub kind: Vec<ParticleKind>,
+    /// The drift's passes, in order.
+    pub passes: Vec<Pass>,
+    /// The one closure the particles carry (none, the eddy viscosity or the GLM).
+    pub closure: ParticleClosure,
+    /// The turbulent channel's wall treatment (None: laminar).
+    pub wall_model: Option<WallModel>,
+    /// The per-particle eddy viscosity and wall fields (empty in a laminar run).
+    pub fields: TurbulenceFields,
+    /// Per fluid particle: its nearer wall and the distance to it (empty in a laminar
+    /// run). A particle is near-wall when its kernel support reaches that wall.
+    wall: Vec<(u8, f64)>,
+    /// Unit vector along the tangential velocity of near-wall particles.
+    tangent: Vec<[f64; D]>,
+    /// The velocity gradient of each fluid particle (eq. 7, corrected).
+    grad: Vec<[[f64; D]; D]>,
+    /// For a wall particle: index of its wall and its distance behind it.
+    wall_of: Vec<(u8, f64)>,
+    eta2: f64,
+    cells: CellList<D>,
+    pressure: Vec<f64>,
+    /// Drift evaluations so far (neighbour-search builds).
+    pub evaluations: u64,
+    /// Fluid particles put back above the reflection plane so far ([`SphParams::reflect_at`]).
+    pub reflections: u64,
+    /// The GLM's per-particle fields (empty without it).
+    pub lfields: LangevinFields,
+    /// The slab mean profile across members, set by the runner before each step and
+    /// between its stages (`model.mean = "slab"`).
+    pub slab: Option<SlabMean>,
+    /// Every member's fluid particles at the stage being evaluated, set by the runner
+    /// (`model.mean = "ensemble-kernel"`).
+    pub cloud: Option<std::sync::Arc<EnsembleCloud<D>>>,
+    /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
+    extra: usize,
+    /// The state whose field passes `linear_part` just ran, for the drift at the same
+    /// state that follows it in a stage (the exponential scheme asks for both).
+    /// (`fields_fresh`: until the next drift takes them; the buffer is kept.)
+    fields_for: Vec<f64>,
+    fields_fresh: bool,
+    /// A closure failure found in a field pass (C0 < 0), reported by the next
+    /// `prepare` or `after_step`.
+    pending: Option<String>,
+    /// The fewest particles a parallel pass gives one task: 1 (rayon splits as it sees
+    /// fit) when the system's passes are the run's parallelism, every particle (each pass
+    /// one task, on its caller's thread) when the members run in parallel instead
+    /// ([`SdeSystem::set_inner_parallel`]): one level of parallelism, never two.
+    grain: usize,
+}
+
+/// Whether each particle is a fluid one: the particles whose pairs are kept.
+fn fluid_flags(kind: &[ParticleKind]) -> Vec<bool> {
+    kind.iter().map(|k| *k == ParticleKind::Fluid).collect()
+}
+
+/// The stop of a run whose fluid particle `i` (at `x`) is behind wall `w`.
+fn left_through<const D: usize>(w: &Wall, i: usize, x: &[f64; D]) -> StepError {
+    StepError::new(format!(
+        "fluid particle {i} left the domain through the wall x[{}] = {} (position {x:?})",
+        w.axis, w.position
+    ))
+}
+
+/// What a pair's forces need of its two particles: `p / rho^2` of each, the densities
+/// and the pair viscosity.
+struct Pair {
+    pa2: f64,
+    pb2: f64,
+    ra: f64,
+    rb: f64,
+    nu_ab: f64,
+}
+
+impl<const D: usize> SphSystem<D> {
+    /// `positions` of all particles (fluid and wall), their kinds, the closure they carry
+    /// and the channel's wall treatment (`None`: laminar; a closure needs one).
+    pub fn new(
+        p: SphParams<D>,
+        positions: &[[f64; D]],
+        kind: Vec<ParticleKind>,
+        closure: ParticleClosure,
+        wall_model: Option<WallModel>,
+    ) -> Self {
+        assert!(
+            matches!(closure, ParticleClosure::Laminar) || wall_model.is_some(),
+            "a turbulent closure needs the channel's wall treatment"
+        );
+        let langevin = closure.langevin();
+        let wall_of = positions
+            .iter()
+            .zip(&kind)
+            .map(|(x, k)| match k {
+                ParticleKind::Fluid => (u8::MAX, 0.0),
+                ParticleKind::Wall => {
+                    // The wall it stands behind: the one it is on the wrong side of.
+                    let (i, w) = p
+                        .walls
+                        .iter()
+                        .enumerate()
+                        .min_by(|a, b| {
+                            a.1.distance(x)
+                                .partial_cmp(&b.1.distance(x))
+                                .expect("finite")
+                        })
+                        .expect("a wall particle needs a wall");
+                    (i as u8, (-w.distance(x)).max(0.0))
+                }
+            })
+            .collect();
+        let h = p.kernel.h;
+        let eta2 = p.eta_over_h * p.eta_over_h * h * h;
+        let mut cells = CellList::new(p.kernel.support(), p.lo, p.period);
+        let n = kind.len();
+        // The slab's mean pressure leaves the pair pass as the only gather of a build (no
+        // pair pressure, no continuity): nothing to keep.
+        let slab_pressure = langevin
+            .as_ref()
+            .is_some_and(|l| l.pressure == crate::config::PressureKind::Slab);
+        if wall_model.is_some() && !slab_pressure {
+            // Several passes gather at each fluid particle per build: one search serves
+            // them all (a laminar system keeps its pairs once the splitting asks for
+            // position rates, [`SdeSystem::position_rates`]).
+            cells.keep_pairs(fluid_flags(&kind), p.kernel, KeepAt::Build);
+            if langevin.is_some() {
+                cells.keep_weights();
+            }
+        }
+        let passes = Pass::list(
+            wall_model.as_ref().map(|t| t.wall_function),
+            langevin.is_some(),
+        );
+        let mut fields = TurbulenceFields::default();
+        let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
+        if wall_model.is_some() {
+            fields = TurbulenceFields {
+                nu_t: vec![0.0; n],
+                dudy: vec![0.0; n],
+                u_star: vec![f64::NAN; n],
+            };
+            wall = vec![(0, f64::INFINITY); n];
+            tangent = vec![[0.0; D]; n];
+            grad = vec![[[0.0; D]; D]; n];
+        }
+        Self {
+            p,
+            kind,
+            passes,
+            wall_model,
+            fields,
+            wall,
+            tangent,
+            grad,
+            wall_of,
+            eta2,
+            cells,
+            pressure: vec![0.0; n],
+            evaluations: 0,
+            reflections: 0,
+            extra: if langevin.is_some() && D == 2 { n } else { 0 },
+            lfields: if langevin.is_some() {
+                LangevinFields::new(n)
+            } else {
+                LangevinFields::default()
+            },
+            closure,
+            slab: None,
+            cloud: None,
+            fields_for: Vec::new(),
+            fields_fresh: false,
+            pending: None,
+            grain: 1,
+        }
+    }
+
+    pub fn n(&self) -> usize {
+        self.kind.len()
+    }
+
+    /// Pack positions, velocities and densities into a state vector (`w' = 0`).
+    pub fn pack(&self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) -> Vec<f64> {
+        let mut y = Vec::with_capacity(self.dim());
+        y.extend(pos.iter().flatten());
+        y.extend(vel.iter().flatten());
+        y.extend_from_slice(rho);
+        y.resize(self.dim(), 0.0);
+        y
+    }
+
+    /// Split a state into positions, velocities and densities.
+    pub fn unpack<'y>(&self, y: &'y [f64]) -> (&'y [[f64; D]], &'y [[f64; D]], &'y [f64]) {
+        let n = self.n();
+        let (x, rest) = y.split_at(n * D);
+        let (u, rho) = rest.split_at(n * D);
+        (as_vectors(x), as_vectors(u), &rho[..n])
+    }
+
+    /// The out-of-plane fluctuation `w'` of each particle (GLM in 2-D; empty otherwise).
+    pub fn w_prime<'y>(&self, y: &'y [f64]) -> &'y [f64] {
+        &y[y.len() - self.extra..]
+    }
+
+    /// The velocity of particle `i` as three components: `(u, v, w')` in 2-D.
+    #[inline]
+    pub fn velocity3(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
+        std::array::from_fn(|c| {
+            if c < D {
+                vel[i][c]
+            } else {
+                w.get(i).copied().unwrap_or(0.0)
+            }
+        })
+    }
+
+    /// `u' = u - <u>` of particle `i` (three components), with the last mean fields.
+    fn fluctuation(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
+        let (u, mean) = (self.velocity3(vel, w, i), &self.lfields.mean_u[i]);
+        std::array::from_fn(|k| u[k] - mean[k])
+    }
+
+    /// The Langevin drift `G_a (u_a - <u>_a)` of fluid particle `a` at `y` (three
+    /// components), with the last mean fields and coefficients (zero without the GLM): a
+    /// mean operator whose `<u>` is not the mean of the particles it acts on leaves its
+    /// sum over the particles non-zero, a momentum source the shear-stress budget counts.
+    pub fn langevin_drift(&self, a: usize, y: &[f64]) -> [f64; 3] {
+        if self.closure.langevin().is_none() || self.kind[a] != ParticleKind::Fluid {
+            return [0.0; 3];
+        }
+        let (_, vel, _) = self.unpack(y);
+        self.g_fluctuation(vel, self.w_prime(y), a)
+    }
+
+    /// `G_i (u_i - <u>_i)` of fluid particle `i` with the last coefficients.
+    fn g_fluctuation(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
+        let g = &self.lfields.coef[i].g;
+        let f = self.fluctuation(vel, w, i);
+        std::array::from_fn(|k| (0..3).map(|j| g[k][j] * f[j]).sum())
+    }
+
+    /// Total viscosity `nu + nu_T` of particle `a`.
+    #[inline]
+    fn total_nu(&self, a: usize) -> f64 {
+        match self.wall_model {
+            None => self.p.nu,
+            Some(_) => self.p.nu + self.fields.nu_t[a],
+        }
+    }
+
+    /// The friction velocity of fluid particle `a` (0 away from the walls, where
+    /// `fields.u_star` is NaN).
+    #[inline]
+    fn u_star(&self, a: usize) -> f64 {
+        let us = self.fields.u_star[a];
+        if us.is_nan() {
+            0.0
+        } else {
+            us
+        }
+    }
+
+    /// Whether fluid particle `a`'s kernel support reaches its nearer wall.
+    #[inline]
+    fn is_near_wall(&self, a: usize) -> bool {
+        self.wall[a].1 < self.p.kernel.support()
+    }
+
+    /// Run the field passes at state `y` (the pair pass aside): the per-particle fields
+    /// of [`Self::fields`] are then those of `y`.
+    pub fn field_passes(&mut self, y: &[f64]) {
+        let n = self.n();
+        let (x, rest) = y.split_at(n * D);
+        let (u, rho) = rest.split_at(n * D);
+        let (pos, vel) = (as_vectors::<D>(x), as_vectors::<D>(u));
+        let (rho, w) = rho.split_at(n);
+        for k in 0..self.passes.len() {
+            match self.passes[k] {
+                Pass::DensityPressure => {
+                    self.cells.build(pos);
+                    let eos = self.p.eos;
+                    self.pressure
+                        .par_iter_mut()
+                        .zip(rho)
+                        .with_min_len(self.grain)
+                        .for_each(|(p, &r)| *p = eos.pressure(r));
+                }
+                Pass::WallFriction => self.wall_friction(pos, vel),
+                Pass::VelocityGradient => self.velocity_gradient(vel, rho),
+                Pass::EddyViscosity => self.eddy_viscosity(),
+                Pass::MeanFields => match self.closure.langevin().map(|l| l.mean) {
+                    Some(MeanKind::Slab) => self.slab_means(pos, rho),
+                    Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
+                    _ => self.kernel_means(vel, rho, w),
+                },
+                Pass::WallMeans => self.wall_means(vel, rho, w),
+                Pass::LangevinCoefficients => self.langevin_coefficients(),
+                Pass::PairForces => {}
+            }
+        }
+    }
+}

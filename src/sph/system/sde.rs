@@ -1,0 +1,337 @@
+//! The system as the integrator sees it ([`SdeSystem`]): the state's dimension, the drift
+//! (the field passes, then the pair pass), the GLM's noise and its O step's blocks, the
+//! kick–drift–kick split, and the reflection after each step.
+
+use super::*;
+
+impl<const D: usize> SdeSystem for SphSystem<D> {
+    fn dim(&self) -> usize {
+        self.n() * (2 * D + 1) + self.extra
+    }
+
+    fn set_inner_parallel(&mut self, on: bool) {
+        self.grain = if on { 1 } else { self.n().max(1) };
+        self.cells.set_grain(self.grain);
+    }
+
+    fn has_diffusion(&self) -> bool {
+        self.closure.langevin().is_some()
+    }
+
+    fn prepare(&mut self, _t: f64, _y: &[f64], _stage: crate::sde::Stage) -> Result<(), StepError> {
+        match self.pending.take() {
+            Some(e) => Err(StepError::new(e)),
+            None => Ok(()),
+        }
+    }
+
+    /// Three increments per particle (`u`, `v`, and `w` or `w'`), in particle order; the
+    /// O step of a wall particle ignores its three.
+    fn noise_dim(&self) -> usize {
+        3 * self.n()
+    }
+
+    /// Increment `3i + c` drives particle `i`'s velocity component `c` (in 2-D, `c = 2`
+    /// its `w'`), as in the O step.
+    fn noise_component(&self, j: usize) -> usize {
+        let (n, i, c) = (self.n(), j / 3, j % 3);
+        if c < D {
+            n * D + i * D + c
+        } else {
+            n * (2 * D + 1) + i
+        }
+    }
+
+    /// The O step's blocks: each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
+    /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
+    /// evaluation (the slab profile refreshed to this step's positions), driven by the
+    /// particle's three increments `xi[3i..3i + 3]`; the integrator takes the exact step
+    /// ([`crate::sde::split::ou_step`]).
+    fn ou_blocks(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+    ) -> Result<Option<crate::sde::split::OuBlocks>, StepError> {
+        if self.closure.langevin().is_none() {
+            return Err(StepError::new("this SPH system has no Langevin model"));
+        }
+        let n = self.n();
+        if self.closure.langevin().map(|l| l.mean) == Some(MeanKind::Slab) {
+            let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
+            self.slab_fields(&pos);
+            self.langevin_coefficients();
+            if let Some(e) = self.pending.take() {
+                return Err(StepError::new(e));
+            }
+        }
+        let fluid: Vec<usize> = (0..n)
+            .filter(|&i| self.kind[i] == ParticleKind::Fluid)
+            .collect();
+        let coef = &self.lfields.coef;
+        Ok(Some(crate::sde::split::OuBlocks {
+            comps: fluid
+                .iter()
+                .map(|&i| std::array::from_fn(|c| self.noise_component(3 * i + c)))
+                .collect(),
+            mean: fluid.iter().map(|&i| self.lfields.mean_u[i]).collect(),
+            g: fluid.iter().map(|&i| coef[i].g).collect(),
+            q: fluid.iter().map(|&i| coef[i].c0 * coef[i].eps).collect(),
+            xi_at: fluid.iter().map(|&i| 3 * i).collect(),
+            grain: self.grain,
+        }))
+    }
+
+    /// The SPH forces and, with the GLM, the Langevin drift `G_a (u_a - <u>_a)` of each
+    /// fluid particle (eq. 15) on its velocity and `w'`: the whole drift, for the schemes
+    /// other than kick–drift–kick.
+    fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
+        self.kick_rates(t, y, a);
+        if self.closure.langevin().is_none() {
+            return;
+        }
+        let n = self.n();
+        let (_, rest) = y.split_at(n * D);
+        let (u, rest) = rest.split_at(n * D);
+        let (uv, wv) = (as_vectors::<D>(u), &rest[n..]);
+        let (_, arest) = a.split_at_mut(n * D);
+        let (au, arest) = arest.split_at_mut(n * D);
+        let aw = &mut arest[n..];
+        for i in 0..n {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let r = self.g_fluctuation(uv, wv, i);
+            for (k, rk) in r.into_iter().enumerate() {
+                if k < D {
+                    au[i * D + k] += rk;
+                } else {
+                    aw[i] += rk;
+                }
+            }
+        }
+    }
+
+    /// The noise `sqrt(C0 eps)` of eq. 15 on each fluid particle's velocity and `w'`.
+    fn diffusion(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) {
+        let n = self.n();
+        b.iter_mut().for_each(|v| *v = 0.0);
+        if self.closure.langevin().is_none() {
+            return;
+        }
+        let w0 = n * (2 * D + 1);
+        for i in 0..n {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let c = &self.lfields.coef[i];
+            let s = (c.c0 * c.eps).max(0.0).sqrt();
+            for k in 0..D {
+                b[n * D + i * D + k] = s;
+            }
+            if D == 2 {
+                b[w0 + i] = s;
+            }
+        }
+    }
+
+    /// With the GLM: each particle's velocity block (`D x D`) with its own G, and in 2-D
+    /// its `w'` (`1 x 1`), the SPH forces, `-G <u>` and the positions the remainder; the
+    /// exponential scheme steps each particle's fluctuation exactly. None without it.
+    fn linear_part(&mut self, _t: f64, y: &[f64]) -> Option<crate::sde::LinearPart> {
+        use crate::sde::{BlockGroup, LinearPart};
+        self.closure.langevin()?;
+        let n = self.n();
+        self.field_passes(y);
+        self.fields_for.clear();
+        self.fields_for.extend_from_slice(y);
+        self.fields_fresh = true;
+        let fluid = |i: usize| self.kind[i] == ParticleKind::Fluid;
+        let mut a = Vec::with_capacity(n * D * D);
+        for i in 0..n {
+            let g = &self.lfields.coef[i].g;
+            for k in 0..D {
+                for j in 0..D {
+                    a.push(if fluid(i) { g[k][j] } else { 0.0 });
+                }
+            }
+        }
+        let mut groups = vec![BlockGroup {
+            k: D,
+            start: n * D,
+            count: n,
+            a,
+        }];
+        if D == 2 {
+            groups.push(BlockGroup {
+                k: 1,
+                start: n * (2 * D + 1),
+                count: n,
+                a: (0..n)
+                    .map(|i| {
+                        if fluid(i) {
+                            self.lfields.coef[i].g[2][2]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect(),
+            });
+        }
+        Some(LinearPart {
+            groups,
+            has_remainder: true,
+            shared_noise: None,
+        })
+    }
+
+    /// The SPH forces: the velocity rates the splitting kicks with (its O step takes the
+    /// Langevin drift and noise exactly).
+    fn kick_rates(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        self.evaluations += 1;
+        let n = self.n();
+        let fresh = std::mem::take(&mut self.fields_fresh) && self.fields_for == y;
+        if !fresh {
+            self.field_passes(y);
+        }
+        let (pos, vel, rho) = self.unpack(y);
+        let (ax, rest) = a.split_at_mut(n * D);
+        let (au, arho) = rest.split_at_mut(n * D);
+        // w' changes only in the O step.
+        let (arho, aw) = arho.split_at_mut(n);
+        aw.iter_mut().for_each(|v| *v = 0.0);
+        // dx/dt = u for fluid; walls are fixed.
+        ax.copy_from_slice(&y[n * D..2 * n * D]);
+        let mut recorder = self.cells.recorder();
+        let this = &*self;
+        as_vectors_mut::<D>(ax)
+            .par_iter_mut()
+            .zip(&this.kind)
+            .with_min_len(this.grain)
+            .filter(|(_, k)| **k == ParticleKind::Wall)
+            .for_each(|(v, _)| *v = [0.0; D]);
+        let (cells, kernel, state) = (&this.cells, &this.p.kernel, (pos, vel, rho));
+        match recorder.as_mut() {
+            Some(rec) => this.recording_pair_pass(au, arho, state, rec),
+            None if cells.has_pairs() => this.pair_pass(au, arho, state, |a| Kept { cells, a }),
+            None => this.pair_pass(au, arho, state, |a| Search {
+                cells,
+                p: &pos[a],
+                kernel,
+            }),
+        }
+        if let Some(rec) = recorder {
+            self.cells.recorded(rec);
+        }
+        if self.slab_pressure() {
+            // The particles are samples of the flow's PDF, not fluid volumes: their SPH
+            // density would only wander (continuity of random velocities), and no force
+            // reads it; each keeps rho_0, and the mean pressure of the slab acts instead.
+            let slab = self.slab.as_ref().expect("the runner sets the slab mean");
+            for (i, acc) in as_vectors_mut::<D>(au).iter_mut().enumerate() {
+                if self.kind[i] == ParticleKind::Fluid {
+                    acc[1] += slab.accel_at(pos[i][1]);
+                    arho[i] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Positions first, then velocities (dummy wall particles have zero velocity and
+    /// zero rates, so they stay put under the splitting too).
+    fn split(&self) -> Option<Split> {
+        let n = self.n();
+        Some(Split {
+            positions: 0..n * D,
+            velocities: n * D..2 * n * D,
+        })
+    }
+
+    /// `dx/dt = u` and `drho/dt` (continuity and density diffusion) at `y`: the density is
+    /// position-like in the splitting, so that the acoustic coupling of density and
+    /// velocity is stepped as velocity Verlet (stable to `omega dt` near 2).
+    fn position_rates(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        let n = self.n();
+        let (pos, vel, rho) = self.unpack(y);
+        if !self.cells.keeps_pairs() && !self.slab_pressure() {
+            // From the next build on, the pair pass and this one share one search.
+            self.cells
+                .keep_pairs(fluid_flags(&self.kind), self.p.kernel, KeepAt::FirstPass);
+        }
+        if !self.cells.is_built_at(pos) {
+            self.cells.build(pos);
+        }
+        let (ox, rest) = out.split_at_mut(n * D);
+        let (ou, orho) = rest.split_at_mut(n * D);
+        let (orho, ow) = orho.split_at_mut(n);
+        ow.iter_mut().for_each(|v| *v = 0.0);
+        ox.copy_from_slice(&y[n * D..2 * n * D]);
+        ou.iter_mut().for_each(|v| *v = 0.0);
+        let this = &*self;
+        // With the slab's mean pressure no force reads the density: it stays rho_0.
+        let frozen = self.slab_pressure();
+        let (cells, kernel) = (&this.cells, &this.p.kernel);
+        if cells.has_pairs() {
+            this.density_pass(orho, vel, rho, frozen, |a| Kept { cells, a });
+        } else {
+            let around = |a| Search {
+                cells,
+                p: &pos[a],
+                kernel,
+            };
+            this.density_pass(orho, vel, rho, frozen, around);
+        }
+    }
+
+    fn after_step(&mut self, _t: f64, y: &mut [f64]) -> Result<(), StepError> {
+        if let Some(e) = self.pending.take() {
+            return Err(StepError::new(e));
+        }
+        let n = self.n();
+        self.reflect(y)?;
+        let (x, rest) = y.split_at_mut(n * D);
+        let pos = as_vectors_mut::<D>(x);
+        for (i, xi) in pos.iter_mut().enumerate() {
+            if self.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            for d in 0..D {
+                if let Some(l) = self.p.period[d] {
+                    xi[d] = self.p.lo[d] + (xi[d] - self.p.lo[d]).rem_euclid(l);
+                }
+            }
+            if xi.iter().any(|v| !v.is_finite()) {
+                return Err(StepError::new(format!(
+                    "particle {i}: non-finite position {xi:?}"
+                )));
+            }
+            for w in &self.p.walls {
+                if w.distance(xi) <= 0.0 {
+                    return Err(left_through(w, i, xi));
+                }
+            }
+        }
+        let (u, rho) = rest.split_at(n * D);
+        let (rho, w) = rho.split_at(n);
+        if let Some(i) = w.iter().position(|v| !v.is_finite()) {
+            return Err(StepError::new(format!(
+                "particle {i}: non-finite out-of-plane fluctuation w' = {}",
+                w[i]
+            )));
+        }
+        for (i, v) in as_vectors::<D>(u).iter().enumerate() {
+            if v.iter().any(|c| !c.is_finite()) {
+                return Err(StepError::new(format!(
+                    "particle {i}: non-finite velocity {v:?}"
+                )));
+            }
+        }
+        for (i, r) in rho.iter().enumerate() {
+            if !(r.is_finite() && *r > 0.0) {
+                return Err(StepError::new(format!(
+                    "particle {i}: density {r} (must be finite and > 0)"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
