@@ -60,7 +60,71 @@ pub fn viscous_pair_morris(
     m_b * nu * (rho_a + rho_b) / (rho_a * rho_b) * r2 * f_ab / (r2 + eta2)
 }
 
-/// Kernel average (eq. 16): `<f>_a = sum_b (m_b / rho_b) f_b W_ab`, at every particle.
+/// One particle's kernel mean (eq. 16) as it is summed: `sum_b V_b W_ab f_b` and the
+/// weight `sum_b V_b W_ab` (`V_b = m_b / rho_b`). Every kernel mean in the code (the
+/// operator [`kernel_average`], the GLM's `<u>`, `<p>` and Reynolds stress, a particle's own
+/// weight) is this one sum; [`KernelSum::shepard`] is its Shepard-normalised value.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelSum<const C: usize> {
+    pub sum: [f64; C],
+    pub weight: f64,
+}
+
+impl<const C: usize> Default for KernelSum<C> {
+    fn default() -> Self {
+        Self {
+            sum: [0.0; C],
+            weight: 0.0,
+        }
+    }
+}
+
+impl<const C: usize> KernelSum<C> {
+    /// Neighbour `b` with weight `wt = V_b W_ab` and value `f_b`.
+    #[inline]
+    pub fn add(&mut self, wt: f64, f: &[f64; C]) {
+        for c in 0..C {
+            self.sum[c] += wt * f[c];
+        }
+        self.weight += wt;
+    }
+
+    /// `sum / weight`: the mean normalised by the kernel's own sum (Shepard).
+    #[inline]
+    pub fn shepard(&self) -> [f64; C] {
+        self.sum.map(|v| v / self.weight)
+    }
+}
+
+/// The kernel mean of the outer product `f_b f_b^T` (eq. 16 of a second moment: the
+/// Reynolds stress of the fluctuations `f`), summed as [`KernelSum`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KernelOuterSum {
+    pub sum: [[f64; 3]; 3],
+    pub weight: f64,
+}
+
+impl KernelOuterSum {
+    /// Neighbour `b` with weight `wt = V_b W_ab` and fluctuation `f_b`.
+    #[inline]
+    pub fn add(&mut self, wt: f64, f: &[f64; 3]) {
+        for i in 0..3 {
+            for j in 0..3 {
+                self.sum[i][j] += wt * f[i] * f[j];
+            }
+        }
+        self.weight += wt;
+    }
+
+    /// `sum / weight`.
+    #[inline]
+    pub fn shepard(&self) -> [[f64; 3]; 3] {
+        self.sum.map(|row| row.map(|v| v / self.weight))
+    }
+}
+
+/// Kernel average (eq. 16): `<f>_a = sum_b (m_b / rho_b) f_b W_ab`, at every particle
+/// ([`KernelSum`], not normalised).
 pub fn kernel_average<const D: usize, const C: usize>(
     cells: &CellList<D>,
     kernel: &Kernel,
@@ -71,14 +135,11 @@ pub fn kernel_average<const D: usize, const C: usize>(
     (0..pos.len())
         .into_par_iter()
         .map(|a| {
-            let mut s = [0.0; C];
+            let mut s = KernelSum::default();
             cells.for_each_neighbour_of(a, pos, |b, _, r2| {
-                let w = volume[b] * kernel.w(r2.sqrt());
-                for c in 0..C {
-                    s[c] += w * f[b][c];
-                }
+                s.add(volume[b] * kernel.w(r2.sqrt()), &f[b]);
             });
-            s
+            s.sum
         })
         .collect()
 }

@@ -95,30 +95,24 @@ impl<const D: usize> SphSystem<D> {
         walls: bool,
     ) -> ([f64; 3], f64) {
         let m = self.p.mass;
-        let wall_u = self.boundary_velocity(a, walls);
-        let (mut su, mut sp, mut sw, mut swu) = ([0.0; 3], 0.0, 0.0, 0.0);
+        let wall_u = self
+            .boundary_velocity(a, walls)
+            .map(|uw| std::array::from_fn(|c| if c < D { uw[c] } else { 0.0 }));
+        // `<u>` over the fluid (and the boundary particles when they are in it), `<p>`
+        // over the fluid.
+        let (mut u, mut p) = (KernelSum::<3>::default(), KernelSum::<1>::default());
         self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
             let wt = m / rho[b] * wab;
             match (self.kind[b], wall_u) {
                 (ParticleKind::Fluid, _) => {
-                    let ub = self.velocity3(vel, &[], b);
-                    for c in 0..3 {
-                        su[c] += wt * ub[c];
-                    }
-                    sp += wt * self.pressure[b];
-                    sw += wt;
-                    swu += wt;
+                    u.add(wt, &self.velocity3(vel, &[], b));
+                    p.add(wt, &[self.pressure[b]]);
                 }
-                (ParticleKind::Wall, Some(uw)) => {
-                    for c in 0..D {
-                        su[c] += wt * uw[c];
-                    }
-                    swu += wt;
-                }
+                (ParticleKind::Wall, Some(uw)) => u.add(wt, &uw),
                 (ParticleKind::Wall, None) => {}
             }
         });
-        (su.map(|v| v / swu), sp / sw)
+        (u.shepard(), p.shepard()[0])
     }
 
     /// Each fluid particle's own weight in its kernel mean (eq. 16, Shepard-normalised as
@@ -138,13 +132,13 @@ impl<const D: usize> SphSystem<D> {
                 if self.kind[a] != ParticleKind::Fluid {
                     return f64::NAN;
                 }
-                let mut sum = 0.0;
+                let mut sum = KernelSum::<0>::default();
                 self.cells.for_each_neighbour_of(a, pos, |b, _, r2| {
                     if self.kind[b] == ParticleKind::Fluid || walls {
-                        sum += m / rho[b] * self.p.kernel.w(r2.sqrt());
+                        sum.add(m / rho[b] * self.p.kernel.w(r2.sqrt()), &[]);
                     }
                 });
-                m / rho[a] * self.p.kernel.w(0.0) / sum
+                m / rho[a] * self.p.kernel.w(0.0) / sum.weight
             })
             .collect()
     }
@@ -169,7 +163,7 @@ impl<const D: usize> SphSystem<D> {
         let mean_a = mean_d(a);
         // One gather: eq. 7 of `<u>` and the stress sum, each in the neighbours' order.
         let mut grad = GradientSum::<D, D>::default();
-        let (mut r, mut sw) = ([[0.0; 3]; 3], 0.0);
+        let mut stress = KernelOuterSum::default();
         self.cells.kept_weighted_pairs_of(a, |b, rab, fab, wab| {
             let fluid = self.kind[b] == ParticleKind::Fluid;
             if b != a {
@@ -184,15 +178,9 @@ impl<const D: usize> SphSystem<D> {
             if !fluid {
                 return;
             }
-            let wt = m / rho[b] * wab;
             let ub = self.velocity3(vel, w, b);
             let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mean[b][c]);
-            for i in 0..3 {
-                for j in 0..3 {
-                    r[i][j] += wt * f[i] * f[j];
-                }
-            }
-            sw += wt;
+            stress.add(m / rho[b] * wab, &f);
         });
         let g = grad.corrected();
         let mut g3 = [[0.0; 3]; 3];
@@ -201,20 +189,18 @@ impl<const D: usize> SphSystem<D> {
                 g3[i][j] = g[i][j];
             }
         }
-        (g3, r.map(|row| row.map(|v| v / sw)))
+        (g3, stress.shepard())
     }
 
     /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid
     /// particle `a`'s fluid neighbours: what the GLM's pressure force is built on.
     pub(super) fn kernel_pressure(&self, rho: &[f64], a: usize) -> f64 {
-        let (mut sp, mut sw) = (0.0, 0.0);
+        let mut p = KernelSum::<1>::default();
         self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
             if self.kind[b] == ParticleKind::Fluid {
-                let wt = self.p.mass / rho[b] * wab;
-                sp += wt * self.pressure[b];
-                sw += wt;
+                p.add(self.p.mass / rho[b] * wab, &[self.pressure[b]]);
             }
         });
-        sp / sw
+        p.shepard()[0]
     }
 }
