@@ -57,13 +57,14 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
         let relax = ((10.0 / omega) / dt).ceil() as usize;
         let every = ((3.0 / omega) / dt).ceil() as usize;
         let mut samples: Vec<[f64; 3]> = Vec::new();
+        let mut new = Vec::new();
         for step in 0..relax + 20 * every {
             noise.next_into(sys.noise_dim(), &mut xi);
             let blocks = sys
                 .ou_blocks(0.0, &y)
                 .unwrap()
                 .expect("the GLM's O step blocks");
-            langevin_sph::sde::split::ou_step(&blocks, dt, &mut y, &xi).unwrap();
+            langevin_sph::sde::split::ou_step(blocks, dt, &mut y, &xi, &mut new).unwrap();
             if step >= relax && (step - relax).is_multiple_of(every) {
                 let w = &y[y.len() - n..];
                 for &i in &fluid {

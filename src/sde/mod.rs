@@ -247,8 +247,9 @@ pub trait SdeSystem {
     /// The blocks of the splitting's O step at `y` (the coefficients of the last
     /// evaluation, refreshed where the system keeps a mean that moves with the positions):
     /// the integrator takes the exact Ornstein–Uhlenbeck step of each ([`split::ou_step`]).
-    /// `None`: the system takes its O step itself ([`Self::ornstein_uhlenbeck`]).
-    fn ou_blocks(&mut self, _t: f64, _y: &[f64]) -> Result<Option<split::OuBlocks>, StepError> {
+    /// `None`: the system takes its O step itself ([`Self::ornstein_uhlenbeck`]). The
+    /// system keeps the blocks (refilled in place each step: no allocation).
+    fn ou_blocks(&mut self, _t: f64, _y: &[f64]) -> Result<Option<&split::OuBlocks>, StepError> {
         Ok(None)
     }
 

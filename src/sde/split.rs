@@ -46,7 +46,15 @@ pub struct OuBlocks {
 /// `x = m + exp(G dt) (x - m) + L xi`, `L L^T` the step's covariance
 /// ([`super::linear::ou_step3`]); blocks in parallel (each its own, so the same bits on any
 /// thread count).
-pub fn ou_step(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Result<(), StepError> {
+/// `new` is the caller's buffer for the blocks' new values (kept between steps: no
+/// allocation once it has grown).
+pub fn ou_step(
+    b: &OuBlocks,
+    dt: f64,
+    y: &mut [f64],
+    xi: &[f64],
+    new: &mut Vec<[f64; 3]>,
+) -> Result<(), StepError> {
     let nb = b.comps.len();
     if [b.mean.len(), b.g.len(), b.q.len(), b.xi_at.len()]
         .iter()
@@ -62,20 +70,22 @@ pub fn ou_step(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Result<(), S
         )));
     }
     let y0: &[f64] = y;
-    let new: Vec<[f64; 3]> = (0..nb)
-        .into_par_iter()
-        .with_min_len(b.grain.max(1))
-        .map(|k| {
-            let (mean, c) = (&b.mean[k], &b.comps[k]);
-            let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
-            let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
-            let x = &xi[b.xi_at[k]..b.xi_at[k] + 3];
-            std::array::from_fn(|i| {
-                mean[i] + (0..3).map(|j| e[i][j] * f[j] + l[i][j] * x[j]).sum::<f64>()
-            })
-        })
-        .collect();
-    for (c, v) in b.comps.iter().zip(&new) {
+    new.clear();
+    new.par_extend(
+        (0..nb)
+            .into_par_iter()
+            .with_min_len(b.grain.max(1))
+            .map(|k| {
+                let (mean, c) = (&b.mean[k], &b.comps[k]);
+                let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
+                let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
+                let x = &xi[b.xi_at[k]..b.xi_at[k] + 3];
+                std::array::from_fn(|i| {
+                    mean[i] + (0..3).map(|j| e[i][j] * f[j] + l[i][j] * x[j]).sum::<f64>()
+                })
+            }),
+    );
+    for (c, v) in b.comps.iter().zip(new.iter()) {
         for j in 0..3 {
             y[c[j]] = v[j];
         }
@@ -101,6 +111,8 @@ pub(super) struct KickDriftKick {
     rates: Vec<f64>,
     predicted: Vec<f64>,
     next: Vec<f64>,
+    /// The O step's new values ([`ou_step`]).
+    ou_new: Vec<[f64; 3]>,
     /// The velocity components of the step under way.
     velocities: Range<usize>,
 }
@@ -156,7 +168,7 @@ impl KickDriftKick {
         // `Integrator::begin` has refused a noisy system without a Wiener process.
         if let Some(xi) = xi.filter(|_| sys.has_diffusion()) {
             match sys.ou_blocks(t, y)? {
-                Some(blocks) => ou_step(&blocks, dt, y, xi)?,
+                Some(blocks) => ou_step(blocks, dt, y, xi, &mut self.ou_new)?,
                 None => sys.ornstein_uhlenbeck(t, dt, y, xi)?,
             }
             for (m, v) in self.predicted[vel.clone()].iter_mut().zip(&y[vel.clone()]) {

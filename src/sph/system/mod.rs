@@ -178,6 +178,8 @@ pub struct SphSystem<const D: usize> {
     /// (`fields_fresh`: until the next drift takes them; the buffer is kept.)
     fields_for: Vec<f64>,
     fields_fresh: bool,
+    /// The O step's blocks, refilled each step ([`SdeSystem::ou_blocks`]).
+    ou: crate::sde::split::OuBlocks,
     /// A closure failure found in a field pass (C0 < 0), reported by the next
     /// `prepare` or `after_step`.
     pending: Option<String>,
@@ -307,6 +309,7 @@ impl<const D: usize> SphSystem<D> {
             cloud: None,
             fields_for: Vec::new(),
             fields_fresh: false,
+            ou: Default::default(),
             pending: None,
             grain: 1,
         }

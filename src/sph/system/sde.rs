@@ -51,34 +51,37 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         &mut self,
         _t: f64,
         y: &[f64],
-    ) -> Result<Option<crate::sde::split::OuBlocks>, StepError> {
+    ) -> Result<Option<&crate::sde::split::OuBlocks>, StepError> {
         if self.closure.langevin().is_none() {
             return Err(StepError::new("this SPH system has no Langevin model"));
         }
         let n = self.n();
         if self.closure.langevin().map(|l| l.mean) == Some(MeanKind::Slab) {
-            let pos: Vec<[f64; D]> = as_vectors::<D>(&y[..n * D]).to_vec();
-            self.slab_fields(&pos);
+            self.slab_fields(as_vectors::<D>(&y[..n * D]));
             self.langevin_coefficients();
             if let Some(e) = self.pending.take() {
                 return Err(StepError::new(e));
             }
         }
-        let fluid: Vec<usize> = (0..n)
-            .filter(|&i| self.kind[i] == ParticleKind::Fluid)
-            .collect();
+        // Refilled in place: the buffers keep their capacity from step to step.
+        let mut b = std::mem::take(&mut self.ou);
+        b.comps.clear();
+        b.mean.clear();
+        b.g.clear();
+        b.q.clear();
+        b.xi_at.clear();
         let coef = &self.lfields.coef;
-        Ok(Some(crate::sde::split::OuBlocks {
-            comps: fluid
-                .iter()
-                .map(|&i| std::array::from_fn(|c| self.noise_component(3 * i + c)))
-                .collect(),
-            mean: fluid.iter().map(|&i| self.lfields.mean_u[i]).collect(),
-            g: fluid.iter().map(|&i| coef[i].g).collect(),
-            q: fluid.iter().map(|&i| coef[i].c0 * coef[i].eps).collect(),
-            xi_at: fluid.iter().map(|&i| 3 * i).collect(),
-            grain: self.grain,
-        }))
+        for i in (0..n).filter(|&i| self.kind[i] == ParticleKind::Fluid) {
+            b.comps
+                .push(std::array::from_fn(|c| self.noise_component(3 * i + c)));
+            b.mean.push(self.lfields.mean_u[i]);
+            b.g.push(coef[i].g);
+            b.q.push(coef[i].c0 * coef[i].eps);
+            b.xi_at.push(3 * i);
+        }
+        b.grain = self.grain;
+        self.ou = b;
+        Ok(Some(&self.ou))
     }
 
     /// The SPH forces and, with the GLM, the Langevin drift `G_a (u_a - <u>_a)` of each
