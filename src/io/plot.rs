@@ -20,6 +20,8 @@ pub struct Series {
     pub shape: Shape,
     /// Optional text beside each point (a sweep's dt), one per point.
     pub labels: Vec<String>,
+    /// Line width in pixels (2 unless set).
+    pub width: u32,
 }
 
 /// Marker shapes, so that series that lie on each other stay distinguishable.
@@ -73,6 +75,7 @@ impl Series {
             y_err: Vec::new(),
             shape: Shape::Circle,
             labels: Vec::new(),
+            width: 2,
         }
     }
     pub fn markers(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
@@ -84,6 +87,11 @@ impl Series {
     /// This series with marker `shape`.
     pub fn shaped(self, shape: Shape) -> Self {
         Self { shape, ..self }
+    }
+    /// This line `width` pixels wide: lines that may coincide, drawn wider first and
+    /// narrower on top, stay visible as nested stripes.
+    pub fn wide(self, width: u32) -> Self {
+        Self { width, ..self }
     }
     /// This series with `labels` written beside its points (one per point).
     pub fn labelled(self, labels: Vec<String>) -> Self {
@@ -285,9 +293,14 @@ fn positive_y_range(series: &[Series]) -> Option<(f64, f64)> {
 }
 
 /// The offset of a point label (12 px text) from its point at pixel `at`: the first of a
-/// few places around it whose box meets no box in `placed` (else the least crowded), which
-/// it then joins.
-fn place_label(placed: &mut Vec<[i32; 4]>, at: (i32, i32), text: &str) -> (i32, i32) {
+/// few places around it inside the plotting `area` (pixels `[x0, y0, x1, y1]`) whose box
+/// meets no box in `placed` (else the least crowded inside), which it then joins.
+fn place_label(
+    placed: &mut Vec<[i32; 4]>,
+    area: [i32; 4],
+    at: (i32, i32),
+    text: &str,
+) -> (i32, i32) {
     let (w, h) = (7 * text.chars().count() as i32, 13);
     let offsets = [
         (6, -16),
@@ -305,7 +318,8 @@ fn place_label(placed: &mut Vec<[i32; 4]>, at: (i32, i32), text: &str) -> (i32, 
     };
     let crowding = |o: (i32, i32)| {
         let r = boxed(o);
-        placed.iter().map(|q| overlap(&r, q)).sum::<i32>()
+        let outside = r[0] < area[0] || r[1] < area[1] || r[2] > area[2] || r[3] > area[3];
+        placed.iter().map(|q| overlap(&r, q)).sum::<i32>() + if outside { 1 << 20 } else { 0 }
     };
     let best = offsets
         .iter()
@@ -403,7 +417,9 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                 // the labels of close points (one scheme's dt beside another's) stay apart.
                 for (&p, text) in s.points.iter().zip(&s.labels) {
                     let at = chart.backend_coord(&p);
-                    let (dx, dy) = place_label(&mut placed, at, text);
+                    let (xr, yr) = chart.plotting_area().get_pixel_range();
+                    let area = [xr.start, yr.start, xr.end, yr.end];
+                    let (dx, dy) = place_label(&mut placed, area, at, text);
                     chart
                         .draw_series(std::iter::once(
                             EmptyElement::at(p)
@@ -438,7 +454,10 @@ fn draw(path: &Path, fig: &Figure, series: &[Series]) -> Result<()> {
                     .map_err(|e| anyhow!("{e:?}"))?
                 } else {
                     chart
-                        .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+                        .draw_series(LineSeries::new(
+                            s.points.iter().copied(),
+                            c.stroke_width(s.width),
+                        ))
                         .map_err(|e| anyhow!("{e:?}"))?
                 };
                 if !s.name.is_empty() {

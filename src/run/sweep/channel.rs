@@ -151,7 +151,9 @@ fn plots(
     out: &std::path::Path,
 ) -> Result<()> {
     // Colour: the scheme; marker shape: nx; each point labelled with its dt.
-    let mut series = Vec::new();
+    // Every line first, then every marker: a scheme's points stay on top of the lines of
+    // the schemes that coincide with it.
+    let (mut series, mut markers) = (Vec::new(), Vec::new());
     for (colour, &scheme) in schemes.iter().enumerate() {
         for (k, &nx) in nxs.iter().enumerate() {
             let shape = Shape::ALL[k % Shape::ALL.len()];
@@ -168,14 +170,18 @@ fn plots(
                 .iter()
                 .map(|r| format!("dt {}", crate::io::plot::brief(r.dt)))
                 .collect();
-            series.push(Series::line("", xy.clone(), colour));
-            series.push(
+            // The schemes' errors may coincide (the spatial error dominates): each later
+            // scheme's line narrower, on top of the earlier ones.
+            let width = 2 + 3 * (schemes.len() - 1 - colour) as u32;
+            series.push(Series::line("", xy.clone(), colour).wide(width));
+            markers.push(
                 Series::markers(format!("{} nx={nx}", scheme.name()), xy, colour)
                     .shaped(shape)
                     .labelled(labels),
             );
         }
     }
+    series.extend(markers);
     if series.is_empty() {
         return Ok(());
     }
@@ -188,7 +194,7 @@ fn plots(
             } else {
                 "Laminar channel: error against wall time"
             },
-            x_label: "wall time (s); a line joins the steps dt of one scheme and nx",
+            x_label: "wall time (s); a line joins the steps dt of one scheme and nx (coinciding lines nest)",
             y_label: if turbulent {
                 "profile error vs 1-D solution (rel. L2, y+ >= 100)"
             } else {
