@@ -9,8 +9,12 @@
 //! rows step the slab-pressure case with the exponential scheme (each particle's velocity
 //! block with its own G, two force evaluations per step) and with Heun.
 //!
-//! `cargo bench --bench glm [-- --threads N]` (each case to t = 0.05 s; `/ EV` is the
-//! ratio to the eddy-viscosity channel's fluid particle-steps per second).
+//! `cargo bench --bench glm [-- --threads N --pairs P]` (each case to t = 0.05 s). `/ EV`
+//! is the ratio to the eddy-viscosity channel's fluid particle-steps per second, taken in
+//! pairs: each case's run follows a run of the eddy-viscosity channel, P times (default
+//! 3), and the median of the P ratios is printed with their range. The machine's speed
+//! drifts (on this project's 2-vCPU machine by up to 1.8 times within minutes); a pair's
+//! two runs see the same machine, so the ratio is what the drift leaves least touched.
 
 mod args;
 use langevin_sph::config;
@@ -39,25 +43,30 @@ fn main() {
         .num_threads(threads)
         .build()
         .unwrap();
-    // The eddy-viscosity channel on kick-drift-kick, one member.
+    let pairs = args::arg("--pairs", 3usize).max(1);
+    println!("pairs: {pairs} (ratio: median [min, max])");
+    // The eddy-viscosity channel on kick-drift-kick, one member: the yardstick, run
+    // before each run of a case.
     let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
     sets.push("integrator.scheme=\"kick-drift-kick\"".into());
-    let loaded = config::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
-    // The yardstick: best of three (its run is the shortest, so the most at the mercy of
-    // the machine).
-    let runs: Vec<_> = (0..3)
-        .map(|_| pool.install(|| channel::integrate(&loaded, false)))
-        .collect();
-    let speed = |r: &channel::ChannelRun| r.fluid as f64 * r.steps as f64 / r.wall_seconds;
-    let r = runs
-        .into_iter()
-        .max_by(|a, b| speed(a).total_cmp(&speed(b)))
-        .expect("three runs");
-    let ev = speed(&r);
+    let ev_spec = config::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
+    let ev_speed = || {
+        let r = pool.install(|| channel::integrate(&ev_spec, false));
+        (
+            r.fluid as f64 * r.steps as f64 / r.wall_seconds,
+            r.steps,
+            r.wall_seconds,
+        )
+    };
+    let (ev, steps, wall) = ev_speed();
     println!(
         "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e} {:>8.3}",
-        "mixing length, kdk 0.5", 1, r.steps, r.wall_seconds, ev, 1.0
+        "mixing length, kdk 0.5", 1, steps, wall, ev, 1.0
     );
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
     for (name, mean, members) in [
         ("GLM, kernel mean", "kernel", 1),
         ("GLM, kernel mean", "kernel", 4),
@@ -96,17 +105,30 @@ fn main() {
         }
         sets.push(format!("ensemble.members={members}"));
         let loaded = config::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
-        let r = pool.install(|| glm::integrate(&loaded, false));
-        let ps = (r.fluid * members) as f64 * r.steps as f64 / r.wall_seconds;
+        let (mut ratios, mut speeds, mut walls) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut steps, mut failed) = (0, false);
+        for _ in 0..pairs {
+            let (ev, _, _) = ev_speed();
+            let r = pool.install(|| glm::integrate(&loaded, false));
+            let ps = (r.fluid * members) as f64 * r.steps as f64 / r.wall_seconds;
+            ratios.push(ps / ev);
+            speeds.push(ps);
+            walls.push(r.wall_seconds);
+            (steps, failed) = (r.steps, failed || r.failure.is_some());
+        }
+        let (lo, hi) = (
+            ratios.iter().copied().fold(f64::INFINITY, f64::min),
+            ratios.iter().copied().fold(0.0, f64::max),
+        );
         println!(
-            "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e} {:>8.3}{}",
+            "{:<44} {:>7} {:>7} {:>9.2} {:>12.3e} {:>8.3} [{lo:.3}, {hi:.3}]{}",
             name,
             members,
-            r.steps,
-            r.wall_seconds,
-            ps,
-            ps / ev,
-            if r.failure.is_some() { "  FAILED" } else { "" }
+            steps,
+            median(&mut walls),
+            median(&mut speeds),
+            median(&mut ratios),
+            if failed { "  FAILED" } else { "" }
         );
     }
 }
