@@ -60,6 +60,19 @@ impl Dataset {
     }
 }
 
+/// One stored member's record for [`RunFile::push_member_frames`]: output times, then per
+/// output every particle's position and velocity (`dimension` components) and its
+/// per-particle `fields`.
+pub struct MemberFrames<'a> {
+    pub index: usize,
+    pub particles: usize,
+    pub dimension: usize,
+    pub time: &'a [f64],
+    pub position: &'a [f64],
+    pub velocity: &'a [f64],
+    pub fields: Vec<(&'static str, &'a [f64])>,
+}
+
 /// Everything `run.h5` holds.
 #[derive(Default)]
 pub struct RunFile {
@@ -84,6 +97,61 @@ impl RunFile {
 
     pub fn push(&mut self, d: Dataset) {
         self.datasets.push(d);
+    }
+
+    /// `/particles/kind` of a particle run: 0 fluid, 1 wall (docs/output.md).
+    pub fn push_particle_kinds(&mut self, kind: &[u8]) {
+        self.push(Dataset::u8(
+            "/particles/kind",
+            vec![kind.len()],
+            kind.to_vec(),
+        ));
+    }
+
+    /// One stored member's particles at its outputs, `/members/<index>/{time, position,
+    /// velocity}` and each per-particle field of `fields` (`nu_t`, `w_prime`: `[T, N]`):
+    /// the one writer of every particle scene's members.
+    pub fn push_member_frames(&mut self, m: &MemberFrames) {
+        let (g, nt, n) = (format!("/members/{}", m.index), m.time.len(), m.particles);
+        self.push(Dataset::f64(format!("{g}/time"), vec![nt], m.time.to_vec()));
+        let shape = vec![nt, n, m.dimension];
+        self.push(Dataset::f64(
+            format!("{g}/position"),
+            shape.clone(),
+            m.position.to_vec(),
+        ));
+        self.push(Dataset::f64(
+            format!("{g}/velocity"),
+            shape,
+            m.velocity.to_vec(),
+        ));
+        for (name, v) in &m.fields {
+            if !v.is_empty() {
+                self.push(Dataset::f64(format!("{g}/{name}"), vec![nt, n], v.to_vec()));
+            }
+        }
+    }
+
+    /// `/last_good/{time, member, position, velocity}` of a particle run that stopped:
+    /// the failing member's last good state (`state` starts with the `n x d` positions and
+    /// velocities).
+    pub fn push_last_good(&mut self, t: f64, member: usize, n: usize, d: usize, state: &[f64]) {
+        self.push(Dataset::f64("/last_good/time", vec![1], vec![t]));
+        self.push(Dataset::u64(
+            "/last_good/member",
+            vec![1],
+            vec![member as u64],
+        ));
+        self.push(Dataset::f64(
+            "/last_good/position",
+            vec![n, d],
+            state[..n * d].to_vec(),
+        ));
+        self.push(Dataset::f64(
+            "/last_good/velocity",
+            vec![n, d],
+            state[n * d..2 * n * d].to_vec(),
+        ));
     }
 
     /// [`Self::write`] for a checkpoint: an error names it as one.

@@ -374,30 +374,17 @@ pub fn resume(
     let nb = bins.count;
     std::fs::create_dir_all(&opts.out)?;
     let mut file = RunFile::new(&loaded.resolved, "poiseuille", spec.ensemble.seed);
-    file.push(Dataset::u8("/particles/kind", vec![n], r.kind.clone()));
+    file.push_particle_kinds(&r.kind);
     if spec.output.particles && spec.ensemble.store_members > 0 {
-        file.push(Dataset::f64(
-            "/members/0/time",
-            vec![t_count],
-            r.frames.time.clone(),
-        ));
-        file.push(Dataset::f64(
-            "/members/0/position",
-            vec![t_count, n, d],
-            r.frames.position.clone(),
-        ));
-        file.push(Dataset::f64(
-            "/members/0/velocity",
-            vec![t_count, n, d],
-            r.frames.velocity.clone(),
-        ));
-        if !r.frames.nu_t.is_empty() {
-            file.push(Dataset::f64(
-                "/members/0/nu_t",
-                vec![t_count, n],
-                r.frames.nu_t.clone(),
-            ));
-        }
+        file.push_member_frames(&crate::io::h5::MemberFrames {
+            index: 0,
+            particles: n,
+            dimension: d,
+            time: &r.frames.time,
+            position: &r.frames.position,
+            velocity: &r.frames.velocity,
+            fields: vec![("nu_t", &r.frames.nu_t)],
+        });
     }
     // Profiles: every output, then the time average. One deterministic member: the
     // SE of an output is NaN; that of the average is across the averaged outputs (what
@@ -496,18 +483,8 @@ pub fn resume(
             ref_u,
         ));
     }
-    if let Some((_, state, t)) = &r.failure {
-        file.push(Dataset::f64("/last_good/time", vec![1], vec![*t]));
-        file.push(Dataset::f64(
-            "/last_good/position",
-            vec![n, d],
-            state[..n * d].to_vec(),
-        ));
-        file.push(Dataset::f64(
-            "/last_good/velocity",
-            vec![n, d],
-            state[n * d..2 * n * d].to_vec(),
-        ));
+    if let Some((f, state, t)) = &r.failure {
+        file.push_last_good(*t, f.member, n, d, state);
     }
     file.write(&opts.out.join("run.h5"))?;
 
