@@ -284,3 +284,44 @@ mod tests {
         assert_eq!(checkpoint_stops(&[1e3, 2e3], Some(1e-12)), vec![1, 2]);
     }
 }
+
+/// What `summary.json` of every SPH channel run starts with (docs/output.md): its status,
+/// the scene, closure and scheme, the particles, the steps and the speed.
+pub struct ChannelHead<'a> {
+    pub spec: &'a crate::config::EnsembleSpec,
+    pub failure: Option<String>,
+    pub dimension: usize,
+    pub particles: usize,
+    pub fluid_particles: usize,
+    pub steps: u64,
+    pub dt: f64,
+    pub wall_seconds: f64,
+    pub threads: usize,
+    pub steps_resumed: u64,
+    /// Fluid particle-steps per second over the steps this process took.
+    pub particle_steps_per_second: f64,
+    /// The file's own Reynolds number where it gives one, else the scene's.
+    pub reynolds_target: f64,
+}
+
+impl ChannelHead<'_> {
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "status": if self.failure.is_some() { "failed" } else { "ok" },
+            "failure": self.failure,
+            "scene": "poiseuille",
+            "variant": self.spec.model.variant.name(),
+            "dimension": self.dimension,
+            "particles": self.particles,
+            "fluid_particles": self.fluid_particles,
+            "steps": self.steps,
+            "dt": self.dt,
+            "scheme": self.spec.scheme().name(),
+            "wall_seconds": self.wall_seconds,
+            "threads": self.threads,
+            "steps_resumed": self.steps_resumed,
+            "particle_steps_per_second": self.particle_steps_per_second,
+            "reynolds_target": self.reynolds_target,
+        })
+    }
+}

@@ -177,28 +177,26 @@ pub fn run_file(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> RunFile {
 /// `summary.json` of `r` from its statistics.
 pub fn summary(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> serde_json::Value {
     let spec = &loaded.spec;
-    let rate = r.fluid as f64 * (r.steps - r.steps_resumed) as f64 / r.wall_seconds.max(1e-12);
-    let mut summary = json!({
-        "status": if r.failure.is_some() { "failed" } else { "ok" },
-        "failure": r.failure.as_ref().map(|f| f.0.to_string()),
-        "scene": "poiseuille",
-        "variant": spec.model.variant.name(),
-        "dimension": r.scene.dimension,
-        "particles": r.kind.len(),
-        "fluid_particles": r.fluid,
-        "steps": r.steps,
-        "dt": r.dt,
-        "scheme": spec.scheme().name(),
-        "drift_evaluations": r.drift_evaluations,
-        "wall_reflections": r.wall_reflections,
-        "wall_seconds": r.wall_seconds,
-        "threads": rayon::current_num_threads(),
-        "steps_resumed": r.steps_resumed,
-        "particle_steps_per_second": rate,
+    let mut summary = crate::run::ChannelHead {
+        spec,
+        failure: r.failure.as_ref().map(|f| f.0.to_string()),
+        dimension: r.scene.dimension,
+        particles: r.kind.len(),
+        fluid_particles: r.fluid,
+        steps: r.steps,
+        dt: r.dt,
+        wall_seconds: r.wall_seconds,
+        threads: rayon::current_num_threads(),
+        steps_resumed: r.steps_resumed,
+        particle_steps_per_second: r.fluid as f64 * (r.steps - r.steps_resumed) as f64
+            / r.wall_seconds.max(1e-12),
         // The file's own value where it gives one (the solved 1-D channel's is that to
         // rounding: 63999.999999999935).
-        "reynolds_target": spec.scene.reynolds.unwrap_or(r.scene.reynolds),
-    });
+        reynolds_target: spec.scene.reynolds.unwrap_or(r.scene.reynolds),
+    }
+    .json();
+    summary["drift_evaluations"] = json!(r.drift_evaluations);
+    summary["wall_reflections"] = json!(r.wall_reflections);
     let Some(t) = &r.scene.turbulent else {
         summary["u_max"] = json!(r.scene.u_max());
         summary["error_vs_morris_series"] = json!(r.errors);

@@ -122,32 +122,36 @@ pub fn summary(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Valu
     let spec = &loaded.spec;
     let m = spec.ensemble.members;
     let lm = r.scene.langevin.as_ref().expect("GLM");
-    let mut summary = json!({
-        "status": if r.failure.is_some() { "failed" } else { "ok" },
-        "failure": r.failure.as_ref().map(|f| f.0.to_string()),
-        "scene": "poiseuille",
-        "variant": spec.model.variant.name(),
-        "mean": lm.mean.name(),
-        "pressure": lm.pressure.name(),
-        "k_from": lm.k_from.name(),
-        "epsilon": lm.eps_from.name(),
-        "members": m,
-        "first_member": spec.ensemble.first_member,
-        "dimension": r.scene.dimension,
-        "particles": r.kind.len(),
-        "fluid_particles": r.fluid,
-        "steps": r.steps,
-        "dt": r.dt,
-        "scheme": spec.scheme().name(),
-        "wall_seconds": r.wall_seconds,
-        "threads": r.threads,
-        "steps_resumed": r.steps_resumed,
-        "particle_steps_per_second": (r.fluid * m) as f64 * (r.steps - r.steps_resumed) as f64 / r.wall_seconds.max(1e-12),
+    let mut summary = crate::run::ChannelHead {
+        spec,
+        failure: r.failure.as_ref().map(|f| f.0.to_string()),
+        dimension: r.scene.dimension,
+        particles: r.kind.len(),
+        fluid_particles: r.fluid,
+        steps: r.steps,
+        dt: r.dt,
+        wall_seconds: r.wall_seconds,
+        threads: r.threads,
+        steps_resumed: r.steps_resumed,
+        // Summed over the members.
+        particle_steps_per_second: (r.fluid * m) as f64 * (r.steps - r.steps_resumed) as f64
+            / r.wall_seconds.max(1e-12),
         // The file's own value where it gives one (the solved 1-D channel's is that to
         // rounding: 63999.999999999935).
-        "reynolds_target": spec.scene.reynolds.unwrap_or(r.scene.reynolds),
-        "own_weight": own_weight_summary(&r.own_weight),
-    });
+        reynolds_target: spec.scene.reynolds.unwrap_or(r.scene.reynolds),
+    }
+    .json();
+    for (key, value) in [
+        ("mean", json!(lm.mean.name())),
+        ("pressure", json!(lm.pressure.name())),
+        ("k_from", json!(lm.k_from.name())),
+        ("epsilon", json!(lm.eps_from.name())),
+        ("members", json!(m)),
+        ("first_member", json!(spec.ensemble.first_member)),
+        ("own_weight", own_weight_summary(&r.own_weight)),
+    ] {
+        summary[key] = value;
+    }
     let Some(av) = &st.average else {
         return summary;
     };
