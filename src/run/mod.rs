@@ -271,20 +271,6 @@ pub fn resume(loaded: &Loaded, state: Resumed, opts: &RunOptions) -> Result<serd
     }
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn checkpoint_stops_are_the_first_outputs_at_or_after_each_multiple() {
-        use super::checkpoint_stops;
-        let times = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
-        assert_eq!(checkpoint_stops(&times, None), vec![6]);
-        assert_eq!(checkpoint_stops(&times, Some(1.0)), vec![2, 4, 6]);
-        assert_eq!(checkpoint_stops(&times, Some(0.7)), vec![2, 3, 5, 6]);
-        // Every output, and immediately, for an interval far below the outputs'.
-        assert_eq!(checkpoint_stops(&[1e3, 2e3], Some(1e-12)), vec![1, 2]);
-    }
-}
-
 /// What `summary.json` of every SPH channel run starts with (docs/output.md): its status,
 /// the scene, closure and scheme, the particles, the steps and the speed.
 pub struct ChannelHead<'a> {
@@ -323,5 +309,19 @@ impl ChannelHead<'_> {
             "particle_steps_per_second": self.particle_steps_per_second,
             "reynolds_target": self.reynolds_target,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn checkpoint_stops_are_the_first_outputs_at_or_after_each_multiple() {
+        use super::checkpoint_stops;
+        let times = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+        assert_eq!(checkpoint_stops(&times, None), vec![6]);
+        assert_eq!(checkpoint_stops(&times, Some(1.0)), vec![2, 4, 6]);
+        assert_eq!(checkpoint_stops(&times, Some(0.7)), vec![2, 3, 5, 6]);
+        // Every output, and immediately, for an interval far below the outputs'.
+        assert_eq!(checkpoint_stops(&[1e3, 2e3], Some(1e-12)), vec![1, 2]);
     }
 }
