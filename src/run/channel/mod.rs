@@ -72,13 +72,17 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let spec = &loaded.spec;
     let p = Poiseuille::from_spec(spec);
     let dt = step_size(spec, &p);
-    let passes: Vec<&str> = crate::sph::system::Pass::list(
+    let (wall, glm) = (
         p.turbulent.as_ref().map(|t| t.wall_function),
         p.langevin.is_some(),
-    )
-    .iter()
-    .map(|x| x.name())
-    .collect();
+    );
+    let passes: Vec<serde_json::Value> = crate::sph::system::Pass::list(wall, glm)
+        .iter()
+        .map(|x| {
+            let (reads, writes) = x.io(wall, glm);
+            json!({"pass": x.name(), "reads": reads, "writes": writes})
+        })
+        .collect();
     let mut v = json!({
         "scene": p,
         "wall_layers": p.wall_layers(),

@@ -122,6 +122,53 @@ impl Pass {
         p
     }
 
+    /// What the pass reads and what it writes, by field (the state's `x`, `u`, `rho`,
+    /// `w'`, and the fields earlier passes write), with the channel's wall treatment
+    /// `wall` (None: laminar) and under the GLM (`langevin`) or not, as [`Pass::list`]
+    /// takes them: the pass list's data flow, which `check` prints and a test checks
+    /// (every field a pass reads is the state's or written by an earlier pass).
+    pub fn io(
+        self,
+        wall: Option<WallFunction>,
+        langevin: bool,
+    ) -> (&'static [&'static str], &'static [&'static str]) {
+        match (self, langevin) {
+            (Pass::PairForces, _) if wall.is_none() => {
+                (&["pairs", "x", "u", "rho", "p"], &["du/dt", "drho/dt"])
+            }
+            (Pass::DensityPressure, _) => (&["x", "rho"], &["pairs", "p"]),
+            (Pass::WallFriction, false) => (&["x", "u"], &["wall", "u*", "tangent"]),
+            // Under the GLM the log law sees the particle's mean velocity.
+            (Pass::WallFriction, true) => (&["x", "<u>"], &["wall", "u*", "tangent"]),
+            (Pass::VelocityGradient, _) => (&["pairs", "u", "rho", "u*", "tangent"], &["grad u"]),
+            (Pass::EddyViscosity, _) => (&["grad u", "wall", "u*"], &["nu_T", "dU/dy"]),
+            // The kernel mean over the member's pairs, or the slab / the ensemble cloud
+            // the runner set; `p` becomes `<p>`.
+            (Pass::MeanFields, _) => (
+                &["pairs", "x", "u", "w'", "rho", "p"],
+                &["<u>", "p", "grad <u>", "R"],
+            ),
+            (Pass::WallMeans, _) => (
+                &["pairs", "u", "w'", "rho", "<u>", "wall", "u*", "tangent"],
+                &["<u>", "grad <u>", "R"],
+            ),
+            (Pass::LangevinCoefficients, _) => (
+                &["grad <u>", "R", "wall", "u*"],
+                &["grad <u>", "k", "eps", "C0", "G"],
+            ),
+            (Pass::PairForces, false) => (
+                &[
+                    "pairs", "x", "u", "rho", "p", "nu_T", "wall", "u*", "tangent",
+                ],
+                &["du/dt", "drho/dt"],
+            ),
+            (Pass::PairForces, true) => (
+                &["pairs", "x", "u", "rho", "p", "wall", "u*", "tangent"],
+                &["du/dt", "drho/dt"],
+            ),
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Pass::DensityPressure => "density-pressure",
@@ -436,6 +483,40 @@ impl<const D: usize> SphSystem<D> {
                 Pass::WallMeans => self.wall_means(vel, rho, w),
                 Pass::LangevinCoefficients => self.langevin_coefficients(),
                 Pass::PairForces => {}
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_pass_reads_the_state_or_what_an_earlier_pass_wrote() {
+        let state = ["x", "u", "rho", "w'"];
+        for wall in [
+            None,
+            Some(WallFunction::Stress),
+            Some(WallFunction::Paper),
+            Some(WallFunction::Reflection),
+        ] {
+            for langevin in [false, true] {
+                if langevin && wall.is_none() {
+                    continue;
+                }
+                let mut written: Vec<&str> = state.to_vec();
+                for pass in Pass::list(wall, langevin) {
+                    let (reads, writes) = pass.io(wall, langevin);
+                    for r in reads {
+                        assert!(
+                            written.contains(r),
+                            "{} reads {r} before any pass writes it ({wall:?}, GLM {langevin})",
+                            pass.name()
+                        );
+                    }
+                    written.extend(writes);
+                }
             }
         }
     }
