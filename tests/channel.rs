@@ -252,3 +252,58 @@ fn the_pair_forces_carry_the_force_balance_where_the_particles_estimate_overshoo
         "the estimate's near-wall excess is gone: {worst_estimate}"
     );
 }
+
+/// The particle-scale profiles (issue 20: the motion about the bin mean that no model
+/// asked for): zero on the lattice the run starts from, and on a synthetic fluctuation
+/// `u' = +-a`, `v' = +-b` (alternating along each row, the signs correlated) exactly
+/// `a`, `b` and `-<u'v'> = -a b` in every bin.
+#[test]
+fn particle_scale_profiles_are_zero_on_the_lattice_and_recover_a_given_fluctuation() {
+    use langevin_sph::run::channel::profiles::{sample, Bins};
+    use langevin_sph::scene::poiseuille::Poiseuille;
+    use langevin_sph::sph::ParticleKind;
+    let loaded = load(&["scene.nx=20"]);
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let (mut sys, y0) = p.build::<2>();
+    let bins = Bins::new(&p);
+    sys.field_passes(&y0);
+    let f = sample(&p, &bins, &sys, &y0, 0.0);
+    let u_scale = p.turbulent.as_ref().unwrap().u_centre;
+    for k in 0..3 {
+        let worst = f.particle_scale[k]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            worst < 1e-12 * u_scale,
+            "profile {k} on the lattice: {worst}"
+        );
+    }
+    let n = sys.n();
+    let (a, b) = (0.3, 0.2);
+    let mut y = y0.clone();
+    let mut parity = std::collections::HashMap::new();
+    for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+        // Alternate along each row (bin): as many + as - in every bin.
+        let row = bins.of(y0[2 * i + 1]);
+        let s = parity.entry(row).or_insert(1.0f64);
+        *s = -*s;
+        y[2 * n + 2 * i] += *s * a;
+        y[2 * n + 2 * i + 1] += *s * b;
+    }
+    sys.field_passes(&y);
+    let f = sample(&p, &bins, &sys, &y, 0.0);
+    for bin in 0..bins.count {
+        let got = [
+            f.particle_scale[0][bin],
+            f.particle_scale[1][bin],
+            f.particle_scale[2][bin],
+        ];
+        let want = [a, b, -a * b];
+        for k in 0..3 {
+            assert!(
+                (got[k] - want[k]).abs() < 1e-12,
+                "bin {bin}: {got:?} against {want:?}"
+            );
+        }
+    }
+}

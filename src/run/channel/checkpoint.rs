@@ -110,6 +110,26 @@ pub fn write(
             })
             .collect(),
     ));
+    // The particle-scale profiles (turbulent channel: three of `nb` bins; empty rows for
+    // a laminar one).
+    let ps = s
+        .profiles
+        .first()
+        .map_or(0, |p| 3 * p.particle_scale[0].len());
+    f.push(Dataset::f64(
+        "/channel/particle_scale",
+        vec![s.profiles.len(), ps],
+        s.profiles
+            .iter()
+            .flat_map(|p| {
+                p.particle_scale
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .collect::<Vec<f64>>()
+            })
+            .collect(),
+    ));
     f.write_checkpoint(path)
 }
 
@@ -138,6 +158,11 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
         let w = d.shape().get(1).copied().unwrap_or(0);
         d.read_raw::<f64>().ok().map(|v| (w, v))
     });
+    let scale: Option<(usize, Vec<f64>)> =
+        file.dataset("channel/particle_scale").ok().and_then(|d| {
+            let w = d.shape().get(1).copied().unwrap_or(0);
+            d.read_raw::<f64>().ok().map(|v| (w, v))
+        });
     let profiles = pd
         .read_raw::<f64>()?
         .chunks_exact(width.max(1))
@@ -152,7 +177,19 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
                 Some((0, _)) => (Vec::new(), [f64::NAN; 2]),
                 _ => (vec![f64::NAN; nb], [f64::NAN; 2]),
             };
+            let particle_scale = match &scale {
+                Some((w, p)) if *w == 3 * nb && p.len() >= (t + 1) * w => {
+                    let row = &p[t * w..(t + 1) * w];
+                    std::array::from_fn(|k| row[k * nb..(k + 1) * nb].to_vec())
+                }
+                Some((0, _)) => [Vec::new(), Vec::new(), Vec::new()],
+                // Absent from a checkpoint written before it was recorded: NaN there
+                // (a laminar checkpoint's frames have no pair flux either).
+                _ if pair.is_empty() => [Vec::new(), Vec::new(), Vec::new()],
+                _ => std::array::from_fn(|_| vec![f64::NAN; nb]),
+            };
             ProfileFrame {
+                particle_scale,
                 pair,
                 pair_wall,
                 time: c[0],

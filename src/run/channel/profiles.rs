@@ -26,6 +26,13 @@ pub struct ProfileFrame {
     /// The flux across the lower and the upper wall's plane (`y = 0`, `y = W`): the
     /// stress the wall pairs pass (NaN for a laminar channel).
     pub pair_wall: [f64; 2],
+    /// The particles' motion about the bin mean, which no model asked for (turbulent
+    /// channel, else empty): per bin the rms of `u' = u - <u>_b - (U(y) - <U>_b)` (the
+    /// bin mean and the 1-D solution's shape `U` within the bin removed) and of
+    /// `v' = v - <v>_b`, and the stress `-<u'v'>` it carries (issue 20: the spurious
+    /// turbulent stress of the disordered state, against the modelled `nu_T dU/dy`).
+    /// Zero on a lattice whose rows slide intact.
+    pub particle_scale: [Vec<f64>; 3],
     /// Mean friction velocity of the near-wall particles of the lower and upper wall.
     pub u_star: [f64; 2],
     /// Mean streamwise velocity of all fluid particles.
@@ -100,6 +107,11 @@ pub fn sample<const D: usize>(
             .collect()
     };
     let (viscous, eddy) = (col(3), col(4));
+    let particle_scale = if turb {
+        particle_scale(scene, bins, sys, y, &col(0), &col(1))
+    } else {
+        [Vec::new(), Vec::new(), Vec::new()]
+    };
     // Across the bin edges (between the particle rows of the lattice), then each bin's
     // two edges averaged: exact for a stress linear in y.
     let edges: Vec<f64> = (0..=bins.count).map(|k| k as f64 * bins.width).collect();
@@ -113,6 +125,7 @@ pub fn sample<const D: usize>(
         (Vec::new(), [f64::NAN; 2])
     };
     ProfileFrame {
+        particle_scale,
         pair,
         pair_wall,
         time: t,
@@ -125,6 +138,49 @@ pub fn sample<const D: usize>(
         u_star: us.map(|(s, n)| if n > 0 { s / n as f64 } else { f64::NAN }),
         bulk: bulk.0 / bulk.1.max(1) as f64,
     }
+}
+
+/// [`ProfileFrame::particle_scale`] of state `y` with the bins' mean velocity `u` and mean
+/// 1-D solution `u_ref`.
+fn particle_scale<const D: usize>(
+    scene: &Poiseuille,
+    bins: &Bins,
+    sys: &SphSystem<D>,
+    y: &[f64],
+    u: &[f64],
+    u_ref: &[f64],
+) -> [Vec<f64>; 3] {
+    let (pos, vel, _) = sys.unpack(y);
+    let nb = bins.count;
+    let fluid = || (0..sys.n()).filter(|&i| sys.kind[i] == ParticleKind::Fluid);
+    // The bins' mean v, then the moments of the fluctuations about the means.
+    let mut v_mean = vec![(0.0, 0usize); nb];
+    for i in fluid() {
+        let b = bins.of(pos[i][1]);
+        v_mean[b].0 += vel[i][1];
+        v_mean[b].1 += 1;
+    }
+    let mut m = vec![[0.0f64; 4]; nb];
+    for i in fluid() {
+        let yi = pos[i][1];
+        let b = bins.of(yi);
+        let du = vel[i][0] - u[b] - (scene.steady(yi) - u_ref[b]);
+        let dv = vel[i][1] - v_mean[b].0 / v_mean[b].1 as f64;
+        m[b][0] += du * du;
+        m[b][1] += dv * dv;
+        m[b][2] -= du * dv;
+        m[b][3] += 1.0;
+    }
+    let col = |k: usize| -> Vec<f64> {
+        m.iter()
+            .map(|s| match (s[3] > 0.0, k) {
+                (false, _) => f64::NAN,
+                (true, 2) => s[2] / s[3],
+                (true, _) => (s[k] / s[3]).sqrt(),
+            })
+            .collect()
+    };
+    [col(0), col(1), col(2)]
 }
 
 /// Mean and standard error over frames of one quantity, bin by bin
@@ -156,6 +212,9 @@ pub fn quantities(turbulent: bool) -> Vec<(&'static str, Quantity)> {
             ("shear_stress/eddy", |f| &f.eddy),
             ("shear_stress/total", |f| &f.total),
             ("shear_stress/pair_flux", |f| &f.pair),
+            ("particle_scale/u_rms", |f| &f.particle_scale[0]),
+            ("particle_scale/v_rms", |f| &f.particle_scale[1]),
+            ("particle_scale/minus_uv", |f| &f.particle_scale[2]),
         ]);
     }
     q

@@ -69,7 +69,7 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
     std::fs::create_dir_all(&opts.out)?;
     let mut file = RunFile::new(&loaded.resolved, r.scene.kind, loaded.spec.ensemble.seed);
     let n = r.scene.particles;
-    file.push(Dataset::u8("/particles/kind", vec![n], vec![0; n]));
+    file.push_particle_kinds(&vec![0; n]);
     let first = loaded.spec.ensemble.first_member;
     for (i, mem) in r.members.iter().enumerate() {
         let m = first + i;
