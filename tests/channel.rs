@@ -267,7 +267,7 @@ fn particle_scale_profiles_are_zero_on_the_lattice_and_recover_a_given_fluctuati
     let (mut sys, y0) = p.build::<2>();
     let bins = Bins::new(&p);
     sys.field_passes(&y0);
-    let f = sample(&p, &bins, &sys, &y0, 0.0);
+    let f = sample(&p, &bins, &sys, &y0, 0.0, &[]);
     let u_scale = p.turbulent.as_ref().unwrap().u_centre;
     for k in 0..3 {
         let worst = f.particle_scale[k]
@@ -291,7 +291,7 @@ fn particle_scale_profiles_are_zero_on_the_lattice_and_recover_a_given_fluctuati
         y[2 * n + 2 * i + 1] += *s * b;
     }
     sys.field_passes(&y);
-    let f = sample(&p, &bins, &sys, &y, 0.0);
+    let f = sample(&p, &bins, &sys, &y, 0.0, &[]);
     for bin in 0..bins.count {
         let got = [
             f.particle_scale[0][bin],
@@ -306,4 +306,34 @@ fn particle_scale_profiles_are_zero_on_the_lattice_and_recover_a_given_fluctuati
             );
         }
     }
+}
+
+/// The viscous operator's error on the particles' arrangement (issue 20): with every
+/// particle on the 1-D solution's velocity, the operator's acceleration is `-F` exactly
+/// for an exact operator. On the start's lattice at nx = 40 it is within 1 % of F where
+/// the 1-D solution's `nu_T` is smooth, 0.35 e < z < 0.8 e from the nearer wall
+/// (measured 0.7 % at most: a second-order operator on a smooth profile); it is large at
+/// the kinks of `nu_T = L_m^2 |dU/dy|`: the cap at z = 0.2 e (-0.77 F in that bin) and
+/// the centreline, where `|dU/dy|` turns (+0.26 F), and beside the wall (+0.76 F).
+#[test]
+fn the_viscous_operator_error_is_small_on_the_lattice_where_nu_t_is_smooth() {
+    let loaded = load(&["time.end=0.05", "time.output_every=0.05"]);
+    let r = channel::integrate(&loaded, false);
+    assert!(r.failure.is_none());
+    let f = &r.profiles[0];
+    let bins = channel::profiles::Bins::new(&r.scene);
+    let e = 0.5 * r.scene.width;
+    let mid: Vec<f64> = bins
+        .centres()
+        .iter()
+        .zip(&f.viscous_error)
+        .filter(|(y, _)| {
+            let z = y.min(2.0 * e - **y);
+            z > 0.35 * e && z < 0.8 * e
+        })
+        .map(|(_, v)| *v)
+        .collect();
+    let worst = mid.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    eprintln!("lattice: viscous operator error at most {worst:.4} F over 0.35 e < z < 0.8 e");
+    assert!(!mid.is_empty() && worst < 0.01, "{worst}");
 }

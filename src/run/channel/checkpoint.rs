@@ -130,6 +130,17 @@ pub fn write(
             })
             .collect(),
     ));
+    // The viscous operator's error (turbulent channel: `nb` bins; empty rows for a
+    // laminar one).
+    let ve = s.profiles.first().map_or(0, |p| p.viscous_error.len());
+    f.push(Dataset::f64(
+        "/channel/viscous_error",
+        vec![s.profiles.len(), ve],
+        s.profiles
+            .iter()
+            .flat_map(|p| p.viscous_error.iter().copied())
+            .collect(),
+    ));
     f.write_checkpoint(path)
 }
 
@@ -163,6 +174,11 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
             let w = d.shape().get(1).copied().unwrap_or(0);
             d.read_raw::<f64>().ok().map(|v| (w, v))
         });
+    let viscous: Option<(usize, Vec<f64>)> =
+        file.dataset("channel/viscous_error").ok().and_then(|d| {
+            let w = d.shape().get(1).copied().unwrap_or(0);
+            d.read_raw::<f64>().ok().map(|v| (w, v))
+        });
     let profiles = pd
         .read_raw::<f64>()?
         .chunks_exact(width.max(1))
@@ -188,7 +204,16 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
                 _ if pair.is_empty() => [Vec::new(), Vec::new(), Vec::new()],
                 _ => std::array::from_fn(|_| vec![f64::NAN; nb]),
             };
+            let viscous_error = match &viscous {
+                Some((w, p)) if *w == nb && p.len() >= (t + 1) * w => {
+                    p[t * w..(t + 1) * w].to_vec()
+                }
+                _ if pair.is_empty() => Vec::new(),
+                // Absent from a checkpoint written before it was recorded: NaN there.
+                _ => vec![f64::NAN; nb],
+            };
             ProfileFrame {
+                viscous_error,
                 particle_scale,
                 pair,
                 pair_wall,

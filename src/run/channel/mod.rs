@@ -298,15 +298,22 @@ impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
             st.frames.time.push(t);
             st.frames.position.extend(pos.iter().flatten());
             st.frames.velocity.extend(vel.iter().flatten());
+            let mut viscous = Vec::new();
             if turbulent {
-                // The per-particle fields of this state, not of the last stage.
+                // The viscous operator on this arrangement with the 1-D solution's
+                // velocities; then the per-particle fields of this state, not of the last
+                // stage (nor of the substituted one).
+                viscous = self
+                    .sys
+                    .viscous_acceleration_of(&st.y, |y| self.p.steady(y));
                 self.sys.field_passes(&st.y);
                 st.frames.nu_t.extend_from_slice(&self.sys.fields.nu_t);
             } else {
                 st.errors.push(profile_error(self.p, &self.sys, &st.y, t));
             }
-            st.profiles
-                .push(profiles::sample(self.p, self.bins, &self.sys, &st.y, t));
+            st.profiles.push(profiles::sample(
+                self.p, self.bins, &self.sys, &st.y, t, &viscous,
+            ));
         }
         Ok(())
     }

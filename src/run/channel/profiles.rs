@@ -33,6 +33,12 @@ pub struct ProfileFrame {
     /// turbulent stress of the disordered state, against the modelled `nu_T dU/dy`).
     /// Zero on a lattice whose rows slide intact.
     pub particle_scale: [Vec<f64>; 3],
+    /// The viscous operator's error on this output's particle arrangement (turbulent
+    /// channel, else empty): per bin the mean of `(a_visc + F)/F`, `a_visc` the operator's
+    /// streamwise acceleration with every particle carrying the 1-D solution's velocity at
+    /// its height ([`SphSystem::viscous_acceleration_of`]; exactly `-F` for the steady
+    /// profile): 0 for an exact operator.
+    pub viscous_error: Vec<f64>,
     /// Mean friction velocity of the near-wall particles of the lower and upper wall.
     pub u_star: [f64; 2],
     /// Mean streamwise velocity of all fluid particles.
@@ -62,13 +68,16 @@ impl Bins {
     }
 }
 
-/// Bin means of the state `y` (the system's field passes must be those of `y`).
+/// Bin means of the state `y` (the system's field passes must be those of `y`), with
+/// `visc_accel` the viscous operator's acceleration at each particle on the 1-D solution
+/// ([`SphSystem::viscous_acceleration_of`]; empty for a laminar channel).
 pub fn sample<const D: usize>(
     scene: &Poiseuille,
     bins: &Bins,
     sys: &SphSystem<D>,
     y: &[f64],
     t: f64,
+    visc_accel: &[f64],
 ) -> ProfileFrame {
     let (pos, vel, _) = sys.unpack(y);
     let nb = bins.count;
@@ -107,6 +116,20 @@ pub fn sample<const D: usize>(
             .collect()
     };
     let (viscous, eddy) = (col(3), col(4));
+    let viscous_error = if turb && !visc_accel.is_empty() {
+        let f = scene.body_force;
+        let mut m = vec![(0.0, 0usize); nb];
+        for i in (0..sys.n()).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+            let b = bins.of(pos[i][1]);
+            m[b].0 += (visc_accel[i] + f) / f;
+            m[b].1 += 1;
+        }
+        m.iter()
+            .map(|&(s, c)| if c > 0 { s / c as f64 } else { f64::NAN })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let particle_scale = if turb {
         particle_scale(scene, bins, sys, y, &col(0), &col(1))
     } else {
@@ -125,6 +148,7 @@ pub fn sample<const D: usize>(
         (Vec::new(), [f64::NAN; 2])
     };
     ProfileFrame {
+        viscous_error,
         particle_scale,
         pair,
         pair_wall,
@@ -215,6 +239,7 @@ pub fn quantities(turbulent: bool) -> Vec<(&'static str, Quantity)> {
             ("particle_scale/u_rms", |f| &f.particle_scale[0]),
             ("particle_scale/v_rms", |f| &f.particle_scale[1]),
             ("particle_scale/minus_uv", |f| &f.particle_scale[2]),
+            ("viscous_operator_error", |f| &f.viscous_error),
         ]);
     }
     q

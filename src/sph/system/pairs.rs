@@ -73,6 +73,53 @@ impl<const D: usize> SphSystem<D> {
             });
     }
 
+    /// The viscous operator's streamwise acceleration at each fluid particle (NaN for a
+    /// wall particle) when the particles at the positions and densities of `y` carry the
+    /// velocity `(u_exact(y_i), 0, ..)`: eq. 2/5 or Morris's term with each particle's
+    /// `nu + nu_T` from the field passes on that state, and the wall treatment's pairs; no
+    /// pressure, no body force. For a steady profile `U` whose stress balances the body
+    /// force `F`, the exact value is `-F` everywhere: the operator's error on the
+    /// particles' arrangement (issue 20). The system's fields are then those of the
+    /// substituted state: run [`Self::field_passes`] on `y` again before stepping on.
+    pub fn viscous_acceleration_of(&mut self, y: &[f64], u_exact: impl Fn(f64) -> f64) -> Vec<f64> {
+        let n = self.n();
+        let mut ye = y.to_vec();
+        for i in 0..n {
+            for c in 0..D {
+                ye[n * D + i * D + c] = match (self.kind[i], c) {
+                    (ParticleKind::Fluid, 0) => u_exact(y[i * D + 1]),
+                    _ => 0.0,
+                };
+            }
+        }
+        self.field_passes(&ye);
+        self.pressure.iter_mut().for_each(|p| *p = 0.0);
+        let (pos, vel, rho) = self.unpack(&ye);
+        let turbulent = self.wall_model.is_some();
+        let (cells, kernel) = (&self.cells, &self.p.kernel);
+        (0..n)
+            .into_par_iter()
+            .with_min_len(self.grain)
+            .map(|a| {
+                if self.kind[a] != ParticleKind::Fluid {
+                    return f64::NAN;
+                }
+                let acc = if cells.has_pairs() {
+                    self.particle_rates(turbulent, a, pos, vel, rho, Kept { cells, a })
+                        .0
+                } else {
+                    let around = Search {
+                        cells,
+                        p: &pos[a],
+                        kernel,
+                    };
+                    self.particle_rates(turbulent, a, pos, vel, rho, around).0
+                };
+                acc[0] - self.p.body_force[0]
+            })
+            .collect()
+    }
+
     /// [`Self::pair_pass`] as the first pass after a build that keeps pairs at its first
     /// pass ([`KeepAt::FirstPass`]): it records them as it searches, chunk by chunk.
     pub(super) fn recording_pair_pass(
