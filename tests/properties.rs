@@ -201,3 +201,48 @@ fn card(name: &str, consistent: bool) -> langevin_sph::config::ModelSpec {
     );
     toml::from_str(&text).unwrap()
 }
+
+/// The stationary state of a frozen shear for a G that reads the stress (SSG-IP) is a
+/// fixed point in P/eps (`run::homogeneous::stationary`): the covariance it returns must
+/// solve the stationary moment equations `A R + R A^T + C0 eps I = 0` with A and the
+/// consistent C0 taken at its own P/eps, and differ from LRR-IP's.
+#[test]
+fn a_stress_reading_gs_stationary_state_solves_its_own_moment_equations() {
+    use langevin_sph::closure::moments::langevin_rhs;
+    use langevin_sph::run::homogeneous::stationary;
+    use langevin_sph::scene::homogeneous::Homogeneous;
+    let sc = Homogeneous {
+        kind: "frozen-ou",
+        particles: 1,
+        k: 1.0,
+        omega: 1.0,
+        shear_rate: 2.5,
+        frozen: true,
+        epsilon_equation: None,
+    };
+    let ssg = Closure::of(
+        v("ssg-ip").langevin().unwrap(),
+        C0Mode::Consistent,
+        1.7,
+        0.6,
+    );
+    let (r, c0) = stationary(&ssg, &sc).unwrap();
+    let mf = sc.mean_field();
+    let (d, c0_at_r) = langevin_rhs(&ssg, &mf, &r);
+    let worst = d.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(worst < 1e-10 * sc.omega * sc.k, "dR/dt = {d:?}");
+    assert!((c0 - c0_at_r).abs() < 1e-10, "{c0} against {c0_at_r}");
+    let lrr = Closure::of(
+        v("lrr-ip").langevin().unwrap(),
+        C0Mode::Consistent,
+        1.8,
+        0.6,
+    );
+    let (r_lrr, _) = stationary(&lrr, &sc).unwrap();
+    assert!(
+        (r[0][1] - r_lrr[0][1]).abs() > 0.01,
+        "{:?} against {:?}",
+        r,
+        r_lrr
+    );
+}

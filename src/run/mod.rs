@@ -273,10 +273,13 @@ pub fn resume(loaded: &Loaded, state: Resumed, opts: &RunOptions) -> Result<serd
 
 /// What `summary.json` of every SPH channel run starts with (docs/output.md): its status,
 /// the scene, closure and scheme, the particles, the steps and the speed.
+/// The speed is derived: fluid particle-steps per second summed over the members, over the
+/// steps this process took; and the Reynolds number is the file's own where it gives one
+/// (the solved 1-D channel's is that to rounding: 63999.999999999935), else the scene's.
 pub struct ChannelHead<'a> {
     pub spec: &'a crate::config::EnsembleSpec,
+    pub scene: &'a crate::scene::poiseuille::Poiseuille,
     pub failure: Option<String>,
-    pub dimension: usize,
     pub particles: usize,
     pub fluid_particles: usize,
     pub steps: u64,
@@ -284,20 +287,20 @@ pub struct ChannelHead<'a> {
     pub wall_seconds: f64,
     pub threads: usize,
     pub steps_resumed: u64,
-    /// Fluid particle-steps per second over the steps this process took.
-    pub particle_steps_per_second: f64,
-    /// The file's own Reynolds number where it gives one, else the scene's.
-    pub reynolds_target: f64,
 }
 
 impl ChannelHead<'_> {
     pub fn json(&self) -> serde_json::Value {
+        let members = self.spec.ensemble.members;
+        let rate = (self.fluid_particles * members) as f64
+            * (self.steps - self.steps_resumed) as f64
+            / self.wall_seconds.max(1e-12);
         serde_json::json!({
             "status": if self.failure.is_some() { "failed" } else { "ok" },
             "failure": self.failure,
             "scene": "poiseuille",
             "variant": self.spec.model.variant.name(),
-            "dimension": self.dimension,
+            "dimension": self.scene.dimension,
             "particles": self.particles,
             "fluid_particles": self.fluid_particles,
             "steps": self.steps,
@@ -306,8 +309,8 @@ impl ChannelHead<'_> {
             "wall_seconds": self.wall_seconds,
             "threads": self.threads,
             "steps_resumed": self.steps_resumed,
-            "particle_steps_per_second": self.particle_steps_per_second,
-            "reynolds_target": self.reynolds_target,
+            "particle_steps_per_second": rate,
+            "reynolds_target": self.spec.scene.reynolds.unwrap_or(self.scene.reynolds),
         })
     }
 }

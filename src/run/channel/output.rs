@@ -179,8 +179,8 @@ pub fn summary(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> serde_json::
     let spec = &loaded.spec;
     let mut summary = crate::run::ChannelHead {
         spec,
+        scene: &r.scene,
         failure: r.failure.as_ref().map(|f| f.0.to_string()),
-        dimension: r.scene.dimension,
         particles: r.kind.len(),
         fluid_particles: r.fluid,
         steps: r.steps,
@@ -188,11 +188,6 @@ pub fn summary(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> serde_json::
         wall_seconds: r.wall_seconds,
         threads: rayon::current_num_threads(),
         steps_resumed: r.steps_resumed,
-        particle_steps_per_second: r.fluid as f64 * (r.steps - r.steps_resumed) as f64
-            / r.wall_seconds.max(1e-12),
-        // The file's own value where it gives one (the solved 1-D channel's is that to
-        // rounding: 63999.999999999935).
-        reynolds_target: spec.scene.reynolds.unwrap_or(r.scene.reynolds),
     }
     .json();
     summary["drift_evaluations"] = json!(r.drift_evaluations);

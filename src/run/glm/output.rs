@@ -124,8 +124,8 @@ pub fn summary(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Valu
     let lm = r.scene.langevin.as_ref().expect("GLM");
     let mut summary = crate::run::ChannelHead {
         spec,
+        scene: &r.scene,
         failure: r.failure.as_ref().map(|f| f.0.to_string()),
-        dimension: r.scene.dimension,
         particles: r.kind.len(),
         fluid_particles: r.fluid,
         steps: r.steps,
@@ -133,12 +133,6 @@ pub fn summary(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Valu
         wall_seconds: r.wall_seconds,
         threads: r.threads,
         steps_resumed: r.steps_resumed,
-        // Summed over the members.
-        particle_steps_per_second: (r.fluid * m) as f64 * (r.steps - r.steps_resumed) as f64
-            / r.wall_seconds.max(1e-12),
-        // The file's own value where it gives one (the solved 1-D channel's is that to
-        // rounding: 63999.999999999935).
-        reynolds_target: spec.scene.reynolds.unwrap_or(r.scene.reynolds),
     }
     .json();
     for (key, value) in [
