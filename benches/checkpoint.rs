@@ -100,22 +100,26 @@ fn main() {
     let n = r.kind.len();
     let dim = r.scene.dimension;
     let state = channel::checkpoint::ChannelState {
-        t: loaded.spec.time.end,
-        steps: r.steps,
-        evaluations: r.drift_evaluations,
-        reflections: r.wall_reflections,
-        y: vec![0.5; n * (2 * dim + 1)],
-        cached_y: vec![0.5; n * (2 * dim + 1)],
-        rates: vec![0.5; n * (2 * dim + 1)],
-        frames: r.frames,
-        errors: r.errors,
-        profiles: r.profiles,
+        members: vec![langevin_sph::run::members::MemberState {
+            index: 0,
+            t: loaded.spec.time.end,
+            steps: r.steps,
+            y: vec![0.5; n * (2 * dim + 1)],
+            noise: None,
+            cached_y: vec![0.5; n * (2 * dim + 1)],
+            rates: vec![0.5; n * (2 * dim + 1)],
+            carried: Vec::new(),
+            counters: [r.drift_evaluations, r.wall_reflections],
+        }],
+        record: channel::checkpoint::ChannelRecords {
+            frames: r.frames,
+            errors: r.errors,
+            profiles: r.profiles,
+        },
     };
-    let bins = state.profiles.first().map_or(0, |p| p.u.len());
+    let bins = state.record.profiles.first().map_or(0, |p| p.u.len());
     let (write, _) = best(|| {
-        let cache = (&state.cached_y[..], &state.rates[..]);
-        let counts = (state.evaluations, state.reflections);
-        channel::checkpoint::write(&ck, &loaded, &state, bins, cache, counts).unwrap();
+        channel::checkpoint::write(&ck, &loaded, &state, bins).unwrap();
         1
     });
     report(
@@ -146,23 +150,26 @@ fn main() {
     let m = loaded.spec.ensemble.members;
     let len = n * (2 * 2 + 1) + n;
     let members = (0..m)
-        .map(|k| glm::checkpoint::MemberState {
+        .map(|k| langevin_sph::run::members::MemberState {
             index: k,
+            t: loaded.spec.time.end,
+            steps: r.steps,
             y: vec![0.5; len],
-            noise: langevin_sph::sde::Brownian::new(k as u64, 0),
+            noise: Some(langevin_sph::sde::Brownian::new(k as u64, 0)),
             cached_y: vec![0.5; len],
             rates: vec![0.5; len],
             carried: vec![0.5; n * langevin_sph::sph::SphSystem::<2>::carried_len()],
+            counters: [0, 0],
         })
         .collect();
     let bins = r.sums.first().map_or(0, |f| f[0].bins.len());
     let state = glm::checkpoint::GlmState {
-        t: loaded.spec.time.end,
-        steps: r.steps,
         members,
-        time: r.time.clone(),
-        sums: r.sums.clone(),
-        stored: r.stored.clone(),
+        record: glm::checkpoint::GlmRecords {
+            time: r.time.clone(),
+            sums: r.sums.clone(),
+            stored: r.stored.clone(),
+        },
     };
     let (write, _) = best(|| {
         glm::checkpoint::write(&ck, &loaded, &state, bins).unwrap();

@@ -862,7 +862,7 @@ fn long_work_is_visible_without_a_terminal() {
         let first = err.lines().next().unwrap_or("");
         let progress = err
             .lines()
-            .filter(|l| l.starts_with("progress: member output"))
+            .filter(|l| l.starts_with("progress: member-step"))
             .count();
         if quiet {
             assert!(!err.contains("estimated") && progress == 0, "{err}");

@@ -6,6 +6,7 @@ pub mod estimate;
 pub mod glm;
 pub mod homogeneous;
 pub mod interrupt;
+pub mod members;
 pub mod merge;
 pub mod progress;
 pub mod runner;
@@ -249,10 +250,10 @@ pub fn resumable(
         )),
         MemberKind::LangevinParticles => {
             let members = homogeneous::checkpoint::read(&file, &shown)?;
-            if members.len() != loaded.spec.ensemble.members {
+            if members.members.len() != loaded.spec.ensemble.members {
                 bail!(
                     "{shown}: holds {} members, its configuration {}",
-                    members.len(),
+                    members.members.len(),
                     loaded.spec.ensemble.members
                 );
             }

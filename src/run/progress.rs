@@ -93,7 +93,7 @@ impl Progress {
     }
 }
 
-/// The progress of `total` units (`unit`: "step", "member output"); nothing when `show`
+/// The progress of `total` units (`unit`: "member-step"); nothing when `show`
 /// is false (`--quiet`).
 pub fn bar(total: u64, show: bool, unit: &'static str) -> Progress {
     if !show {

@@ -5,11 +5,12 @@
 //! to resume. A member that fails stops the run with the scene's diagnostic and its last
 //! good state. The statistics are a separate step, on what the members recorded.
 //!
-//! A scene brings its members as an [`Ensemble`]: homogeneous Langevin members (each
-//! marching on its own between two checkpoints, in parallel), the homogeneous
-//! eddy-viscosity model (one deterministic member: the zero-noise closure), and the SPH
-//! channels (members stepped together, laminar and eddy-viscosity with one member, the
-//! GLM with M, coupled by their mean where it is shared).
+//! Every scene's members are one [`Ensemble`], [`crate::run::members::Members`]: the
+//! homogeneous Langevin members, the homogeneous eddy-viscosity model (one deterministic
+//! member: the zero-noise closure), the laminar and eddy-viscosity channels (one member,
+//! no noise) and the GLM channel (M members, stepped together where their mean couples
+//! them). The trait is the seam between the segments and checkpoints here and the
+//! stepping there.
 
 use super::interrupt;
 use std::path::Path;

@@ -288,3 +288,23 @@ pub(crate) fn rms(a: &[f64], b: &[f64]) -> Vec<f64> {
         .map(|(p, q)| (0.5 * (p * p + q * q)).sqrt())
         .collect()
 }
+
+/// What a member's system carries beyond its state from one step into the next, and the
+/// counters it keeps: a checkpoint holds both, so that a resumed member steps exactly as
+/// an uninterrupted one and reports the same counts.
+/// The defaults carry nothing.
+pub trait Carries {
+    fn carried(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    fn restore_carried(&mut self, v: &[f64]) -> Result<(), String> {
+        match v.len() {
+            0 => Ok(()),
+            n => Err(format!("{n} carried values for a system that carries none")),
+        }
+    }
+    fn counters(&self) -> [u64; 2] {
+        [0, 0]
+    }
+    fn restore_counters(&mut self, _counters: [u64; 2]) {}
+}

@@ -1,63 +1,47 @@
-//! The checkpoint of a channel run (one deterministic member): the SPH state, the clock,
-//! kick–drift–kick's cached forces, and everything recorded at the outputs so far, in one
-//! HDF5 file written atomically (docs/output.md).
+//! The checkpoint of a channel run (one deterministic member): the member's state in the
+//! one format of [`crate::run::members::checkpoint`] (the SPH state, the clock,
+//! kick–drift–kick's cached forces, the counters), and everything recorded at the outputs
+//! so far (`/channel`), in one HDF5 file written atomically (docs/output.md).
 
 use super::profiles::ProfileFrame;
 use super::{Frames, ProfileError};
-use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
-use anyhow::{anyhow, bail, Result};
-use std::path::Path;
+use crate::run::members::{self, Snapshot};
+use anyhow::{anyhow, Result};
 
-/// A channel run between two steps.
+/// What a channel run recorded at its outputs.
 #[derive(Default)]
-pub struct ChannelState {
-    pub t: f64,
-    pub steps: u64,
-    pub evaluations: u64,
-    /// Fluid particles put back above the reflection plane so far.
-    pub reflections: u64,
-    pub y: Vec<f64>,
-    pub cached_y: Vec<f64>,
-    pub rates: Vec<f64>,
+pub struct ChannelRecords {
     pub frames: Frames,
     pub errors: Vec<ProfileError>,
     pub profiles: Vec<ProfileFrame>,
 }
+
+/// A channel run between two steps.
+pub type ChannelState = Snapshot<ChannelRecords>;
 
 /// Values per profile frame: time, u*, bulk (4), then six profiles of `nb` bins.
 fn frame_len(nb: usize) -> usize {
     4 + 6 * nb
 }
 
-/// Write `s` with the integrator's split cache `(cached_y, rates)`, the drift
-/// evaluations and the wall reflections so far (the live values; `s`'s own fields for
-/// them are what `read` fills).
+/// Write the channel state `s` (profiles of `bins` bins) to `path`.
 pub fn write(
-    path: &Path,
-    loaded: &Loaded,
+    path: &std::path::Path,
+    loaded: &crate::config::Loaded,
     s: &ChannelState,
     bins: usize,
-    cache: (&[f64], &[f64]),
-    (evaluations, reflections): (u64, u64),
 ) -> Result<()> {
-    let mut f = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
-    f.string_attrs.push((
-        "kind".into(),
-        crate::run::homogeneous::checkpoint::KIND.into(),
-    ));
-    let nt = s.frames.time.len();
-    f.push(Dataset::f64("/times", vec![nt], s.frames.time.clone()));
-    f.push(Dataset::f64("/channel/t", vec![1], vec![s.t]));
-    f.push(Dataset::u64(
-        "/channel/steps",
-        vec![3],
-        vec![s.steps, evaluations, reflections],
-    ));
+    members::checkpoint::write(path, loaded, "poiseuille", &s.members, |f| {
+        push(f, &s.record, bins)
+    })
+}
+
+/// Push the records `s` (profiles of `bins` bins) into a checkpoint.
+pub fn push(f: &mut RunFile, s: &ChannelRecords, bins: usize) {
+    f.string_attrs.push(("driver".into(), "channel".into()));
+    members::push_times(f, &s.frames.time);
     for (name, v) in [
-        ("y", &s.y[..]),
-        ("cached_y", cache.0),
-        ("rates", cache.1),
         ("frames/position", &s.frames.position),
         ("frames/velocity", &s.frames.velocity),
         ("frames/nu_t", &s.frames.nu_t),
@@ -141,16 +125,11 @@ pub fn write(
             .flat_map(|p| p.viscous_error.iter().copied())
             .collect(),
     ));
-    f.write_checkpoint(path)
 }
 
 pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
     let f64s = |p: &str| crate::io::h5::read_all::<f64>(file, p, shown);
-    let steps = crate::io::h5::read_all::<u64>(file, "channel/steps", shown)?;
-    let t = f64s("channel/t")?;
-    if !(2..=3).contains(&steps.len()) || t.len() != 1 {
-        bail!("{shown}: a damaged checkpoint (channel/steps, channel/t)");
-    }
+    let members = members::checkpoint::read(file, shown, false)?;
     let errors = f64s("channel/errors")?
         .chunks_exact(3)
         .map(|e| ProfileError {
@@ -229,22 +208,17 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
             }
         })
         .collect();
-    Ok(ChannelState {
-        t: t[0],
-        steps: steps[0],
-        evaluations: steps[1],
-        // Checkpoints written before the count was kept have two entries.
-        reflections: steps.get(2).copied().unwrap_or(0),
-        y: f64s("channel/y")?,
-        cached_y: f64s("channel/cached_y")?,
-        rates: f64s("channel/rates")?,
-        frames: Frames {
-            time: f64s("times")?,
-            position: f64s("channel/frames/position")?,
-            velocity: f64s("channel/frames/velocity")?,
-            nu_t: f64s("channel/frames/nu_t")?,
+    Ok(Snapshot {
+        members,
+        record: ChannelRecords {
+            frames: Frames {
+                time: f64s("times")?,
+                position: f64s("channel/frames/position")?,
+                velocity: f64s("channel/frames/velocity")?,
+                nu_t: f64s("channel/frames/nu_t")?,
+            },
+            errors,
+            profiles,
         },
-        errors,
-        profiles,
     })
 }

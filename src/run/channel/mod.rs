@@ -10,9 +10,8 @@ use super::RunOptions;
 use crate::config::{EnsembleSpec, Loaded};
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
-use crate::run::runner::{Outcome, Stop};
+use crate::run::members::{self, Member, Members};
 use crate::scene::poiseuille::Poiseuille;
-use crate::sde::{march, Integrator, SdeSystem};
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use profiles::{Bins, ProfileFrame};
@@ -156,181 +155,109 @@ fn integrate_d<const D: usize>(
     mut how: Resumable,
 ) -> ChannelRun {
     let spec = &loaded.spec;
-    let (mut sys, y0) = p.build::<D>();
+    let (sys, y0) = p.build::<D>();
     let dt_max = step_size(spec, &p);
     let outputs = spec.time.outputs();
-    let mut integ = Integrator::new(spec.scheme(), sys.dim());
     let fluid = sys
         .kind
         .iter()
         .filter(|k| **k == ParticleKind::Fluid)
         .count();
+    let kind = sys.kind.iter().map(|k| *k as u8).collect();
     let bins = Bins::new(&p);
-    let pb = super::progress::bar(
-        crate::sde::march::step_count(&outputs, dt_max),
-        progress,
-        "step",
-    );
-    let mut st = how.from.take().unwrap_or_else(|| checkpoint::ChannelState {
-        y: y0,
-        ..Default::default()
-    });
-    let steps_resumed = st.steps;
-    if !st.cached_y.is_empty() {
-        integ.restore_split_cache(
-            std::mem::take(&mut st.cached_y),
-            std::mem::take(&mut st.rates),
-        );
-    }
-    sys.evaluations = st.evaluations;
-    sys.reflections = st.reflections;
-    pb.set_position(st.steps);
-    let start = Instant::now();
-    let mut run = Members {
-        last_good: st.y.clone(),
+    let member = Member::new(0, sys, spec.scheme(), y0, None);
+    let record = Recorder {
         p: &p,
-        sys,
-        integ,
-        st,
         bins: &bins,
-        outputs: &outputs,
-        dt: dt_max,
+        data: checkpoint::ChannelRecords::default(),
+    };
+    let mut run = Members::new(
+        vec![member],
+        record,
+        &outputs,
+        dt_max,
         loaded,
-        pb,
-        failure: None,
-    };
-    let outcome = super::runner::drive(&mut run, &outputs, spec.output.checkpoint_every, &how);
-    run.pb.finish_and_clear();
-    let Members {
-        sys,
-        st,
-        mut failure,
-        ..
-    } = run;
-    let stopped = |message: String| {
-        let f = RunFailure {
-            step: st.steps,
-            time: st.t,
-            member: 0,
-            message,
-        };
-        Some((f, st.y.clone(), st.t))
-    };
-    match outcome {
-        Outcome::Finished | Outcome::Failed => {}
-        Outcome::Interrupted(message) => failure = stopped(message),
-        Outcome::CheckpointFailed(e) => failure = stopped(format!("{e:#}")),
+        "poiseuille",
+        progress,
+    );
+    if let Some(st) = how.from.take() {
+        // `run::resumable` checked the configuration and the outputs.
+        if let Err(e) = run.resume_from(st) {
+            panic!("a checkpoint of another channel: {e:#}");
+        }
     }
+    let steps_resumed = run.steps();
+    let start = Instant::now();
+    run.drive(&how);
+    let sys = &run.members[0].sys;
+    let (drift_evaluations, wall_reflections) = (sys.evaluations, sys.reflections);
+    let steps = run.steps();
+    let data = run.record.data;
     ChannelRun {
-        kind: sys.kind.iter().map(|k| *k as u8).collect(),
-        scene: p,
-        frames: st.frames,
-        errors: st.errors,
-        profiles: st.profiles,
-        steps: st.steps,
+        kind,
+        frames: data.frames,
+        errors: data.errors,
+        profiles: data.profiles,
+        steps,
         dt: dt_max,
-        drift_evaluations: sys.evaluations,
-        wall_reflections: sys.reflections,
+        drift_evaluations,
+        wall_reflections,
         steps_resumed,
         wall_seconds: start.elapsed().as_secs_f64(),
         fluid,
-        failure,
+        failure: run.failure,
+        scene: p,
     }
 }
 
-/// The channel's one deterministic member (laminar or eddy-viscosity: no random stream)
-/// as the runner drives it; `st` is its live state and record.
-struct Members<'a, const D: usize> {
+/// What the channel records at each output of its one deterministic member (laminar or
+/// eddy-viscosity: no random stream).
+struct Recorder<'a> {
     p: &'a Poiseuille,
-    sys: SphSystem<D>,
-    integ: Integrator,
-    st: checkpoint::ChannelState,
-    last_good: Vec<f64>,
     bins: &'a Bins,
-    outputs: &'a [f64],
-    dt: f64,
-    loaded: &'a Loaded,
-    pb: super::progress::Progress,
-    failure: Option<(RunFailure, Vec<f64>, f64)>,
+    data: checkpoint::ChannelRecords,
 }
 
-impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
+impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
+    type Saved = checkpoint::ChannelRecords;
+
     fn recorded(&self) -> usize {
-        self.st.frames.time.len()
+        self.data.frames.time.len()
     }
 
-    fn advance(&mut self, n: usize) -> Result<(), Stop> {
-        let turbulent = self.p.turbulent.is_some();
-        while self.recorded() < n {
-            let t_out = self.outputs[self.recorded()];
-            let st = &mut self.st;
-            let (sys, integ, last_good, pb) = (
-                &mut self.sys,
-                &mut self.integ,
-                &mut self.last_good,
-                &self.pb,
-            );
-            let (mut t, mut steps) = (st.t, st.steps);
-            let y = &mut st.y;
-            let marched = march::<Stop>(&mut t, t_out, self.dt, |t, dt| {
-                super::runner::check()?;
-                last_good.copy_from_slice(y);
-                if let Err(e) = integ.step(sys, t, dt, y, None) {
-                    let f = RunFailure {
-                        step: steps + 1,
-                        time: t + dt,
-                        member: 0,
-                        message: e.message,
-                    };
-                    self.failure = Some((f, last_good.clone(), t));
-                    return Err(Stop::Failed);
-                }
-                steps += 1;
-                if steps.is_multiple_of(64) {
-                    pb.set_message(format!("t = {:.3} s", t + dt));
-                    pb.set_position(steps);
-                }
-                Ok(())
-            });
-            (st.t, st.steps) = (t, steps);
-            marched?;
-            let (pos, vel, _) = self.sys.unpack(&st.y);
-            st.frames.time.push(t);
-            st.frames.position.extend(pos.iter().flatten());
-            st.frames.velocity.extend(vel.iter().flatten());
-            let mut viscous = Vec::new();
-            if turbulent {
-                // The viscous operator on this arrangement with the 1-D solution's
-                // velocities; then the per-particle fields of this state, not of the last
-                // stage (nor of the substituted one).
-                viscous = self
-                    .sys
-                    .viscous_acceleration_of(&st.y, |y| self.p.steady(y));
-                self.sys.field_passes(&st.y);
-                st.frames.nu_t.extend_from_slice(&self.sys.fields.nu_t);
-            } else {
-                st.errors.push(profile_error(self.p, &self.sys, &st.y, t));
-            }
-            st.profiles.push(profiles::sample(
-                self.p, self.bins, &self.sys, &st.y, t, &viscous,
-            ));
+    fn record(
+        &mut self,
+        t: f64,
+        members: &mut [Member<SphSystem<D>>],
+    ) -> Result<(), (usize, String)> {
+        let (m, st) = (&mut members[0], &mut self.data);
+        let (pos, vel, _) = m.sys.unpack(&m.y);
+        st.frames.time.push(t);
+        st.frames.position.extend(pos.iter().flatten());
+        st.frames.velocity.extend(vel.iter().flatten());
+        let mut viscous = Vec::new();
+        if self.p.turbulent.is_some() {
+            // The viscous operator on this arrangement with the 1-D solution's
+            // velocities; then the per-particle fields of this state, not of the last
+            // stage (nor of the substituted one).
+            viscous = m.sys.viscous_acceleration_of(&m.y, |y| self.p.steady(y));
+            m.sys.field_passes(&m.y);
+            st.frames.nu_t.extend_from_slice(&m.sys.fields.nu_t);
+        } else {
+            st.errors.push(profile_error(self.p, &m.sys, &m.y, t));
         }
+        st.profiles.push(profiles::sample(
+            self.p, self.bins, &m.sys, &m.y, t, &viscous,
+        ));
         Ok(())
     }
 
-    fn checkpoint(&self, path: &std::path::Path) -> anyhow::Result<()> {
-        checkpoint::write(
-            path,
-            self.loaded,
-            &self.st,
-            self.bins.count,
-            self.integ.split_cache(),
-            (self.sys.evaluations, self.sys.reflections),
-        )
+    fn push(&self, f: &mut RunFile) {
+        checkpoint::push(f, &self.data, self.bins.count);
     }
 
-    fn clock(&self) -> String {
-        format!("t = {} s", crate::io::plot::short(self.st.t))
+    fn restore(&mut self, saved: checkpoint::ChannelRecords) {
+        self.data = saved;
     }
 }
 

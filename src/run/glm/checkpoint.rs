@@ -1,86 +1,47 @@
-//! The checkpoint of a GLM channel ensemble: every member's SPH state, Wiener process
-//! (key, refinement, steps), kick–drift–kick cache and the fields its next step uses before any new
-//! evaluation ([`SphSystem::carried`](crate::sph::SphSystem::carried)), the clock, and
-//! everything recorded at the outputs so far, in one HDF5 file written atomically.
+//! The checkpoint of a GLM channel ensemble: every member's state in the one format of
+//! [`crate::run::members::checkpoint`] (its SPH state, Wiener process, kick–drift–kick
+//! cache and the fields its next step uses before any new evaluation,
+//! [`SphSystem::carried`](crate::sph::SphSystem::carried)), and what was recorded at the
+//! outputs so far (`/glm`), in one HDF5 file written atomically.
 
 use super::stats::MemberSums;
 use super::StoredMember;
-use crate::config::Loaded;
 use crate::io::h5::{Dataset, RunFile};
-use crate::run::homogeneous::checkpoint::{noise_states, KIND};
-use crate::sde::Brownian;
+use crate::run::members::{self, Snapshot};
 use anyhow::{anyhow, bail, Result};
-use std::path::Path;
 
-/// One member between two steps.
-pub struct MemberState {
-    pub index: usize,
-    pub y: Vec<f64>,
-    pub noise: Brownian,
-    pub cached_y: Vec<f64>,
-    pub rates: Vec<f64>,
-    pub carried: Vec<f64>,
-}
-
-/// A GLM ensemble between two steps.
-#[derive(Default)]
-pub struct GlmState {
-    pub t: f64,
-    pub steps: u64,
-    pub members: Vec<MemberState>,
+/// What a GLM ensemble recorded at its outputs.
+#[derive(Clone, Default)]
+pub struct GlmRecords {
     pub time: Vec<f64>,
+    /// Per output, per member.
     pub sums: Vec<Vec<MemberSums>>,
     pub stored: Vec<StoredMember>,
 }
 
-fn matrix(path: &str, rows: &[&Vec<f64>]) -> Dataset {
-    let w = rows.first().map_or(0, |r| r.len());
-    assert!(rows.iter().all(|r| r.len() == w), "{path}: ragged rows");
-    Dataset::f64(
-        path,
-        vec![rows.len(), w],
-        rows.iter().flat_map(|r| r.iter().copied()).collect(),
-    )
+/// A GLM ensemble between two steps.
+pub type GlmState = Snapshot<GlmRecords>;
+
+/// Write the GLM state `s` (sums of `nb` bins) to `path`.
+pub fn write(
+    path: &std::path::Path,
+    loaded: &crate::config::Loaded,
+    s: &GlmState,
+    nb: usize,
+) -> Result<()> {
+    members::checkpoint::write(path, loaded, "poiseuille", &s.members, |f| {
+        push(f, &s.record, s.members.len(), nb)
+    })
 }
 
-pub fn write(path: &Path, loaded: &Loaded, s: &GlmState, nb: usize) -> Result<()> {
-    let mut f = RunFile::new(&loaded.resolved, "poiseuille", loaded.spec.ensemble.seed);
-    f.string_attrs.push(("kind".into(), KIND.into()));
+/// Push the records of `members` members into a checkpoint.
+pub fn push(f: &mut RunFile, s: &GlmRecords, members: usize, nb: usize) {
     f.string_attrs.push(("driver".into(), "glm".into()));
-    f.push(Dataset::f64("/times", vec![s.time.len()], s.time.clone()));
-    f.push(Dataset::f64("/glm/t", vec![1], vec![s.t]));
-    f.push(Dataset::u64("/glm/steps", vec![1], vec![s.steps]));
-    let m = &s.members;
-    f.push(Dataset::u64(
-        "/glm/index",
-        vec![m.len()],
-        m.iter().map(|x| x.index as u64).collect(),
-    ));
-    f.push(Dataset::u64(
-        "/glm/noise",
-        vec![m.len(), 3],
-        m.iter().flat_map(|x| x.noise.state()).collect(),
-    ));
-    f.push(matrix(
-        "/glm/y",
-        &m.iter().map(|x| &x.y).collect::<Vec<_>>(),
-    ));
-    f.push(matrix(
-        "/glm/cached_y",
-        &m.iter().map(|x| &x.cached_y).collect::<Vec<_>>(),
-    ));
-    f.push(matrix(
-        "/glm/rates",
-        &m.iter().map(|x| &x.rates).collect::<Vec<_>>(),
-    ));
-    f.push(matrix(
-        "/glm/carried",
-        &m.iter().map(|x| &x.carried).collect::<Vec<_>>(),
-    ));
+    members::push_times(f, &s.time);
     let len = MemberSums::len(nb);
     f.push(Dataset::f64(
         "/glm/sums",
-        vec![s.sums.len(), m.len(), len],
+        vec![s.sums.len(), members, len],
         s.sums.iter().flatten().flat_map(|x| x.flat()).collect(),
     ));
     f.push(Dataset::u64(
@@ -89,18 +50,20 @@ pub fn write(path: &Path, loaded: &Loaded, s: &GlmState, nb: usize) -> Result<()
         s.stored.iter().map(|x| x.0 as u64).collect(),
     ));
     for (k, name) in [(1, "position"), (2, "velocity"), (3, "w_prime")] {
-        let rows: Vec<&Vec<f64>> = s
+        let rows: Vec<&[f64]> = s
             .stored
             .iter()
             .map(|x| match k {
-                1 => &x.1,
-                2 => &x.2,
-                _ => &x.3,
+                1 => &x.1[..],
+                2 => &x.2[..],
+                _ => &x.3[..],
             })
             .collect();
-        f.push(matrix(&format!("/glm/stored/{name}"), &rows));
+        f.push(members::checkpoint::matrix(
+            &format!("/glm/stored/{name}"),
+            &rows,
+        ));
     }
-    f.write_checkpoint(path)
 }
 
 pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
@@ -125,32 +88,8 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
             v.chunks_exact(w).map(|c| c.to_vec()).collect()
         })
     };
-    let index = u64s("glm/index")?;
-    let m = index.len();
-    let noise = noise_states(file, shown, "glm/noise")?;
-    if noise.len() != m {
-        bail!(
-            "{shown}: glm/noise for {} members, glm/index for {m}",
-            noise.len()
-        );
-    }
-    let (y, cached_y, rates, carried) = (
-        rows("glm/y", m)?,
-        rows("glm/cached_y", m)?,
-        rows("glm/rates", m)?,
-        rows("glm/carried", m)?,
-    );
-    let mut members = Vec::with_capacity(m);
-    for k in 0..m {
-        members.push(MemberState {
-            index: index[k] as usize,
-            noise: noise[k].clone(),
-            y: y[k].clone(),
-            cached_y: cached_y[k].clone(),
-            rates: rates[k].clone(),
-            carried: carried[k].clone(),
-        });
-    }
+    let members = members::checkpoint::read(file, shown, true)?;
+    let m = members.len();
     let (shape, pf) = f64s("glm/sums")?;
     let len = MemberSums::len(nb);
     if shape.len() != 3 || shape[1] != m || shape[2] != len {
@@ -181,15 +120,9 @@ pub fn read(file: &hdf5::File, shown: &str, nb: usize) -> Result<GlmState> {
             )
         })
         .collect();
-    let steps = u64s("glm/steps")?;
-    let (_, t) = f64s("glm/t")?;
     let (_, time) = f64s("times")?;
-    Ok(GlmState {
-        t: t[0],
-        steps: steps[0],
+    Ok(Snapshot {
         members,
-        time,
-        sums,
-        stored,
+        record: GlmRecords { time, sums, stored },
     })
 }

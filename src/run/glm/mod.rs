@@ -19,9 +19,9 @@ use crate::config::{Loaded, MeanKind};
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
 use crate::run::channel::profiles::Bins;
-use crate::run::runner::{Outcome, Stop};
+use crate::run::members::{self, Members};
 use crate::scene::poiseuille::Poiseuille;
-use crate::sde::{march, Brownian, Integrator, SdeSystem};
+use crate::sde::Brownian;
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use rand::RngExt;
@@ -31,14 +31,7 @@ use stats::{MemberProfile, MemberSums};
 use std::time::Instant;
 
 /// One member: its SPH system, integrator, state and Wiener process.
-struct Member<const D: usize> {
-    index: usize,
-    sys: SphSystem<D>,
-    integ: Integrator,
-    y: Vec<f64>,
-    noise: Brownian,
-    last_good: Vec<f64>,
-}
+type Member<const D: usize> = members::Member<SphSystem<D>>;
 
 /// A stored member's frames: its index, positions `[T][N][D]`, velocities, `w'` `[T][N]`.
 pub type StoredMember = (usize, Vec<f64>, Vec<f64>, Vec<f64>);
@@ -167,38 +160,6 @@ pub fn integrate_with(loaded: &Loaded, progress: bool, how: Resumable) -> GlmRun
     integrate_d::<2>(loaded, p, progress, how)
 }
 
-/// The ensemble's state between steps, for a checkpoint.
-fn snapshot<const D: usize>(
-    members: &[Member<D>],
-    t: f64,
-    steps: u64,
-    time: &[f64],
-    sums: &[Vec<MemberSums>],
-    stored: &[StoredMember],
-) -> checkpoint::GlmState {
-    checkpoint::GlmState {
-        t,
-        steps,
-        members: members
-            .iter()
-            .map(|m| {
-                let (cy, r) = m.integ.split_cache();
-                checkpoint::MemberState {
-                    index: m.index,
-                    y: m.y.clone(),
-                    noise: m.noise.clone(),
-                    cached_y: cy.to_vec(),
-                    rates: r.to_vec(),
-                    carried: m.sys.carried(),
-                }
-            })
-            .collect(),
-        time: time.to_vec(),
-        sums: sums.to_vec(),
-        stored: stored.to_vec(),
-    }
-}
-
 fn integrate_d<const D: usize>(
     loaded: &Loaded,
     p: Poiseuille,
@@ -211,11 +172,15 @@ fn integrate_d<const D: usize>(
     let outputs = spec.time.outputs();
     let bins = Bins::new(&p);
     let mean = p.langevin.as_ref().map(|l| l.mean);
-    let slab = mean == Some(MeanKind::Slab);
-    let ensemble_kernel = mean == Some(MeanKind::EnsembleKernel);
     let slab_pressure =
         p.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab);
-    let mean_sound = p.mean_sound_speed();
+    let coupling = Coupling {
+        slab: mean == Some(MeanKind::Slab),
+        slab_pressure,
+        ensemble_kernel: mean == Some(MeanKind::EnsembleKernel),
+        mean_sound: p.mean_sound_speed(),
+        bins: &bins,
+    };
     let mut members: Vec<Member<D>> =
         crate::ensemble::member_streams(e.seed, e.first_member, e.members)
             .into_iter()
@@ -223,16 +188,9 @@ fn integrate_d<const D: usize>(
             .map(|(k, mut rng)| {
                 let (sys, mut y) = p.build::<D>();
                 initial_fluctuations(&p, &sys, &mut y, &mut rng);
-                let integ = Integrator::new(spec.scheme(), sys.dim());
                 let index = e.first_member + k;
-                Member {
-                    index,
-                    last_good: y.clone(),
-                    sys,
-                    integ,
-                    y,
-                    noise: Brownian::member(e.seed, index, spec.noise_refine()),
-                }
+                let noise = Brownian::member(e.seed, index, spec.noise_refine());
+                Member::new(index, sys, spec.scheme(), y, Some(noise))
             })
             .collect();
     let own_weight = {
@@ -245,83 +203,54 @@ fn integrate_d<const D: usize>(
     let store: Vec<usize> = (0..members.len())
         .filter(|&k| members[k].index < e.store_members && spec.output.particles)
         .collect();
-    let mut stored: Vec<StoredMember> = store
-        .iter()
-        .map(|&k| (members[k].index, Vec::new(), Vec::new(), Vec::new()))
-        .collect();
-    let pb = super::progress::bar(
-        crate::sde::march::step_count(&outputs, dt_max),
-        progress,
-        "step",
-    );
-    let (mut t, mut steps) = (0.0, 0u64);
-    let mut time = Vec::new();
-    let mut sums = Vec::new();
-    if let Some(st) = how.from.take() {
-        // The members' states from the checkpoint (`run::resumable` checked the
-        // configuration and the outputs).
-        for (m, s) in members.iter_mut().zip(st.members) {
-            assert_eq!(m.index, s.index, "a checkpoint of other members");
-            m.y = s.y;
-            m.last_good.clone_from(&m.y);
-            m.noise = s.noise;
-            if !s.cached_y.is_empty() {
-                m.integ.restore_split_cache(s.cached_y, s.rates);
-            }
-            if let Err(e) = m.sys.restore_carried(&s.carried) {
-                panic!("a checkpoint of another system: {e}");
-            }
-        }
-        (t, steps, time, sums, stored) = (st.t, st.steps, st.time, st.sums, st.stored);
-    }
-    let steps_resumed = steps;
-    pb.set_position(steps);
-    let start = Instant::now();
-    let mut run = Members {
-        members,
-        t,
-        steps,
-        time,
-        sums,
-        stored,
-        store,
-        failure: None,
-        coupling: Coupling {
-            slab,
-            slab_pressure,
-            ensemble_kernel,
-            mean_sound,
+    let record = Recorder {
+        data: checkpoint::GlmRecords {
+            stored: store
+                .iter()
+                .map(|&k| (members[k].index, Vec::new(), Vec::new(), Vec::new()))
+                .collect(),
+            ..Default::default()
         },
+        store,
         bins: &bins,
-        outputs: &outputs,
-        dt: dt_max,
+    };
+    let couple = |m: &mut [Member<D>]| coupling.couple(m);
+    // Stepped together even with nothing to couple: a record reads the last evaluation's
+    // neighbour cells and pressure (the wall pairs' stress), which a checkpoint does not
+    // keep, so every member must stop at the same step, never one at an output time
+    // before its record.
+    let mut run = Members::new(
+        members,
+        record,
+        &outputs,
+        dt_max,
         loaded,
-        pb,
-    };
-    let outcome = super::runner::drive(&mut run, &outputs, spec.output.checkpoint_every, &how);
-    run.pb.finish_and_clear();
-    let stopped = |run: &Members<D>, message: String| {
-        let f = RunFailure {
-            step: run.steps,
-            time: run.t,
-            member: run.members[0].index,
-            message,
-        };
-        Some((f, run.members[0].y.clone(), run.t))
-    };
-    match outcome {
-        Outcome::Finished | Outcome::Failed => {}
-        Outcome::Interrupted(message) => run.failure = stopped(&run, message),
-        Outcome::CheckpointFailed(e) => run.failure = stopped(&run, format!("{e:#}")),
+        "poiseuille",
+        progress,
+    )
+    .together();
+    if coupling.slab || coupling.ensemble_kernel {
+        run = run.coupled(&couple);
     }
+    if let Some(st) = how.from.take() {
+        // `run::resumable` checked the configuration, the outputs and the members.
+        if let Err(e) = run.resume_from(st) {
+            panic!("a checkpoint of another ensemble: {e:#}");
+        }
+    }
+    let steps_resumed = run.steps();
+    let start = Instant::now();
+    run.drive(&how);
+    let steps = run.steps();
+    let data = run.record.data;
     GlmRun {
         scene: p,
         kind,
-        time: run.time,
-        profiles: run.sums.iter().map(|f| stats::profiles(f)).collect(),
-        sums: run.sums,
-        stored: run.stored,
-        steps: run.steps,
+        time: data.time,
+        profiles: data.sums.iter().map(|f| stats::profiles(f)).collect(),
+        sums: data.sums,
+        stored: data.stored,
+        steps,
         dt: dt_max,
         steps_resumed,
         wall_seconds: start.elapsed().as_secs_f64(),
@@ -334,48 +263,17 @@ fn integrate_d<const D: usize>(
 
 /// How the members' means couple them (computed from all members before each step and
 /// between its stages).
-struct Coupling {
+struct Coupling<'a> {
     slab: bool,
     slab_pressure: bool,
     ensemble_kernel: bool,
     mean_sound: f64,
-}
-
-/// The GLM members as the runner drives them: stepped together (a coupled mean needs
-/// every member at the same time), each step's members in parallel.
-struct Members<'a, const D: usize> {
-    members: Vec<Member<D>>,
-    t: f64,
-    steps: u64,
-    time: Vec<f64>,
-    sums: Vec<Vec<MemberSums>>,
-    stored: Vec<StoredMember>,
-    /// Which of `members` are stored.
-    store: Vec<usize>,
-    failure: Option<(RunFailure, Vec<f64>, f64)>,
-    coupling: Coupling,
     bins: &'a Bins,
-    outputs: &'a [f64],
-    dt: f64,
-    loaded: &'a Loaded,
-    pb: super::progress::Progress,
 }
 
-impl<const D: usize> crate::sde::together::Member for Member<D> {
-    type System = SphSystem<D>;
-    fn parts(&mut self) -> crate::sde::together::Parts<'_, SphSystem<D>> {
-        crate::sde::together::Parts {
-            integ: &mut self.integ,
-            sys: &mut self.sys,
-            y: &mut self.y,
-            noise: Some(&mut self.noise),
-        }
-    }
-}
-
-impl Coupling {
+impl Coupling<'_> {
     /// The coupled means from every member's state at this stage, set in each member.
-    fn couple<const D: usize>(&self, bins: &Bins, members: &mut [Member<D>]) {
+    fn couple<const D: usize>(&self, members: &mut [Member<D>]) {
         use crate::sde::together::Member as _;
         if !self.slab && !self.ensemble_kernel {
             return;
@@ -383,9 +281,9 @@ impl Coupling {
         let views: Vec<(&SphSystem<D>, &[f64])> =
             members.iter_mut().map(|m| m.parts().view()).collect();
         let slab = self.slab.then(|| {
-            let mut s = stats::slab_mean(bins, &views);
+            let mut s = stats::slab_mean(self.bins, &views);
             if self.slab_pressure {
-                s.accel_y = stats::slab_pressure_acceleration(bins, &views, self.mean_sound);
+                s.accel_y = stats::slab_pressure_acceleration(self.bins, &views, self.mean_sound);
             }
             s
         });
@@ -404,96 +302,45 @@ impl Coupling {
     }
 }
 
-impl<const D: usize> Members<'_, D> {
-    /// One step of every member from `t` by `dt`, stepped together: the coupled means
-    /// from every member's state before the step and again between its stages.
-    fn step(&mut self, t: f64, dt: f64) -> Result<(), RunFailure> {
-        for m in self.members.iter_mut() {
-            m.last_good.copy_from_slice(&m.y);
-        }
-        let (c, bins) = (&self.coupling, self.bins);
-        crate::sde::together::step(&mut self.members, t, dt, |members, _| {
-            c.couple(bins, members)
-        })
-        .map_err(|(k, err)| RunFailure {
-            step: self.steps + 1,
-            time: t + dt,
-            member: self.members[k].index,
-            message: err.message,
-        })
+/// What the GLM records at each output: every member's sums, the stored members' frames.
+struct Recorder<'a> {
+    data: checkpoint::GlmRecords,
+    /// Which of the members are stored.
+    store: Vec<usize>,
+    bins: &'a Bins,
+}
+
+impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
+    type Saved = checkpoint::GlmRecords;
+
+    fn recorded(&self) -> usize {
+        self.data.time.len()
     }
 
-    /// The outputs at `t`: every member's sums, the stored members' frames.
-    fn record(&mut self, t: f64) {
-        let sums = self
-            .members
+    fn record(&mut self, t: f64, members: &mut [Member<D>]) -> Result<(), (usize, String)> {
+        let sums = members
             .iter()
             .map(|m| stats::member_sums(self.bins, &m.sys, &m.y))
             .collect();
-        self.sums.push(sums);
-        self.time.push(t);
-        for (s, &k) in self.stored.iter_mut().zip(&self.store) {
-            let m = &self.members[k];
+        self.data.sums.push(sums);
+        self.data.time.push(t);
+        for (s, &k) in self.data.stored.iter_mut().zip(&self.store) {
+            let m = &members[k];
             let (pos, vel, _) = m.sys.unpack(&m.y);
             s.1.extend(pos.iter().flatten());
             s.2.extend(vel.iter().flatten());
             s.3.extend_from_slice(m.sys.w_prime(&m.y));
         }
-    }
-}
-
-impl<const D: usize> super::runner::Ensemble for Members<'_, D> {
-    fn recorded(&self) -> usize {
-        self.time.len()
-    }
-
-    fn advance(&mut self, n: usize) -> Result<(), Stop> {
-        while self.recorded() < n {
-            let t_out = self.outputs[self.recorded()];
-            let mut t = self.t;
-            let marched = march::<Stop>(&mut t, t_out, self.dt, |t, dt| {
-                // `self.t` stays the time of the last whole step, for a checkpoint taken
-                // when the runner is interrupted between two steps.
-                super::runner::check()?;
-                if let Err(f) = self.step(t, dt) {
-                    let k = self
-                        .members
-                        .iter()
-                        .position(|m| m.index == f.member)
-                        .unwrap_or(0);
-                    self.failure = Some((f, self.members[k].last_good.clone(), t));
-                    self.steps += 1;
-                    return Err(Stop::Failed);
-                }
-                self.steps += 1;
-                self.t = t + dt;
-                if self.steps.is_multiple_of(16) {
-                    self.pb.set_message(format!("t = {:.3} s", t + dt));
-                    self.pb.set_position(self.steps);
-                }
-                Ok(())
-            });
-            self.t = t;
-            marched?;
-            self.record(t);
-        }
         Ok(())
     }
 
-    fn checkpoint(&self, path: &std::path::Path) -> anyhow::Result<()> {
-        let st = snapshot(
-            &self.members,
-            self.t,
-            self.steps,
-            &self.time,
-            &self.sums,
-            &self.stored,
-        );
-        checkpoint::write(path, self.loaded, &st, self.bins.count)
+    fn push(&self, f: &mut RunFile) {
+        let members = self.data.sums.first().map_or(0, Vec::len);
+        checkpoint::push(f, &self.data, members, self.bins.count);
     }
 
-    fn clock(&self) -> String {
-        format!("t = {} s", crate::io::plot::short(self.t))
+    fn restore(&mut self, saved: checkpoint::GlmRecords) {
+        self.data = saved;
     }
 }
 
@@ -878,11 +725,13 @@ fn slope_1d(
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn detrending_removes_a_drift_and_keeps_a_fluctuation() {
         let t: Vec<f64> = (0..11).map(|i| 0.5 + 0.05 * i as f64).collect();
         let line: Vec<f64> = t.iter().map(|t| 1.3 + 0.026 * t).collect();
-        let (about_mean, about_line) = super::residuals(&t, &line);
+        let (about_mean, about_line) = residuals(&t, &line);
         assert!(about_line < 1e-28 && about_mean > 1e-5);
         // An alternating +-a about the line: both see it, the detrended exactly.
         let wiggle: Vec<f64> = line
@@ -890,7 +739,7 @@ mod tests {
             .enumerate()
             .map(|(i, v)| v + if i % 2 == 0 { 0.01 } else { -0.01 })
             .collect();
-        let (_, about_line) = super::residuals(&t, &wiggle);
+        let (_, about_line) = residuals(&t, &wiggle);
         assert!((about_line / 11.0 - 1e-4).abs() < 2e-6, "{about_line}");
     }
 }

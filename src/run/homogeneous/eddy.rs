@@ -8,59 +8,44 @@ use crate::closure::eddy::EddyViscosity;
 use crate::closure::Closure;
 use crate::config::Loaded;
 use crate::io::h5::{read_all, Dataset, RunFile};
-use crate::run::runner::{Ensemble, Outcome, Stop};
+use crate::run::members::{self, Member, Members, Snapshot};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
-use crate::sde::{march, Integrator, SdeSystem};
+use crate::sde::{march, SdeSystem};
 use anyhow::{bail, Result};
-use std::path::Path;
 use std::time::Instant;
 
-/// The eddy-viscosity ODE between two steps: what its checkpoint holds.
-#[derive(Clone, Debug, Default)]
-pub struct EddyState {
-    pub t: f64,
-    pub steps: u64,
-    pub y: Vec<f64>,
-    /// The model's mean fields at the outputs reached.
-    pub states: Vec<MemberState>,
-}
+/// The eddy-viscosity ODE between two steps: its one member and the model's mean fields
+/// at the outputs reached.
+pub type EddyState = Snapshot<Vec<MemberState>>;
 
-/// Write `s` to the checkpoint `path` (atomically).
-pub fn write_checkpoint(path: &Path, loaded: &Loaded, s: &EddyState) -> Result<()> {
-    let mut f = RunFile::new(&loaded.resolved, "homogeneous", loaded.spec.ensemble.seed);
-    f.string_attrs
-        .push(("kind".into(), super::checkpoint::KIND.into()));
+/// Push the records (`states`) into a checkpoint.
+fn push(f: &mut RunFile, loaded: &Loaded, states: &[MemberState]) {
     f.string_attrs.push(("driver".into(), "eddy".into()));
-    let times = loaded.spec.time.outputs()[..s.states.len()].to_vec();
-    f.push(Dataset::f64("/times", vec![times.len()], times));
-    f.push(Dataset::f64("/eddy/t", vec![1], vec![s.t]));
-    f.push(Dataset::u64("/eddy/steps", vec![1], vec![s.steps]));
-    f.push(Dataset::f64("/eddy/y", vec![s.y.len()], s.y.clone()));
+    members::push_times(f, &loaded.spec.time.outputs()[..states.len()]);
     f.push(Dataset::f64(
         "/eddy/states",
-        vec![s.states.len(), super::STATE_LEN],
-        s.states.iter().flat_map(|m| m.pack()).collect(),
+        vec![states.len(), super::STATE_LEN],
+        states.iter().flat_map(|m| m.pack()).collect(),
     ));
-    f.write_checkpoint(path)
 }
 
 /// The state of an eddy-viscosity checkpoint (`driver = "eddy"`).
 pub fn read_checkpoint(f: &hdf5::File, shown: &str) -> Result<EddyState> {
-    let f64s = |p: &str| read_all::<f64>(f, p, shown);
-    let states = f64s("eddy/states")?;
+    let members = members::checkpoint::read(f, shown, false)?;
+    let states = read_all::<f64>(f, "eddy/states", shown)?;
     if !states.len().is_multiple_of(super::STATE_LEN) {
         bail!("{shown}: eddy/states is not [T, {}]", super::STATE_LEN);
     }
-    Ok(EddyState {
-        t: f64s("eddy/t")?[0],
-        steps: read_all::<u64>(f, "eddy/steps", shown)?[0],
-        y: f64s("eddy/y")?,
-        states: states
+    Ok(Snapshot {
+        members,
+        record: states
             .chunks_exact(super::STATE_LEN)
             .map(MemberState::unpack)
             .collect(),
     })
 }
+
+impl crate::sde::Carries for EddyViscosity {}
 
 /// The eddy-viscosity model: k alone, through the same integrator without diffusion.
 /// The scene's eddy-viscosity model: the closure's C_mu, the model card's nu_T source.
@@ -127,36 +112,36 @@ pub(super) fn integrate_eddy(
     from: Option<EddyState>,
 ) -> Result<HomogeneousRun> {
     let spec = &loaded.spec;
-    let every = spec.output.checkpoint_every;
     let ev = model(loaded, &sc, &closure);
-    let st = from.unwrap_or_else(|| {
-        let mut y = vec![sc.k, sc.omega * sc.k];
-        y.truncate(ev.dim());
-        EddyState {
-            y,
-            ..Default::default()
-        }
-    });
-    let steps_resumed = st.steps;
-    let integ = Integrator::new(spec.scheme(), st.y.len());
-    let start = Instant::now();
-    let mut run = EddyRun {
-        ev,
-        integ,
-        st,
+    let mut y = vec![sc.k, sc.omega * sc.k];
+    y.truncate(ev.dim());
+    let member = Member::new(0, ev, spec.scheme(), y, None);
+    let record = Recorder {
         sc: &sc,
-        times: &times,
+        loaded,
+        states: Vec::new(),
+    };
+    let mut run = Members::new(
+        vec![member],
+        record,
+        &times,
         dt,
         loaded,
-        failure: None,
-    };
-    match crate::run::runner::drive(&mut run, &times, every, &how) {
-        Outcome::Finished => {}
-        Outcome::Failed => bail!("{}", run.failure.unwrap_or_default()),
-        Outcome::Interrupted(message) => bail!("{message}"),
-        Outcome::CheckpointFailed(e) => return Err(e),
+        "homogeneous",
+        false,
+    );
+    if let Some(st) = from {
+        run.resume_from(st)?;
     }
-    let EddyRun { ev, st, .. } = run;
+    let steps_resumed = run.steps();
+    let start = Instant::now();
+    run.drive(&how);
+    if let Some((f, _, _)) = run.failure {
+        bail!("{f}");
+    }
+    let steps = run.steps();
+    let states = run.record.states;
+    let ev = run.members.swap_remove(0).sys;
     let ex = exact(&ev, &sc, &times);
     let (reference, reference_eps) = ex.iter().map(|m| (m.r, m.eps)).unzip();
     Ok(HomogeneousRun {
@@ -165,16 +150,16 @@ pub(super) fn integrate_eddy(
         closure,
         members: vec![MemberResult {
             last: Vec::new(),
-            states: st.states,
+            states,
             velocities: None,
-            steps: st.steps,
+            steps,
             failure: None,
         }],
         reference,
         reference_eps,
         eddy_viscosity: ex,
         times,
-        steps: st.steps,
+        steps,
         dt,
         steps_resumed,
         wall_seconds: start.elapsed().as_secs_f64(),
@@ -182,51 +167,31 @@ pub(super) fn integrate_eddy(
     })
 }
 
-/// The eddy-viscosity model's ODE as the runner drives it: one deterministic member
-/// (the zero-noise closure), its state `[k]` or `[k, eps]`.
-struct EddyRun<'a> {
-    ev: EddyViscosity,
-    integ: Integrator,
-    st: EddyState,
+/// What the eddy-viscosity ODE records at each output: the model's mean fields.
+struct Recorder<'a> {
     sc: &'a Homogeneous,
-    times: &'a [f64],
-    dt: f64,
     loaded: &'a Loaded,
-    failure: Option<String>,
+    states: Vec<MemberState>,
 }
 
-impl Ensemble for EddyRun<'_> {
+impl members::Record<EddyViscosity> for Recorder<'_> {
+    type Saved = Vec<MemberState>;
+
     fn recorded(&self) -> usize {
-        self.st.states.len()
+        self.states.len()
     }
 
-    fn advance(&mut self, n: usize) -> std::result::Result<(), Stop> {
-        while self.st.states.len() < n {
-            let tt = self.times[self.st.states.len()];
-            let EddyState { t, y, steps, .. } = &mut self.st;
-            let (ev, integ) = (&mut self.ev, &mut self.integ);
-            let marched = march::<Stop>(t, tt, self.dt, |t, h| {
-                crate::run::runner::check()?;
-                if let Err(e) = integ.step(ev, t, h, y, None) {
-                    self.failure = Some(format!("step {}, t = {}: {e}", *steps + 1, t + h));
-                    return Err(Stop::Failed);
-                }
-                // Counted here, so that a segment stopped midway keeps its steps.
-                *steps += 1;
-                Ok(())
-            });
-            marched?;
-            self.st.states.push(state(&self.ev, self.sc, &self.st.y));
-        }
+    fn record(&mut self, _t: f64, m: &mut [Member<EddyViscosity>]) -> Result<(), (usize, String)> {
+        self.states.push(state(&m[0].sys, self.sc, &m[0].y));
         Ok(())
     }
 
-    fn checkpoint(&self, path: &std::path::Path) -> Result<()> {
-        write_checkpoint(path, self.loaded, &self.st)
+    fn push(&self, f: &mut RunFile) {
+        push(f, self.loaded, &self.states);
     }
 
-    fn clock(&self) -> String {
-        format!("t = {} s", crate::io::plot::short(self.st.t))
+    fn restore(&mut self, saved: Vec<MemberState>) {
+        self.states = saved;
     }
 }
 

@@ -1,140 +1,126 @@
-//! One member of a homogeneous Langevin ensemble as a resumable state: its particles'
-//! `u'`, its Wiener process, its clock, the eps its eps equation carries, and its record at
-//! the outputs so far. Advancing it to an output and writing it in a checkpoint are the
-//! same data, so that a resumed member takes the same steps with the same normals.
+//! One member of a homogeneous Langevin ensemble: its particles' `u'`, its Wiener process
+//! and the eps its eps equation carries (a [`Member`] of the one driver), started from an
+//! isotropic Gaussian; and what the ensemble records at each output (every member's mean
+//! fields, the stored members' particles).
 
-use super::MemberResult;
-use crate::closure::moments::MeanField;
-use crate::closure::Closure;
-use crate::error::RunFailure;
+use crate::io::h5::{Dataset, RunFile};
+use crate::run::members::{self, Member};
 use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
-use crate::sde::{march, Brownian, Integrator, Scheme, SdeSystem, Stage};
+use crate::sde::{Brownian, SdeSystem, Stage};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
 
-/// What every member of a run shares.
-pub struct Context<'a> {
-    pub closure: &'a Closure,
-    pub mf: MeanField,
-    pub scene: &'a Homogeneous,
-    pub scheme: Scheme,
-    pub dt: f64,
-    pub times: &'a [f64],
-}
-
-#[derive(Clone, Debug)]
-pub struct MemberRun {
-    /// Index in the whole ensemble.
-    pub index: usize,
-    pub t: f64,
-    pub step: u64,
-    /// `u'` of every particle, `[N, 3]`.
-    pub y: Vec<f64>,
-    pub noise: Brownian,
-    pub eps: f64,
-    /// The record at the outputs reached (`states.len()` of them).
-    pub states: Vec<MemberState>,
-    /// Every particle's `u'` at the outputs reached, for a stored member.
-    pub velocities: Option<Vec<f64>>,
-    pub failure: Option<RunFailure>,
-}
-
-impl MemberRun {
-    /// Member `index` at t = 0: isotropic Gaussian `u'` with variance `2k/3`, drawn from
-    /// its own stream `rng`; `noise` drives its steps.
-    pub fn start(
-        index: usize,
-        scene: &Homogeneous,
-        mut rng: Xoshiro256PlusPlus,
-        noise: Brownian,
-        store: bool,
-    ) -> Self {
-        let sd = (2.0 / 3.0 * scene.k).sqrt();
-        let y = (0..3 * scene.particles)
-            .map(|_| sd * rng.sample::<f64, _>(StandardNormal))
-            .collect();
-        Self {
-            index,
-            t: 0.0,
-            step: 0,
-            y,
-            noise,
-            eps: f64::NAN,
-            states: Vec::new(),
-            velocities: store.then(Vec::new),
-            failure: None,
-        }
+impl crate::sde::Carries for LangevinMember {
+    /// The eps its eps equation carries (NaN before the first step).
+    fn carried(&self) -> Vec<f64> {
+        vec![self.carried_eps()]
     }
-
-    /// Whether the member reached output `n` (of `1..=T`) or stopped for good.
-    pub fn reached(&self, n: usize) -> bool {
-        self.states.len() >= n || self.failure.is_some()
-    }
-
-    /// Advance through the outputs until `n` of them are recorded. A SIGINT or SIGTERM
-    /// stops it at the start of a step, with its state intact (`interrupt::requested`
-    /// tells); a blow-up sets `failure`.
-    pub fn advance(&mut self, ctx: &Context, n: usize) {
-        let mut sys = LangevinMember::new(ctx.closure.clone(), ctx.mf, ctx.scene.particles);
-        sys.set_carried_eps(self.eps);
-        let mut integ = Integrator::new(ctx.scheme, self.y.len());
-        let (mut t, mut step) = (self.t, self.step);
-        let idx = self.index;
-        while !self.reached(n) {
-            let t_out = ctx.times[self.states.len()];
-            let (y, noise) = (&mut self.y, &mut self.noise);
-            let marched = march(&mut t, t_out, ctx.dt, |t, h| {
-                if crate::run::interrupt::requested().is_some() {
-                    return Err(None);
-                }
-                integ
-                    .step(&mut sys, t, h, y, Some(&mut *noise))
-                    .map_err(|e| {
-                        Some(RunFailure {
-                            step: step + 1,
-                            time: t + h,
-                            member: idx,
-                            message: e.message,
-                        })
-                    })?;
-                step += 1;
+    fn restore_carried(&mut self, v: &[f64]) -> Result<(), String> {
+        match v {
+            [eps] => {
+                self.set_carried_eps(*eps);
                 Ok(())
-            });
-            match marched {
-                Ok(_) => {}
-                Err(None) => break,
-                Err(Some(f)) => {
-                    self.failure = Some(f);
-                    break;
-                }
             }
-            if let Err(e) = sys.prepare(t, &self.y, Stage::Start) {
-                self.failure = Some(RunFailure {
-                    step,
-                    time: t,
-                    member: idx,
-                    message: e.message,
-                });
-                break;
-            }
-            self.states.push(sys.state);
-            if let Some(v) = self.velocities.as_mut() {
-                v.extend_from_slice(&self.y);
-            }
+            _ => Err(format!("{} carried values, not 1 (eps)", v.len())),
         }
-        self.t = t;
-        self.step = step;
-        self.eps = sys.carried_eps();
+    }
+}
+
+/// Member `index` at t = 0: isotropic Gaussian `u'` with variance `2k/3`, drawn from its
+/// own stream `rng`; `noise` drives its steps, `sys` is its system.
+pub fn start(
+    index: usize,
+    scene: &Homogeneous,
+    sys: LangevinMember,
+    scheme: crate::sde::Scheme,
+    mut rng: Xoshiro256PlusPlus,
+    noise: Brownian,
+) -> Member<LangevinMember> {
+    let sd = (2.0 / 3.0 * scene.k).sqrt();
+    let y = (0..3 * scene.particles)
+        .map(|_| sd * rng.sample::<f64, _>(StandardNormal))
+        .collect();
+    Member::new(index, sys, scheme, y, Some(noise))
+}
+
+/// What a homogeneous ensemble records at its outputs.
+#[derive(Clone, Debug, Default)]
+pub struct Records {
+    /// Per member, its mean fields at the outputs reached.
+    pub states: Vec<Vec<MemberState>>,
+    /// Per member, every particle's `u'` at the outputs reached, for a stored member.
+    pub velocities: Vec<Option<Vec<f64>>>,
+}
+
+/// The recorder of a homogeneous ensemble: `records` and the members' indices.
+pub struct Recorder {
+    pub records: Records,
+    pub index: Vec<usize>,
+    pub times: Vec<f64>,
+}
+
+impl members::Record<LangevinMember> for Recorder {
+    type Saved = Records;
+
+    fn recorded(&self) -> usize {
+        self.records.states.first().map_or(0, Vec::len)
     }
 
-    pub fn result(self) -> MemberResult {
-        MemberResult {
-            last: self.y,
-            states: self.states,
-            velocities: self.velocities,
-            steps: self.step,
-            failure: self.failure,
+    fn record(
+        &mut self,
+        t: f64,
+        members: &mut [Member<LangevinMember>],
+    ) -> Result<(), (usize, String)> {
+        // The mean fields of the state at `t`, not of the last stage.
+        let states: Vec<Result<MemberState, String>> = members
+            .par_iter_mut()
+            .map(|m| {
+                m.sys
+                    .prepare(t, &m.y, Stage::Start)
+                    .map(|()| m.sys.state)
+                    .map_err(|e| e.message)
+            })
+            .collect();
+        if let Some((k, Err(e))) = states.iter().enumerate().find(|(_, s)| s.is_err()) {
+            return Err((k, e.clone()));
         }
+        for (k, s) in states.into_iter().enumerate() {
+            self.records.states[k].push(s.expect("checked"));
+            if let Some(v) = self.records.velocities[k].as_mut() {
+                v.extend_from_slice(&members[k].y);
+            }
+        }
+        Ok(())
+    }
+
+    fn push(&self, f: &mut RunFile) {
+        let nt = self.recorded();
+        members::push_times(f, &self.times[..nt]);
+        let m = self.records.states.len();
+        let len = super::STATE_LEN;
+        f.push(Dataset::f64(
+            "/homogeneous/state",
+            vec![m, nt, len],
+            self.records
+                .states
+                .iter()
+                .flat_map(|s| s.iter().flat_map(MemberState::pack))
+                .collect(),
+        ));
+        for (v, index) in self.records.velocities.iter().zip(&self.index) {
+            if let Some(v) = v {
+                f.push(Dataset::f64(
+                    format!("/homogeneous/stored/{index}/velocity"),
+                    vec![v.len()],
+                    v.clone(),
+                ));
+            }
+        }
+    }
+
+    fn restore(&mut self, saved: Records) {
+        self.records = saved;
     }
 }

@@ -7,7 +7,6 @@ pub mod member;
 mod output;
 mod stats;
 
-pub use member::MemberRun;
 pub use output::{resume, run, write, STATE_LEN};
 pub use stats::{Stats, TimeAverage};
 
@@ -16,15 +15,15 @@ use crate::closure::{Closure, M3};
 use crate::config::{Loaded, Variant};
 use crate::ensemble::member_streams;
 use crate::error::RunFailure;
-use crate::run::runner::{Outcome, Stop};
-use crate::scene::homogeneous::{Homogeneous, MemberState};
+use crate::run::members::{Member, Members};
+use crate::run::runner::Outcome;
+use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
 use crate::sde::linear::euler_spectral_radius;
 use crate::sde::Brownian;
 use crate::sde::Scheme;
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 use serde_json::json;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// One member's record at the output times.
@@ -329,7 +328,7 @@ impl Setup {
 
 /// What a homogeneous run resumes: its members, or the eddy-viscosity model's ODE.
 pub enum From {
-    Members(Vec<MemberRun>),
+    Members(checkpoint::HomogeneousState),
     Eddy(eddy::EddyState),
 }
 
@@ -363,123 +362,76 @@ pub fn integrate_with(
         return eddy::integrate_eddy(loaded, sc, closure, spec.time.outputs(), dt, resume, from);
     }
     let setup = setup(loaded)?;
-    let ctx = member::Context {
-        closure: &setup.closure,
-        mf: setup.mf,
-        scene: &setup.scene,
-        scheme: spec.scheme(),
-        dt: setup.dt,
-        times: &setup.times,
-    };
     let m = spec.ensemble.members;
     let store = if spec.output.particles {
         spec.ensemble.store_members
     } else {
         0
     };
-    let start = Instant::now();
     let first = spec.ensemble.first_member;
-    let runs: Vec<MemberRun> = match resume.from.take() {
-        Some(From::Members(runs)) => runs,
+    let scene = &setup.scene;
+    let members: Vec<Member<LangevinMember>> = member_streams(spec.ensemble.seed, first, m)
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, rng)| {
+            let noise = Brownian::member(spec.ensemble.seed, first + i, spec.noise_refine());
+            let sys = LangevinMember::new(setup.closure.clone(), setup.mf, scene.particles);
+            member::start(first + i, scene, sys, spec.scheme(), rng, noise)
+        })
+        .collect();
+    let index: Vec<usize> = members.iter().map(|m| m.index).collect();
+    let record = member::Recorder {
+        records: member::Records {
+            states: vec![Vec::new(); m],
+            // The stored members are the first `store_members` of the whole ensemble, by
+            // index, so that shards store what one run would.
+            velocities: index.iter().map(|&i| (i < store).then(Vec::new)).collect(),
+        },
+        index,
+        times: setup.times.clone(),
+    };
+    let mut run = Members::new(
+        members,
+        record,
+        &setup.times,
+        setup.dt,
+        loaded,
+        "homogeneous",
+        progress,
+    );
+    match resume.from.take() {
+        Some(From::Members(st)) => run.resume_from(st)?,
         Some(From::Eddy(_)) => {
             bail!("a checkpoint of the eddy-viscosity model for Langevin members")
         }
-        None => member_streams(spec.ensemble.seed, first, m)
-            .into_par_iter()
-            .enumerate()
-            // The stored members are the first `store_members` of the whole ensemble, by
-            // index, so that shards store what one run would.
-            .map(|(i, rng)| {
-                let noise = Brownian::member(spec.ensemble.seed, first + i, spec.noise_refine());
-                MemberRun::start(first + i, ctx.scene, rng, noise, first + i < store)
-            })
-            .collect(),
-    };
-    let resumed: u64 = runs.iter().map(|r| r.step).sum();
-    let pb = super::progress::bar((m * ctx.times.len()) as u64, progress, "member output");
-    let mut members = Members {
-        ctx,
-        runs,
-        loaded,
-        pb,
-        done: AtomicU64::new(0),
-    };
-    let outcome = crate::run::runner::drive(
-        &mut members,
-        &setup.times,
-        spec.output.checkpoint_every,
-        &resume,
-    );
-    members.pb.finish_and_clear();
-    match outcome {
+        None => {}
+    }
+    let resumed = run.member_steps();
+    let start = Instant::now();
+    match run.drive(&resume) {
         Outcome::Finished | Outcome::Failed => {}
         Outcome::Interrupted(message) => bail!("{message}"),
         Outcome::CheckpointFailed(e) => return Err(e),
     }
-    let members = members.runs.into_iter().map(MemberRun::result).collect();
+    let failure = run.failure.take().map(|f| f.0);
+    let member::Records { states, velocities } = run.record.records;
+    let results = run
+        .members
+        .into_iter()
+        .zip(states.into_iter().zip(velocities))
+        .map(|(m, (states, velocities))| MemberResult {
+            failure: failure.clone().filter(|f| f.member == m.index),
+            last: m.y,
+            states,
+            velocities,
+            steps: m.steps,
+        })
+        .collect();
     let mut run = setup.with_members(
-        members,
+        results,
         start.elapsed().as_secs_f64(),
         rayon::current_num_threads(),
     );
     run.steps_resumed = resumed;
     Ok(run)
-}
-
-/// The Langevin members of a homogeneous run, as the runner drives them: each marches on
-/// its own between two checkpoints, in parallel.
-struct Members<'a> {
-    ctx: member::Context<'a>,
-    runs: Vec<MemberRun>,
-    loaded: &'a Loaded,
-    pb: super::progress::Progress,
-    done: AtomicU64,
-}
-
-impl crate::run::runner::Ensemble for Members<'_> {
-    fn recorded(&self) -> usize {
-        let reached = |r: &MemberRun| {
-            if r.failure.is_some() {
-                usize::MAX
-            } else {
-                r.states.len()
-            }
-        };
-        self.runs.iter().map(reached).min().unwrap_or(0)
-    }
-
-    fn advance(&mut self, n: usize) -> std::result::Result<(), Stop> {
-        let (ctx, done, pb) = (&self.ctx, &self.done, &self.pb);
-        self.runs.par_iter_mut().for_each(|r| {
-            let before = r.states.len();
-            r.advance(ctx, n);
-            let reached = (r.states.len() - before) as u64;
-            pb.set_position(done.fetch_add(reached, Ordering::Relaxed) + reached);
-        });
-        if let Some(signal) = crate::run::interrupt::requested() {
-            return Err(Stop::Interrupted(signal));
-        }
-        if self.runs.iter().any(|r| r.failure.is_some()) {
-            return Err(Stop::Failed);
-        }
-        Ok(())
-    }
-
-    fn checkpoint(&self, path: &std::path::Path) -> Result<()> {
-        checkpoint::write(path, self.loaded, &self.runs)
-    }
-
-    fn clock(&self) -> String {
-        let (lo, hi) = self
-            .runs
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
-                (lo.min(r.t), hi.max(r.t))
-            });
-        format!(
-            "members at t = {} to {} s",
-            crate::io::plot::short(lo),
-            crate::io::plot::short(hi)
-        )
-    }
 }

@@ -14,8 +14,12 @@ impl<const D: usize> SphSystem<D> {
     /// and the reflection use it before any new evaluation): per particle `<u>`,
     /// `grad <u>`, the stress, k, eps, C0, G, u*, the flow tangent and the nearer wall
     /// with its distance. A checkpoint keeps it, so that a resumed run steps exactly as
-    /// an uninterrupted one.
+    /// an uninterrupted one. Empty for a laminar or eddy-viscosity system, which carries
+    /// nothing.
     pub fn carried(&self) -> Vec<f64> {
+        if self.closure.langevin().is_none() {
+            return Vec::new();
+        }
         let mut v = Vec::with_capacity(self.n() * Self::carried_len());
         for i in 0..self.n() {
             let c = &self.lfields.coef[i];
@@ -34,6 +38,12 @@ impl<const D: usize> SphSystem<D> {
     /// Restore [`Self::carried`]; `Err` when its length does not fit this system.
     pub fn restore_carried(&mut self, v: &[f64]) -> Result<(), String> {
         let len = Self::carried_len();
+        if self.closure.langevin().is_none() {
+            return match v.len() {
+                0 => Ok(()),
+                n => Err(format!("{n} carried values for a system that carries none")),
+            };
+        }
         if v.len() != self.n() * len {
             return Err(format!(
                 "{} carried values for {} particles of {len}",
@@ -98,5 +108,20 @@ impl<const D: usize> SphSystem<D> {
                 }
             }
         }
+    }
+}
+
+impl<const D: usize> crate::sde::Carries for SphSystem<D> {
+    fn carried(&self) -> Vec<f64> {
+        SphSystem::carried(self)
+    }
+    fn restore_carried(&mut self, v: &[f64]) -> Result<(), String> {
+        SphSystem::restore_carried(self, v)
+    }
+    fn counters(&self) -> [u64; 2] {
+        [self.evaluations, self.reflections]
+    }
+    fn restore_counters(&mut self, [evaluations, reflections]: [u64; 2]) {
+        (self.evaluations, self.reflections) = (evaluations, reflections);
     }
 }
