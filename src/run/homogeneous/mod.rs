@@ -376,7 +376,7 @@ pub fn integrate_with(
         .map(|(i, rng)| {
             let noise = Brownian::member(spec.ensemble.seed, first + i, spec.noise_refine());
             let sys = LangevinMember::new(setup.closure.clone(), setup.mf, scene.particles);
-            member::start(first + i, scene, sys, spec.scheme(), rng, noise)
+            member::start(first + i, scene, sys, spec.scheme(), rng, noise).keeping_no_last_good()
         })
         .collect();
     let index: Vec<usize> = members.iter().map(|m| m.index).collect();

@@ -38,7 +38,8 @@ pub struct Member<S> {
     /// The time and the count of the last whole step.
     pub t: f64,
     pub steps: u64,
-    /// The state before the step being taken (what a failure keeps).
+    /// The state before the step being taken (what a failure keeps); empty for a member
+    /// that keeps none ([`Self::keeping_no_last_good`]).
     pub last_good: Vec<f64>,
 }
 
@@ -60,6 +61,21 @@ impl<S: SdeSystem + Carries> Member<S> {
             noise,
             t: 0.0,
             steps: 0,
+        }
+    }
+
+    /// A member whose failure keeps the state it failed in instead of the one before the
+    /// step: for members whose scene writes no last good state (the homogeneous ones), so
+    /// that a step does not copy the state (a tenth of a homogeneous step's time).
+    pub fn keeping_no_last_good(mut self) -> Self {
+        self.last_good = Vec::new();
+        self
+    }
+
+    /// Keep the state before a step, if this member keeps one.
+    fn keep_last_good(&mut self) {
+        if !self.last_good.is_empty() {
+            self.last_good.copy_from_slice(&self.y);
         }
     }
 
@@ -103,7 +119,9 @@ impl<S: SdeSystem + Carries> Member<S> {
             .map_err(|e| anyhow::anyhow!("member {}: {e}", s.index))?;
         self.sys.restore_counters(s.counters);
         self.y = s.y;
-        self.last_good.clone_from(&self.y);
+        if !self.last_good.is_empty() {
+            self.last_good.clone_from(&self.y);
+        }
         self.noise = s.noise;
         (self.t, self.steps) = (s.t, s.steps);
         if !s.cached_y.is_empty() {
@@ -132,7 +150,7 @@ impl<S: SdeSystem + Carries> Member<S> {
             if let Some(signal) = super::interrupt::requested() {
                 return Err(Halt::Interrupted(signal));
             }
-            self.last_good.copy_from_slice(&self.y);
+            self.keep_last_good();
             if let Err(e) = self
                 .integ
                 .step(&mut self.sys, t, h, &mut self.y, self.noise.as_mut())
@@ -316,7 +334,7 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
             Stop::Failed => unreachable!("check only interrupts"),
         })?;
         for m in self.members.iter_mut() {
-            m.last_good.copy_from_slice(&m.y);
+            m.keep_last_good();
         }
         let couple = self.couple;
         let stepped = crate::sde::together::step(&mut self.members, t, dt, |members, _| {
@@ -414,7 +432,12 @@ impl<S: SdeSystem + Carries + Send, R: Record<S>> super::runner::Ensemble for Me
                         .iter()
                         .find(|m| m.index == f.member)
                         .expect("a failing member");
-                    let (last_good, t) = (m.last_good.clone(), m.t);
+                    let kept = if m.last_good.is_empty() {
+                        &m.y
+                    } else {
+                        &m.last_good
+                    };
+                    let (last_good, t) = (kept.clone(), m.t);
                     self.failure = Some((f, last_good, t));
                     return Err(Stop::Failed);
                 }
