@@ -298,11 +298,10 @@ fn same_bits_for_one_and_two_threads_and_for_a_member_among_others() {
     assert_eq!(format!("{:?}", s1.r), format!("{:?}", s2.r));
     let c = go(2, "ensemble.members=3");
     assert_eq!(bits(&a, 2), bits(&c, 2));
-    // Member 999 run alone (`ensemble.first_member`) and among 1000 (60 particles: with
-    // 20, member 55's sampled P/eps gives C0 < 0 at its first step, which stops the
-    // ensemble there).
+    // Member 999 run alone (`ensemble.first_member`) and among 1000 (of which member 55's
+    // sampled P/eps gives C0 < 0 at its first step: the others run on, each on its own).
     let small = |sets: &[&str]| {
-        let mut s = vec!["scene.particles=60", "time.end=1"];
+        let mut s = vec!["scene.particles=20", "time.end=1"];
         s.extend_from_slice(sets);
         run("homogeneous-shear.toml", &s).unwrap()
     };

@@ -220,17 +220,20 @@ struct Recorder<'a> {
 
 impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
     type Saved = checkpoint::ChannelRecords;
+    /// One output's records.
+    type Item = checkpoint::ChannelRecords;
 
-    fn recorded(&self) -> usize {
+    fn recorded(&self, _k: usize) -> usize {
         self.data.frames.time.len()
     }
 
-    fn record(
-        &mut self,
+    fn observe(
+        &self,
         t: f64,
-        members: &mut [Member<SphSystem<D>>],
-    ) -> Result<(), (usize, String)> {
-        let (m, st) = (&mut members[0], &mut self.data);
+        _k: usize,
+        m: &mut Member<SphSystem<D>>,
+    ) -> Result<checkpoint::ChannelRecords, String> {
+        let mut st = checkpoint::ChannelRecords::default();
         let (pos, vel, _) = m.sys.unpack(&m.y);
         st.frames.time.push(t);
         st.frames.position.extend(pos.iter().flatten());
@@ -249,7 +252,17 @@ impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
         st.profiles.push(profiles::sample(
             self.p, self.bins, &m.sys, &m.y, t, &viscous,
         ));
-        Ok(())
+        Ok(st)
+    }
+
+    fn keep(&mut self, _k: usize, _t: f64, item: checkpoint::ChannelRecords) {
+        let (d, f) = (&mut self.data, item.frames);
+        d.frames.time.extend(f.time);
+        d.frames.position.extend(f.position);
+        d.frames.velocity.extend(f.velocity);
+        d.frames.nu_t.extend(f.nu_t);
+        d.errors.extend(item.errors);
+        d.profiles.extend(item.profiles);
     }
 
     fn push(&self, f: &mut RunFile) {

@@ -310,28 +310,52 @@ struct Recorder<'a> {
     bins: &'a Bins,
 }
 
+/// One member's record at one output: its sums, and its frame if it is stored.
+type GlmItem = (MemberSums, Option<(Vec<f64>, Vec<f64>, Vec<f64>)>);
+
 impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
     type Saved = checkpoint::GlmRecords;
+    type Item = GlmItem;
 
-    fn recorded(&self) -> usize {
+    /// The members are stepped together: every member has every output's record.
+    fn recorded(&self, _k: usize) -> usize {
         self.data.time.len()
     }
 
-    fn record(&mut self, t: f64, members: &mut [Member<D>]) -> Result<(), (usize, String)> {
-        let sums = members
-            .iter()
-            .map(|m| stats::member_sums(self.bins, &m.sys, &m.y))
-            .collect();
-        self.data.sums.push(sums);
-        self.data.time.push(t);
-        for (s, &k) in self.data.stored.iter_mut().zip(&self.store) {
-            let m = &members[k];
+    fn observe(&self, _t: f64, k: usize, m: &mut Member<D>) -> Result<GlmItem, String> {
+        let sums = stats::member_sums(self.bins, &m.sys, &m.y);
+        let frame = self.store.contains(&k).then(|| {
             let (pos, vel, _) = m.sys.unpack(&m.y);
-            s.1.extend(pos.iter().flatten());
-            s.2.extend(vel.iter().flatten());
-            s.3.extend_from_slice(m.sys.w_prime(&m.y));
+            (
+                pos.iter().flatten().copied().collect(),
+                vel.iter().flatten().copied().collect(),
+                m.sys.w_prime(&m.y).to_vec(),
+            )
+        });
+        Ok((sums, frame))
+    }
+
+    fn keep(&mut self, k: usize, t: f64, (sums, frame): GlmItem) {
+        if k == 0 {
+            self.data.time.push(t);
+            self.data.sums.push(Vec::new());
         }
-        Ok(())
+        self.data
+            .sums
+            .last_mut()
+            .expect("member 0 first")
+            .push(sums);
+        if let Some((pos, vel, w)) = frame {
+            let s = self
+                .store
+                .iter()
+                .position(|&j| j == k)
+                .expect("a stored member");
+            let s = &mut self.data.stored[s];
+            s.1.extend(pos);
+            s.2.extend(vel);
+            s.3.extend(w);
+        }
     }
 
     fn push(&self, f: &mut RunFile) {

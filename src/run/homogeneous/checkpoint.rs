@@ -31,9 +31,13 @@ pub fn read(f: &hdf5::File, shown: &str) -> Result<HomogeneousState> {
         .read_raw::<f64>()
         .map_err(|e| anyhow!("{shown}: homogeneous/state: {e}"))?;
     let nt = shape[1];
+    let outputs = crate::io::h5::read_all::<u64>(f, "homogeneous/outputs", shown)?;
+    if outputs.len() != m || outputs.iter().any(|&o| o as usize > nt) {
+        bail!("{shown}: homogeneous/outputs does not fit homogeneous/state {shape:?}");
+    }
     let states = (0..m)
         .map(|i| {
-            (0..nt)
+            (0..outputs[i] as usize)
                 .map(|k| MemberState::unpack(&v[(i * nt + k) * STATE_LEN..]))
                 .collect()
         })

@@ -176,14 +176,23 @@ struct Recorder<'a> {
 
 impl members::Record<EddyViscosity> for Recorder<'_> {
     type Saved = Vec<MemberState>;
+    type Item = MemberState;
 
-    fn recorded(&self) -> usize {
+    fn recorded(&self, _k: usize) -> usize {
         self.states.len()
     }
 
-    fn record(&mut self, _t: f64, m: &mut [Member<EddyViscosity>]) -> Result<(), (usize, String)> {
-        self.states.push(state(&m[0].sys, self.sc, &m[0].y));
-        Ok(())
+    fn observe(
+        &self,
+        _t: f64,
+        _k: usize,
+        m: &mut Member<EddyViscosity>,
+    ) -> Result<MemberState, String> {
+        Ok(state(&m.sys, self.sc, &m.y))
+    }
+
+    fn keep(&mut self, _k: usize, _t: f64, item: MemberState) {
+        self.states.push(item);
     }
 
     fn push(&self, f: &mut RunFile) {

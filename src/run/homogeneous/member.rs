@@ -10,7 +10,6 @@ use crate::sde::{Brownian, SdeSystem, Stage};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 
 impl crate::sde::Carries for LangevinMember {
     /// The eps its eps equation carries (NaN before the first step).
@@ -63,51 +62,55 @@ pub struct Recorder {
 
 impl members::Record<LangevinMember> for Recorder {
     type Saved = Records;
+    /// The member's mean fields, and its particles' `u'` if it is stored.
+    type Item = (MemberState, Option<Vec<f64>>);
 
-    fn recorded(&self) -> usize {
-        self.records.states.first().map_or(0, Vec::len)
+    fn recorded(&self, k: usize) -> usize {
+        self.records.states[k].len()
     }
 
-    fn record(
-        &mut self,
+    fn observe(
+        &self,
         t: f64,
-        members: &mut [Member<LangevinMember>],
-    ) -> Result<(), (usize, String)> {
+        k: usize,
+        m: &mut Member<LangevinMember>,
+    ) -> Result<Self::Item, String> {
         // The mean fields of the state at `t`, not of the last stage.
-        let states: Vec<Result<MemberState, String>> = members
-            .par_iter_mut()
-            .map(|m| {
-                m.sys
-                    .prepare(t, &m.y, Stage::Start)
-                    .map(|()| m.sys.state)
-                    .map_err(|e| e.message)
-            })
-            .collect();
-        if let Some((k, Err(e))) = states.iter().enumerate().find(|(_, s)| s.is_err()) {
-            return Err((k, e.clone()));
+        m.sys
+            .prepare(t, &m.y, Stage::Start)
+            .map_err(|e| e.message)?;
+        let stored = self.records.velocities[k].is_some();
+        Ok((m.sys.state, stored.then(|| m.y.clone())))
+    }
+
+    fn keep(&mut self, k: usize, _t: f64, (state, velocity): Self::Item) {
+        self.records.states[k].push(state);
+        if let (Some(v), Some(u)) = (self.records.velocities[k].as_mut(), velocity) {
+            v.extend(u);
         }
-        for (k, s) in states.into_iter().enumerate() {
-            self.records.states[k].push(s.expect("checked"));
-            if let Some(v) = self.records.velocities[k].as_mut() {
-                v.extend_from_slice(&members[k].y);
-            }
-        }
-        Ok(())
     }
 
     fn push(&self, f: &mut RunFile) {
-        let nt = self.recorded();
+        // The members may stand at different outputs (an interrupted segment): every
+        // member's records, NaN beyond its own count.
+        let nt = (0..self.records.states.len())
+            .map(|k| self.recorded(k))
+            .max()
+            .unwrap_or(0);
         members::push_times(f, &self.times[..nt]);
         let m = self.records.states.len();
         let len = super::STATE_LEN;
-        f.push(Dataset::f64(
-            "/homogeneous/state",
-            vec![m, nt, len],
-            self.records
-                .states
-                .iter()
-                .flat_map(|s| s.iter().flat_map(MemberState::pack))
-                .collect(),
+        let mut states = vec![f64::NAN; m * nt * len];
+        for (i, s) in self.records.states.iter().enumerate() {
+            for (t, st) in s.iter().enumerate() {
+                states[(i * nt + t) * len..(i * nt + t + 1) * len].copy_from_slice(&st.pack());
+            }
+        }
+        f.push(Dataset::f64("/homogeneous/state", vec![m, nt, len], states));
+        f.push(Dataset::u64(
+            "/homogeneous/outputs",
+            vec![m],
+            self.records.states.iter().map(|s| s.len() as u64).collect(),
         ));
         for (v, index) in self.records.velocities.iter().zip(&self.index) {
             if let Some(v) = v {

@@ -46,8 +46,19 @@ pub struct Member<S> {
 /// Why a member stopped before the output it marched to.
 enum Halt {
     Interrupted(i32),
-    /// The failure and the time of the failing step's start.
+    /// A step failed: the member's last good state is the one before it.
     Failed(RunFailure),
+    /// The record refused the member's state: that state is its last good one.
+    Refused(RunFailure),
+}
+
+impl Halt {
+    fn failure(&self) -> Option<&RunFailure> {
+        match self {
+            Halt::Failed(f) | Halt::Refused(f) => Some(f),
+            Halt::Interrupted(_) => None,
+        }
+    }
 }
 
 impl<S: SdeSystem + Carries> Member<S> {
@@ -130,16 +141,19 @@ impl<S: SdeSystem + Carries> Member<S> {
         Ok(())
     }
 
-    /// The failure `message` of this member where it stands, with its state as the last
-    /// good one.
-    fn stopped(&self, message: String) -> (RunFailure, Vec<f64>, f64) {
-        let f = RunFailure {
+    /// The failure `message` of this member where it stands.
+    fn failure_here(&self, message: String) -> RunFailure {
+        RunFailure {
             step: self.steps,
             time: self.t,
             member: self.index,
             message,
-        };
-        (f, self.y.clone(), self.t)
+        }
+    }
+
+    /// Its record refused this member's state.
+    fn refused(&self, message: String) -> Halt {
+        Halt::Refused(self.failure_here(message))
     }
 
     /// March this member alone to `t_out` by steps of at most `dt` (nothing couples it to
@@ -184,15 +198,23 @@ impl<S: SdeSystem + Send> crate::sde::together::Member for Member<S> {
     }
 }
 
-/// What a scene records at its outputs, from its members.
-pub trait Record<S> {
+/// What a scene records at its outputs, member by member: a member's record at an output
+/// is taken from it alone ([`Self::observe`], in parallel), then kept ([`Self::keep`]),
+/// so that a member with nothing coupling it to the others can march through every output
+/// of a segment on its own.
+pub trait Record<S>: Sync {
     /// What a checkpoint keeps of the records (and gives back on resume).
     type Saved;
-    /// Outputs recorded so far.
-    fn recorded(&self) -> usize;
-    /// The outputs at `t`; `Err((k, message))` when member `k`'s state cannot be
-    /// recorded (its system refuses it: a negative C0, a non-finite stress).
-    fn record(&mut self, t: f64, members: &mut [Member<S>]) -> Result<(), (usize, String)>;
+    /// One member's record at one output.
+    type Item: Send;
+    /// Outputs recorded of the member at position `k`.
+    fn recorded(&self, k: usize) -> usize;
+    /// The record at `t` of member `m`, at position `k`; `Err` when its system refuses the
+    /// state (a negative C0, a non-finite stress).
+    fn observe(&self, t: f64, k: usize, m: &mut Member<S>) -> Result<Self::Item, String>;
+    /// Keep the next record of the member at position `k` (members in order at each output
+    /// when they are stepped together).
+    fn keep(&mut self, k: usize, t: f64, item: Self::Item);
     /// The records, into a checkpoint (the scene's own group and `/times`).
     fn push(&self, f: &mut RunFile);
     /// Continue from a checkpoint's records.
@@ -321,7 +343,8 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
             Outcome::Interrupted(message) => message.clone(),
             Outcome::CheckpointFailed(e) => format!("{e:#}"),
         };
-        self.failure = Some(self.members[0].stopped(message));
+        let m = &self.members[0];
+        self.failure = Some((m.failure_here(message), m.y.clone(), m.t));
         outcome
     }
 
@@ -366,13 +389,36 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
         Ok(())
     }
 
-    /// Every member to `t_out`: together step by step when coupled, else each on its own,
-    /// in parallel (members over the threads when there are enough of them, else each
-    /// member's own passes).
-    fn march_all(&mut self, t_out: f64) -> Result<(), Halt> {
+    /// Every member through the outputs until `n` are recorded: together step by step
+    /// (coupled, or a record that needs it), each output recorded from every member; else
+    /// each member on its own through its outputs, in parallel (members over the threads
+    /// when there are enough of them, else each member's own passes), with no barrier
+    /// between outputs. The earliest failure (by step, then by position) is returned, else
+    /// an interruption.
+    fn advance_to(&mut self, n: usize) -> Result<(), Halt> {
         if self.together {
-            while t_out - self.members[0].t > 1e-9 * self.dt {
-                self.step_together(t_out)?;
+            while self.recorded_all() < n {
+                let t_out = self.outputs[self.recorded_all()];
+                while t_out - self.members[0].t > 1e-9 * self.dt {
+                    self.step_together(t_out)?;
+                }
+                let record = &self.record;
+                let items: Vec<Result<R::Item, String>> = self
+                    .members
+                    .par_iter_mut()
+                    .enumerate()
+                    .map(|(k, m)| record.observe(t_out, k, m))
+                    .collect();
+                let mut kept = Vec::with_capacity(items.len());
+                for (k, item) in items.into_iter().enumerate() {
+                    match item {
+                        Ok(item) => kept.push(item),
+                        Err(message) => return Err(self.members[k].refused(message)),
+                    }
+                }
+                for (k, item) in kept.into_iter().enumerate() {
+                    self.record.keep(k, t_out, item);
+                }
             }
             return Ok(());
         }
@@ -381,29 +427,57 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
             m.sys.set_inner_parallel(!outer);
         }
         let grain = if outer { 1 } else { self.members.len().max(1) };
-        let dt = self.dt;
-        let (done, pb) = (&self.done, &self.pb);
+        let (dt, outputs) = (self.dt, self.outputs);
+        let (done, pb, record) = (&self.done, &self.pb, &self.record);
         let tick = |t: f64| tick(done, pb, 1, t);
-        let halts: Vec<Result<(), Halt>> = self
+        let marched: Vec<Marched<R::Item>> = self
             .members
             .par_iter_mut()
+            .enumerate()
             .with_min_len(grain)
-            .map(|m| m.march_to(t_out, dt, &tick))
-            .collect();
-        // The earliest failure (by step, then by position), else an interruption.
-        let mut first: Option<Halt> = None;
-        for h in halts.into_iter().filter_map(Result::err) {
-            first = match (first, h) {
-                (Some(Halt::Failed(a)), Halt::Failed(b)) if b.step < a.step => {
-                    Some(Halt::Failed(b))
+            .map(|(k, m)| {
+                let mut items = Vec::new();
+                for &t_out in &outputs[record.recorded(k)..n] {
+                    if let Err(h) = m.march_to(t_out, dt, &tick) {
+                        return (items, Err(h));
+                    }
+                    match record.observe(t_out, k, m) {
+                        Ok(item) => items.push(item),
+                        Err(message) => return (items, Err(m.refused(message))),
+                    }
                 }
-                (Some(Halt::Failed(a)), _) => Some(Halt::Failed(a)),
-                (_, h) => Some(h),
+                (items, Ok(()))
+            })
+            .collect();
+        let mut first: Option<Halt> = None;
+        for (k, (items, halt)) in marched.into_iter().enumerate() {
+            let from = self.record.recorded(k);
+            for (j, item) in items.into_iter().enumerate() {
+                self.record.keep(k, outputs[from + j], item);
+            }
+            let Err(h) = halt else { continue };
+            first = match (first, h) {
+                (Some(a), b) if a.failure().is_some() => match (a.failure(), b.failure()) {
+                    (Some(fa), Some(fb)) if fb.step < fa.step => Some(b),
+                    _ => Some(a),
+                },
+                (_, b) => Some(b),
             };
         }
         first.map_or(Ok(()), Err)
     }
+
+    /// Outputs recorded of every member.
+    fn recorded_all(&self) -> usize {
+        (0..self.members.len())
+            .map(|k| self.record.recorded(k))
+            .min()
+            .unwrap_or(0)
+    }
 }
+
+/// A member's records through a segment, and how its march ended.
+type Marched<I> = (Vec<I>, Result<(), Halt>);
 
 /// Count `n` member-steps (the last reaching `t`) on the progress bar, which moves about
 /// every 64 of them.
@@ -417,37 +491,39 @@ fn tick(done: &AtomicU64, pb: &super::progress::Progress, n: u64, t: f64) {
 
 impl<S: SdeSystem + Carries + Send, R: Record<S>> super::runner::Ensemble for Members<'_, S, R> {
     fn recorded(&self) -> usize {
-        self.record.recorded()
+        self.recorded_all()
     }
 
     fn advance(&mut self, n: usize) -> Result<(), Stop> {
-        while self.recorded() < n {
-            let t_out = self.outputs[self.recorded()];
-            match self.march_all(t_out) {
-                Ok(()) => {}
-                Err(Halt::Interrupted(signal)) => return Err(Stop::Interrupted(signal)),
-                Err(Halt::Failed(f)) => {
-                    let m = self
-                        .members
-                        .iter()
-                        .find(|m| m.index == f.member)
-                        .expect("a failing member");
-                    let kept = if m.last_good.is_empty() {
-                        &m.y
-                    } else {
-                        &m.last_good
-                    };
-                    let (last_good, t) = (kept.clone(), m.t);
-                    self.failure = Some((f, last_good, t));
-                    return Err(Stop::Failed);
-                }
+        match self.advance_to(n) {
+            Ok(()) => Ok(()),
+            Err(Halt::Interrupted(signal)) => Err(Stop::Interrupted(signal)),
+            Err(Halt::Failed(f)) => {
+                let m = self
+                    .members
+                    .iter()
+                    .find(|m| m.index == f.member)
+                    .expect("a failing member");
+                let kept = if m.last_good.is_empty() {
+                    &m.y
+                } else {
+                    &m.last_good
+                };
+                let (last_good, t) = (kept.clone(), m.t);
+                self.failure = Some((f, last_good, t));
+                Err(Stop::Failed)
             }
-            if let Err((k, message)) = self.record.record(t_out, &mut self.members) {
-                self.failure = Some(self.members[k].stopped(message));
-                return Err(Stop::Failed);
+            Err(Halt::Refused(f)) => {
+                let m = self
+                    .members
+                    .iter()
+                    .find(|m| m.index == f.member)
+                    .expect("a refused member");
+                let (y, t) = (m.y.clone(), m.t);
+                self.failure = Some((f, y, t));
+                Err(Stop::Failed)
             }
         }
-        Ok(())
     }
 
     fn checkpoint(&self, path: &std::path::Path) -> anyhow::Result<()> {
