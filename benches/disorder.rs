@@ -1,0 +1,76 @@
+//! The accuracy floor of the SPH viscous operator on disordered particles (issue 20,
+//! item 3): the channel's fluid particles moved off their lattice by a uniform random
+//! displacement of up to `a dx` in each direction (a frozen disordered frame, the walls
+//! in place, the densities as carried), every particle given the exact steady profile
+//! (the laminar parabola; the 1-D mixing-length solution with its nu_T from the
+//! operator's own gradient), and the operator's acceleration compared with its exact
+//! value `-F`. The rms and largest error between two kernel supports from either wall and
+//! 0.2 e from the centreline (where the mixing length's nu_T has its cusp), relative to F,
+//! at nx = 20, 40, 80 (three frames each), and the observed order between successive
+//! resolutions. `cargo bench --bench disorder`.
+
+use langevin_sph::config;
+use langevin_sph::scene::poiseuille::Poiseuille;
+use langevin_sph::sph::ParticleKind;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// The core's rms and largest `|acc + F| / F` of one frame.
+fn frame_error(file: &str, nx: usize, a: f64, seed: u64) -> (f64, f64) {
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = config::load(
+        &repo.join("ensembles").join(file),
+        &[format!("scene.nx={nx}")],
+    )
+    .expect("a shipped spec");
+    let p = Poiseuille::from_spec(&loaded.spec);
+    let (mut sys, mut y) = p.build::<2>();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let n = sys.n();
+    let margin = 0.5 * p.dx;
+    for i in 0..n {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let dx: f64 = rng.random_range(-1.0..1.0);
+        let dy: f64 = rng.random_range(-1.0..1.0);
+        y[2 * i] = (y[2 * i] + a * p.dx * dx).rem_euclid(p.length);
+        y[2 * i + 1] = (y[2 * i + 1] + a * p.dx * dy).clamp(margin, p.width - margin);
+    }
+    let acc = sys.viscous_acceleration_of(&y, |z| p.steady(z));
+    let near = 2.0 * langevin_sph::sph::Kernel::new(p.kernel, p.h, 2).support();
+    let e = 0.5 * p.width;
+    let errs: Vec<f64> = (0..n)
+        .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
+        .filter(|&i| {
+            let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
+            z > near && z < 0.8 * e
+        })
+        .map(|i| ((acc[i] + p.body_force) / p.body_force).abs())
+        .collect();
+    let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+    (rms, errs.iter().copied().fold(0.0, f64::max))
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        return;
+    }
+    println!("scene                      nx   a (dx)   rms |err|/F   max |err|/F   order (rms)");
+    for file in ["poiseuille-laminar.toml", "channel-mixing-length.toml"] {
+        for a in [0.0, 0.05, 0.1, 0.2, 0.3] {
+            let mut last: Option<f64> = None;
+            for nx in [20, 40, 80] {
+                // Three frames (seeds) per point: their mean rms and largest error.
+                let e: Vec<(f64, f64)> = (0..3).map(|s| frame_error(file, nx, a, s)).collect();
+                let rms = e.iter().map(|x| x.0).sum::<f64>() / 3.0;
+                let max = e.iter().map(|x| x.1).fold(0.0, f64::max);
+                let order = last.map_or(String::from("-"), |l| format!("{:.2}", (l / rms).log2()));
+                println!(
+                    "{file:<26} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order}"
+                );
+                last = Some(rms);
+            }
+        }
+    }
+}
