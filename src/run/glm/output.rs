@@ -6,6 +6,7 @@
 
 use super::reference::{self, Implied};
 use super::stats::{self, MemberProfile, MemberSums};
+use super::summary::{own_weight_summary, shear_budget, slope_1d, Budget};
 use super::*;
 use crate::scene::mixing_length::MixingLengthChannel;
 
