@@ -15,8 +15,10 @@ use langevin_sph::sph::ParticleKind;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// The core's rms and largest `|acc + F| / F` of one frame.
-fn frame_error(file: &str, nx: usize, a: f64, seed: u64) -> (f64, f64) {
+/// The region's rms and largest `|acc + F| / F` of one frame, and the rms over its bins
+/// (one row, `dx` high, each) of the bin means of `(acc + F) / F`: what the mean flow
+/// feels (the run's `/profiles/viscous_operator_error` is such a bin mean).
+fn frame_error(file: &str, nx: usize, a: f64, seed: u64) -> (f64, f64, f64) {
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let loaded = config::load(
         &repo.join("ensembles").join(file),
@@ -40,34 +42,51 @@ fn frame_error(file: &str, nx: usize, a: f64, seed: u64) -> (f64, f64) {
     let acc = sys.viscous_acceleration_of(&y, |z| p.steady(z));
     let near = 2.0 * langevin_sph::sph::Kernel::new(p.kernel, p.h, 2).support();
     let e = 0.5 * p.width;
-    let errs: Vec<f64> = (0..n)
+    let inside: Vec<usize> = (0..n)
         .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
         .filter(|&i| {
             let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
             z > near && z < 0.8 * e
         })
-        .map(|i| ((acc[i] + p.body_force) / p.body_force).abs())
         .collect();
-    let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
-    (rms, errs.iter().copied().fold(0.0, f64::max))
+    let err = |i: usize| (acc[i] + p.body_force) / p.body_force;
+    let rms = (inside.iter().map(|&i| err(i).powi(2)).sum::<f64>() / inside.len() as f64).sqrt();
+    let max = inside.iter().map(|&i| err(i).abs()).fold(0.0, f64::max);
+    let nb = (p.width / p.dx).round() as usize;
+    let mut bins = vec![(0.0, 0usize); nb];
+    for &i in &inside {
+        let b = ((y[2 * i + 1] / p.dx) as usize).min(nb - 1);
+        bins[b].0 += err(i);
+        bins[b].1 += 1;
+    }
+    let means: Vec<f64> = bins
+        .iter()
+        .filter(|b| b.1 > 0)
+        .map(|b| b.0 / b.1 as f64)
+        .collect();
+    let bin_rms = (means.iter().map(|m| m * m).sum::<f64>() / means.len() as f64).sqrt();
+    (rms, max, bin_rms)
 }
 
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
     }
-    println!("scene                      nx   a (dx)   rms |err|/F   max |err|/F   order (rms)");
+    println!(
+        "scene                      nx   a (dx)   rms |err|/F   max |err|/F   order (rms)   bin-mean rms"
+    );
     for file in ["poiseuille-laminar.toml", "channel-mixing-length.toml"] {
         for a in [0.0, 0.05, 0.1, 0.2, 0.3] {
             let mut last: Option<f64> = None;
             for nx in [20, 40, 80] {
                 // Three frames (seeds) per point: their mean rms and largest error.
-                let e: Vec<(f64, f64)> = (0..3).map(|s| frame_error(file, nx, a, s)).collect();
+                let e: Vec<(f64, f64, f64)> = (0..3).map(|s| frame_error(file, nx, a, s)).collect();
                 let rms = e.iter().map(|x| x.0).sum::<f64>() / 3.0;
                 let max = e.iter().map(|x| x.1).fold(0.0, f64::max);
+                let bin = e.iter().map(|x| x.2).sum::<f64>() / 3.0;
                 let order = last.map_or(String::from("-"), |l| format!("{:.2}", (l / rms).log2()));
                 println!(
-                    "{file:<26} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order}"
+                    "{file:<26} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order:<11}   {bin:>10.3e}"
                 );
                 last = Some(rms);
             }
