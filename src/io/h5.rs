@@ -61,8 +61,8 @@ impl Dataset {
 }
 
 /// One stored member's record for [`RunFile::push_member_frames`]: output times, then per
-/// output every particle's position and velocity (`dimension` components) and its
-/// per-particle `fields`.
+/// output every particle's position (empty for particles without one: the homogeneous
+/// scenes' `u'`) and velocity (`dimension` components) and its per-particle `fields`.
 pub struct MemberFrames<'a> {
     pub index: usize,
     pub particles: usize,
@@ -115,11 +115,13 @@ impl RunFile {
         let (g, nt, n) = (format!("/members/{}", m.index), m.time.len(), m.particles);
         self.push(Dataset::f64(format!("{g}/time"), vec![nt], m.time.to_vec()));
         let shape = vec![nt, n, m.dimension];
-        self.push(Dataset::f64(
-            format!("{g}/position"),
-            shape.clone(),
-            m.position.to_vec(),
-        ));
+        if !m.position.is_empty() {
+            self.push(Dataset::f64(
+                format!("{g}/position"),
+                shape.clone(),
+                m.position.to_vec(),
+            ));
+        }
         self.push(Dataset::f64(
             format!("{g}/velocity"),
             shape,

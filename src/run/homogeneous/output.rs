@@ -75,16 +75,15 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
         let m = first + i;
         if let Some(v) = &mem.velocities {
             let t = v.len() / (3 * n);
-            file.push(Dataset::f64(
-                format!("/members/{m}/time"),
-                vec![t],
-                r.times[..t].to_vec(),
-            ));
-            file.push(Dataset::f64(
-                format!("/members/{m}/velocity"),
-                vec![t, n, 3],
-                v.clone(),
-            ));
+            file.push_member_frames(&crate::io::h5::MemberFrames {
+                index: m,
+                particles: n,
+                dimension: 3,
+                time: &r.times[..t],
+                position: &[],
+                velocity: v,
+                fields: Vec::new(),
+            });
         }
     }
     // Every member's record at the outputs, so that shards merge from the members
