@@ -215,6 +215,34 @@ fn resume_refuses_what_would_change_the_ensemble() {
     }
 }
 
+/// A checkpoint keeps what its build made of the configuration (attribute `effective`:
+/// the resolved scene, scheme, step and closure): a build that resolves it differently (a
+/// default changed) is refused, naming what differs, instead of continuing another run.
+#[test]
+fn resume_refuses_a_build_that_resolves_the_configuration_differently() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    ok(&run(&out, &["time.end=4"], "1"), "short run");
+    let ck = out.join("checkpoint.h5");
+    {
+        let f = hdf5::File::open_rw(&ck).unwrap();
+        let a = f.attr("effective").unwrap();
+        let text: hdf5::types::VarLenUnicode = a.read_scalar().unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(text.as_str()).unwrap();
+        let dt = v["dt"].as_f64().expect("the step is part of it");
+        v["dt"] = serde_json::json!(dt * 0.5);
+        let changed: hdf5::types::VarLenUnicode = v.to_string().parse().unwrap();
+        a.write_scalar(&changed).unwrap();
+    }
+    let o = resume(&out, &["time.end=8"], "1");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("resolves the run's configuration differently") && err.contains("dt: "),
+        "{err}"
+    );
+}
+
 /// The homogeneous eddy-viscosity model (an ODE of k through the same integrator),
 /// checkpointed like every scene: stopped by SIGTERM midway and resumed, and a finished
 /// run extended, give the bits (and the step count) of an uninterrupted run. A step of

@@ -98,6 +98,52 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     v
 }
 
+/// What this build makes of a configuration, beyond its keys: every resolved value of the
+/// scene (defaults filled, derived quantities), the scheme, the step and the closure's
+/// settings ([`describe`] without the run's length, which `resume --set time.end`
+/// changes). A checkpoint stores it (attribute `effective`, JSON) and `resume` refuses a
+/// build that resolves the same configuration differently (a default changed between the
+/// two), instead of silently continuing another run.
+pub fn effective(loaded: &Loaded) -> serde_json::Value {
+    let mut v = describe(loaded);
+    if let Some(o) = v.as_object_mut() {
+        o.remove("estimate");
+        o.remove("steps");
+    }
+    v
+}
+
+/// The first place (a JSON path) where `a` and `b` differ, with both values.
+fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Option<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                (Some(p), Some(q)) => first_difference(p, q, &format!("{at}.{k}")),
+                (p, q) => Some(format!(
+                    "{at}.{k}: {} in the checkpoint, {} in this build",
+                    show(p),
+                    show(q)
+                )),
+            })
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
+        _ if a == b => None,
+        _ => Some(format!("{at}: {a} in the checkpoint, {b} in this build")),
+    }
+}
+
+fn show(v: Option<&serde_json::Value>) -> String {
+    v.map_or_else(|| "absent".into(), |v| v.to_string())
+}
+
 /// The output counts at which a checkpoint is taken: the first output at or after each
 /// multiple of `every`, and the last.
 pub fn checkpoint_stops(times: &[f64], every: Option<f64>) -> Vec<usize> {
@@ -208,6 +254,19 @@ pub fn resumable(
         bail!("{shown}: not a langevin-sph checkpoint");
     }
     let loaded = crate::config::load_text(&attr("config")?, path, sets)?;
+    let Ok(stored) = attr("effective") else {
+        bail!(
+            "{shown}: no attribute `effective`: a checkpoint written by an earlier version of langevin-sph; continue it with the build that wrote it, or re-run"
+        );
+    };
+    let stored: serde_json::Value = serde_json::from_str(&stored)
+        .map_err(|e| anyhow!("{shown}: attribute `effective`: {e}"))?;
+    if let Some(d) = first_difference(&stored, &effective(&loaded), "") {
+        bail!(
+            "{shown}: this build resolves the run's configuration differently from the one that wrote the checkpoint ({}): continue it with that build, or re-run",
+            d.trim_start_matches('.')
+        );
+    }
     let done: Vec<f64> = file
         .dataset("times")
         .and_then(|d| d.read_raw::<f64>())

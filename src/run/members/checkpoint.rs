@@ -89,6 +89,10 @@ pub fn write(
 ) -> Result<()> {
     let mut f = RunFile::new(&loaded.resolved, scene, loaded.spec.ensemble.seed);
     f.string_attrs.push(("kind".into(), KIND.into()));
+    f.string_attrs.push((
+        "effective".into(),
+        crate::run::effective(loaded).to_string(),
+    ));
     push(&mut f, members);
     records(&mut f);
     f.write_checkpoint(path)
