@@ -113,6 +113,15 @@ pub fn effective(loaded: &Loaded) -> serde_json::Value {
     v
 }
 
+/// A result or checkpoint file of `scene` for `loaded`: its resolved configuration and what
+/// this build made of it ([`effective`]) as root attributes.
+pub fn run_file(loaded: &Loaded, scene: &str) -> crate::io::RunFile {
+    let mut f = crate::io::RunFile::new(&loaded.resolved, scene, loaded.spec.ensemble.seed);
+    f.string_attrs
+        .push(("effective".into(), effective(loaded).to_string()));
+    f
+}
+
 /// The first place (a JSON path) where `a` and `b` differ, with both values.
 fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Option<String> {
     use serde_json::Value;

@@ -59,7 +59,7 @@ pub fn run_file(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> RunFile {
     let spec = &loaded.spec;
     let (d, n, t_count) = (r.scene.dimension, r.kind.len(), r.frames.time.len());
     let nb = st.bins.count;
-    let mut file = RunFile::new(&loaded.resolved, "poiseuille", spec.ensemble.seed);
+    let mut file = crate::run::run_file(loaded, "poiseuille");
     file.push_particle_kinds(&r.kind);
     if spec.output.particles && spec.ensemble.store_members > 0 {
         file.push_member_frames(&crate::io::h5::MemberFrames {

@@ -211,7 +211,7 @@ pub fn run_file(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> RunFile {
     let n = r.kind.len();
     let (bins, nb, nt) = (&st.bins, st.bins.count, r.time.len());
     let m = spec.ensemble.members;
-    let mut file = RunFile::new(&loaded.resolved, "poiseuille", spec.ensemble.seed);
+    let mut file = crate::run::run_file(loaded, "poiseuille");
     file.push_particle_kinds(&r.kind);
     for (index, pos, vel, w) in &r.stored {
         file.push_member_frames(&crate::io::h5::MemberFrames {

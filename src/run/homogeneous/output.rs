@@ -6,7 +6,7 @@ use crate::closure::{anisotropy, M3};
 use crate::config::Loaded;
 use crate::error::RunFailure;
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
-use crate::io::{Dataset, RunFile};
+use crate::io::Dataset;
 use crate::run::RunOptions;
 use anyhow::Result;
 use serde_json::json;
@@ -67,7 +67,7 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
     };
     let s = r.stats();
     std::fs::create_dir_all(&opts.out)?;
-    let mut file = RunFile::new(&loaded.resolved, r.scene.kind, loaded.spec.ensemble.seed);
+    let mut file = crate::run::run_file(loaded, r.scene.kind);
     let n = r.scene.particles;
     file.push_particle_kinds(&vec![0; n]);
     let first = loaded.spec.ensemble.first_member;

@@ -87,12 +87,8 @@ pub fn write(
     members: &[MemberState],
     records: impl FnOnce(&mut RunFile),
 ) -> Result<()> {
-    let mut f = RunFile::new(&loaded.resolved, scene, loaded.spec.ensemble.seed);
+    let mut f = crate::run::run_file(loaded, scene);
     f.string_attrs.push(("kind".into(), KIND.into()));
-    f.string_attrs.push((
-        "effective".into(),
-        crate::run::effective(loaded).to_string(),
-    ));
     push(&mut f, members);
     records(&mut f);
     f.write_checkpoint(path)
