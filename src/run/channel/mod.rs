@@ -16,7 +16,6 @@ use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
 use profiles::{Bins, ProfileFrame};
 use serde_json::json;
-use std::time::Instant;
 
 /// Error of the fluid x-velocity against the Morris series at one output time.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -186,9 +185,7 @@ fn integrate_d<const D: usize>(
             panic!("a checkpoint of another channel: {e:#}");
         }
     }
-    let steps_resumed = run.steps();
-    let start = Instant::now();
-    run.drive(&how);
+    let driven = run.drive(&how);
     let sys = &run.members[0].sys;
     let (drift_evaluations, wall_reflections) = (sys.evaluations, sys.reflections);
     let steps = run.steps();
@@ -202,8 +199,8 @@ fn integrate_d<const D: usize>(
         dt: dt_max,
         drift_evaluations,
         wall_reflections,
-        steps_resumed,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        steps_resumed: driven.steps_resumed,
+        wall_seconds: driven.wall_seconds,
         fluid,
         failure: run.failure,
         scene: p,

@@ -29,7 +29,6 @@ use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::json;
 use stats::{MemberProfile, MemberSums};
-use std::time::Instant;
 
 /// One member: its SPH system, integrator, state and Wiener process.
 type Member<const D: usize> = members::Member<SphSystem<D>>;
@@ -239,9 +238,7 @@ fn integrate_d<const D: usize>(
             panic!("a checkpoint of another ensemble: {e:#}");
         }
     }
-    let steps_resumed = run.steps();
-    let start = Instant::now();
-    run.drive(&how);
+    let driven = run.drive(&how);
     let steps = run.steps();
     let data = run.record.data;
     GlmRun {
@@ -253,8 +250,8 @@ fn integrate_d<const D: usize>(
         stored: data.stored,
         steps,
         dt: dt_max,
-        steps_resumed,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        steps_resumed: driven.steps_resumed,
+        wall_seconds: driven.wall_seconds,
         threads: rayon::current_num_threads(),
         fluid,
         failure: run.failure,

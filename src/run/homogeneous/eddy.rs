@@ -12,7 +12,6 @@ use crate::run::members::{self, Member, Members, Snapshot};
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::{march, SdeSystem};
 use anyhow::{bail, Result};
-use std::time::Instant;
 
 /// The eddy-viscosity ODE between two steps: its one member and the model's mean fields
 /// at the outputs reached.
@@ -133,9 +132,7 @@ pub(super) fn integrate_eddy(
     if let Some(st) = from {
         run.resume_from(st)?;
     }
-    let steps_resumed = run.steps();
-    let start = Instant::now();
-    run.drive(&how);
+    let driven = run.drive(&how);
     if let Some((f, _, _)) = run.failure {
         bail!("{f}");
     }
@@ -161,8 +158,8 @@ pub(super) fn integrate_eddy(
         times,
         steps,
         dt,
-        steps_resumed,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        steps_resumed: driven.steps_resumed,
+        wall_seconds: driven.wall_seconds,
         threads: rayon::current_num_threads(),
     })
 }

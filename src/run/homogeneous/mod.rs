@@ -24,7 +24,6 @@ use crate::sde::Scheme;
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 use serde_json::json;
-use std::time::Instant;
 
 /// One member's record at the output times.
 pub struct MemberResult {
@@ -406,9 +405,8 @@ pub fn integrate_with(
         }
         None => {}
     }
-    let resumed = run.member_steps();
-    let start = Instant::now();
-    match run.drive(&resume) {
+    let driven = run.drive(&resume);
+    match driven.outcome {
         Outcome::Finished | Outcome::Failed => {}
         Outcome::Interrupted(message) => bail!("{message}"),
         Outcome::CheckpointFailed(e) => return Err(e),
@@ -427,11 +425,7 @@ pub fn integrate_with(
             steps: m.steps,
         })
         .collect();
-    let mut run = setup.with_members(
-        results,
-        start.elapsed().as_secs_f64(),
-        rayon::current_num_threads(),
-    );
-    run.steps_resumed = resumed;
+    let mut run = setup.with_members(results, driven.wall_seconds, rayon::current_num_threads());
+    run.steps_resumed = driven.member_steps_resumed;
     Ok(run)
 }

@@ -59,6 +59,16 @@ impl Halt {
             Halt::Interrupted(_) => None,
         }
     }
+
+    /// Whether this halt is the one to report rather than `other`: a failure before an
+    /// interruption, an earlier failure (by step) before a later one.
+    fn comes_before(&self, other: &Halt) -> bool {
+        match (self.failure(), other.failure()) {
+            (Some(a), Some(b)) => a.step < b.step,
+            (Some(_), None) => true,
+            (None, _) => false,
+        }
+    }
 }
 
 impl<S: SdeSystem + Carries> Member<S> {
@@ -227,6 +237,16 @@ pub struct Snapshot<R> {
     pub record: R,
 }
 
+/// How [`Members::drive`] ended, and what this process did: the steps already taken when
+/// it began (a resumed run's; the first member's, and every member's together) and its
+/// wall time, which the speed counts against the steps taken since.
+pub struct Driven {
+    pub outcome: Outcome,
+    pub steps_resumed: u64,
+    pub member_steps_resumed: u64,
+    pub wall_seconds: f64,
+}
+
 /// What couples the members: called with every member at the stage being computed.
 pub type Coupling<'a, S> = &'a (dyn Fn(&mut [Member<S>]) + Sync);
 
@@ -333,7 +353,19 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
     /// Drive the members through the outputs, with checkpoints where `how` says; an
     /// interruption or a failed checkpoint is kept as the failure, with the first
     /// member's state.
-    pub fn drive<X>(&mut self, how: &super::Resumable<X>) -> Outcome {
+    pub fn drive<X>(&mut self, how: &super::Resumable<X>) -> Driven {
+        let (steps_resumed, member_steps_resumed) = (self.steps(), self.member_steps());
+        let start = std::time::Instant::now();
+        let outcome = self.drive_outputs(how);
+        Driven {
+            outcome,
+            steps_resumed,
+            member_steps_resumed,
+            wall_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    fn drive_outputs<X>(&mut self, how: &super::Resumable<X>) -> Outcome {
         let every = self.loaded.spec.output.checkpoint_every;
         let outputs = self.outputs;
         let outcome = super::runner::drive(self, outputs, every, how);
@@ -456,15 +488,30 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
                 self.record.keep(k, outputs[from + j], item);
             }
             let Err(h) = halt else { continue };
-            first = match (first, h) {
-                (Some(a), b) if a.failure().is_some() => match (a.failure(), b.failure()) {
-                    (Some(fa), Some(fb)) if fb.step < fa.step => Some(b),
-                    _ => Some(a),
-                },
-                (_, b) => Some(b),
+            first = match first {
+                Some(a) if !h.comes_before(&a) => Some(a),
+                _ => Some(h),
             };
         }
         first.map_or(Ok(()), Err)
+    }
+
+    /// Keep failure `f` with its member's last good state: a state its record refused is
+    /// itself good; a failed step keeps the state before it (or, for a member that keeps
+    /// none, the one it failed in).
+    fn stop_at(&mut self, f: RunFailure, refused: bool) -> Stop {
+        let m = self
+            .members
+            .iter()
+            .find(|m| m.index == f.member)
+            .expect("a failing member");
+        let kept = if refused || m.last_good.is_empty() {
+            &m.y
+        } else {
+            &m.last_good
+        };
+        self.failure = Some((f, kept.clone(), m.t));
+        Stop::Failed
     }
 
     /// Outputs recorded of every member.
@@ -498,31 +545,8 @@ impl<S: SdeSystem + Carries + Send, R: Record<S>> super::runner::Ensemble for Me
         match self.advance_to(n) {
             Ok(()) => Ok(()),
             Err(Halt::Interrupted(signal)) => Err(Stop::Interrupted(signal)),
-            Err(Halt::Failed(f)) => {
-                let m = self
-                    .members
-                    .iter()
-                    .find(|m| m.index == f.member)
-                    .expect("a failing member");
-                let kept = if m.last_good.is_empty() {
-                    &m.y
-                } else {
-                    &m.last_good
-                };
-                let (last_good, t) = (kept.clone(), m.t);
-                self.failure = Some((f, last_good, t));
-                Err(Stop::Failed)
-            }
-            Err(Halt::Refused(f)) => {
-                let m = self
-                    .members
-                    .iter()
-                    .find(|m| m.index == f.member)
-                    .expect("a refused member");
-                let (y, t) = (m.y.clone(), m.t);
-                self.failure = Some((f, y, t));
-                Err(Stop::Failed)
-            }
+            Err(Halt::Failed(f)) => Err(self.stop_at(f, false)),
+            Err(Halt::Refused(f)) => Err(self.stop_at(f, true)),
         }
     }
 
