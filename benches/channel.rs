@@ -8,7 +8,6 @@
 //! `-- --full` for the ensembles' own end times).
 
 mod common;
-use langevin_sph::config;
 use std::path::PathBuf;
 
 fn main() {
@@ -57,7 +56,7 @@ fn main() {
                 sets.iter().map(|s| s.to_string()).collect()
             };
             sets.extend(scheme.iter().map(|s| s.to_string()));
-            let loaded = config::load(&dir.join(file), &sets).expect("spec");
+            let loaded = langevin_sph::run::load(&dir.join(file), &sets).expect("spec");
             common::measure(name, &loaded, threads);
         }
     }

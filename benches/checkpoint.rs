@@ -6,7 +6,7 @@
 //!
 //! `cargo bench --bench checkpoint`
 
-use langevin_sph::config::{self, Loaded};
+use langevin_sph::run::Loaded;
 use langevin_sph::run::{channel, glm, homogeneous};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -64,7 +64,7 @@ fn main() {
     let load = |extra: &[&str]| -> Loaded {
         let mut s = sets.clone();
         s.extend(extra.iter().map(|x| x.to_string()));
-        config::load(&repo.join("ensembles/homogeneous-shear.toml"), &s).unwrap()
+        langevin_sph::run::load(&repo.join("ensembles/homogeneous-shear.toml"), &s).unwrap()
     };
     let (plain_l, ck_l) = (load(&[]), load(&["output.checkpoint_every=0.5"]));
     let ck = dir.path().join("h.checkpoint.h5");
@@ -92,7 +92,7 @@ fn main() {
     // Laminar channel: a checkpoint costs less than the run-to-run spread of a whole run,
     // so it is timed directly: the state of the finished run, written as a checkpoint.
     let path = repo.join("ensembles/poiseuille-laminar.toml");
-    let loaded = config::load(&path, &[]).unwrap();
+    let loaded = langevin_sph::run::load(&path, &[]).unwrap();
     let ck = dir.path().join("c.checkpoint.h5");
     let t0 = Instant::now();
     let r = channel::integrate(&loaded, false);
@@ -102,7 +102,7 @@ fn main() {
     let state = channel::checkpoint::ChannelState {
         members: vec![langevin_sph::run::members::MemberState {
             index: 0,
-            t: loaded.spec.time.end,
+            t: loaded.resolved.end,
             steps: r.steps,
             y: vec![0.5; n * (2 * dim + 1)],
             noise: None,
@@ -135,7 +135,7 @@ fn main() {
     // sizes (every member's SPH state with w', the kick-drift-kick cache, the fields its
     // next O step uses, its stream) and its recorded sums, written as a checkpoint.
     let path = repo.join("ensembles/channel-glm.toml");
-    let loaded = config::load(
+    let loaded = langevin_sph::run::load(
         &path,
         &[
             "time.end=0.01".into(),
@@ -147,12 +147,12 @@ fn main() {
     let ck = dir.path().join("g.checkpoint.h5");
     let r = glm::integrate(&loaded, false);
     let n = r.kind.len();
-    let m = loaded.spec.ensemble.members;
+    let m = loaded.resolved.ensemble.members;
     let len = n * (2 * 2 + 1) + n;
     let members = (0..m)
         .map(|k| langevin_sph::run::members::MemberState {
             index: k,
-            t: loaded.spec.time.end,
+            t: loaded.resolved.end,
             steps: r.steps,
             y: vec![0.5; len],
             noise: Some(langevin_sph::sde::Brownian::new(k as u64, 0)),

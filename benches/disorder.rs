@@ -9,8 +9,6 @@
 //! at nx = 20, 40, 80 (three frames each), and the observed order between successive
 //! resolutions. `cargo bench --bench disorder`.
 
-use langevin_sph::config;
-use langevin_sph::scene::poiseuille::Poiseuille;
 use langevin_sph::sph::ParticleKind;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -20,12 +18,12 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 /// feels (the run's `/profiles/viscous_operator_error` is such a bin mean).
 fn frame_error(file: &str, nx: usize, a: f64, seed: u64) -> (f64, f64, f64) {
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let loaded = config::load(
+    let loaded = langevin_sph::run::load(
         &repo.join("ensembles").join(file),
         &[format!("scene.nx={nx}")],
     )
     .expect("a shipped spec");
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let (mut sys, mut y) = p.build::<2>();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = sys.n();

@@ -17,7 +17,6 @@
 //! two runs see the same machine, so the ratio is what the drift leaves least touched.
 
 mod args;
-use langevin_sph::config;
 use langevin_sph::run::{channel, glm};
 use std::path::PathBuf;
 
@@ -49,7 +48,8 @@ fn main() {
     // before each run of a case.
     let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
     sets.push("integrator.scheme=\"kick-drift-kick\"".into());
-    let ev_spec = config::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
+    let ev_spec =
+        langevin_sph::run::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
     let ev_speed = || {
         let r = pool.install(|| channel::integrate(&ev_spec, false));
         (
@@ -104,7 +104,7 @@ fn main() {
             sets.push("model.wall_function=\"reflection\"".into());
         }
         sets.push(format!("ensemble.members={members}"));
-        let loaded = config::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
+        let loaded = langevin_sph::run::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
         let (mut ratios, mut speeds, mut walls) = (Vec::new(), Vec::new(), Vec::new());
         let (mut steps, mut failed) = (0, false);
         for _ in 0..pairs {

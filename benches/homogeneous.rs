@@ -5,7 +5,6 @@
 //!
 //! `cargo bench --bench homogeneous [-- SCHEME]`
 
-use langevin_sph::config;
 use langevin_sph::run::homogeneous::integrate;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -64,7 +63,7 @@ fn main() {
             format!("time.end={}", STEPS as f64 * dt),
             format!("time.output_every={}", STEPS as f64 * dt),
         ];
-        let loaded = config::load(&path, &sets).unwrap();
+        let loaded = langevin_sph::run::load(&path, &sets).unwrap();
         let best = (0..REPEATS)
             .map(|_| {
                 let r = integrate(&loaded, false).unwrap();

@@ -6,7 +6,6 @@
 //! `cargo bench --bench poiseuille` (add `-- --quick` for t = 500 s only).
 
 mod common;
-use langevin_sph::config;
 use std::path::PathBuf;
 
 fn main() {
@@ -41,7 +40,7 @@ fn main() {
         for threads in [1, 2] {
             let mut s = base.clone();
             s.extend(sets.iter().map(|x| x.to_string()));
-            let loaded = config::load(&path, &s).expect("spec");
+            let loaded = langevin_sph::run::load(&path, &s).expect("spec");
             common::measure(name, &loaded, threads);
         }
     }

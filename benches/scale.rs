@@ -8,7 +8,6 @@
 //! `cargo bench --bench scale [-- --repeat N --max-nx N]`
 
 mod args;
-use langevin_sph::config;
 use langevin_sph::run::channel;
 use std::path::PathBuf;
 
@@ -47,7 +46,7 @@ fn main() {
             format!("time.end={end}"),
             format!("time.output_times=[{end}]"),
         ];
-        let loaded = config::load(&path, &sets).expect("spec");
+        let loaded = langevin_sph::run::load(&path, &sets).expect("spec");
         let (mut ps, mut n, mut steps) = (0.0f64, 0, 0);
         for k in 0..=repeat {
             let r = pool.install(|| channel::integrate(&loaded, false));

@@ -8,9 +8,11 @@
 //! - [`sde`]: the generic SDE integrator (`dy = a dt + b dW`) and its schemes;
 //! - [`sph`]: kernels, neighbour search and the SPH operators that supply the drift;
 //! - [`scene`]: the flows, each with its reference solution;
-//! - [`config`]: ensemble specs and model cards;
+//! - [`config`]: ensemble specs and model cards, with the words of every choice in
+//!   [`choice`];
 //! - [`run`]: drivers that integrate a spec and write the outputs ([`io`]).
 
+pub mod choice;
 pub mod closure;
 pub mod config;
 pub mod ensemble;

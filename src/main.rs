@@ -209,7 +209,7 @@ fn main() -> ExitCode {
 
 /// Say what the command line replaced and what `run::preflight` warns of, or refuse: the
 /// same for `check` and `run`.
-fn preflight(loaded: &config::Loaded) -> anyhow::Result<()> {
+fn preflight(loaded: &run::Loaded) -> anyhow::Result<()> {
     for n in &loaded.notes {
         eprintln!("note: {n}");
     }
@@ -338,10 +338,10 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Check { spec } => {
-            let loaded = config::load(&spec.ensemble, &spec.set)?;
+            let loaded = run::load(&spec.ensemble, &spec.set)?;
             preflight(&loaded)?;
             println!("# resolved configuration of {}", spec.ensemble.display());
-            println!("{}", loaded.resolved);
+            println!("{}", loaded.toml);
             println!("# derived");
             println!("{}", serde_json::to_string_pretty(&run::describe(&loaded))?);
             Ok(())
@@ -351,7 +351,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             fixed_c0,
             common,
         } => {
-            config::load(&spec.ensemble, &spec.set)?;
+            run::load(&spec.ensemble, &spec.set)?;
             let opts = common.options(&spec.ensemble, Some("c0-check"))?;
             staged(&opts.out.clone(), common.force, |dir| {
                 run::c0check::run(&spec.ensemble, &spec.set, fixed_c0, &opts.at(dir))
@@ -374,7 +374,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             if let Some(n) = particles.iter().chain(&nx).find(|n| **n == 0) {
                 anyhow::bail!("--particles/--nx {n}: allowed 1 or more");
             }
-            config::load(&spec.ensemble, &spec.set)?;
+            run::load(&spec.ensemble, &spec.set)?;
             let opts = common.options(&spec.ensemble, Some("sweep"))?;
             let axes = run::sweep::Axes {
                 schemes,
@@ -396,7 +396,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             sbatch_args,
             submit,
         } => {
-            let loaded = config::load(&spec.ensemble, &spec.set)?;
+            let loaded = run::load(&spec.ensemble, &spec.set)?;
             let out = out.unwrap_or_else(|| default_out(&spec.ensemble, None));
             let dir = run::slurm::write(&run::slurm::Plan {
                 loaded: &loaded,
@@ -436,7 +436,7 @@ fn real_main(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Run { spec, common } => {
-            let loaded = config::load(&spec.ensemble, &spec.set)?;
+            let loaded = run::load(&spec.ensemble, &spec.set)?;
             // After the thread pool is set up (`options`): the preflight's solves use it.
             let mut opts = common.options(&spec.ensemble, None)?;
             preflight(&loaded)?;

@@ -5,10 +5,9 @@
 //! within 5 % of the 1-D solution's over 100 <= y+ <= 0.2 Re_tau.
 
 mod common;
-use langevin_sph::config;
 use langevin_sph::run::channel;
 
-fn load(sets: &[&str]) -> config::Loaded {
+fn load(sets: &[&str]) -> langevin_sph::run::Loaded {
     common::load("channel-mixing-length.toml", sets)
 }
 
@@ -16,7 +15,7 @@ fn check_targets(sets: &[&str], slope: bool) -> channel::profiles::WallUnits {
     let loaded = load(sets);
     let r = channel::integrate(&loaded, false);
     assert!(r.failure.is_none(), "{:?}", r.failure.map(|f| f.0));
-    let wu = channel::wall_units(&r, &loaded.spec).expect("turbulent");
+    let wu = channel::wall_units(&r, &loaded.resolved).expect("turbulent");
     eprintln!("{sets:?}: {wu:?}");
     assert!(wu.error_vs_1d < 0.01, "error {}", wu.error_vs_1d);
     for us in [wu.u_star_lower, wu.u_star_upper] {
@@ -70,7 +69,7 @@ fn high_reynolds_number_to(end: &str, every: &str) -> f64 {
     ]);
     let r = channel::integrate(&loaded, false);
     assert!(r.failure.is_none(), "{:?}", r.failure.map(|f| f.0));
-    let wu = channel::wall_units(&r, &loaded.spec).unwrap();
+    let wu = channel::wall_units(&r, &loaded.resolved).unwrap();
     eprintln!("Re = 1e6 to t = {end} s: {wu:?}");
     wu.error_vs_1d
 }
@@ -89,11 +88,10 @@ fn high_reynolds_number_runs_without_blow_up() {
 /// found behind the wall itself stops the run with a message naming it.
 #[test]
 fn a_particle_below_the_reflection_plane_is_put_back_and_one_through_the_wall_stops_the_run() {
-    use langevin_sph::scene::poiseuille::Poiseuille;
     use langevin_sph::sde::SdeSystem;
     use langevin_sph::sph::ParticleKind;
     let loaded = load(&["scene.nx=20"]);
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let (mut sys, y0) = p.build::<2>();
     let n = sys.n();
     let i = (0..n)
@@ -260,10 +258,9 @@ fn the_pair_forces_carry_the_force_balance_where_the_particles_estimate_overshoo
 #[test]
 fn particle_scale_profiles_are_zero_on_the_lattice_and_recover_a_given_fluctuation() {
     use langevin_sph::run::channel::profiles::{sample, Bins};
-    use langevin_sph::scene::poiseuille::Poiseuille;
     use langevin_sph::sph::ParticleKind;
     let loaded = load(&["scene.nx=20"]);
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let (mut sys, y0) = p.build::<2>();
     let bins = Bins::new(&p);
     sys.field_passes(&y0);

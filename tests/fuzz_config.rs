@@ -4,7 +4,7 @@
 //! refusal is one line naming the file. A sample also goes through the binary: exit 2.
 
 mod common;
-use langevin_sph::{config, run};
+use langevin_sph::run;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
@@ -113,7 +113,7 @@ fn check_all(root: &Path) -> (usize, usize) {
     let (mut ok, mut refused) = (0, 0);
     for e in std::fs::read_dir(root.join("ensembles")).unwrap() {
         let p = e.unwrap().path();
-        let r = std::panic::catch_unwind(|| match config::load(&p, &[]) {
+        let r = std::panic::catch_unwind(|| match langevin_sph::run::load(&p, &[]) {
             Ok(l) => {
                 let _ = run::describe(&l);
                 Ok(())

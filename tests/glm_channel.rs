@@ -6,7 +6,6 @@ mod common;
 
 use common::{load, repo};
 use langevin_sph::closure::moments::lyapunov;
-use langevin_sph::scene::poiseuille::Poiseuille;
 use langevin_sph::sde::SdeSystem;
 use langevin_sph::sph::langevin::Coefficients;
 use langevin_sph::sph::ParticleKind;
@@ -26,7 +25,7 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
         "channel-glm.toml",
         &["model.c0=0.9333333333", "model.c0_clip=false"],
     );
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let (mut sys, y0) = p.build::<2>();
     let lm = p.langevin.clone().unwrap();
     let (s, omega) = (40.0, 12.0);
@@ -395,7 +394,7 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
     use langevin_sph::sph::langevin::SlabMean;
     use rand::RngExt;
     let loaded = load("channel-glm.toml", &["scene.nx=20"]);
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let bins = Bins::new(&p);
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
     let members: Vec<_> = (0..3)
@@ -479,7 +478,7 @@ fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse(
         "channel-glm.toml",
         &["scene.nx=20", "model.mean=slab", "model.pressure=slab"],
     );
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let bins = Bins::new(&p);
     let (sys, mut y) = p.build::<2>();
     let c = 0.5;
@@ -696,7 +695,7 @@ fn momentum_balance(wall: &str) -> ((f64, f64), (f64, f64), f64) {
 #[test]
 fn the_slab_pressure_step_comes_from_the_models_own_limits() {
     let loaded = load("channel-glm-pdf.toml", &[]);
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let acoustic = p.h / p.sound_speed;
     let u_star = (p.body_force * 0.5 * p.width).sqrt();
     let y_p = 0.25 * p.dx;
@@ -714,7 +713,7 @@ fn the_slab_pressure_step_comes_from_the_models_own_limits() {
         "{} against the acoustic {acoustic}",
         p.base_step()
     );
-    let sph = Poiseuille::from_spec(&load("channel-glm.toml", &[]).spec);
+    let sph = load("channel-glm.toml", &[]).resolved.channel().clone();
     assert!(sph.base_step() <= sph.h / sph.sound_speed);
 }
 
@@ -726,7 +725,7 @@ fn the_slab_pressure_step_comes_from_the_models_own_limits() {
 #[test]
 fn the_kernel_means_own_weight_is_a_quarter() {
     let loaded = load("channel-glm.toml", &[]);
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     let (mut sys, y) = p.build::<2>();
     let w = sys.kernel_own_weight(&y);
     let h = p.h;
@@ -795,7 +794,7 @@ fn every_glm_ensemble_closes_its_closures_energy_budget() {
             continue;
         }
         seen += 1;
-        let p = Poiseuille::from_spec(&load(&name, &[]).spec);
+        let p = load(&name, &[]).resolved.channel().clone();
         let lm = p.langevin.clone().unwrap();
         let (s, z) = (40.0, 0.003);
         let grad = [[0.0, s, 0.0], [0.0; 3], [0.0; 3]];

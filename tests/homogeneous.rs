@@ -5,12 +5,11 @@
 //! 200 comparisons: P(|z| > 4) * 200 ~ 1 %).
 
 mod common;
-use langevin_sph::config;
 use langevin_sph::run::homogeneous::{integrate, stationary, HomogeneousRun};
 
 fn run(file: &str, sets: &[&str]) -> anyhow::Result<HomogeneousRun> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let loaded = config::load(&common::repo().join("ensembles").join(file), &sets)?;
+    let loaded = langevin_sph::run::load(&common::repo().join("ensembles").join(file), &sets)?;
     integrate(&loaded, false)
 }
 

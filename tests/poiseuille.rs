@@ -10,12 +10,11 @@
 //! resolution fails. All bounds are below the 0.5 % target at 2000 s.
 
 mod common;
-use langevin_sph::config;
 use langevin_sph::run::channel;
 
 const BOUNDS: [f64; 5] = [0.00112, 0.00141, 0.00188, 0.00256, 0.00421];
 
-fn spec(sets: &[&str]) -> config::Loaded {
+fn spec(sets: &[&str]) -> langevin_sph::run::Loaded {
     common::load("poiseuille-laminar.toml", sets)
 }
 

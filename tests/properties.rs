@@ -219,6 +219,8 @@ fn a_stress_reading_gs_stationary_state_solves_its_own_moment_equations() {
         shear_rate: 2.5,
         frozen: true,
         epsilon_equation: None,
+        nu_t: Default::default(),
+        mixing_length: 0.1,
     };
     let ssg = Closure::of(
         v("ssg-ip").langevin().unwrap(),

@@ -1,7 +1,7 @@
 //! The channel benches' shared measurement: one run on a pool of `threads`, and its row.
 
-use langevin_sph::config::Loaded;
 use langevin_sph::run::channel;
+use langevin_sph::run::Loaded;
 
 pub fn header() {
     println!(
@@ -26,7 +26,7 @@ pub fn measure(name: &str, loaded: &Loaded, threads: usize) {
     let r = pool.install(|| channel::integrate(loaded, false));
     let ps = r.fluid as f64 * r.steps as f64 / r.wall_seconds;
     let pe = r.fluid as f64 * r.drift_evaluations as f64 / r.wall_seconds;
-    let err = match channel::wall_units(&r, &loaded.spec) {
+    let err = match channel::wall_units(&r, &loaded.resolved) {
         Some(w) => w.error_vs_1d,
         None => r.errors.last().map_or(f64::NAN, |e| e.rel_l2),
     };

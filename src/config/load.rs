@@ -3,32 +3,47 @@ use crate::error::ConfigError;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
-/// A resolved, validated ensemble spec.
+/// A parsed, validated ensemble spec (`run::resolve` turns it into the values a run uses).
 #[derive(Clone, Debug)]
-pub struct Loaded {
+pub struct Parsed {
     pub path: PathBuf,
-    /// The resolved configuration as TOML text (card merged, overrides applied).
-    pub resolved: String,
+    /// The configuration as TOML text (card merged, overrides applied).
+    pub toml: String,
     pub spec: EnsembleSpec,
     /// What the command line changed beyond its own keys (a `--set` of one of two
     /// alternative keys replaces the file's other one), for `check` and `run` to say.
     pub notes: Vec<String>,
+    /// The dotted keys the command line set, each with its argument.
+    sets: SetKeys,
 }
 
-impl Loaded {
+impl Parsed {
     /// This configuration with a typed edit (a sweep's point, c0-check's second run),
     /// validated as a file would be: the errors name this file and the key.
-    pub fn with(&self, edit: impl FnOnce(&mut EnsembleSpec)) -> Result<Loaded, ConfigError> {
+    pub fn with(&self, edit: impl FnOnce(&mut EnsembleSpec)) -> Result<Parsed, ConfigError> {
         let mut spec = self.spec.clone();
         edit(&mut spec);
         super::validate::validate(&spec, &self.path)?;
-        let resolved = toml::to_string(&spec).expect("a validated spec serialises");
-        Ok(Loaded {
+        let toml = toml::to_string(&spec).expect("a validated spec serialises");
+        Ok(Parsed {
             path: self.path.clone(),
-            resolved,
+            toml,
             spec,
             notes: self.notes.clone(),
+            sets: self.sets.clone(),
         })
+    }
+
+    /// A stored configuration table (a merge of shards), deserialised and validated;
+    /// errors name `path`.
+    pub fn from_table(config: &Table, path: &Path) -> Result<Parsed, ConfigError> {
+        let parsed = finish(config.clone(), path, Vec::new())?;
+        Ok(parsed)
+    }
+
+    /// An error about a key: the `--set` argument that gave it, else the file.
+    pub fn blame(&self, e: ConfigError) -> ConfigError {
+        blame_set(e, &self.sets)
     }
 }
 
@@ -206,7 +221,7 @@ fn apply_set(root: &mut Table, arg: &str) -> Result<(), ConfigError> {
 }
 
 /// Load, merge, override, deserialise and validate an ensemble spec.
-pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
+pub fn load(path: &Path, sets: &[String]) -> Result<Parsed, ConfigError> {
     let mut root = read_table(path)?;
     // Overrides first, so that `--set model.card=...` chooses the card and every
     // `--set model.*` key wins over the card's.
@@ -254,12 +269,14 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
             }
         }
     }
-    finish(root, path, notes).map_err(|e| blame_set(e, &keys))
+    finish(root, path, notes)
+        .map(|p| p.keeping(keys.clone()))
+        .map_err(|e| blame_set(e, &keys))
 }
 
 /// Load a resolved configuration (a run's or checkpoint's `config`, its card already
 /// merged, so not read again) with overrides; errors name `origin`.
-pub fn load_text(text: &str, origin: &Path, sets: &[String]) -> Result<Loaded, ConfigError> {
+pub fn load_text(text: &str, origin: &Path, sets: &[String]) -> Result<Parsed, ConfigError> {
     let mut root: Table = text
         .parse()
         .map_err(|e: toml::de::Error| ConfigError::Key {
@@ -269,11 +286,13 @@ pub fn load_text(text: &str, origin: &Path, sets: &[String]) -> Result<Loaded, C
         })?;
     // `model.card` stays (as in the run it came from) but is not read: its keys are merged.
     let (keys, notes) = apply_sets(&mut root, sets)?;
-    finish(root, origin, notes).map_err(|e| blame_set(e, &keys))
+    finish(root, origin, notes)
+        .map(|p| p.keeping(keys.clone()))
+        .map_err(|e| blame_set(e, &keys))
 }
 
 /// Deserialise and validate the merged table.
-fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Loaded, ConfigError> {
+fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Parsed, ConfigError> {
     // SPH numerics left the model card: say where they went.
     for key in ["viscous_form", "wall_beta_max"] {
         if root.get("model").and_then(|m| m.get(key)).is_some() {
@@ -321,13 +340,21 @@ fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Loaded, Config
         }
     })?;
     super::validate::validate(&spec, path)?;
-    let resolved = toml::to_string(&root).expect("a parsed table serialises");
-    Ok(Loaded {
+    let toml = toml::to_string(&root).expect("a parsed table serialises");
+    Ok(Parsed {
         path: path.to_path_buf(),
-        resolved,
+        toml,
         spec,
         notes,
+        sets: Vec::new(),
     })
+}
+
+impl Parsed {
+    fn keeping(mut self, sets: SetKeys) -> Self {
+        self.sets = sets;
+        self
+    }
 }
 
 #[cfg(test)]

@@ -4,12 +4,12 @@
 //! card named by `model.card` (a path relative to the ensemble file), whose keys fill in
 //! what the ensemble's `[model]` and the overrides leave unset; then typed
 //! deserialisation (unknown keys rejected) and range checks. The resolved TOML text is
-//! stored with every run.
+//! stored with every run; `run::resolve` turns the spec into the values a run uses.
 
 mod load;
 pub mod reference;
 mod spec;
 pub mod validate;
 
-pub use load::{load, load_text, Loaded};
+pub use load::{load, load_text, Parsed};
 pub use spec::*;

@@ -1,8 +1,7 @@
 //! The typed ensemble spec. Every table rejects unknown keys.
 
+use crate::choice::{KernelKind, PairViscosity, Scheme, WallFunction};
 use crate::closure::variant::GModel;
-use crate::sde::Scheme;
-use crate::sph::KernelKind;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -102,7 +101,7 @@ pub struct SceneSpec {
     /// laminar, 0.1 turbulent.
     pub density_diffusion: Option<f64>,
     /// How a pair's viscosity is formed from the two particles' `nu + nu_T`.
-    pub pair_viscosity: Option<crate::sph::turbulence::PairViscosity>,
+    pub pair_viscosity: Option<PairViscosity>,
     /// SPH form of the viscous term: `"morris"` (default) or `"monaghan"` (eq. 2).
     pub viscous_form: Option<ViscousForm>,
     /// Morris wall extrapolation limit `beta_max` (Morris et al. 1997 use 1.5; default
@@ -307,7 +306,7 @@ pub struct ModelSpec {
     /// The mixing-length cap as a fraction of the half height `e` (0.2 in the paper).
     pub mixing_length_cap: Option<f64>,
     /// Channel wall function: `"stress"` or `"paper"` (eq. 8).
-    pub wall_function: Option<crate::sph::turbulence::WallFunction>,
+    pub wall_function: Option<WallFunction>,
     pub ceps1: Option<f64>,
     pub ceps2: Option<f64>,
     /// (GLM channel) Where k comes from: `"mixing-length"` (eq. 17, the paper) or
@@ -572,7 +571,7 @@ impl EnsembleSpec {
     /// (`integrator.brownian_step`, validated to be `dt x 2^L`): `L`, 0 by default.
     pub fn noise_refine(&self) -> u32 {
         match (self.integrator.brownian_step, self.integrator.dt) {
-            (Some(h), Some(dt)) => crate::sde::noise::refinement(h, dt).unwrap_or(0),
+            (Some(h), Some(dt)) => crate::choice::refinement(h, dt).unwrap_or(0),
             _ => 0,
         }
     }

@@ -145,13 +145,13 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                 "needs integrator.dt: the run steps at dt = brownian_step / 2^L",
             ));
         };
-        if crate::sde::noise::refinement(h, dt).is_none() {
+        if crate::choice::refinement(h, dt).is_none() {
             return Err(c.range(
                 "integrator.brownian_step",
                 h,
                 &format!(
                     "integrator.dt x 2^L with L = 0 to {} (integrator.dt = {dt})",
-                    crate::sde::noise::MAX_REFINE
+                    crate::choice::MAX_REFINE
                 ),
             ));
         }
@@ -170,7 +170,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
 
     let s = &spec.scene;
     let m = &spec.model;
-    if spec.integrator.scheme == Some(crate::sde::Scheme::Exponential) {
+    if spec.integrator.scheme == Some(crate::choice::Scheme::Exponential) {
         if let Some(why) = spec.no_linear_part() {
             return Err(c.range(
                 "integrator.scheme",
@@ -186,7 +186,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             ));
         }
     }
-    if spec.integrator.scheme == Some(crate::sde::Scheme::KickDriftKick) {
+    if spec.integrator.scheme == Some(crate::choice::Scheme::KickDriftKick) {
         if let Some(why) = spec.no_positions() {
             return Err(c.range(
                 "integrator.scheme",
@@ -270,7 +270,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             let turbulent = m.variant != Variant::Laminar;
             let glm = spec.glm_channel();
             if glm {
-                if m.wall_function == Some(crate::sph::turbulence::WallFunction::Paper)
+                if m.wall_function == Some(crate::choice::WallFunction::Paper)
                     && m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel
                 {
                     return Err(c.range(
@@ -373,8 +373,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                         "2 for the turbulent channel (3-D is not validated)",
                     ));
                 }
-                if !glm && m.wall_function == Some(crate::sph::turbulence::WallFunction::Reflection)
-                {
+                if !glm && m.wall_function == Some(crate::choice::WallFunction::Reflection) {
                     return Err(c.range(
                         "model.wall_function",
                         "\"reflection\"",
@@ -418,20 +417,8 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     &format!("1 for {which} (no noise: every member would be the same)"),
                 ));
             }
-            let scene = crate::scene::poiseuille::Poiseuille::from_spec(spec);
-            if let Err((key, value, allowed)) = scene.check() {
-                return Err(c.range(&key, value, &allowed));
-            }
-            let limit = scene.stable_step_limit(spec.scheme());
-            let why = format!(
-                "the stable step of scheme {} on this scene (from the acoustic, viscous and body-force limits)",
-                spec.scheme().name()
-            );
-            // `integrator.cfl` (at most 1) is a fraction of this limit: only a given dt can
-            // exceed it.
-            if let Some(dt) = spec.integrator.dt.filter(|dt| *dt > limit) {
-                return Err(c.range("integrator.dt", dt, &format!("<= {limit:.4e} s, {why}")));
-            }
+            // What only the built scene decides (the wall function's first layer, a
+            // given dt against the scheme's stable step) is checked by `run::resolve`.
         }
         kind => {
             c.unused("homogeneous", &channel_keys)?;

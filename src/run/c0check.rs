@@ -4,8 +4,9 @@
 
 use super::homogeneous::{integrate, HomogeneousRun};
 use super::RunOptions;
-use crate::config::{self, C0Spec, C0Word, Loaded, SceneKind};
+use crate::config::{C0Spec, C0Word, SceneKind};
 use crate::io::plot::{plot, Figure, Series};
+use crate::run::Loaded;
 use anyhow::{bail, Result};
 use serde_json::json;
 use std::path::Path;
@@ -32,7 +33,7 @@ pub fn run(
     fixed_c0: f64,
     opts: &RunOptions,
 ) -> Result<serde_json::Value> {
-    let base = config::load(path, sets)?;
+    let base = crate::run::load(path, sets)?;
     let spec = &base.spec;
     let file = path.display();
     match spec.scene.kind {

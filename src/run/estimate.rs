@@ -2,8 +2,8 @@
 //! configuration, and a cost per particle-step measured on this project's machine
 //! (`summary.json`'s `particle_steps_per_second` of the reference runs, one thread).
 
-use super::{channel, homogeneous};
-use crate::config::{Loaded, MemberKind};
+use crate::config::MemberKind;
+use crate::run::Loaded;
 
 /// How long a run will take, estimated before it starts: its steps, its particle-steps
 /// (summed over members) and a cost per particle-step measured on this project's 2-core
@@ -17,13 +17,11 @@ pub struct Estimate {
 }
 
 pub fn estimate(loaded: &Loaded) -> Option<Estimate> {
-    let spec = &loaded.spec;
-    let outputs = spec.time.outputs();
-    let (steps, particles, rate, basis) = match spec.members() {
+    let r = &loaded.resolved;
+    let steps = crate::sde::march::step_count(&r.outputs, r.dt);
+    let (particles, rate, basis) = match r.members {
         MemberKind::SphChannel | MemberKind::GlmParticles => {
-            let p = crate::scene::poiseuille::Poiseuille::from_spec(spec);
-            let dt = channel::step_size(spec, &p);
-            let steps = crate::sde::march::step_count(&outputs, dt);
+            let p = r.channel();
             let (rate, basis) = match (&p.langevin, &p.turbulent) {
                 (Some(lm), _) => match (lm.mean, lm.pressure) {
                     (_, crate::config::PressureKind::Slab) => (
@@ -45,19 +43,16 @@ pub fn estimate(loaded: &Loaded) -> Option<Estimate> {
                 (None, None) => (1.0e6, "laminar channel: 1.0e6 fluid particle-steps/s"),
             };
             let members = if p.langevin.is_some() {
-                spec.ensemble.members
+                r.ensemble.members
             } else {
                 1
             };
-            (steps, p.fluid_particles() * members, rate, basis)
+            (p.fluid_particles() * members, rate, basis)
         }
         MemberKind::LangevinParticles => {
-            let sc = crate::scene::homogeneous::Homogeneous::from_spec(spec);
-            let dt = homogeneous::default_dt(loaded, &sc);
-            let steps = crate::sde::march::step_count(&outputs, dt);
+            let sc = r.homogeneous();
             (
-                steps,
-                sc.particles * spec.ensemble.members,
+                sc.particles * r.ensemble.members,
                 5.0e7,
                 "homogeneous Langevin particles: 5e7 particle-steps/s",
             )

@@ -10,10 +10,11 @@
 use super::glm::{self, stats::MemberSums, GlmRun, StoredMember};
 use super::homogeneous::{self, MemberResult, STATE_LEN};
 use super::RunOptions;
-use crate::config::{EnsembleSpec, Loaded, MeanKind};
+use crate::config::MeanKind;
+use crate::run::Loaded;
+use crate::run::Resolved;
 use crate::scene::homogeneous::MemberState;
-use crate::scene::poiseuille::Poiseuille;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
@@ -165,10 +166,10 @@ fn glm_shard(s: &Shard, nb: usize) -> Result<GlmShard> {
 }
 
 /// The GLM shards (in member order) as one run of all their members.
-fn merge_glm(shards: &[Shard], spec: &EnsembleSpec) -> Result<GlmRun> {
-    let scene = Poiseuille::from_spec(spec);
+fn merge_glm(shards: &[Shard], cfg: &Resolved) -> Result<GlmRun> {
+    let scene = cfg.channel().clone();
     let nb = crate::run::channel::profiles::Bins::new(&scene).count;
-    let dt = crate::run::channel::step_size(spec, &scene);
+    let dt = cfg.dt;
     let parts = shards
         .iter()
         .map(|s| glm_shard(s, nb))
@@ -314,23 +315,13 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
         }
         e.insert("members".into(), Value::Integer(total as i64));
     }
-    let spec: EnsembleSpec = config
-        .clone()
-        .try_into()
-        .context("the shards' configuration")?;
     let path = shards[0].dir.join("run.h5");
-    crate::config::validate::validate(&spec, &path)?;
-    if let Some(why) = unmergeable(&spec) {
+    let loaded = Loaded::from_table(&config, &path)?;
+    if let Some(why) = unmergeable(&loaded.resolved) {
         bail!("{}: cannot merge: {why}", path.display());
     }
-    let loaded = Loaded {
-        path,
-        resolved: toml::to_string(&config)?,
-        spec,
-        notes: Vec::new(),
-    };
-    if loaded.spec.members() == crate::config::MemberKind::GlmParticles {
-        let r = merge_glm(&shards, &loaded.spec)?;
+    if loaded.resolved.members == crate::config::MemberKind::GlmParticles {
+        let r = merge_glm(&shards, &loaded.resolved)?;
         return glm::write(&loaded, r, opts);
     }
     let wall = shards
@@ -349,18 +340,18 @@ pub fn run(dirs: &[PathBuf], opts: &RunOptions) -> Result<serde_json::Value> {
 }
 
 /// Why shards of `spec` cannot be merged into the bits of one run, if they cannot.
-pub fn unmergeable(spec: &EnsembleSpec) -> Option<String> {
+pub fn unmergeable(cfg: &Resolved) -> Option<String> {
     use crate::config::MemberKind;
-    match spec.members() {
+    match cfg.members {
         MemberKind::LangevinParticles | MemberKind::EddyViscosityOde => return None,
         MemberKind::SphChannel => return Some(
             "a laminar or eddy-viscosity channel has no random stream: its members would all be the same run".into(),
         ),
         MemberKind::GlmParticles => {}
     }
-    match spec.model.mean.unwrap_or(MeanKind::Kernel) {
-        MeanKind::Kernel => None,
-        m => Some(format!(
+    match cfg.channel().langevin.as_ref().map(|l| l.mean) {
+        Some(MeanKind::Kernel) | None => None,
+        Some(m) => Some(format!(
             "with model.mean = \"{}\" every member's particles feel the mean of all members at every step, so a shard of them is another run; shards need model.mean = \"kernel\" (each member on its own); run it as one job, with output.checkpoint_every to survive the time limit",
             m.name()
         )),

@@ -6,6 +6,7 @@ pub mod estimate;
 pub mod glm;
 pub mod homogeneous;
 pub mod interrupt;
+pub mod loaded;
 pub mod members;
 pub mod merge;
 pub mod progress;
@@ -13,9 +14,10 @@ pub mod runner;
 pub mod slurm;
 pub mod sweep;
 
-use crate::config::{Loaded, MemberKind};
+use crate::config::MemberKind;
 use anyhow::Result;
 pub use estimate::{estimate, Estimate};
+pub use loaded::{load, load_text, resolve, Loaded, Resolved, Scene};
 use std::path::PathBuf;
 
 /// Command-line choices that are not part of the spec.
@@ -42,7 +44,7 @@ impl RunOptions {
 /// Run `loaded` and write `run.h5`, `summary.json` and plots into `opts.out`.
 /// Returns the summary.
 pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
-    match loaded.spec.members() {
+    match loaded.resolved.members {
         MemberKind::GlmParticles => glm::run(loaded, opts),
         MemberKind::SphChannel => channel::run(loaded, opts),
         MemberKind::LangevinParticles | MemberKind::EddyViscosityOde => {
@@ -58,10 +60,14 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
 /// warnings (a scheme's large known bias) to print.
 pub fn preflight(loaded: &Loaded) -> Result<Vec<String>> {
     let file = loaded.path.display();
-    let warnings = match loaded.spec.members() {
+    let warnings = match loaded.resolved.members {
         MemberKind::GlmParticles => {
-            let p = crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec);
-            let lm = p.langevin.as_ref().expect("a GLM scene");
+            let lm = loaded
+                .resolved
+                .channel()
+                .langevin
+                .as_ref()
+                .expect("a GLM scene");
             glm::reference::implied(&lm.closure, lm.k_from, lm.eps_from)
                 .map_err(|e| anyhow::anyhow!("{file}: {e:#}"))?;
             Vec::new()
@@ -80,13 +86,28 @@ pub fn preflight(loaded: &Loaded) -> Result<Vec<String>> {
 
 /// Resolved derived quantities, for `check`, with the run's [`estimate`].
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
-    let mut v = match loaded.spec.members() {
+    let mut v = match loaded.resolved.members {
         MemberKind::GlmParticles => glm::describe(loaded),
         MemberKind::SphChannel => channel::describe(loaded),
         MemberKind::LangevinParticles | MemberKind::EddyViscosityOde => {
             homogeneous::describe(loaded)
         }
     };
+    let r = &loaded.resolved;
+    v["ensemble"] = serde_json::json!({
+        "members": r.ensemble.members,
+        "seed": r.ensemble.seed,
+        "first_member": r.ensemble.first_member,
+        "store_members": r.stored_members(),
+        "noise_refine": r.noise_refine,
+    });
+    v["outputs"] = serde_json::json!({
+        "count": r.outputs.len(),
+        "end": r.end,
+        "average_from": r.average_from,
+        "checkpoint_every": r.checkpoint_every,
+        "plot": r.plot,
+    });
     if let Some(e) = estimate(loaded) {
         v["estimate"] = serde_json::json!({
             "steps": e.steps,
@@ -107,8 +128,10 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
 pub fn effective(loaded: &Loaded) -> serde_json::Value {
     let mut v = describe(loaded);
     if let Some(o) = v.as_object_mut() {
+        // What `resume --set` may change: the run's length and its outputs.
         o.remove("estimate");
         o.remove("steps");
+        o.remove("outputs");
     }
     v
 }
@@ -116,7 +139,7 @@ pub fn effective(loaded: &Loaded) -> serde_json::Value {
 /// A result or checkpoint file of `scene` for `loaded`: its resolved configuration and what
 /// this build made of it ([`effective`]) as root attributes.
 pub fn run_file(loaded: &Loaded, scene: &str) -> crate::io::RunFile {
-    let mut f = crate::io::RunFile::new(&loaded.resolved, scene, loaded.spec.ensemble.seed);
+    let mut f = crate::io::RunFile::new(&loaded.toml, scene, loaded.resolved.ensemble.seed);
     f.string_attrs
         .push(("effective".into(), effective(loaded).to_string()));
     f
@@ -262,7 +285,7 @@ pub fn resumable(
     if attr("kind")? != homogeneous::checkpoint::KIND {
         bail!("{shown}: not a langevin-sph checkpoint");
     }
-    let loaded = crate::config::load_text(&attr("config")?, path, sets)?;
+    let loaded = crate::run::load_text(&attr("config")?, path, sets)?;
     let Ok(stored) = attr("effective") else {
         bail!(
             "{shown}: no attribute `effective`: a checkpoint written by an earlier version of langevin-sph; continue it with the build that wrote it, or re-run"
@@ -280,7 +303,7 @@ pub fn resumable(
         .dataset("times")
         .and_then(|d| d.read_raw::<f64>())
         .map_err(|e| anyhow!("{shown}: times: {e}"))?;
-    let outputs = loaded.spec.time.outputs();
+    let outputs = &loaded.resolved.outputs;
     let n = done.len();
     if outputs.len() < n || outputs[..n] != done[..] {
         let last = done.last().copied().unwrap_or(0.0);
@@ -291,19 +314,15 @@ pub fn resumable(
     if extend && outputs.len() == n {
         bail!(
             "{shown}: the run is finished at time.end = {}; extend it with --set time.end=... (later, on the output grid)",
-            loaded.spec.time.end
+            loaded.resolved.end
         );
     }
-    let state = match loaded.spec.members() {
+    let state = match loaded.resolved.members {
         MemberKind::GlmParticles => {
-            let nb = crate::run::channel::profiles::Bins::new(
-                &crate::scene::poiseuille::Poiseuille::from_spec(&loaded.spec),
-            )
-            .count;
+            let nb = crate::run::channel::profiles::Bins::new(loaded.resolved.channel()).count;
             let st = glm::checkpoint::read(&file, &shown, nb)?;
-            let want: Vec<usize> = (0..loaded.spec.ensemble.members)
-                .map(|k| loaded.spec.ensemble.first_member + k)
-                .collect();
+            let e = &loaded.resolved.ensemble;
+            let want: Vec<usize> = (0..e.members).map(|k| e.first_member + k).collect();
             let have: Vec<usize> = st.members.iter().map(|m| m.index).collect();
             if have != want {
                 bail!("{shown}: holds members {have:?}, its configuration {want:?}");
@@ -318,11 +337,11 @@ pub fn resumable(
         )),
         MemberKind::LangevinParticles => {
             let members = homogeneous::checkpoint::read(&file, &shown)?;
-            if members.members.len() != loaded.spec.ensemble.members {
+            if members.members.len() != loaded.resolved.ensemble.members {
                 bail!(
                     "{shown}: holds {} members, its configuration {}",
                     members.members.len(),
-                    loaded.spec.ensemble.members
+                    loaded.resolved.ensemble.members
                 );
             }
             Resumed::Homogeneous(homogeneous::From::Members(members))
@@ -346,7 +365,7 @@ pub fn resume(loaded: &Loaded, state: Resumed, opts: &RunOptions) -> Result<serd
 /// steps this process took; and the Reynolds number is the file's own where it gives one
 /// (the solved 1-D channel's is that to rounding: 63999.999999999935), else the scene's.
 pub struct ChannelHead<'a> {
-    pub spec: &'a crate::config::EnsembleSpec,
+    pub cfg: &'a Resolved,
     pub scene: &'a crate::scene::poiseuille::Poiseuille,
     pub failure: Option<String>,
     pub particles: usize,
@@ -360,7 +379,7 @@ pub struct ChannelHead<'a> {
 
 impl ChannelHead<'_> {
     pub fn json(&self) -> serde_json::Value {
-        let members = self.spec.ensemble.members;
+        let members = self.cfg.ensemble.members;
         let rate = (self.fluid_particles * members) as f64
             * (self.steps - self.steps_resumed) as f64
             / self.wall_seconds.max(1e-12);
@@ -368,18 +387,18 @@ impl ChannelHead<'_> {
             "status": if self.failure.is_some() { "failed" } else { "ok" },
             "failure": self.failure,
             "scene": "poiseuille",
-            "variant": self.spec.model.variant.name(),
+            "variant": self.cfg.variant.name(),
             "dimension": self.scene.dimension,
             "particles": self.particles,
             "fluid_particles": self.fluid_particles,
             "steps": self.steps,
             "dt": self.dt,
-            "scheme": self.spec.scheme().name(),
+            "scheme": self.cfg.scheme.name(),
             "wall_seconds": self.wall_seconds,
             "threads": self.threads,
             "steps_resumed": self.steps_resumed,
             "particle_steps_per_second": rate,
-            "reynolds_target": self.spec.scene.reynolds.unwrap_or(self.scene.reynolds),
+            "reynolds_target": self.scene.reynolds_target,
         })
     }
 }

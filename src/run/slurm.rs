@@ -7,7 +7,7 @@
 //! - `submit.sh`: submits the array, then the merge with `--dependency=afterok:<array>`,
 //!   and prints both job ids and the output directory (`--submit` runs it).
 
-use crate::config::Loaded;
+use crate::run::Loaded;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -34,12 +34,12 @@ pub struct Plan<'a> {
 
 /// Write the scripts; returns their directory.
 pub fn write(plan: &Plan) -> Result<PathBuf> {
-    let spec = &plan.loaded.spec;
+    let cfg = &plan.loaded.resolved;
     let file = plan.ensemble.display();
-    if let Some(why) = crate::run::merge::unmergeable(spec) {
+    if let Some(why) = crate::run::merge::unmergeable(cfg) {
         bail!("{file}: its shards could not be merged: {why}");
     }
-    let (m, first) = (spec.ensemble.members, spec.ensemble.first_member);
+    let (m, first) = (cfg.ensemble.members, cfg.ensemble.first_member);
     if plan.shards == 0 || plan.shards > m {
         bail!(
             "--shards {}: allowed 1 to ensemble.members = {m}",
@@ -73,7 +73,7 @@ pub fn write(plan: &Plan) -> Result<PathBuf> {
     }
     let bin = std::env::current_exe().context("locating the langevin-sph binary")?;
     let ensemble = abs(plan.ensemble)?;
-    let name = spec.name.clone().unwrap_or_else(|| "langevin-sph".into());
+    let name = cfg.name.clone();
     let sets: String = plan
         .sets
         .iter()

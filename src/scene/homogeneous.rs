@@ -5,7 +5,7 @@
 use crate::closure::moments::MeanField;
 use crate::closure::point::{PointClosure, PointFields};
 use crate::closure::{mat_mul, production, transpose, Closure, M3};
-use crate::config::{EnsembleSpec, SceneKind};
+use crate::config::{EnsembleSpec, NuTSource, SceneKind};
 use crate::sde::{LinearPart, LinearStep, SdeSystem, Stage, StepError};
 
 /// Resolved parameters.
@@ -19,6 +19,10 @@ pub struct Homogeneous {
     pub frozen: bool,
     /// `(Ceps1, Ceps2)` when eps follows its model equation.
     pub epsilon_equation: Option<(f64, f64)>,
+    /// Where the eddy-viscosity model's `nu_T` comes from (`model.nu_t`).
+    pub nu_t: NuTSource,
+    /// Its mixing length for `nu_t = "mixing-length"` (m).
+    pub mixing_length: f64,
 }
 
 impl Homogeneous {
@@ -42,6 +46,8 @@ impl Homogeneous {
                     spec.model.ceps2.unwrap_or(1.92),
                 )
             }),
+            nu_t: spec.model.nu_t.unwrap_or_default(),
+            mixing_length: spec.model.mixing_length.unwrap_or(0.1),
         }
     }
 

@@ -63,6 +63,10 @@ pub struct Poiseuille {
     pub initial: InitialProfile,
     /// Bulk Reynolds number `e U_b / nu` of the steady solution.
     pub reynolds: f64,
+    /// The Reynolds number the run aims at: the file's `scene.reynolds` where it gives one
+    /// (the solved 1-D channel's is that to rounding), else the scene's.
+    #[serde(skip)]
+    pub reynolds_target: f64,
     pub turbulent: Option<TurbulentChannel>,
     /// Background pressure as a fraction of `rho_0 c_0^2`.
     pub background_pressure: f64,
@@ -188,6 +192,7 @@ impl Poiseuille {
             h,
             initial,
             reynolds,
+            reynolds_target: s.reynolds.unwrap_or(reynolds),
             background_pressure: s.background_pressure.unwrap_or(if turbulent.is_some() {
                 DEFAULT_TURBULENT_BACKGROUND
             } else {

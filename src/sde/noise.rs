@@ -17,8 +17,7 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// The finest refinement accepted (`2^20` steps per base step).
-pub const MAX_REFINE: u32 = 20;
+pub use crate::choice::{refinement, MAX_REFINE};
 
 /// One member's Wiener process: unit normals `xi` per step, `dW = sqrt(dt) xi`.
 #[derive(Clone, Debug)]
@@ -155,12 +154,6 @@ impl Brownian {
             self.fine[..2 * parents * dim].copy_from_slice(&next[..2 * parents * dim]);
         }
     }
-}
-
-/// `refine` such that `dt = base / 2^refine` (relative tolerance 1e-9), if there is one
-/// up to [`MAX_REFINE`].
-pub fn refinement(base: f64, dt: f64) -> Option<u32> {
-    (0..=MAX_REFINE).find(|&l| ((base / (1u64 << l) as f64) / dt - 1.0).abs() < 1e-9)
 }
 
 #[cfg(test)]

@@ -1,63 +1,7 @@
 //! Time-stepping schemes for [`SdeSystem`]s.
 
 use super::{blocks, midpoint, rms, Brownian, LinearStep, SdeSystem, Stage, StepError};
-use serde::{Deserialize, Serialize};
-
-/// A scheme, chosen per run (`integrator.scheme`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scheme {
-    /// `y += a dt + b dW`: weak order 1, strong order 1/2 (additive noise: 1).
-    EulerMaruyama,
-    /// Exact Ornstein–Uhlenbeck step of the linear part with frozen coefficients
-    /// (matrix exponential and exact noise covariance); stable for any `dt`. When the
-    /// coefficients at the predicted state differ, the step is repeated with them averaged
-    /// over the step and the same normals (the caveat of [`Scheme::Weak2`] applies). A
-    /// system without a linear part is refused (no silent fallback).
-    Exponential,
-    /// Predictor–corrector (Kloeden & Platen 15.5.4 for additive noise): weak order 2.
-    /// The second stage reuses the first stage's normals, so a diffusion that depends on
-    /// the state is integrated in the Stratonovich sense: a system whose noise depends on
-    /// the state only through mean fields should compute the second stage's mean fields
-    /// from the first stage (as `scene::homogeneous::LangevinMember` does), which keeps
-    /// each stage's noise additive.
-    Weak2,
-    /// Kick–drift–kick splitting for particle systems ([`super::split`]): velocity Verlet,
-    /// one evaluation of the rates per step (Heun takes two), with the system's exact
-    /// Ornstein–Uhlenbeck step in the middle when it has diffusion (BAOAB). Refused by a
-    /// system without positions and velocities.
-    KickDriftKick,
-}
-
-impl Scheme {
-    pub fn name(self) -> &'static str {
-        match self {
-            Scheme::EulerMaruyama => "euler-maruyama",
-            Scheme::Exponential => "exponential",
-            Scheme::Weak2 => "weak2",
-            Scheme::KickDriftKick => "kick-drift-kick",
-        }
-    }
-    /// Every scheme, for sweeps and for parsing.
-    pub const ALL: [Scheme; 4] = [
-        Scheme::EulerMaruyama,
-        Scheme::Exponential,
-        Scheme::Weak2,
-        Scheme::KickDriftKick,
-    ];
-}
-
-impl std::str::FromStr for Scheme {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Scheme::ALL
-            .into_iter()
-            .find(|x| x.name() == s)
-            .ok_or_else(|| {
-                format!("`{s}`: allowed euler-maruyama, exponential, weak2, kick-drift-kick")
-            })
-    }
-}
+pub use crate::choice::Scheme;
 
 /// Advances a system with a scheme; owns the work buffers so that a step allocates nothing
 /// (the exponential scheme's per-group matrices aside). A step is [`Integrator::begin`]

@@ -1,18 +1,7 @@
 //! Smoothing kernels `W_h(r)` with compact support `2h`, normalised in 2-D and 3-D.
 
-use serde::{Deserialize, Serialize};
+pub use crate::choice::KernelKind;
 use std::f64::consts::PI;
-
-/// Kernel family (`scene.kernel`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum KernelKind {
-    /// Wendland C2 (Wendland 1995; Dehnen & Aly 2012): `(1 - q/2)^4 (2q + 1)`.
-    #[default]
-    WendlandC2,
-    /// Monaghan & Lattanzio (1985) cubic B-spline.
-    CubicSpline,
-}
 
 /// A kernel of a given family, smoothing length and dimension.
 #[derive(Clone, Copy, Debug)]

@@ -2,41 +2,8 @@
 //! stress wall function or the reflection of particle PDF methods), its log law and the
 //! pair viscosity.
 
+pub use crate::choice::{PairViscosity, WallFunction};
 use crate::closure::wall::{LogLaw, DELTA_PLUS};
-use serde::{Deserialize, Serialize};
-
-/// How the walls pass the shear stress to the fluid in a turbulent channel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallFunction {
-    /// A stress wall function (after Ferrand et al. 2013): each near-wall fluid particle
-    /// takes `u*` from the log law at its own distance and velocity; its pairs with the
-    /// boundary particles carry the wall shear stress `u*^2` in place of their viscous
-    /// force, and its eddy viscosity is the mixing length's with the log-law gradient
-    /// `u*/(kappa z)`.
-    #[default]
-    Stress,
-    /// The paper's eq. 8 read literally: boundary particles stand for the flow at
-    /// `delta = 50 nu/u*` and carry the log-law velocity there and `nu_T = kappa u* delta`
-    /// in the viscous term and in eq. 7; `u*` from the log law at the interacting fluid
-    /// particle.
-    Paper,
-    /// GLM only: the wall condition of particle PDF methods for a log-law boundary
-    /// (Dreeben & Pope 1997): a particle crossing the plane `y_p` is reflected back with
-    /// `v' -> -v'`, `u' -> u' + alpha v'`, `alpha = 2 u*^2 / <v'^2>_p`, which removes
-    /// `u*^2` of streamwise momentum flux; the boundary pairs then carry pressure only.
-    Reflection,
-}
-
-impl WallFunction {
-    pub fn name(self) -> &'static str {
-        match self {
-            WallFunction::Stress => "stress",
-            WallFunction::Paper => "paper",
-            WallFunction::Reflection => "reflection",
-        }
-    }
-}
 
 /// The reflection of one particle's fluctuation at the plane `y_p` (Dreeben & Pope 1997):
 /// `v_in` the wall-normal fluctuation towards the wall (in the wall's inward frame, so
@@ -46,20 +13,6 @@ impl WallFunction {
 /// streamwise momentum into the wall is `u*^2`.
 pub fn reflect(u: f64, v_in: f64, alpha: f64) -> (f64, f64) {
     (u + alpha * v_in, -v_in)
-}
-
-/// How a pair's viscosity is formed from the two particles' total viscosities.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum PairViscosity {
-    /// `(nu_a + nu_b)/2`, the paper's eq. 5.
-    Arithmetic,
-    /// `(nu_b - nu_a)/ln(nu_b/nu_a)`: the exact conductance of a constant stress through a
-    /// linearly varying viscosity, as in the log layer (`nu_T = kappa u* z`), where the
-    /// arithmetic mean overstates the flux between the first two layers by 10 %. The
-    /// default: it brings the log-layer slope from 5.6 % to 4 % of the 1-D solution's.
-    #[default]
-    Logarithmic,
 }
 
 impl PairViscosity {

@@ -9,9 +9,9 @@ pub fn repo() -> PathBuf {
 }
 
 /// Load `ensembles/<file>` with `--set` overrides.
-pub fn load(file: &str, sets: &[&str]) -> langevin_sph::config::Loaded {
+pub fn load(file: &str, sets: &[&str]) -> langevin_sph::run::Loaded {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    langevin_sph::config::load(&repo().join("ensembles").join(file), &sets).unwrap()
+    langevin_sph::run::load(&repo().join("ensembles").join(file), &sets).unwrap()
 }
 
 /// `dim` independent Ornstein–Uhlenbeck processes `dy = -y/T dt + b dW`.

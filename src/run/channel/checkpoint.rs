@@ -28,7 +28,7 @@ fn frame_len(nb: usize) -> usize {
 /// Write the channel state `s` (profiles of `bins` bins) to `path`.
 pub fn write(
     path: &std::path::Path,
-    loaded: &crate::config::Loaded,
+    loaded: &crate::run::Loaded,
     s: &ChannelState,
     bins: usize,
 ) -> Result<()> {

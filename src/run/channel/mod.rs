@@ -7,10 +7,11 @@ pub mod plots;
 pub mod profiles;
 
 use super::RunOptions;
-use crate::config::{EnsembleSpec, Loaded};
+
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
 use crate::run::members::{self, Member, Members};
+use crate::run::{Loaded, Resolved};
 use crate::scene::poiseuille::Poiseuille;
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
@@ -58,18 +59,10 @@ pub struct ChannelRun {
     pub failure: Option<(RunFailure, Vec<f64>, f64)>,
 }
 
-/// The step the run uses: `integrator.dt`, or `cfl` times the scheme's stable step on
-/// the scene (so a resolution change keeps the same fraction of it).
-pub fn step_size(spec: &EnsembleSpec, scene: &Poiseuille) -> f64 {
-    spec.integrator
-        .dt
-        .unwrap_or_else(|| spec.integrator.cfl * scene.stable_step_limit(spec.scheme()))
-}
-
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
-    let spec = &loaded.spec;
-    let p = Poiseuille::from_spec(spec);
-    let dt = step_size(spec, &p);
+    let r = &loaded.resolved;
+    let p = r.channel();
+    let dt = r.dt;
     let (wall, glm) = (
         p.turbulent.as_ref().map(|t| t.wall_function),
         p.langevin.is_some(),
@@ -84,13 +77,13 @@ pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let mut v = json!({
         "scene": p,
         "wall_layers": p.wall_layers(),
-        "reynolds_number": spec.scene.reynolds.unwrap_or(p.reynolds),
+        "reynolds_number": p.reynolds_target,
         "body_force": p.body_force,
         "sound_speed": p.sound_speed,
-        "scheme": spec.scheme().name(),
+        "scheme": r.scheme.name(),
         "dt": dt,
-        "dt_limit": p.stable_step_limit(spec.scheme()),
-        "steps": crate::sde::march::step_count(&spec.time.outputs(), dt),
+        "dt_limit": p.stable_step_limit(r.scheme),
+        "steps": crate::sde::march::step_count(&r.outputs, dt),
         "particle_closure": p.particle_closure().name(),
         "passes": passes,
     });
@@ -140,7 +133,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> ChannelRun {
 
 /// Integrate, keeping checkpoints where `how` says, from its state if it has one.
 pub fn integrate_with(loaded: &Loaded, progress: bool, how: Resumable) -> ChannelRun {
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     match p.dimension {
         3 => integrate_d::<3>(loaded, p, progress, how),
         _ => integrate_d::<2>(loaded, p, progress, how),
@@ -153,10 +146,9 @@ fn integrate_d<const D: usize>(
     progress: bool,
     mut how: Resumable,
 ) -> ChannelRun {
-    let spec = &loaded.spec;
+    let r = &loaded.resolved;
     let (sys, y0) = p.build::<D>();
-    let dt_max = step_size(spec, &p);
-    let outputs = spec.time.outputs();
+    let (dt_max, outputs) = (r.dt, r.outputs.clone());
     let fluid = sys
         .kind
         .iter()
@@ -164,7 +156,7 @@ fn integrate_d<const D: usize>(
         .count();
     let kind = sys.kind.iter().map(|k| *k as u8).collect();
     let bins = Bins::new(&p);
-    let member = Member::new(0, sys, spec.scheme(), y0, None);
+    let member = Member::new(0, sys, r.scheme, y0, None);
     let record = Recorder {
         p: &p,
         bins: &bins,
@@ -271,13 +263,13 @@ impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
     }
 }
 
-/// The outputs the time average uses: `output.average_from` on, or the second half.
-fn averaged<'a>(r: &'a ChannelRun, spec: &EnsembleSpec) -> Vec<&'a ProfileFrame> {
-    let from = spec.output.average_from.unwrap_or(0.5 * spec.time.end);
+/// The outputs the time average uses: `output.average_from` on (the second half by
+/// default).
+fn averaged<'a>(r: &'a ChannelRun, cfg: &Resolved) -> Vec<&'a ProfileFrame> {
     let v: Vec<&ProfileFrame> = r
         .profiles
         .iter()
-        .filter(|f| f.time >= from - 1e-9 * spec.time.end)
+        .filter(|f| f.time >= cfg.average_from - 1e-9 * cfg.end)
         .collect();
     if v.is_empty() {
         r.profiles.last().into_iter().collect()
@@ -288,9 +280,9 @@ fn averaged<'a>(r: &'a ChannelRun, spec: &EnsembleSpec) -> Vec<&'a ProfileFrame>
 
 /// The wall-unit diagnostics of a turbulent run's time-averaged profile (`None` for a
 /// laminar scene or a run that stopped before its first output).
-pub fn wall_units(r: &ChannelRun, spec: &EnsembleSpec) -> Option<profiles::WallUnits> {
+pub fn wall_units(r: &ChannelRun, cfg: &Resolved) -> Option<profiles::WallUnits> {
     let bins = Bins::new(&r.scene);
-    let avg = averaged(r, spec);
+    let avg = averaged(r, cfg);
     if avg.is_empty() {
         return None;
     }

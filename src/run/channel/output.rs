@@ -21,12 +21,12 @@ pub struct Statistics<'a> {
 
 /// The statistics of `r`.
 pub fn statistics<'a>(loaded: &Loaded, r: &'a ChannelRun) -> Statistics<'a> {
-    let spec = &loaded.spec;
+    let cfg = &loaded.resolved;
     let bins = Bins::new(&r.scene);
     let turbulent = r.scene.turbulent.is_some();
     // One deterministic member: the SE of the average is across the averaged outputs
     // (what varies between them is the sliding of the particle layers).
-    let avg = averaged(r, spec);
+    let avg = averaged(r, cfg);
     let averages = profiles::quantities(turbulent)
         .into_iter()
         .map(|(name, get)| {
@@ -46,7 +46,7 @@ pub fn statistics<'a>(loaded: &Loaded, r: &'a ChannelRun) -> Statistics<'a> {
         Vec::new()
     };
     Statistics {
-        wall_units: turbulent.then(|| wall_units(r, spec)).flatten(),
+        wall_units: turbulent.then(|| wall_units(r, cfg)).flatten(),
         bins,
         avg,
         averages,
@@ -56,12 +56,11 @@ pub fn statistics<'a>(loaded: &Loaded, r: &'a ChannelRun) -> Statistics<'a> {
 
 /// `run.h5` of `r` from its statistics (docs/output.md).
 pub fn run_file(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> RunFile {
-    let spec = &loaded.spec;
     let (d, n, t_count) = (r.scene.dimension, r.kind.len(), r.frames.time.len());
     let nb = st.bins.count;
     let mut file = crate::run::run_file(loaded, "poiseuille");
     file.push_particle_kinds(&r.kind);
-    if spec.output.particles && spec.ensemble.store_members > 0 {
+    if loaded.resolved.stored_members() > 0 {
         file.push_member_frames(&crate::io::h5::MemberFrames {
             index: 0,
             particles: n,
@@ -176,9 +175,8 @@ pub fn run_file(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> RunFile {
 
 /// `summary.json` of `r` from its statistics.
 pub fn summary(loaded: &Loaded, r: &ChannelRun, st: &Statistics) -> serde_json::Value {
-    let spec = &loaded.spec;
     let mut summary = crate::run::ChannelHead {
-        spec,
+        cfg: &loaded.resolved,
         scene: &r.scene,
         failure: r.failure.as_ref().map(|f| f.0.to_string()),
         particles: r.kind.len(),
@@ -252,7 +250,7 @@ pub fn write(loaded: &Loaded, r: ChannelRun, opts: &RunOptions) -> Result<serde_
     }
     let summary = summary(loaded, &r, &st);
     crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
-    if loaded.spec.output.plot && !r.frames.time.is_empty() {
+    if loaded.resolved.plot && !r.frames.time.is_empty() {
         if r.scene.turbulent.is_some() {
             let (_, u_avg, u_se) = st
                 .averages

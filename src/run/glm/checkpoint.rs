@@ -25,7 +25,7 @@ pub type GlmState = Snapshot<GlmRecords>;
 /// Write the GLM state `s` (sums of `nb` bins) to `path`.
 pub fn write(
     path: &std::path::Path,
-    loaded: &crate::config::Loaded,
+    loaded: &crate::run::Loaded,
     s: &GlmState,
     nb: usize,
 ) -> Result<()> {

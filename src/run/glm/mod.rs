@@ -16,11 +16,12 @@ pub mod stats;
 pub mod summary;
 
 use super::RunOptions;
-use crate::config::{Loaded, MeanKind};
+use crate::config::MeanKind;
 use crate::error::RunFailure;
 use crate::io::{Dataset, RunFile};
 use crate::run::channel::profiles::Bins;
 use crate::run::members::{self, Members};
+use crate::run::Loaded;
 use crate::scene::poiseuille::Poiseuille;
 use crate::sde::Brownian;
 use crate::sph::{ParticleKind, SphSystem};
@@ -132,16 +133,17 @@ fn initial_fluctuations<const D: usize>(
 
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
     let mut v = crate::run::channel::describe(loaded);
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let cfg = &loaded.resolved;
+    let p = cfg.channel();
     let lm = p.langevin.as_ref().expect("a GLM scene");
     v["glm"] = json!({
-        "variant": loaded.spec.model.variant.name(),
+        "variant": cfg.variant.name(),
         "mean": lm.mean.name(),
         "pressure": lm.pressure.name(),
         "k_from": lm.k_from.name(),
         "epsilon": lm.eps_from.name(),
-        "members": loaded.spec.ensemble.members,
-        "random_numbers_per_step": 3 * p.fluid_particles() * loaded.spec.ensemble.members,
+        "members": cfg.ensemble.members,
+        "random_numbers_per_step": 3 * p.fluid_particles() * cfg.ensemble.members,
     });
     v
 }
@@ -156,7 +158,7 @@ pub fn integrate(loaded: &Loaded, progress: bool) -> GlmRun {
 
 /// Integrate, keeping checkpoints where `how` says, from its state if it has one.
 pub fn integrate_with(loaded: &Loaded, progress: bool, how: Resumable) -> GlmRun {
-    let p = Poiseuille::from_spec(&loaded.spec);
+    let p = loaded.resolved.channel().clone();
     integrate_d::<2>(loaded, p, progress, how)
 }
 
@@ -166,10 +168,9 @@ fn integrate_d<const D: usize>(
     progress: bool,
     mut how: Resumable,
 ) -> GlmRun {
-    let spec = &loaded.spec;
-    let e = &spec.ensemble;
-    let dt_max = crate::run::channel::step_size(spec, &p);
-    let outputs = spec.time.outputs();
+    let cfg = &loaded.resolved;
+    let e = &cfg.ensemble;
+    let (dt_max, outputs) = (cfg.dt, cfg.outputs.clone());
     let bins = Bins::new(&p);
     let mean = p.langevin.as_ref().map(|l| l.mean);
     let slab_pressure =
@@ -189,8 +190,8 @@ fn integrate_d<const D: usize>(
                 let (sys, mut y) = p.build::<D>();
                 initial_fluctuations(&p, &sys, &mut y, &mut rng);
                 let index = e.first_member + k;
-                let noise = Brownian::member(e.seed, index, spec.noise_refine());
-                Member::new(index, sys, spec.scheme(), y, Some(noise))
+                let noise = Brownian::member(e.seed, index, cfg.noise_refine);
+                Member::new(index, sys, cfg.scheme, y, Some(noise))
             })
             .collect();
     let own_weight = {
@@ -201,7 +202,7 @@ fn integrate_d<const D: usize>(
     let kind: Vec<u8> = members[0].sys.kind.iter().map(|k| *k as u8).collect();
     let fluid = kind.iter().filter(|k| **k == 0).count();
     let store: Vec<usize> = (0..members.len())
-        .filter(|&k| members[k].index < e.store_members && spec.output.particles)
+        .filter(|&k| members[k].index < cfg.stored_members())
         .collect();
     let record = Recorder {
         data: checkpoint::GlmRecords {

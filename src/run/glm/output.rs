@@ -120,11 +120,11 @@ pub fn statistics(loaded: &Loaded, r: &GlmRun) -> Result<Statistics> {
 
 /// `summary.json` of `r` from its statistics.
 pub fn summary(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Value {
-    let spec = &loaded.spec;
-    let m = spec.ensemble.members;
+    let e = &loaded.resolved.ensemble;
+    let m = e.members;
     let lm = r.scene.langevin.as_ref().expect("GLM");
     let mut summary = crate::run::ChannelHead {
-        spec,
+        cfg: &loaded.resolved,
         scene: &r.scene,
         failure: r.failure.as_ref().map(|f| f.0.to_string()),
         particles: r.kind.len(),
@@ -142,7 +142,7 @@ pub fn summary(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Valu
         ("k_from", json!(lm.k_from.name())),
         ("epsilon", json!(lm.eps_from.name())),
         ("members", json!(m)),
-        ("first_member", json!(spec.ensemble.first_member)),
+        ("first_member", json!(e.first_member)),
         ("own_weight", own_weight_summary(&r.own_weight)),
     ] {
         summary[key] = value;
@@ -206,11 +206,10 @@ pub fn summary(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Valu
 
 /// `run.h5` of `r` from its statistics (docs/output.md).
 pub fn run_file(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> RunFile {
-    let spec = &loaded.spec;
     let d = r.scene.dimension;
     let n = r.kind.len();
     let (bins, nb, nt) = (&st.bins, st.bins.count, r.time.len());
-    let m = spec.ensemble.members;
+    let m = loaded.resolved.ensemble.members;
     let mut file = crate::run::run_file(loaded, "poiseuille");
     file.push_particle_kinds(&r.kind);
     for (index, pos, vel, w) in &r.stored {
@@ -336,7 +335,7 @@ pub fn run_file(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> RunFile {
 pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json::Value> {
     let st = statistics(loaded, &r)?;
     let summary = summary(loaded, &r, &st);
-    if let (Some(av), true) = (&st.average, loaded.spec.output.plot) {
+    if let (Some(av), true) = (&st.average, loaded.resolved.plot) {
         plots::all(
             &r,
             &st.bins,

@@ -39,6 +39,8 @@ pub fn implied(closure: &Closure, k_from: KFrom, eps_from: EpsFrom) -> Result<Im
             shear_rate: 1.0,
             frozen: true,
             epsilon_equation: None,
+            nu_t: Default::default(),
+            mixing_length: 0.1,
         };
         crate::run::homogeneous::stationary(closure, &sc)
     };

@@ -5,8 +5,8 @@
 
 use super::stats::{self, MemberProfile};
 use super::GlmRun;
-use crate::config::Loaded;
 use crate::run::channel::profiles::Bins;
+use crate::run::Loaded;
 use serde_json::json;
 
 /// A particle's own weight in its mean at the start: the two bins nearest the lower wall
@@ -33,10 +33,9 @@ pub struct Averages {
 }
 
 pub fn averages(r: &GlmRun, loaded: &Loaded) -> Option<Averages> {
-    let spec = &loaded.spec;
-    let from = spec.output.average_from.unwrap_or(0.5 * spec.time.end);
+    let cfg = &loaded.resolved;
     let idx: Vec<usize> = (0..r.time.len())
-        .filter(|&k| r.time[k] >= from - 1e-9 * spec.time.end)
+        .filter(|&k| r.time[k] >= cfg.average_from - 1e-9 * cfg.end)
         .collect();
     let idx = if idx.is_empty() {
         r.time.len().checked_sub(1).into_iter().collect()

@@ -6,9 +6,9 @@
 use super::{HomogeneousRun, MemberResult};
 use crate::closure::eddy::EddyViscosity;
 use crate::closure::Closure;
-use crate::config::Loaded;
 use crate::io::h5::{read_all, Dataset, RunFile};
 use crate::run::members::{self, Member, Members, Snapshot};
+use crate::run::Loaded;
 use crate::scene::homogeneous::{Homogeneous, MemberState};
 use crate::sde::{march, SdeSystem};
 use anyhow::{bail, Result};
@@ -20,7 +20,7 @@ pub type EddyState = Snapshot<Vec<MemberState>>;
 /// Push the records (`states`) into a checkpoint.
 fn push(f: &mut RunFile, loaded: &Loaded, states: &[MemberState]) {
     f.string_attrs.push(("driver".into(), "eddy".into()));
-    members::push_times(f, &loaded.spec.time.outputs()[..states.len()]);
+    members::push_times(f, &loaded.resolved.outputs[..states.len()]);
     f.push(Dataset::f64(
         "/eddy/states",
         vec![states.len(), super::STATE_LEN],
@@ -48,12 +48,11 @@ impl crate::sde::Carries for EddyViscosity {}
 
 /// The eddy-viscosity model: k alone, through the same integrator without diffusion.
 /// The scene's eddy-viscosity model: the closure's C_mu, the model card's nu_T source.
-pub(super) fn model(loaded: &Loaded, sc: &Homogeneous, closure: &Closure) -> EddyViscosity {
-    let spec = &loaded.spec;
+pub(super) fn model(sc: &Homogeneous, closure: &Closure) -> EddyViscosity {
     EddyViscosity {
         c_mu: closure.c_mu,
-        nu_t: spec.model.nu_t.unwrap_or_default(),
-        mixing_length: spec.model.mixing_length.unwrap_or(0.1),
+        nu_t: sc.nu_t,
+        mixing_length: sc.mixing_length,
         omega: sc.omega,
         grad_u: sc.grad_u(),
         eps_equation: sc.epsilon_equation,
@@ -110,11 +109,10 @@ pub(super) fn integrate_eddy(
     how: super::Resumable,
     from: Option<EddyState>,
 ) -> Result<HomogeneousRun> {
-    let spec = &loaded.spec;
-    let ev = model(loaded, &sc, &closure);
+    let ev = model(&sc, &closure);
     let mut y = vec![sc.k, sc.omega * sc.k];
     y.truncate(ev.dim());
-    let member = Member::new(0, ev, spec.scheme(), y, None);
+    let member = Member::new(0, ev, loaded.resolved.scheme, y, None);
     let record = Recorder {
         sc: &sc,
         loaded,

@@ -12,11 +12,12 @@ pub use stats::{Stats, TimeAverage};
 
 use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
 use crate::closure::{Closure, M3};
-use crate::config::{Loaded, Variant};
+use crate::config::Variant;
 use crate::ensemble::member_streams;
 use crate::error::RunFailure;
 use crate::run::members::{Member, Members};
 use crate::run::runner::Outcome;
+use crate::run::Loaded;
 use crate::scene::homogeneous::{Homogeneous, LangevinMember, MemberState};
 use crate::sde::linear::euler_spectral_radius;
 use crate::sde::Brownian;
@@ -62,20 +63,11 @@ pub struct HomogeneousRun {
     pub threads: usize,
 }
 
-/// The default step: `cfl / max(omega, |S|)`.
-pub(crate) fn default_dt(loaded: &Loaded, sc: &Homogeneous) -> f64 {
-    loaded
-        .spec
-        .integrator
-        .dt
-        .unwrap_or(loaded.spec.integrator.cfl / sc.omega.max(sc.shear_rate.abs()))
-}
-
 pub fn describe(loaded: &Loaded) -> serde_json::Value {
-    let sc = Homogeneous::from_spec(&loaded.spec);
-    let dt = default_dt(loaded, &sc);
-    let steps = crate::sde::march::step_count(&loaded.spec.time.outputs(), dt);
-    json!({"scene": sc, "dt": dt, "steps": steps, "scheme": loaded.spec.scheme().name(),
+    let cfg = &loaded.resolved;
+    let (sc, dt) = (cfg.homogeneous(), cfg.dt);
+    let steps = crate::sde::march::step_count(&cfg.outputs, dt);
+    json!({"scene": sc, "dt": dt, "steps": steps, "scheme": cfg.scheme.name(),
            "omega_dt": sc.omega * dt, "shear_dt": sc.shear_rate * dt})
 }
 
@@ -111,7 +103,7 @@ fn check_stability(scheme: Scheme, a: &M3, dt: f64) -> Result<()> {
 /// `1/(1 - omega dt/2)` of the exact one. A warning when the traces differ by more than
 /// 1 %; none for the other schemes (exact, or second order).
 pub fn scheme_bias(loaded: &Loaded, setup: &Setup) -> Option<String> {
-    if loaded.spec.scheme() != Scheme::EulerMaruyama {
+    if loaded.resolved.scheme != Scheme::EulerMaruyama {
         return None;
     }
     let (a, q, dt) = (setup.initial_drift, setup.initial_noise, setup.dt);
@@ -234,17 +226,17 @@ pub struct Setup {
 
 /// The set-up of a Langevin ensemble (the eddy-viscosity variant has its own driver).
 pub fn setup(loaded: &Loaded) -> Result<Setup> {
-    let spec = &loaded.spec;
-    let sc = Homogeneous::from_spec(spec);
-    let mut closure = Closure::from_spec(&spec.model);
-    let times = spec.time.outputs();
+    let cfg = &loaded.resolved;
+    let sc = cfg.homogeneous().clone();
+    let mut closure = cfg.closure.clone();
+    let times = cfg.outputs.clone();
     if sc.frozen && closure.variant != Variant::EddyViscosity {
         // Frozen means every coefficient: a consistent C0 is frozen at its stationary
         // value, the fixed point of C0 -> R (Lyapunov) -> P/eps -> C0 (eq. 14).
         let c0 = stationary_c0(&closure, &sc)?;
         closure.c0 = crate::closure::C0Mode::Fixed(c0);
     }
-    let dt = default_dt(loaded, &sc);
+    let dt = cfg.dt;
     let mf = sc.mean_field();
     let r0 = {
         let k = sc.k;
@@ -262,7 +254,7 @@ pub fn setup(loaded: &Loaded) -> Result<Setup> {
         c0_init,
         crate::closure::production(&r0, &mf.grad_u) / eps0,
     );
-    check_stability(spec.scheme(), &initial_drift, dt)?;
+    check_stability(cfg.scheme, &initial_drift, dt)?;
     let ref_dt = 0.01 / sc.omega.max(sc.shear_rate.abs());
     let exact = moments::integrate_moments(
         &mf,
@@ -282,7 +274,7 @@ pub fn setup(loaded: &Loaded) -> Result<Setup> {
     .into_iter()
     .map(|m| m.0)
     .collect();
-    let eddy_viscosity = eddy::exact(&eddy::model(loaded, &sc, &closure), &sc, &times);
+    let eddy_viscosity = eddy::exact(&eddy::model(&sc, &closure), &sc, &times);
     Ok(Setup {
         scene: sc,
         closure,
@@ -346,11 +338,9 @@ pub fn integrate_with(
     progress: bool,
     mut resume: Resumable,
 ) -> Result<HomogeneousRun> {
-    let spec = &loaded.spec;
-    if spec.members() == crate::config::MemberKind::EddyViscosityOde {
-        let sc = Homogeneous::from_spec(spec);
-        let closure = Closure::from_spec(&spec.model);
-        let dt = default_dt(loaded, &sc);
+    let cfg = &loaded.resolved;
+    if cfg.members == crate::config::MemberKind::EddyViscosityOde {
+        let (sc, closure, dt) = (cfg.homogeneous().clone(), cfg.closure.clone(), cfg.dt);
         let from = match resume.from.take() {
             Some(From::Eddy(s)) => Some(s),
             Some(From::Members(_)) => {
@@ -358,24 +348,21 @@ pub fn integrate_with(
             }
             None => None,
         };
-        return eddy::integrate_eddy(loaded, sc, closure, spec.time.outputs(), dt, resume, from);
+        let times = cfg.outputs.clone();
+        return eddy::integrate_eddy(loaded, sc, closure, times, dt, resume, from);
     }
     let setup = setup(loaded)?;
-    let m = spec.ensemble.members;
-    let store = if spec.output.particles {
-        spec.ensemble.store_members
-    } else {
-        0
-    };
-    let first = spec.ensemble.first_member;
+    let m = cfg.ensemble.members;
+    let store = cfg.stored_members();
+    let first = cfg.ensemble.first_member;
     let scene = &setup.scene;
-    let members: Vec<Member<LangevinMember>> = member_streams(spec.ensemble.seed, first, m)
+    let members: Vec<Member<LangevinMember>> = member_streams(cfg.ensemble.seed, first, m)
         .into_par_iter()
         .enumerate()
         .map(|(i, rng)| {
-            let noise = Brownian::member(spec.ensemble.seed, first + i, spec.noise_refine());
+            let noise = Brownian::member(cfg.ensemble.seed, first + i, cfg.noise_refine);
             let sys = LangevinMember::new(setup.closure.clone(), setup.mf, scene.particles);
-            member::start(first + i, scene, sys, spec.scheme(), rng, noise).keeping_no_last_good()
+            member::start(first + i, scene, sys, cfg.scheme, rng, noise).keeping_no_last_good()
         })
         .collect();
     let index: Vec<usize> = members.iter().map(|m| m.index).collect();

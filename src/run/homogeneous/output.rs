@@ -3,10 +3,10 @@
 use super::stats::max_z;
 use super::{stationary, HomogeneousRun, Stats};
 use crate::closure::{anisotropy, M3};
-use crate::config::Loaded;
 use crate::error::RunFailure;
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use crate::io::Dataset;
+use crate::run::Loaded;
 use crate::run::RunOptions;
 use anyhow::Result;
 use serde_json::json;
@@ -70,7 +70,7 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
     let mut file = crate::run::run_file(loaded, r.scene.kind);
     let n = r.scene.particles;
     file.push_particle_kinds(&vec![0; n]);
-    let first = loaded.spec.ensemble.first_member;
+    let first = loaded.resolved.ensemble.first_member;
     for (i, mem) in r.members.iter().enumerate() {
         let m = first + i;
         if let Some(v) = &mem.velocities {
@@ -185,7 +185,7 @@ pub fn write(loaded: &Loaded, r: HomogeneousRun, opts: &RunOptions) -> Result<se
     file.write(&opts.out.join("run.h5"))?;
     let summary = summarize(loaded, &r, &s, failure.as_ref());
     crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
-    if loaded.spec.output.plot && nt > 1 {
+    if loaded.resolved.plot && nt > 1 {
         plot_stresses(&r, &s, &opts.out.join("reynolds_stress.png"))?;
         plot_k(&r, &s, &opts.out.join("k.png"))?;
     }
@@ -241,7 +241,7 @@ fn summarize(
         "steps": r.steps,
         "dt": r.dt,
         "omega_dt": crate::io::plot::tidy(r.scene.omega * r.dt),
-        "scheme": loaded.spec.scheme().name(),
+        "scheme": loaded.resolved.scheme.name(),
         "wall_seconds": r.wall_seconds,
         "threads": r.threads,
         "steps_resumed": r.steps_resumed,

@@ -4,8 +4,8 @@
 //! the next step, and its counters, under `/members` (docs/output.md). What a scene
 //! records at the outputs goes beside it, in the scene's own group.
 
-use crate::config::Loaded;
 use crate::io::h5::{read_all, Dataset, RunFile};
+use crate::run::Loaded;
 use crate::sde::Brownian;
 use anyhow::{anyhow, bail, Result};
 

@@ -19,9 +19,9 @@ pub mod checkpoint;
 pub use checkpoint::MemberState;
 
 use super::runner::{Outcome, Stop};
-use crate::config::Loaded;
 use crate::error::RunFailure;
 use crate::io::h5::{Dataset, RunFile};
+use crate::run::Loaded;
 use crate::sde::{march, Brownian, Carries, Integrator, Scheme, SdeSystem};
 use anyhow::{bail, Result};
 use rayon::prelude::*;
@@ -366,7 +366,7 @@ impl<'a, S: SdeSystem + Carries + Send, R: Record<S>> Members<'a, S, R> {
     }
 
     fn drive_outputs<X>(&mut self, how: &super::Resumable<X>) -> Outcome {
-        let every = self.loaded.spec.output.checkpoint_every;
+        let every = self.loaded.resolved.checkpoint_every;
         let outputs = self.outputs;
         let outcome = super::runner::drive(self, outputs, every, how);
         self.pb.finish_and_clear();

@@ -5,12 +5,11 @@
 //! own stable step, so that every scheme is seen where it is cheapest.
 
 use super::{axis, write_csv, Axes};
-use crate::config::Loaded;
 use crate::error::ConfigError;
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use crate::run::channel;
+use crate::run::Loaded;
 use crate::run::RunOptions;
-use crate::scene::poiseuille::Poiseuille;
 use crate::sde::Scheme;
 use anyhow::{Context, Result};
 
@@ -54,16 +53,9 @@ impl Row {
     }
 }
 
-/// The scene at `nx` (not validated: to read its step limits).
-fn scene_at(base: &Loaded, nx: usize) -> Poiseuille {
-    let mut spec = base.spec.clone();
-    spec.scene.nx = Some(nx);
-    Poiseuille::from_spec(&spec)
-}
-
 /// Run every combination (each run uses all threads), then write the CSV and the plot.
 pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
-    let nx0 = Poiseuille::from_spec(&base.spec).nx;
+    let nx0 = base.resolved.channel().nx;
     let schemes = axis(
         &axes.schemes,
         vec![Scheme::KickDriftKick, Scheme::Weak2, Scheme::EulerMaruyama],
@@ -77,20 +69,27 @@ pub fn run(base: &Loaded, axes: &Axes, opts: &RunOptions) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for &scheme in &schemes {
         for &nx in &nxs {
-            let scene = scene_at(base, nx);
-            let dts = if axes.dts.is_empty() {
-                let limit = scene.stable_step_limit(scheme);
-                vec![limit, 0.5 * limit, 0.25 * limit]
-            } else {
-                axes.dts.clone()
+            // The scheme's stable step at this resolution, from the resolved scene (a
+            // resolution the scene refuses, or a scheme that cannot serve it, is refused
+            // at every dt, by its row).
+            let limit = base
+                .with(|s| {
+                    s.integrator.dt = None;
+                    s.scene.nx = Some(nx);
+                })
+                .map_or(f64::NAN, |l| l.resolved.channel().stable_step_limit(scheme));
+            let dts = match (axes.dts.is_empty(), limit.is_nan()) {
+                (true, false) => vec![limit, 0.5 * limit, 0.25 * limit],
+                (true, true) => vec![f64::NAN],
+                (false, _) => axes.dts.clone(),
             };
             for dt in dts {
                 let point = base.with(|s| {
                     s.integrator.scheme = Some(scheme);
-                    s.integrator.dt = Some(dt);
+                    s.integrator.dt = (!dt.is_nan()).then_some(dt);
                     s.scene.nx = Some(nx);
                 });
-                let row = one(point, scheme, dt, dt / scene.stable_step_limit(scheme), nx);
+                let row = one(point, scheme, dt, dt / limit, nx);
                 if opts.progress {
                     println!("{}", row.csv());
                 }
@@ -136,7 +135,7 @@ fn one(point: Result<Loaded, ConfigError>, scheme: Scheme, dt: f64, cfl: f64, nx
         row.message = f.to_string();
         return row;
     }
-    row.error = match channel::wall_units(&r, &loaded.spec) {
+    row.error = match channel::wall_units(&r, &loaded.resolved) {
         Some(w) => w.error_vs_1d,
         None => r.errors.last().map_or(f64::NAN, |e| e.rel_l2),
     };
@@ -185,7 +184,7 @@ fn plots(
     if series.is_empty() {
         return Ok(());
     }
-    let turbulent = Poiseuille::from_spec(&base.spec).turbulent.is_some();
+    let turbulent = base.resolved.channel().turbulent.is_some();
     plot(
         &out.join("sweep-error.png"),
         &Figure {

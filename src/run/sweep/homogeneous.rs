@@ -6,11 +6,10 @@
 //! plots of error against wall time and of the strong error against dt.
 
 use super::{axis, write_csv, Axes};
-use crate::config::Loaded;
 use crate::io::plot::{plot, short, Figure, Legend, Series, Shape};
-use crate::run::homogeneous::{default_dt, integrate};
+use crate::run::homogeneous::integrate;
+use crate::run::Loaded;
 use crate::run::RunOptions;
-use crate::scene::homogeneous::Homogeneous;
 use crate::sde::noise::refinement;
 use crate::sde::Scheme;
 use anyhow::{bail, Context, Result};
@@ -73,9 +72,9 @@ impl Row {
 /// Fill empty axes: exponential, weak2, Euler–Maruyama; dt x {8, 4, 2, 1, 1/2} of the
 /// file's dt; N/4 and N; M/4 (at least 2) and M.
 fn resolve(base: &Loaded, axes: &Axes) -> Axes {
-    let sc = Homogeneous::from_spec(&base.spec);
-    let dt0 = default_dt(base, &sc);
-    let (n, m) = (sc.particles, base.spec.ensemble.members);
+    let cfg = &base.resolved;
+    let dt0 = cfg.dt;
+    let (n, m) = (cfg.homogeneous().particles, cfg.ensemble.members);
     Axes {
         schemes: axis(
             &axes.schemes,
@@ -229,7 +228,7 @@ fn one(
             return (row, None);
         }
     };
-    let sc = Homogeneous::from_spec(&loaded.spec);
+    let sc = loaded.resolved.homogeneous();
     row.omega_dt = crate::io::plot::tidy(sc.omega * dt);
     row.shear_dt = crate::io::plot::tidy(sc.shear_rate * dt);
     let r = match integrate(&loaded, false) {

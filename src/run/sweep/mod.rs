@@ -28,7 +28,7 @@ pub struct Axes {
 
 /// Run the sweep the scene calls for; axes that do not apply to it are refused.
 pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Result<()> {
-    let base = config::load(path, sets)?;
+    let base = crate::run::load(path, sets)?;
     let file = path.display();
     if base.spec.scene.kind.is_homogeneous() {
         if !axes.nx.is_empty() {
@@ -40,10 +40,10 @@ pub fn run(path: &Path, sets: &[String], axes: &Axes, opts: &RunOptions) -> Resu
         if !axes.particles.is_empty() || !axes.members.is_empty() {
             bail!("{file}: --particles and --members apply to homogeneous ensembles; a channel sweep takes --nx (particles across)");
         }
-        if base.spec.members() == config::MemberKind::GlmParticles {
+        if base.resolved.members == config::MemberKind::GlmParticles {
             bail!(
                 "{file}: key model.variant: sweep serves the laminar and eddy-viscosity channels and the homogeneous ensembles, not yet a GLM channel (\"{}\"); run each point with `run` and compare their summary.json",
-                base.spec.model.variant.name()
+                base.resolved.variant.name()
             );
         }
         let rows = channel::run(&base, axes, opts)?;
