@@ -46,8 +46,8 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
     for dt in [2e-3, 0.5] {
         let mut y = y0.clone();
         for &i in &fluid {
-            sys.lfields.mean_u[i] = [y[n * 2 + 2 * i], 0.0, 0.0];
-            sys.lfields.coef[i] = Coefficients { k, eps, c0, g };
+            sys.fields.mean_u[i] = [y[n * 2 + 2 * i], 0.0, 0.0];
+            sys.fields.coef[i] = Coefficients { k, eps, c0, g };
         }
         let mut noise = langevin_sph::sde::Brownian::new(11, 0);
         let mut xi = Vec::new();
@@ -67,7 +67,7 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
             if step >= relax && (step - relax).is_multiple_of(every) {
                 let w = &y[y.len() - n..];
                 for &i in &fluid {
-                    let m = sys.lfields.mean_u[i];
+                    let m = sys.fields.mean_u[i];
                     samples.push([y[n * 2 + 2 * i] - m[0], y[n * 2 + 2 * i + 1], w[i]]);
                 }
             }
@@ -412,7 +412,7 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
                 y[2 * n + 2 * i + 1] = rng.random_range(-0.07..0.07);
                 let m = y.len() - n + i;
                 y[m] = rng.random_range(-0.05..0.05);
-                sys.lfields.coef[i].k = rng.random_range(0.0..1.0);
+                sys.fields.coef[i].k = rng.random_range(0.0..1.0);
             }
             (sys, y)
         })
@@ -442,7 +442,7 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
                     b.0[a][c] += f[a] * f[c];
                 }
             }
-            b.1 += sys.lfields.coef[i].k;
+            b.1 += sys.fields.coef[i].k;
             b.2 += 1;
         }
         for (b, (r, k, n)) in want.iter().enumerate() {

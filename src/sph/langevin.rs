@@ -110,30 +110,6 @@ impl LangevinModel {
     }
 }
 
-/// Per fluid particle: the mean fields and the closure's coefficients of the last
-/// evaluation (what the next O step uses).
-#[derive(Clone, Debug, Default)]
-pub struct LangevinFields {
-    /// `<u>` (three components; `<w> = 0` in a 2-D scene).
-    pub mean_u: Vec<[f64; 3]>,
-    /// `grad <u>`, embedded in 3 x 3.
-    pub grad: Vec<M3>,
-    /// The Reynolds stress the mean operator gives at the particle.
-    pub stress: Vec<M3>,
-    pub coef: Vec<Coefficients>,
-}
-
-impl LangevinFields {
-    pub fn new(n: usize) -> Self {
-        Self {
-            mean_u: vec![[0.0; 3]; n],
-            grad: vec![[[0.0; 3]; 3]; n],
-            stress: vec![[[0.0; 3]; 3]; n],
-            coef: vec![Coefficients::default(); n],
-        }
-    }
-}
-
 /// A mean profile across the channel (bins of equal width from `y = 0`), from all
 /// members: `U(y)`, `dU/dy` and the Reynolds stress, interpolated linearly between bin
 /// centres (held constant beyond the outer centres).

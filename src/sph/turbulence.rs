@@ -58,18 +58,6 @@ impl WallModel {
     }
 }
 
-/// Per-particle fields of the eddy-viscosity passes (fluid particles; 0 for walls).
-#[derive(Clone, Debug, Default)]
-pub struct TurbulenceFields {
-    /// Eddy viscosity (m^2/s).
-    pub nu_t: Vec<f64>,
-    /// `d<u_x>/dy` the model used (the SPH gradient, or the log law at near-wall
-    /// particles with the stress wall function).
-    pub dudy: Vec<f64>,
-    /// Friction velocity of near-wall particles (NaN elsewhere).
-    pub u_star: Vec<f64>,
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

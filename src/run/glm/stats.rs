@@ -257,7 +257,7 @@ pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -
         let yi = pos[i][1];
         let b = bins.of(yi);
         let u = sys.velocity3(vel, w, i);
-        let c = &sys.lfields.coef[i];
+        let c = &sys.fields.coef[i];
         let (node, f) = SlabMean::node(yi, bins.width, nb);
         // The interval this particle's mean is interpolated in: 0 for (b - 1, b), 1 for (b, b + 1).
         let side = node + 1 - b;

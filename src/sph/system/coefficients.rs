@@ -22,15 +22,15 @@ impl<const D: usize> SphSystem<D> {
         }
         let mut v = Vec::with_capacity(self.n() * Self::carried_len());
         for i in 0..self.n() {
-            let c = &self.lfields.coef[i];
-            v.extend(self.lfields.mean_u[i]);
-            v.extend(self.lfields.grad[i].iter().flatten());
-            v.extend(self.lfields.stress[i].iter().flatten());
+            let c = &self.fields.coef[i];
+            v.extend(self.fields.mean_u[i]);
+            v.extend(self.fields.grad_mean_u[i].iter().flatten());
+            v.extend(self.fields.stress[i].iter().flatten());
             v.extend([c.k, c.eps, c.c0]);
             v.extend(c.g.iter().flatten());
             v.push(self.fields.u_star[i]);
-            v.extend(self.tangent[i]);
-            v.extend([f64::from(self.wall[i].0), self.wall[i].1]);
+            v.extend(self.fields.tangent[i]);
+            v.extend([f64::from(self.fields.wall[i].0), self.fields.wall[i].1]);
         }
         v
     }
@@ -54,15 +54,15 @@ impl<const D: usize> SphSystem<D> {
         let m3 =
             |s: &[f64]| -> M3 { std::array::from_fn(|i| std::array::from_fn(|j| s[3 * i + j])) };
         for (i, s) in v.chunks_exact(len).enumerate() {
-            self.lfields.mean_u[i] = [s[0], s[1], s[2]];
-            self.lfields.grad[i] = m3(&s[3..12]);
-            self.lfields.stress[i] = m3(&s[12..21]);
-            let c = &mut self.lfields.coef[i];
+            self.fields.mean_u[i] = [s[0], s[1], s[2]];
+            self.fields.grad_mean_u[i] = m3(&s[3..12]);
+            self.fields.stress[i] = m3(&s[12..21]);
+            let c = &mut self.fields.coef[i];
             (c.k, c.eps, c.c0) = (s[21], s[22], s[23]);
             c.g = m3(&s[24..33]);
             self.fields.u_star[i] = s[33];
-            self.tangent[i] = std::array::from_fn(|k| s[34 + k]);
-            self.wall[i] = (s[34 + D] as u8, s[35 + D]);
+            self.fields.tangent[i] = std::array::from_fn(|k| s[34 + k]);
+            self.fields.wall[i] = (s[34 + D] as u8, s[35 + D]);
         }
         Ok(())
     }
@@ -84,15 +84,15 @@ impl<const D: usize> SphSystem<D> {
                 if this.kind[a] != ParticleKind::Fluid {
                     return Ok(([[0.0; 3]; 3], Default::default()));
                 }
-                let (w, z) = this.wall[a];
-                let mut g = this.lfields.grad[a];
+                let (w, z) = this.fields.wall[a];
+                let mut g = this.fields.grad_mean_u[a];
                 // The paper's boundary particles enter eq. 7 themselves.
                 if this.is_near_wall(a) && tm.wall_function != WallFunction::Paper {
                     let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
                     g = [[0.0; 3]; 3];
                     g[0][1] = sign * us / (tm.law.kappa * z);
                 }
-                lm.coefficients(&g, z, &this.lfields.stress[a])
+                lm.coefficients(&g, z, &this.fields.stress[a])
                     .map(|c| (g, c))
                     .map_err(|e| format!("fluid particle {a} at y = {:.4e} m: {e}", z))
             })
@@ -100,8 +100,8 @@ impl<const D: usize> SphSystem<D> {
         for (a, r) in out.into_iter().enumerate() {
             match r {
                 Ok((g, c)) => {
-                    self.lfields.grad[a] = g;
-                    self.lfields.coef[a] = c;
+                    self.fields.grad_mean_u[a] = g;
+                    self.fields.coef[a] = c;
                 }
                 Err(e) => {
                     self.pending.get_or_insert(e);

@@ -16,7 +16,7 @@ impl<const D: usize> SphSystem<D> {
         );
         if self.slab_pressure() {
             // No pressure between particles: the mean pressure acts in `drift`.
-            self.pressure.iter_mut().for_each(|p| *p = 0.0);
+            self.fields.p.iter_mut().for_each(|p| *p = 0.0);
         } else {
             let this = &*self;
             let pressure: Vec<f64> = (0..self.n())
@@ -24,10 +24,10 @@ impl<const D: usize> SphSystem<D> {
                 .with_min_len(this.grain)
                 .map(|a| match this.kind[a] {
                     ParticleKind::Fluid => this.kernel_pressure(rho, a),
-                    ParticleKind::Wall => this.pressure[a],
+                    ParticleKind::Wall => this.fields.p[a],
                 })
                 .collect();
-            self.pressure = pressure;
+            self.fields.p = pressure;
         }
         self.slab_fields(pos);
     }
@@ -63,7 +63,7 @@ impl<const D: usize> SphSystem<D> {
                     stress: [[0.0; 3]; 3],
                 };
                 if !fluid(a) {
-                    return Ok((this.pressure[a], empty));
+                    return Ok((this.fields.p[a], empty));
                 }
                 let p = this.kernel_pressure(rho, a);
                 let mut u_ref = this.velocity3(vel, w, a);
@@ -85,11 +85,11 @@ impl<const D: usize> SphSystem<D> {
             match r {
                 Ok((p, f)) => {
                     if self.kind[a] == ParticleKind::Fluid {
-                        self.pressure[a] = p;
+                        self.fields.p[a] = p;
                     }
-                    self.lfields.mean_u[a] = f.mean;
-                    self.lfields.grad[a] = f.grad;
-                    self.lfields.stress[a] = f.stress;
+                    self.fields.mean_u[a] = f.mean;
+                    self.fields.grad_mean_u[a] = f.grad;
+                    self.fields.stress[a] = f.stress;
                 }
                 Err(e) => {
                     self.pending.get_or_insert(e);
@@ -127,9 +127,9 @@ impl<const D: usize> SphSystem<D> {
         for a in 0..self.kind.len() {
             if self.kind[a] == ParticleKind::Fluid {
                 let (u, dudy, r) = slab.at(pos[a][1]);
-                self.lfields.mean_u[a] = [u, 0.0, 0.0];
-                self.lfields.grad[a] = [[0.0, dudy, 0.0], [0.0; 3], [0.0; 3]];
-                self.lfields.stress[a] = r;
+                self.fields.mean_u[a] = [u, 0.0, 0.0];
+                self.fields.grad_mean_u[a] = [[0.0, dudy, 0.0], [0.0; 3], [0.0; 3]];
+                self.fields.stress[a] = r;
             }
         }
     }

@@ -38,7 +38,7 @@ impl<const D: usize> SphSystem<D> {
                 })
             })
             .collect();
-        self.grad = grad;
+        self.fields.grad_u = grad;
     }
 
     /// Pass [`Pass::EddyViscosity`]: the closure's `nu_T` at each fluid particle from its
@@ -56,7 +56,7 @@ impl<const D: usize> SphSystem<D> {
                 if this.kind[a] != ParticleKind::Fluid {
                     return (0.0, 0.0);
                 }
-                let (w, z) = this.wall[a];
+                let (w, z) = this.fields.wall[a];
                 if tm.wall_function == WallFunction::Stress && this.is_near_wall(a) {
                     // dU/dy seen from the lower wall is positive, from the upper negative.
                     let (us, sign) = (this.u_star(a), this.p.walls[w as usize].inward);
@@ -64,7 +64,7 @@ impl<const D: usize> SphSystem<D> {
                     let nu_t = this.closure.nu_t([[0.0, g, 0.0], [0.0; 3], [0.0; 3]], z);
                     return (nu_t, sign * us / (tm.law.kappa * z));
                 }
-                let g = &this.grad[a];
+                let g = &this.fields.grad_u[a];
                 let g3 = std::array::from_fn(|i| {
                     std::array::from_fn(|j| if i < D && j < D { g[i][j] } else { 0.0 })
                 });

@@ -19,14 +19,14 @@ impl<const D: usize> SphSystem<D> {
             .with_min_len(this.grain)
             .map(|a| match this.kind[a] {
                 ParticleKind::Fluid => this.kernel_mean_at(vel, rho, a, false),
-                ParticleKind::Wall => ([0.0; 3], this.pressure[a]),
+                ParticleKind::Wall => ([0.0; 3], this.fields.p[a]),
             })
             .collect();
         for (a, &(u, p)) in first.iter().enumerate() {
             if self.kind[a] == ParticleKind::Fluid {
-                self.pressure[a] = p;
+                self.fields.p[a] = p;
             }
-            self.lfields.mean_u[a] = u;
+            self.fields.mean_u[a] = u;
         }
         // With the paper's boundary particles the means change near the walls first.
         if !self.passes.contains(&Pass::WallMeans) {
@@ -53,14 +53,14 @@ impl<const D: usize> SphSystem<D> {
             .collect();
         for (a, u) in near.into_iter().enumerate() {
             if let Some(u) = u {
-                self.lfields.mean_u[a] = u;
+                self.fields.mean_u[a] = u;
             }
         }
         self.kernel_closures(vel, rho, w, true);
     }
 
     /// `grad <u>` and the stress of every fluid particle from the means in
-    /// `lfields.mean_u` ([`Self::kernel_closure_at`]).
+    /// `fields.mean_u` ([`Self::kernel_closure_at`]).
     pub(super) fn kernel_closures(
         &mut self,
         vel: &[[f64; D]],
@@ -69,7 +69,7 @@ impl<const D: usize> SphSystem<D> {
         walls: bool,
     ) {
         let this = &*self;
-        let mean = &self.lfields.mean_u;
+        let mean = &self.fields.mean_u;
         let out: Vec<(M3, M3)> = (0..self.n())
             .into_par_iter()
             .with_min_len(this.grain)
@@ -79,8 +79,8 @@ impl<const D: usize> SphSystem<D> {
             })
             .collect();
         for (a, (g, r)) in out.into_iter().enumerate() {
-            self.lfields.grad[a] = g;
-            self.lfields.stress[a] = r;
+            self.fields.grad_mean_u[a] = g;
+            self.fields.stress[a] = r;
         }
     }
 
@@ -106,7 +106,7 @@ impl<const D: usize> SphSystem<D> {
             match (self.kind[b], wall_u) {
                 (ParticleKind::Fluid, _) => {
                     u.add(wt, &self.velocity3(vel, &[], b));
-                    p.add(wt, &[self.pressure[b]]);
+                    p.add(wt, &[self.fields.p[b]]);
                 }
                 (ParticleKind::Wall, Some(uw)) => u.add(wt, &uw),
                 (ParticleKind::Wall, None) => {}
@@ -198,7 +198,7 @@ impl<const D: usize> SphSystem<D> {
         let mut p = KernelSum::<1>::default();
         self.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
             if self.kind[b] == ParticleKind::Fluid {
-                p.add(self.p.mass / rho[b] * wab, &[self.pressure[b]]);
+                p.add(self.p.mass / rho[b] * wab, &[self.fields.p[b]]);
             }
         });
         p.shepard()[0]

@@ -23,14 +23,16 @@ use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
 use crate::closure::M3;
 use crate::config::{MeanKind, ViscousForm};
 use crate::sde::{SdeSystem, Split, StepError};
-use crate::sph::langevin::{EnsembleCloud, LangevinFields, SlabMean};
-use crate::sph::turbulence::{TurbulenceFields, WallFunction, WallModel};
+use crate::sph::langevin::{EnsembleCloud, SlabMean};
+use crate::sph::turbulence::{WallFunction, WallModel};
+pub use fields::{Field, Fields};
 use rayon::prelude::*;
 
 // Each pass in its own file (the system owns the state layout and runs the pass list):
 mod coefficients;
 mod coupled_means;
 mod eddy;
+pub mod fields;
 mod kernel_means;
 mod pairs;
 mod sde;
@@ -131,42 +133,42 @@ impl Pass {
         self,
         wall: Option<WallFunction>,
         langevin: bool,
-    ) -> (&'static [&'static str], &'static [&'static str]) {
+    ) -> (&'static [Field], &'static [Field]) {
+        use Field::*;
         match (self, langevin) {
-            (Pass::PairForces, _) if wall.is_none() => {
-                (&["pairs", "x", "u", "rho", "p"], &["du/dt", "drho/dt"])
-            }
-            (Pass::DensityPressure, _) => (&["x", "rho"], &["pairs", "p"]),
-            (Pass::WallFriction, false) => (&["x", "u"], &["wall", "u*", "tangent"]),
+            (Pass::PairForces, _) if wall.is_none() => (&[Pairs, X, U, Rho, P], &[DuDt, DrhoDt]),
+            (Pass::DensityPressure, _) => (&[X, Rho], &[Pairs, P]),
+            (Pass::WallFriction, false) => (&[X, U], &[Wall, UStar, Tangent]),
             // Under the GLM the log law sees the particle's mean velocity.
-            (Pass::WallFriction, true) => (&["x", "<u>"], &["wall", "u*", "tangent"]),
-            (Pass::VelocityGradient, _) => (&["pairs", "u", "rho", "u*", "tangent"], &["grad u"]),
-            (Pass::EddyViscosity, _) => (&["grad u", "wall", "u*"], &["nu_T", "dU/dy"]),
+            (Pass::WallFriction, true) => (&[X, MeanU], &[Wall, UStar, Tangent]),
+            (Pass::VelocityGradient, _) => (&[Pairs, U, Rho, UStar, Tangent], &[GradU]),
+            (Pass::EddyViscosity, _) => (&[GradU, Wall, UStar], &[NuT, DuDy]),
             // The kernel mean over the member's pairs, or the slab / the ensemble cloud
             // the runner set; `p` becomes `<p>`.
-            (Pass::MeanFields, _) => (
-                &["pairs", "x", "u", "w'", "rho", "p"],
-                &["<u>", "p", "grad <u>", "R"],
-            ),
+            (Pass::MeanFields, _) => (&[Pairs, X, U, WPrime, Rho, P], &[MeanU, P, GradMeanU, R]),
             (Pass::WallMeans, _) => (
-                &["pairs", "u", "w'", "rho", "<u>", "wall", "u*", "tangent"],
-                &["<u>", "grad <u>", "R"],
+                &[Pairs, U, WPrime, Rho, MeanU, Wall, UStar, Tangent],
+                &[MeanU, GradMeanU, R],
             ),
-            (Pass::LangevinCoefficients, _) => (
-                &["grad <u>", "R", "wall", "u*"],
-                &["grad <u>", "k", "eps", "C0", "G"],
-            ),
+            (Pass::LangevinCoefficients, _) => {
+                (&[GradMeanU, R, Wall, UStar], &[GradMeanU, K, Eps, C0, G])
+            }
             (Pass::PairForces, false) => (
-                &[
-                    "pairs", "x", "u", "rho", "p", "nu_T", "wall", "u*", "tangent",
-                ],
-                &["du/dt", "drho/dt"],
+                &[Pairs, X, U, Rho, P, NuT, Wall, UStar, Tangent],
+                &[DuDt, DrhoDt],
             ),
             (Pass::PairForces, true) => (
-                &["pairs", "x", "u", "rho", "p", "wall", "u*", "tangent"],
-                &["du/dt", "drho/dt"],
+                &[Pairs, X, U, Rho, P, Wall, UStar, Tangent],
+                &[DuDt, DrhoDt],
             ),
         }
+    }
+
+    /// Every field the passes of `list` write, in order (with repeats).
+    pub fn written(list: &[Pass], wall: Option<WallFunction>, langevin: bool) -> Vec<Field> {
+        list.iter()
+            .flat_map(|p| p.io(wall, langevin).1.iter().copied())
+            .collect()
     }
 
     pub fn name(self) -> &'static str {
@@ -192,26 +194,18 @@ pub struct SphSystem<const D: usize> {
     pub closure: ParticleClosure,
     /// The turbulent channel's wall treatment (None: laminar).
     pub wall_model: Option<WallModel>,
-    /// The per-particle eddy viscosity and wall fields (empty in a laminar run).
-    pub fields: TurbulenceFields,
-    /// Per fluid particle: its nearer wall and the distance to it (empty in a laminar
-    /// run). A particle is near-wall when its kernel support reaches that wall.
-    wall: Vec<(u8, f64)>,
-    /// Unit vector along the tangential velocity of near-wall particles.
-    tangent: Vec<[f64; D]>,
-    /// The velocity gradient of each fluid particle (eq. 7, corrected).
-    grad: Vec<[[f64; D]; D]>,
+    /// The field store: every per-particle field the passes write ([`Fields`]; a
+    /// particle is near-wall when its kernel support reaches its nearer wall,
+    /// `fields.wall`).
+    pub fields: Fields<D>,
     /// For a wall particle: index of its wall and its distance behind it.
     wall_of: Vec<(u8, f64)>,
     eta2: f64,
     cells: CellList<D>,
-    pressure: Vec<f64>,
     /// Drift evaluations so far (neighbour-search builds).
     pub evaluations: u64,
     /// Fluid particles put back above the reflection plane so far ([`SphParams::reflect_at`]).
     pub reflections: u64,
-    /// The GLM's per-particle fields (empty without it).
-    pub lfields: LangevinFields,
     /// The slab mean profile across members, set by the runner before each step and
     /// between its stages (`model.mean = "slab"`).
     pub slab: Option<SlabMean>,
@@ -318,39 +312,23 @@ impl<const D: usize> SphSystem<D> {
             wall_model.as_ref().map(|t| t.wall_function),
             langevin.is_some(),
         );
-        let mut fields = TurbulenceFields::default();
-        let (mut wall, mut tangent, mut grad) = (Vec::new(), Vec::new(), Vec::new());
-        if wall_model.is_some() {
-            fields = TurbulenceFields {
-                nu_t: vec![0.0; n],
-                dudy: vec![0.0; n],
-                u_star: vec![f64::NAN; n],
-            };
-            wall = vec![(0, f64::INFINITY); n];
-            tangent = vec![[0.0; D]; n];
-            grad = vec![[[0.0; D]; D]; n];
-        }
+        let wall_function = wall_model.as_ref().map(|t| t.wall_function);
+        let fields = Fields::for_writes(
+            n,
+            &Pass::written(&passes, wall_function, langevin.is_some()),
+        );
         Self {
             p,
             kind,
             passes,
             wall_model,
             fields,
-            wall,
-            tangent,
-            grad,
             wall_of,
             eta2,
             cells,
-            pressure: vec![0.0; n],
             evaluations: 0,
             reflections: 0,
             extra: if langevin.is_some() && D == 2 { n } else { 0 },
-            lfields: if langevin.is_some() {
-                LangevinFields::new(n)
-            } else {
-                LangevinFields::default()
-            },
             closure,
             slab: None,
             cloud: None,
@@ -403,7 +381,7 @@ impl<const D: usize> SphSystem<D> {
 
     /// `u' = u - <u>` of particle `i` (three components), with the last mean fields.
     fn fluctuation(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
-        let (u, mean) = (self.velocity3(vel, w, i), &self.lfields.mean_u[i]);
+        let (u, mean) = (self.velocity3(vel, w, i), &self.fields.mean_u[i]);
         std::array::from_fn(|k| u[k] - mean[k])
     }
 
@@ -421,17 +399,18 @@ impl<const D: usize> SphSystem<D> {
 
     /// `G_i (u_i - <u>_i)` of fluid particle `i` with the last coefficients.
     fn g_fluctuation(&self, vel: &[[f64; D]], w: &[f64], i: usize) -> [f64; 3] {
-        let g = &self.lfields.coef[i].g;
+        let g = &self.fields.coef[i].g;
         let f = self.fluctuation(vel, w, i);
         std::array::from_fn(|k| (0..3).map(|j| g[k][j] * f[j]).sum())
     }
 
-    /// Total viscosity `nu + nu_T` of particle `a`.
+    /// Total viscosity `nu + nu_T` of particle `a` (`nu` where no pass writes `nu_T`:
+    /// laminar, and the GLM, whose particles carry the turbulent stress themselves).
     #[inline]
     fn total_nu(&self, a: usize) -> f64 {
-        match self.wall_model {
+        match self.fields.nu_t.get(a) {
             None => self.p.nu,
-            Some(_) => self.p.nu + self.fields.nu_t[a],
+            Some(nu_t) => self.p.nu + nu_t,
         }
     }
 
@@ -450,7 +429,7 @@ impl<const D: usize> SphSystem<D> {
     /// Whether fluid particle `a`'s kernel support reaches its nearer wall.
     #[inline]
     fn is_near_wall(&self, a: usize) -> bool {
-        self.wall[a].1 < self.p.kernel.support()
+        self.fields.wall[a].1 < self.p.kernel.support()
     }
 
     /// Run the field passes at state `y` (the pair pass aside): the per-particle fields
@@ -466,7 +445,8 @@ impl<const D: usize> SphSystem<D> {
                 Pass::DensityPressure => {
                     self.cells.build(pos);
                     let eos = self.p.eos;
-                    self.pressure
+                    self.fields
+                        .p
                         .par_iter_mut()
                         .zip(rho)
                         .with_min_len(self.grain)
@@ -494,7 +474,7 @@ mod tests {
 
     #[test]
     fn every_pass_reads_the_state_or_what_an_earlier_pass_wrote() {
-        let state = ["x", "u", "rho", "w'"];
+        let state = Field::STATE;
         for wall in [
             None,
             Some(WallFunction::Stress),
@@ -505,19 +485,51 @@ mod tests {
                 if langevin && wall.is_none() {
                     continue;
                 }
-                let mut written: Vec<&str> = state.to_vec();
+                let mut written: Vec<Field> = state.to_vec();
                 for pass in Pass::list(wall, langevin) {
                     let (reads, writes) = pass.io(wall, langevin);
                     for r in reads {
                         assert!(
                             written.contains(r),
-                            "{} reads {r} before any pass writes it ({wall:?}, GLM {langevin})",
-                            pass.name()
+                            "{} reads {} before any pass writes it ({wall:?}, GLM {langevin})",
+                            pass.name(),
+                            r.name()
                         );
                     }
                     written.extend(writes);
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod store_tests {
+    use super::*;
+
+    /// The store holds what the pass list writes, and nothing else: a laminar system the
+    /// pressure alone, the eddy-viscosity channel no GLM fields, the GLM no `nu_T`.
+    #[test]
+    fn the_field_store_holds_what_the_passes_write() {
+        let store = |wall: Option<WallFunction>, langevin: bool| {
+            let written = Pass::written(&Pass::list(wall, langevin), wall, langevin);
+            Fields::<2>::for_writes(10, &written)
+        };
+        let lam = store(None, false);
+        assert_eq!(lam.p.len(), 10);
+        assert_eq!(lam.bytes_per_particle(10), 8);
+        let ev = store(Some(WallFunction::Stress), false);
+        assert_eq!(
+            (ev.nu_t.len(), ev.u_star.len(), ev.grad_u.len()),
+            (10, 10, 10)
+        );
+        assert!(ev.mean_u.is_empty() && ev.coef.is_empty());
+        let glm = store(Some(WallFunction::Reflection), true);
+        assert_eq!(
+            (glm.mean_u.len(), glm.coef.len(), glm.u_star.len()),
+            (10, 10, 10)
+        );
+        assert!(glm.nu_t.is_empty() && glm.grad_u.is_empty());
+        assert!(glm.u_star.iter().all(|u| u.is_nan()));
     }
 }

@@ -19,7 +19,7 @@ impl<const D: usize> SphSystem<D> {
     ) -> ([f64; D], f64) {
         let p = &self.p;
         let ra = rho[a];
-        let pa2 = self.pressure[a] / (ra * ra);
+        let pa2 = self.fields.p[a] / (ra * ra);
         let turb = if TURB { self.wall_model.as_ref() } else { None };
         let nu_a = if TURB { self.total_nu(a) } else { p.nu };
         let mut acc = p.body_force;
@@ -93,7 +93,7 @@ impl<const D: usize> SphSystem<D> {
             }
         }
         self.field_passes(&ye);
-        self.pressure.iter_mut().for_each(|p| *p = 0.0);
+        self.fields.p.iter_mut().for_each(|p| *p = 0.0);
         let (pos, vel, rho) = self.unpack(&ye);
         let turbulent = self.wall_model.is_some();
         let (cells, kernel) = (&self.cells, &self.p.kernel);
@@ -204,7 +204,7 @@ impl<const D: usize> SphSystem<D> {
                     None => self.p.nu,
                     Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
                 };
-                (rho[b], self.pressure[b] / (rho[b] * rho[b]), du, du, nu_ab)
+                (rho[b], self.fields.p[b] / (rho[b] * rho[b]), du, du, nu_ab)
             }
             ParticleKind::Wall => {
                 let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
@@ -281,7 +281,7 @@ impl<const D: usize> SphSystem<D> {
                 continue;
             }
             let (xa, ra) = (&pos[a], rho[a]);
-            let pa2 = self.pressure[a] / (ra * ra);
+            let pa2 = self.fields.p[a] / (ra * ra);
             let nu_a = self.total_nu(a);
             self.cells.for_each_neighbour(xa, |b, r, r2| {
                 if b == a {

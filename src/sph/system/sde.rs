@@ -70,11 +70,11 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         b.g.clear();
         b.q.clear();
         b.xi_at.clear();
-        let coef = &self.lfields.coef;
+        let coef = &self.fields.coef;
         for i in (0..n).filter(|&i| self.kind[i] == ParticleKind::Fluid) {
             b.comps
                 .push(std::array::from_fn(|c| self.noise_component(3 * i + c)));
-            b.mean.push(self.lfields.mean_u[i]);
+            b.mean.push(self.fields.mean_u[i]);
             b.g.push(coef[i].g);
             b.q.push(coef[i].c0 * coef[i].eps);
             b.xi_at.push(3 * i);
@@ -126,7 +126,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             if self.kind[i] != ParticleKind::Fluid {
                 continue;
             }
-            let c = &self.lfields.coef[i];
+            let c = &self.fields.coef[i];
             let s = (c.c0 * c.eps).max(0.0).sqrt();
             for k in 0..D {
                 b[n * D + i * D + k] = s;
@@ -151,7 +151,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let fluid = |i: usize| self.kind[i] == ParticleKind::Fluid;
         let mut a = Vec::with_capacity(n * D * D);
         for i in 0..n {
-            let g = &self.lfields.coef[i].g;
+            let g = &self.fields.coef[i].g;
             for k in 0..D {
                 for j in 0..D {
                     a.push(if fluid(i) { g[k][j] } else { 0.0 });
@@ -172,7 +172,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
                 a: (0..n)
                     .map(|i| {
                         if fluid(i) {
-                            self.lfields.coef[i].g[2][2]
+                            self.fields.coef[i].g[2][2]
                         } else {
                             0.0
                         }

@@ -10,7 +10,7 @@ impl<const D: usize> SphSystem<D> {
     #[inline]
     pub(super) fn paper_boundary(&self, tm: &WallModel, a: usize) -> ([f64; D], f64) {
         let (speed, nu_t) = tm.paper_boundary(self.u_star(a), self.p.nu);
-        let t = &self.tangent[a];
+        let t = &self.fields.tangent[a];
         (std::array::from_fn(|i| speed * t[i]), self.p.nu + nu_t)
     }
 
@@ -44,7 +44,7 @@ impl<const D: usize> SphSystem<D> {
                 // force carry the wall stress u*^2 across d_a + d_b.
                 let us = self.u_star(a);
                 let g = us * us / nu_a * (d_a + d_b);
-                let t = &self.tangent[a];
+                let t = &self.fields.tangent[a];
                 (std::array::from_fn(|i| g * t[i]), nu_a)
             }
             // Pressure only: the reflection at y_p carries the wall stress.
@@ -70,7 +70,7 @@ impl<const D: usize> SphSystem<D> {
         let p = &self.p;
         let (pos, vel, rho) = self.unpack(y);
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
-        let pa2 = self.pressure[a] / (ra * ra);
+        let pa2 = self.fields.p[a] / (ra * ra);
         let (turb, nu_a) = (self.wall_model.as_ref(), self.total_nu(a));
         let mut acc = [0.0; D];
         // The walls stand still, so the cells of the last evaluation hold them where
@@ -103,11 +103,12 @@ impl<const D: usize> SphSystem<D> {
         let walls = &self.p.walls;
         let kind = &self.kind;
         // Under the GLM the log law sees the particle's mean velocity, not its own.
-        let mean_u = self.closure.langevin().map(|_| &self.lfields.mean_u);
-        self.wall
+        let mean_u = self.closure.langevin().map(|_| &self.fields.mean_u);
+        self.fields
+            .wall
             .par_iter_mut()
             .zip(self.fields.u_star.par_iter_mut())
-            .zip(self.tangent.par_iter_mut())
+            .zip(self.fields.tangent.par_iter_mut())
             .with_min_len(self.grain)
             .enumerate()
             .for_each(|(i, ((wall, us), t))| {
@@ -201,7 +202,7 @@ impl<const D: usize> SphSystem<D> {
             self.reflections += 1;
             // The eddy-viscosity channel's mean flow has no wall-normal velocity.
             let mean_n = if glm {
-                self.lfields.mean_u[i][w.axis.min(2)]
+                self.fields.mean_u[i][w.axis.min(2)]
             } else {
                 0.0
             };
@@ -212,7 +213,7 @@ impl<const D: usize> SphSystem<D> {
             let alpha = match tm.wall_function {
                 WallFunction::Reflection => {
                     let us = self.fields.u_star[i];
-                    let vv = self.lfields.stress[i][w.axis.min(2)][w.axis.min(2)];
+                    let vv = self.fields.stress[i][w.axis.min(2)][w.axis.min(2)];
                     if vv.is_nan() || vv <= 0.0 || us.is_nan() {
                         return Err(StepError::new(format!(
                             "fluid particle {i} crossed the reflection plane y_p = {y_p:.3e} m with <v'^2>_p = {vv:.3e} and u* = {us:.3e}: the reflection coefficient 2 u*^2/<v'^2>_p is undefined"
@@ -222,7 +223,7 @@ impl<const D: usize> SphSystem<D> {
                 }
                 _ => 0.0,
             };
-            let t = self.tangent[i];
+            let t = self.fields.tangent[i];
             let (_, v_out) = crate::sph::turbulence::reflect(0.0, v_in, alpha);
             vel[i][w.axis] = mean_n + w.inward * v_out;
             for k in 0..D {
