@@ -298,6 +298,31 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
         assert_eq!(o.status.code(), Some(2), "{set}: {err}");
         assert!(err.contains(says), "{set}: {err}");
     }
+    // The self-consistent options refuse what they cannot serve.
+    for (sets, says) in [
+        (
+            &["model.leave_one_out=true", "model.mean=slab"][..],
+            "use model.mean = \"kernel\"",
+        ),
+        (
+            &["model.leave_one_out=true", "model.wall_function=paper"][..],
+            "use \"stress\" or \"reflection\"",
+        ),
+        (
+            &["model.conserve_momentum=true", "integrator.scheme=exponential"][..],
+            "the bin means couple them",
+        ),
+    ] {
+        let mut c = bin();
+        c.arg("check").arg(repo().join("ensembles/channel-glm.toml"));
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        let o = c.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{sets:?}: {err}");
+        assert!(err.contains(says), "{sets:?}: {err}");
+    }
     // The paper's boundary particles enter the kernel mean: no other mean takes them.
     for mean in ["slab", "ensemble-kernel"] {
         let o = bin()
@@ -615,7 +640,7 @@ fn with_the_slab_pressure_the_particles_carry_the_langevin_shear_stress() {
 #[test]
 fn the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take() {
     for wall in ["stress", "paper"] {
-        let ((d, se), (d0, se0), fl) = momentum_balance(wall);
+        let ((d, se), (d0, se0), fl) = momentum_balance(wall, &[]);
         eprintln!(
             "{wall}: dU_b/dt - (F + f_w + f_L) = {d:.5} +- {se:.5}; without f_L {d0:.5} +- {se0:.5}; f_L = {fl:.5}"
         );
@@ -624,28 +649,38 @@ fn the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take()
     }
 }
 
+/// With `model.conserve_momentum` the Langevin drift sums to zero in every bin of every
+/// member (its recorded force `f_L` is zero to rounding) and the flow feels none of it:
+/// the bulk acceleration is the body force and the wall's pull within 4 SE of the 8
+/// members, where the paper's drift (test above) pushes it by `f_L` = 0.6 F.
+#[test]
+fn a_momentum_conserving_drift_leaves_the_bulk_to_the_body_force_and_the_wall() {
+    let ((d, se), (d0, se0), fl) = momentum_balance("stress", &["model.conserve_momentum=true"]);
+    eprintln!("conserving: dU_b/dt - (F + f_w + f_L) = {d:.5} +- {se:.5}; without f_L {d0:.5} +- {se0:.5}; f_L = {fl:.3e}");
+    assert!(fl.abs() < 1e-12, "f_L = {fl}");
+    assert!(d0.abs() < 4.0 * se0, "{d0} +- {se0}");
+}
+
 /// The balance of [`the_bulk_acceleration_is_the_body_force_and_what_the_wall_and_the_mean_take`]
 /// under wall treatment `wall`: the difference with and without the mean operator's
 /// force (mean, SE across members) and that force.
 #[allow(clippy::needless_range_loop, clippy::type_complexity)]
-fn momentum_balance(wall: &str) -> ((f64, f64), (f64, f64), f64) {
+fn momentum_balance(wall: &str, extra: &[&str]) -> ((f64, f64), (f64, f64), f64) {
     use langevin_sph::run::glm::stats::{profiles, MemberSums};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("balance");
     let wall_set = format!("model.wall_function={wall}");
-    let o = run(
-        &out,
-        &[
-            "ensemble.members=8",
-            "scene.nx=20",
-            "time.end=0.5",
-            "time.output_every=0.05",
-            "output.average_from=0.25",
-            "output.plot=false",
-            &wall_set,
-        ],
-        2,
-    );
+    let mut sets = vec![
+        "ensemble.members=8",
+        "scene.nx=20",
+        "time.end=0.5",
+        "time.output_every=0.05",
+        "output.average_from=0.25",
+        "output.plot=false",
+        &wall_set,
+    ];
+    sets.extend(extra);
+    let o = run(&out, &sets, 2);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let t = dataset(&out, "/profiles/time");
     let nb = dataset(&out, "/profiles/y").len();
@@ -825,4 +860,63 @@ fn every_glm_ensemble_closes_its_closures_energy_budget() {
         );
     }
     assert_eq!(seen, 3);
+}
+
+/// `model.leave_one_out`: on the lattice with a linear profile `u = a + b y` and a
+/// Gaussian fluctuation of one particle, the fit gives every fluid particle, the first row
+/// included, the profile at its own height (exact: first-order consistent), its gradient,
+/// and leaves the particle's own velocity out of its mean; eq. 16's mean is off in the
+/// first row by the centroid's shift (0.36 dx into the fluid) and leans towards a
+/// particle's own fluctuation by its own weight (0.25).
+#[test]
+fn the_leave_one_out_fit_is_exact_for_a_linear_profile_and_blind_to_the_particle_itself() {
+    let profile = |y: f64| 0.7 + 30.0 * y;
+    let means = |sets: &[&str], kick: Option<usize>| {
+        let loaded = load("channel-glm.toml", sets);
+        let p = loaded.resolved.channel().clone();
+        let (mut sys, mut y) = p.build::<2>();
+        let n = sys.n();
+        for i in 0..n {
+            y[2 * n + 2 * i] = profile(y[2 * i + 1]);
+            y[2 * n + 2 * i + 1] = 0.0;
+        }
+        if let Some(k) = kick {
+            y[2 * n + 2 * k] += 1.0;
+        }
+        sys.field_passes(&y);
+        (p, sys, y)
+    };
+    let (p, sys, y) = means(&["model.leave_one_out=true"], None);
+    let (_, paper, _) = means(&[], None);
+    let n = sys.n();
+    let (mut worst, mut first_paper) = (0.0f64, 0.0f64);
+    for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+        let yi = y[2 * i + 1];
+        worst = worst.max((sys.fields.mean_u[i][0] - profile(yi)).abs());
+        // (Near a wall the coefficients pass puts the log law's gradient in its place.)
+        if sys.fields.wall[i].1 >= 2.0 * p.h {
+            let g = sys.fields.grad_mean_u[i][0][1];
+            assert!((g - 30.0).abs() < 1e-8, "{g}");
+        }
+        if yi < p.dx {
+            first_paper = first_paper.max(paper.fields.mean_u[i][0] - profile(yi));
+        }
+    }
+    assert!(
+        worst < 1e-10,
+        "leave-one-out off a linear profile by {worst}"
+    );
+    // Eq. 16 in the first row: the centroid's shift times the gradient.
+    assert!(first_paper > 0.3 * p.dx * 30.0, "{first_paper}");
+    // One particle's own kick: its leave-one-out mean does not see it, eq. 16's takes its
+    // own weight of it.
+    let k = (0..n)
+        .find(|&i| sys.kind[i] == ParticleKind::Fluid && (y[2 * i + 1] - 0.05).abs() < p.dx)
+        .unwrap();
+    let (_, loo, yk) = means(&["model.leave_one_out=true"], Some(k));
+    let (_, eq16, _) = means(&[], Some(k));
+    let base = profile(yk[2 * k + 1]);
+    assert!((loo.fields.mean_u[k][0] - base).abs() < 1e-10);
+    let lean = eq16.fields.mean_u[k][0] - base;
+    assert!((lean - 0.246).abs() < 0.01, "eq. 16 leans by {lean}");
 }

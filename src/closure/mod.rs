@@ -194,6 +194,8 @@ mod tests {
             pressure: None,
             epsilon: None,
             c0_clip: None,
+            conserve_momentum: None,
+            leave_one_out: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

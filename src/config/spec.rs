@@ -329,6 +329,17 @@ pub struct ModelSpec {
     /// (`/profiles/c0_clipped`) and in `summary.json`. Default false: a negative C0 stops
     /// the run.
     pub c0_clip: Option<bool>,
+    /// (GLM channel) Take each bin's mean of the Langevin drift `G (u - <u>)` out of
+    /// every particle's in that bin (per member, the profile's bins of one particle
+    /// spacing): the mean operator then leaves no momentum (issue 21's `f_L = 0`), as PDF
+    /// methods correct their particles' drift. Default false (the paper's drift).
+    pub conserve_momentum: Option<bool>,
+    /// (GLM channel, kernel mean) `<u>`, `grad <u>` and the Reynolds stress at a particle
+    /// from the kernel-weighted linear fit over its neighbours without itself: no own
+    /// weight in its mean (eq. 16's is 0.25, 0.33 in the first row), and exact for a
+    /// linear profile where the support is one-sided (the first row). Default false (eq.
+    /// 16, Shepard-normalised, the particle itself included).
+    pub leave_one_out: Option<bool>,
 }
 
 /// `model.pressure`.

@@ -317,6 +317,34 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                         ),
                     ));
                 }
+                if m.leave_one_out == Some(true) {
+                    if m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel {
+                        return Err(c.range(
+                            "model.leave_one_out",
+                            "true",
+                            &format!(
+                                "false with model.mean = \"{}\" (the leave-one-out fit replaces the kernel mean of eq. 16: use model.mean = \"kernel\")",
+                                m.mean.unwrap_or_default().name()
+                            ),
+                        ));
+                    }
+                    if m.wall_function == Some(crate::choice::WallFunction::Paper) {
+                        return Err(c.range(
+                            "model.leave_one_out",
+                            "true",
+                            "false with model.wall_function = \"paper\" (the paper's boundary particles enter eq. 16's mean, which the fit replaces): use \"stress\" or \"reflection\"",
+                        ));
+                    }
+                }
+                if m.conserve_momentum == Some(true)
+                    && spec.scheme() == crate::choice::Scheme::Exponential
+                {
+                    return Err(c.range(
+                        "model.conserve_momentum",
+                        "true",
+                        "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
+                    ));
+                }
                 if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
                     return Err(c.range(
                         "ensemble.members",
@@ -331,6 +359,11 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("model.pressure", m.pressure.is_some()),
                     ("model.epsilon", m.epsilon.is_some()),
                     ("model.c0_clip", m.c0_clip.is_some()),
+                    ("model.conserve_momentum", m.conserve_momentum.is_some()),
+                    ("model.leave_one_out", m.leave_one_out.is_some()),
+                    ("model.conserve_momentum", m.conserve_momentum.is_some()),
+                    ("model.leave_one_out", m.leave_one_out.is_some()),
+                    ("model.leave_one_out", m.leave_one_out.is_some()),
                 ] {
                     if given {
                         return Err(c.key(

@@ -104,6 +104,9 @@ impl Poiseuille {
             mean: m.mean.unwrap_or_default(),
             pressure: m.pressure.unwrap_or_default(),
             c0_clip: m.c0_clip.unwrap_or(false),
+            // The channel profile's bins: one particle spacing.
+            conserve_in: (m.conserve_momentum == Some(true)).then_some(dx),
+            leave_one_out: m.leave_one_out.unwrap_or(false),
         });
         let (body_force, reynolds, turbulent) = if turbulent_model {
             let law = LogLaw::new(

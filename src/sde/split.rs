@@ -40,6 +40,12 @@ pub struct OuBlocks {
     /// The fewest blocks one parallel task takes (1: rayon's choice; every block: the
     /// caller's thread, when members run in parallel).
     pub grain: usize,
+    /// Groups of blocks whose drift conserves their momentum: with `groups > 0`, block `k`
+    /// belongs to group `group[k]`, and the step's drift part `(exp(G dt) - I)(x - m)` of
+    /// every block of a group loses the group's mean of it, so that it sums to zero over
+    /// the group (the noise is left alone). `groups = 0` (and `group` empty): no groups.
+    pub group: Vec<u32>,
+    pub groups: usize,
 }
 
 /// The exact step of every block over `dt` with the coefficients frozen:
@@ -69,6 +75,9 @@ pub fn ou_step(
             "the O step's block {k} leaves the state or the step's increments"
         )));
     }
+    if b.groups > 0 {
+        return ou_step_conserving(b, dt, y, xi);
+    }
     let y0: &[f64] = y;
     new.clear();
     new.par_extend(
@@ -88,6 +97,48 @@ pub fn ou_step(
     for (c, v) in b.comps.iter().zip(new.iter()) {
         for j in 0..3 {
             y[c[j]] = v[j];
+        }
+    }
+    Ok(())
+}
+
+/// [`ou_step`] with groups ([`OuBlocks::group`]): each block's drift part and its noise
+/// part computed apart, the drift part's group means (summed in block order: the same bits
+/// on any thread count) taken out.
+fn ou_step_conserving(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Result<(), StepError> {
+    let nb = b.comps.len();
+    if b.group.len() != nb || b.group.iter().any(|&g| g as usize >= b.groups) {
+        return Err(StepError::new(
+            "the O step's groups disagree with its blocks",
+        ));
+    }
+    let y0: &[f64] = y;
+    let parts: Vec<([f64; 3], [f64; 3])> = (0..nb)
+        .into_par_iter()
+        .with_min_len(b.grain.max(1))
+        .map(|k| {
+            let (mean, c) = (&b.mean[k], &b.comps[k]);
+            let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
+            let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
+            let x = &xi[b.xi_at[k]..b.xi_at[k] + 3];
+            let drift = std::array::from_fn(|i| (0..3).map(|j| e[i][j] * f[j]).sum::<f64>() - f[i]);
+            let noise = std::array::from_fn(|i| (0..3).map(|j| l[i][j] * x[j]).sum::<f64>());
+            (drift, noise)
+        })
+        .collect();
+    let mut sum = vec![([0.0f64; 3], 0usize); b.groups];
+    for (k, (d, _)) in parts.iter().enumerate() {
+        let s = &mut sum[b.group[k] as usize];
+        for i in 0..3 {
+            s.0[i] += d[i];
+        }
+        s.1 += 1;
+    }
+    for (k, (d, e)) in parts.iter().enumerate() {
+        let (s, n) = sum[b.group[k] as usize];
+        let c = &b.comps[k];
+        for i in 0..3 {
+            y[c[i]] += d[i] - s[i] / n as f64 + e[i];
         }
     }
     Ok(())
@@ -228,5 +279,74 @@ impl KickDriftKick {
         self.cached_y.clear();
         self.cached_y.extend_from_slice(y);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Six blocks in two groups, each with its own G and noise: grouped, every group's
+    /// mean velocity changes by its noise's mean alone (the drift part sums to zero), and
+    /// each block's noise part is the ungrouped step's.
+    #[test]
+    fn grouped_blocks_conserve_each_groups_momentum_and_keep_their_noise() {
+        let nb = 6;
+        let mut b = OuBlocks {
+            comps: (0..nb).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect(),
+            mean: (0..nb).map(|k| [0.1 * k as f64, -0.2, 0.0]).collect(),
+            g: (0..nb)
+                .map(|k| {
+                    let s = 1.0 + k as f64;
+                    [[-s, 0.3, 0.0], [0.1, -2.0 * s, 0.0], [0.0, 0.0, -s]]
+                })
+                .collect(),
+            q: (0..nb).map(|k| 0.5 + 0.1 * k as f64).collect(),
+            xi_at: (0..nb).map(|k| 3 * k).collect(),
+            grain: 1,
+            group: vec![0, 1, 0, 1, 1, 0],
+            groups: 2,
+        };
+        let y0: Vec<f64> = (0..3 * nb).map(|i| ((i * 7) % 5) as f64 - 2.0).collect();
+        let xi: Vec<f64> = (0..3 * nb)
+            .map(|i| ((i * 3) % 7) as f64 / 3.0 - 1.0)
+            .collect();
+        let group_mean = |y: &[f64], g: u32| -> [f64; 3] {
+            let ks: Vec<usize> = (0..nb).filter(|&k| b.group[k] == g).collect();
+            std::array::from_fn(|c| ks.iter().map(|&k| y[3 * k + c]).sum::<f64>() / ks.len() as f64)
+        };
+        let dt = 0.3;
+        let mut new = Vec::new();
+        // No noise: the groups' means do not move.
+        let mut y = y0.clone();
+        ou_step(&b, dt, &mut y, &vec![0.0; 3 * nb], &mut new).unwrap();
+        for g in 0..2 {
+            let (a, z) = (group_mean(&y0, g), group_mean(&y, g));
+            for c in 0..3 {
+                assert!((a[c] - z[c]).abs() < 1e-14, "group {g}: {a:?} -> {z:?}");
+            }
+        }
+        // With noise: grouped minus ungrouped is the drift part's group mean, the same
+        // for every block of a group (so the noise parts agree).
+        let mut grouped = y0.clone();
+        ou_step(&b, dt, &mut grouped, &xi, &mut new).unwrap();
+        let (group, groups) = (std::mem::take(&mut b.group), b.groups);
+        b.groups = 0;
+        let mut plain = y0.clone();
+        ou_step(&b, dt, &mut plain, &xi, &mut new).unwrap();
+        for g in 0..groups as u32 {
+            let ks: Vec<usize> = (0..nb).filter(|&k| group[k] == g).collect();
+            for c in 0..3 {
+                let shift = |k: usize| grouped[3 * k + c] - plain[3 * k + c];
+                for &k in &ks {
+                    assert!((shift(k) - shift(ks[0])).abs() < 1e-14);
+                }
+            }
+        }
+        // And the grouped step did move the blocks (the groups' drift is not zero).
+        assert!(grouped
+            .iter()
+            .zip(&plain)
+            .any(|(a, b)| (a - b).abs() > 1e-3));
     }
 }

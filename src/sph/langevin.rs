@@ -25,6 +25,12 @@ pub struct LangevinModel {
     pub pressure: PressureKind,
     /// `model.c0_clip`: eq. 14's C0 clipped at zero instead of stopping the run.
     pub c0_clip: bool,
+    /// `model.conserve_momentum`: the width of the slabs (bins from `y = 0`) over which
+    /// each member's Langevin drift is made to sum to zero; `None`: the paper's drift.
+    pub conserve_in: Option<f64>,
+    /// `model.leave_one_out`: the mean fields from the linear fit over a particle's
+    /// neighbours without itself ([`LocalFitSum`]) instead of eq. 16.
+    pub leave_one_out: bool,
 }
 
 /// The closure's coefficients at one particle.
@@ -175,48 +181,83 @@ pub struct LocalFit {
     pub stress: M3,
 }
 
+impl LocalFit {
+    /// Zero mean, gradient and stress (a wall particle's).
+    pub fn zero() -> Self {
+        Self {
+            mean: [0.0; 3],
+            grad: [[0.0; 3]; 3],
+            stress: [[0.0; 3]; 3],
+        }
+    }
+}
+
 impl<const D: usize> EnsembleCloud<D> {
     /// The kernel-weighted least-squares fit of `u = c + G (x_b - p)` over the cloud's
-    /// neighbours of `p` (`G` only over the in-plane directions; `w'` about zero in 2-D),
-    /// and the weighted residual covariance scaled by `n_eff/(n_eff - (D + 1))`,
-    /// `n_eff = (sum w)^2 / sum w^2` (the bias of residuals about a fitted line), except
-    /// `<w'w'>` in 2-D, which is about its known zero mean. `None`
-    /// when the neighbours do not determine the fit.
+    /// neighbours of `p` ([`LocalFitSum`]).
     pub fn fit(&self, kernel: &super::Kernel, p: &[f64; D], u_ref: &[f64; 3]) -> Option<LocalFit> {
-        let n = D + 1;
-        // Normal equations: rows/cols (1, dx_0 .. dx_{D-1}).
-        let mut a = [[0.0f64; 4]; 4];
-        let mut rhs = [[0.0f64; 4]; 3];
-        let mut uu = [[0.0f64; 3]; 3];
-        let (mut s0, mut s00) = (0.0, 0.0);
+        let mut sum = LocalFitSum::<D>::default();
         self.cells.for_each_neighbour(p, |b, r, r2| {
             let w = self.volume[b] * kernel.w(r2.sqrt());
             if w <= 0.0 {
                 return;
             }
             // r = p - x_b, so x_b - p = -r.
-            let mut phi = [1.0, 0.0, 0.0, 0.0];
-            for d in 0..D {
-                phi[d + 1] = -r[d];
-            }
             let du: [f64; 3] = std::array::from_fn(|c| self.vel[b][c] - u_ref[c]);
-            for i in 0..n {
-                for j in 0..n {
-                    a[i][j] += w * phi[i] * phi[j];
-                }
-                for c in 0..3 {
-                    rhs[c][i] += w * du[c] * phi[i];
-                }
-            }
-            for i in 0..3 {
-                for j in 0..3 {
-                    uu[i][j] += w * du[i] * du[j];
-                }
-            }
-            s0 += w;
-            s00 += w * w;
+            sum.add(w, &r.map(|x| -x), &du);
         });
-        let coef = solve(n, &a, &rhs)?;
+        sum.fit(u_ref)
+    }
+}
+
+/// The sums of a kernel-weighted least-squares fit of `u = c + G (x_b - p)` about a point
+/// `p` (`G` only over the in-plane directions; `w'` about zero in 2-D): the ensemble
+/// kernel's over every member's neighbours, the leave-one-out kernel mean's over a
+/// particle's own neighbours without itself (`model.leave_one_out`). Linear fields are
+/// reproduced exactly (first-order consistent), wherever `p` sits in its neighbours.
+#[derive(Default)]
+pub struct LocalFitSum<const D: usize> {
+    /// Normal equations: rows/cols (1, dx_0 .. dx_{D-1}).
+    a: [[f64; 4]; 4],
+    rhs: [[f64; 4]; 3],
+    uu: [[f64; 3]; 3],
+    s0: f64,
+    s00: f64,
+}
+
+impl<const D: usize> LocalFitSum<D> {
+    /// A neighbour with weight `w` at `dx = x_b - p` whose velocity is `u_ref + du`.
+    #[inline]
+    pub fn add(&mut self, w: f64, dx: &[f64; D], du: &[f64; 3]) {
+        let n = D + 1;
+        let mut phi = [1.0, 0.0, 0.0, 0.0];
+        phi[1..=D].copy_from_slice(dx);
+        for i in 0..n {
+            for j in 0..n {
+                self.a[i][j] += w * phi[i] * phi[j];
+            }
+            for c in 0..3 {
+                self.rhs[c][i] += w * du[c] * phi[i];
+            }
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                self.uu[i][j] += w * du[i] * du[j];
+            }
+        }
+        self.s0 += w;
+        self.s00 += w * w;
+    }
+
+    /// The fit at `p`: `<u>`, `grad <u>` and the weighted residual covariance scaled by
+    /// `n_eff/(n_eff - (D + 1))`, `n_eff = (sum w)^2 / sum w^2` (the bias of residuals
+    /// about a fitted line), except
+    /// `<w'w'>` in 2-D, which is about its known zero mean. `None`
+    /// when the neighbours do not determine the fit.
+    pub fn fit(&self, u_ref: &[f64; 3]) -> Option<LocalFit> {
+        let n = D + 1;
+        let (a, rhs, uu, s0, s00) = (&self.a, &self.rhs, &self.uu, self.s0, self.s00);
+        let coef = solve(n, a, rhs)?;
         // In 2-D the out-of-plane w' has mean 0 by symmetry: fit nothing for it.
         let fitted = if D == 2 { 2 } else { 3 };
         let mut mean = [0.0; 3];
@@ -329,6 +370,8 @@ mod tests {
             mean: MeanKind::Kernel,
             pressure: PressureKind::Kernel,
             c0_clip: false,
+            conserve_in: None,
+            leave_one_out: false,
         }
     }
 

@@ -197,7 +197,12 @@ fn integrate_d<const D: usize>(
     let own_weight = {
         let m = &mut members[0];
         let mean = mean.expect("a GLM scene");
-        own_weight(mean, &bins, &mut m.sys, &m.y, e.members)
+        let w = own_weight(mean, &bins, &mut m.sys, &m.y, e.members);
+        // The leave-one-out fit leaves the particle out of its own mean.
+        match p.langevin.as_ref().is_some_and(|l| l.leave_one_out) {
+            true => vec![0.0; w.len()],
+            false => w,
+        }
     };
     let kind: Vec<u8> = members[0].sys.kind.iter().map(|k| *k as u8).collect();
     let fluid = kind.iter().filter(|k| **k == 0).count();

@@ -250,6 +250,7 @@ pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -
         tail: [0.0; TAIL_SUMS],
     };
     let half = 0.5 * bins.width * nb as f64;
+    let drifts = sys.langevin_drifts(y);
     for i in 0..sys.n() {
         if sys.kind[i] != ParticleKind::Fluid {
             continue;
@@ -283,7 +284,7 @@ pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -
             r[o + 6 + j] += f * u[j];
         }
         r[31] += sys.wall_acceleration(i, y)[0];
-        r[32] += sys.langevin_drift(i, y)[0];
+        r[32] += drifts[i][0];
         r[33] += f64::from(u8::from(c.c0 == 0.0));
         let us = sys.fields.u_star[i];
         if !us.is_nan() {

@@ -3,6 +3,7 @@
 //! fluid particle over its own neighbours.
 
 use super::*;
+use crate::sph::langevin::{LocalFit, LocalFitSum};
 
 impl<const D: usize> SphSystem<D> {
     /// Pass [`Pass::MeanFields`] with the kernel mean (eq. 16, Shepard-normalised over the
@@ -13,6 +14,9 @@ impl<const D: usize> SphSystem<D> {
     /// whose sum has no wall particles) damps its fluctuation about that mean by that
     /// fraction.
     pub(super) fn kernel_means(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        if self.closure.langevin().is_some_and(|l| l.leave_one_out) {
+            return self.kernel_fits(vel, rho, w);
+        }
         let this = &*self;
         let first: Vec<([f64; 3], f64)> = (0..self.n())
             .into_par_iter()
@@ -190,6 +194,67 @@ impl<const D: usize> SphSystem<D> {
             }
         }
         (g3, stress.shepard())
+    }
+
+    /// Pass [`Pass::MeanFields`] with `model.leave_one_out`: `<p>` the kernel mean of
+    /// eq. 16 (the SPH pressure force's, as without it), `<u>`, `grad <u>` and the stress
+    /// from [`Self::kernel_fit_at`]. A particle whose neighbours do not determine the fit
+    /// stops the run (at its next `prepare`).
+    fn kernel_fits(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
+        let this = &*self;
+        let out: Vec<Option<(f64, LocalFit)>> = (0..self.n())
+            .into_par_iter()
+            .with_min_len(this.grain)
+            .map(|a| match this.kind[a] {
+                ParticleKind::Fluid => this
+                    .kernel_fit_at(vel, rho, w, a)
+                    .map(|f| (this.kernel_pressure(rho, a), f)),
+                ParticleKind::Wall => Some((this.fields.p[a], LocalFit::zero())),
+            })
+            .collect();
+        for (a, r) in out.into_iter().enumerate() {
+            let Some((p, f)) = r else {
+                self.pending.get_or_insert(format!(
+                    "fluid particle {a}: its neighbours (without itself) do not determine the leave-one-out fit"
+                ));
+                continue;
+            };
+            if self.kind[a] == ParticleKind::Fluid {
+                self.fields.p[a] = p;
+            }
+            self.fields.mean_u[a] = f.mean;
+            self.fields.grad_mean_u[a] = f.grad;
+            self.fields.stress[a] = f.stress;
+        }
+    }
+
+    /// `model.leave_one_out` at fluid particle `a`: the kernel-weighted (`m/rho_b W_ab`)
+    /// linear fit of the velocity over its fluid neighbours without itself
+    /// ([`LocalFitSum`], about its own velocity; `w'` about zero in 2-D): `<u>_a` carries
+    /// no own weight, and a linear profile is reproduced where the support is one-sided
+    /// (the first row, whose eq. 16 centroid sits 0.36 dx into the fluid).
+    pub(super) fn kernel_fit_at(
+        &self,
+        vel: &[[f64; D]],
+        rho: &[f64],
+        w: &[f64],
+        a: usize,
+    ) -> Option<LocalFit> {
+        let m = self.p.mass;
+        let mut u_ref = self.velocity3(vel, w, a);
+        if D == 2 {
+            u_ref[2] = 0.0;
+        }
+        let mut sum = LocalFitSum::<D>::default();
+        self.cells.kept_weighted_pairs_of(a, |b, rab, _, wab| {
+            if b == a || self.kind[b] != ParticleKind::Fluid {
+                return;
+            }
+            let ub = self.velocity3(vel, w, b);
+            let du: [f64; 3] = std::array::from_fn(|c| ub[c] - u_ref[c]);
+            sum.add(m / rho[b] * wab, &rab.map(|x| -x), &du);
+        });
+        sum.fit(&u_ref)
     }
 
     /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid

@@ -385,16 +385,61 @@ impl<const D: usize> SphSystem<D> {
         std::array::from_fn(|k| u[k] - mean[k])
     }
 
-    /// The Langevin drift `G_a (u_a - <u>_a)` of fluid particle `a` at `y` (three
-    /// components), with the last mean fields and coefficients (zero without the GLM): a
-    /// mean operator whose `<u>` is not the mean of the particles it acts on leaves its
-    /// sum over the particles non-zero, a momentum source the shear-stress budget counts.
-    pub fn langevin_drift(&self, a: usize, y: &[f64]) -> [f64; 3] {
-        if self.closure.langevin().is_none() || self.kind[a] != ParticleKind::Fluid {
-            return [0.0; 3];
+    /// The Langevin drift `G_a (u_a - <u>_a)` of every fluid particle at `y` (three
+    /// components; zero for a wall particle and without the GLM), with the last mean fields
+    /// and coefficients: a mean operator whose `<u>` is not the mean of the particles it
+    /// acts on leaves its sum over the particles non-zero, a momentum source the
+    /// shear-stress budget counts. With `model.conserve_momentum` each bin's mean is taken
+    /// out of its particles' ([`Self::conserving_groups`]): the sum is then zero in every
+    /// bin.
+    pub fn langevin_drifts(&self, y: &[f64]) -> Vec<[f64; 3]> {
+        let n = self.n();
+        if self.closure.langevin().is_none() {
+            return vec![[0.0; 3]; n];
         }
-        let (_, vel, _) = self.unpack(y);
-        self.g_fluctuation(vel, self.w_prime(y), a)
+        let (pos, vel, _) = self.unpack(y);
+        let w = self.w_prime(y);
+        let mut d: Vec<[f64; 3]> = (0..n)
+            .map(|a| match self.kind[a] {
+                ParticleKind::Fluid => self.g_fluctuation(vel, w, a),
+                ParticleKind::Wall => [0.0; 3],
+            })
+            .collect();
+        if let Some((groups, of)) = self.conserving_groups() {
+            let mut sum = vec![([0.0f64; 3], 0usize); groups];
+            for a in (0..n).filter(|&a| self.kind[a] == ParticleKind::Fluid) {
+                let s = &mut sum[of(pos[a][1])];
+                for k in 0..3 {
+                    s.0[k] += d[a][k];
+                }
+                s.1 += 1;
+            }
+            for a in (0..n).filter(|&a| self.kind[a] == ParticleKind::Fluid) {
+                let (s, c) = sum[of(pos[a][1])];
+                for k in 0..3 {
+                    d[a][k] -= s[k] / c as f64;
+                }
+            }
+        }
+        d
+    }
+
+    /// With `model.conserve_momentum`: the number of slabs across the channel and the
+    /// slab of a height (bins of [`LangevinModel::conserve_in`] from the lower wall).
+    pub fn conserving_groups(&self) -> Option<(usize, impl Fn(f64) -> usize)> {
+        let width = self.closure.langevin()?.conserve_in?;
+        let (lo, hi) = self
+            .p
+            .walls
+            .iter()
+            .filter(|w| w.axis == 1)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
+                (l.min(w.position), h.max(w.position))
+            });
+        let groups = (((hi - lo) / width).round() as usize).max(1);
+        Some((groups, move |y: f64| {
+            (((y - lo) / width).floor().max(0.0) as usize).min(groups - 1)
+        }))
     }
 
     /// `G_i (u_i - <u>_i)` of fluid particle `i` with the last coefficients.

@@ -70,6 +70,17 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         b.g.clear();
         b.q.clear();
         b.xi_at.clear();
+        b.group.clear();
+        b.groups = 0;
+        if let Some((groups, of)) = self.conserving_groups() {
+            let pos = as_vectors::<D>(&y[..n * D]);
+            b.groups = groups;
+            b.group.extend(
+                (0..n)
+                    .filter(|&i| self.kind[i] == ParticleKind::Fluid)
+                    .map(|i| of(pos[i][1]) as u32),
+            );
+        }
         let coef = &self.fields.coef;
         for i in (0..n).filter(|&i| self.kind[i] == ParticleKind::Fluid) {
             b.comps
@@ -93,17 +104,14 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             return;
         }
         let n = self.n();
-        let (_, rest) = y.split_at(n * D);
-        let (u, rest) = rest.split_at(n * D);
-        let (uv, wv) = (as_vectors::<D>(u), &rest[n..]);
+        let drifts = self.langevin_drifts(y);
         let (_, arest) = a.split_at_mut(n * D);
         let (au, arest) = arest.split_at_mut(n * D);
         let aw = &mut arest[n..];
-        for i in 0..n {
+        for (i, r) in drifts.into_iter().enumerate() {
             if self.kind[i] != ParticleKind::Fluid {
                 continue;
             }
-            let r = self.g_fluctuation(uv, wv, i);
             for (k, rk) in r.into_iter().enumerate() {
                 if k < D {
                     au[i * D + k] += rk;
