@@ -309,12 +309,16 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
             "use \"stress\" or \"reflection\"",
         ),
         (
-            &["model.conserve_momentum=true", "integrator.scheme=exponential"][..],
+            &[
+                "model.conserve_momentum=true",
+                "integrator.scheme=exponential",
+            ][..],
             "the bin means couple them",
         ),
     ] {
         let mut c = bin();
-        c.arg("check").arg(repo().join("ensembles/channel-glm.toml"));
+        c.arg("check")
+            .arg(repo().join("ensembles/channel-glm.toml"));
         for s in sets {
             c.args(["--set", s]);
         }
@@ -453,6 +457,7 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
         dudy: vec![0.0; bins.count],
         stress: vec![[[0.0; 3]; 3]; bins.count],
         accel_y: Vec::new(),
+        log_wall: false,
     };
     for ((sys, y), prof) in members.iter().zip(&got) {
         let (pos, vel, _) = sys.unpack(y);

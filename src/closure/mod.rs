@@ -196,6 +196,7 @@ mod tests {
             c0_clip: None,
             conserve_momentum: None,
             leave_one_out: None,
+            wall_mean: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

@@ -111,7 +111,8 @@ pub const KEYS: &[Key] = keys![
     ("model.epsilon", "GLM channel", "", "`mixing-length`", "`mixing-length` (eq. 17), `length-scale` (needs k_from = `particles`)", "where the GLM's eps comes from: eq. 17, or C_mu^(3/4) k^(3/2) / L_m with the particles' k"),
     ("model.mean", "GLM channel", "", "`kernel`", "`kernel` (eq. 16), `slab`, `ensemble-kernel`", "the mean operator that gives <u>, <p>, grad <u> and the Reynolds stress at a particle"),
     ("model.pressure", "GLM channel", "", "`kernel`", "`kernel` (eq. 15), `slab` (needs mean = `slab`)", "the pressure force: the SPH force of the kernel-averaged <p>, or the slab's mean-field pressure"),
-    ("model.leave_one_out", "GLM channel", "", "false", "true, false; needs mean = `kernel`, not wall_function = `paper`", "the mean fields from the kernel-weighted linear fit over a particle's neighbours without itself (no own weight, first-order consistent at the wall) instead of eq. 16"),
+    ("model.leave_one_out", "GLM channel", "", "false", "true, false; needs mean = `kernel`, not wall_function = `paper`", "<u> and grad <u> from the kernel-weighted linear fit over a particle's neighbours without itself (no own weight, first-order consistent at the wall), the stress over the same neighbours, instead of eq. 16"),
+    ("model.wall_mean", "GLM channel", "", "`clamp`", "`clamp`, `log-law`; needs mean = `slab`", "the slab profile below the first bin centre: the first centre's values held, or the log law through the two outer centres"),
     ("model.conserve_momentum", "GLM channel", "", "false", "true, false; not with scheme `exponential`", "take each bin's mean of the Langevin drift G (u - <u>) out of its particles' (per member): the mean operator leaves no momentum"),
     ("model.c0_clip", "GLM channel", "", "false", "true, false; true needs c0 = `consistent`", "clip eq. 14's C0 at zero where P/eps < -(C1 - 1)/C2, counting the clipped particles, instead of stopping the run"),
     // [time]

@@ -334,12 +334,28 @@ pub struct ModelSpec {
     /// spacing): the mean operator then leaves no momentum (issue 21's `f_L = 0`), as PDF
     /// methods correct their particles' drift. Default false (the paper's drift).
     pub conserve_momentum: Option<bool>,
-    /// (GLM channel, kernel mean) `<u>`, `grad <u>` and the Reynolds stress at a particle
-    /// from the kernel-weighted linear fit over its neighbours without itself: no own
-    /// weight in its mean (eq. 16's is 0.25, 0.33 in the first row), and exact for a
-    /// linear profile where the support is one-sided (the first row). Default false (eq.
-    /// 16, Shepard-normalised, the particle itself included).
+    /// (GLM channel, kernel mean) `<u>` and `grad <u>` at a particle from the
+    /// kernel-weighted linear fit over its neighbours without itself, and the Reynolds
+    /// stress over the same neighbours about their own means: no own weight in its mean
+    /// (eq. 16's is 0.25, 0.33 in the first row), and exact for a linear profile where the
+    /// support is one-sided (the first row). Default false (eq. 16, Shepard-normalised,
+    /// the particle itself included).
     pub leave_one_out: Option<bool>,
+    /// (GLM channel, slab mean) The slab profile between a wall and its first bin centre:
+    /// `"clamp"` (default: the first centre's values) or `"log-law"` (the log law through
+    /// the two outer centres, `U_0 + (U_1 - U_0) ln(z/z_0)/ln 3`, its gradient `1/z`).
+    pub wall_mean: Option<WallMean>,
+}
+
+/// `model.wall_mean`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallMean {
+    /// The first bin centre's `U`, `dU/dy` and stress held down to the wall.
+    #[default]
+    Clamp,
+    /// The log law through the two outer centres.
+    LogLaw,
 }
 
 /// `model.pressure`.

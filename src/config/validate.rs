@@ -317,6 +317,12 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                         ),
                     ));
                 }
+                if m.wall_mean.is_some() && m.mean != Some(crate::config::MeanKind::Slab) {
+                    return Err(c.key(
+                        "model.wall_mean",
+                        "only used by the slab mean (set model.mean = \"slab\")",
+                    ));
+                }
                 if m.leave_one_out == Some(true) {
                     if m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel {
                         return Err(c.range(
@@ -361,9 +367,15 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
                     ("model.c0_clip", m.c0_clip.is_some()),
                     ("model.conserve_momentum", m.conserve_momentum.is_some()),
                     ("model.leave_one_out", m.leave_one_out.is_some()),
+                    ("model.wall_mean", m.wall_mean.is_some()),
+                    ("model.wall_mean", m.wall_mean.is_some()),
                     ("model.conserve_momentum", m.conserve_momentum.is_some()),
                     ("model.leave_one_out", m.leave_one_out.is_some()),
+                    ("model.wall_mean", m.wall_mean.is_some()),
+                    ("model.wall_mean", m.wall_mean.is_some()),
                     ("model.leave_one_out", m.leave_one_out.is_some()),
+                    ("model.wall_mean", m.wall_mean.is_some()),
+                    ("model.wall_mean", m.wall_mean.is_some()),
                 ] {
                     if given {
                         return Err(c.key(

@@ -107,6 +107,7 @@ impl Poiseuille {
             // The channel profile's bins: one particle spacing.
             conserve_in: (m.conserve_momentum == Some(true)).then_some(dx),
             leave_one_out: m.leave_one_out.unwrap_or(false),
+            log_wall: m.wall_mean == Some(crate::config::WallMean::LogLaw),
         });
         let (body_force, reynolds, turbulent) = if turbulent_model {
             let law = LogLaw::new(

@@ -31,6 +31,8 @@ pub struct LangevinModel {
     /// `model.leave_one_out`: the mean fields from the linear fit over a particle's
     /// neighbours without itself ([`LocalFitSum`]) instead of eq. 16.
     pub leave_one_out: bool,
+    /// `model.wall_mean = "log-law"` ([`SlabMean::log_wall`]).
+    pub log_wall: bool,
 }
 
 /// The closure's coefficients at one particle.
@@ -128,6 +130,11 @@ pub struct SlabMean {
     /// `-(1/rho) dP/dy` of the mean pressure at the centres (`model.pressure = "slab"`;
     /// empty otherwise).
     pub accel_y: Vec<f64>,
+    /// `model.wall_mean = "log-law"`: between a wall and its first centre `U` follows the
+    /// log law through the two outer centres, `U_0 + B ln(z/z_0)` with
+    /// `B = (U_1 - U_0)/ln 3` (`z` from the wall, `z_0 = dy/2`, `z_1 = 3 z_0`), and
+    /// `dU/dz = B/z`, instead of the first centre's values held.
+    pub log_wall: bool,
 }
 
 impl SlabMean {
@@ -156,6 +163,23 @@ impl SlabMean {
         let r = std::array::from_fn(|p| {
             std::array::from_fn(|q| lerp(self.stress[i][p][q], self.stress[j][p][q]))
         });
+        let z0 = 0.5 * self.bin_width;
+        if self.log_wall && nb >= 2 {
+            // (outer centre, next centre, distance from the wall, sign of dz/dy)
+            let top = nb as f64 * self.bin_width;
+            let wall = if y < z0 {
+                Some((0, 1, y, 1.0))
+            } else if y > top - z0 {
+                Some((nb - 1, nb - 2, top - y, -1.0))
+            } else {
+                None
+            };
+            if let Some((o, n, z, sign)) = wall {
+                let z = z.max(1e-3 * z0);
+                let b = (self.u[n] - self.u[o]) / 3f64.ln();
+                return (self.u[o] + b * (z / z0).ln(), sign * b / z, r);
+            }
+        }
         (
             lerp(self.u[i], self.u[j]),
             lerp(self.dudy[i], self.dudy[j]),
@@ -247,6 +271,23 @@ impl<const D: usize> LocalFitSum<D> {
         }
         self.s0 += w;
         self.s00 += w * w;
+    }
+
+    /// The fit's value and gradient at `p` alone (`<u>`, `grad <u>`; no residual
+    /// stress, so no count of neighbours beyond what determines the line): `None` when
+    /// the neighbours do not determine it (fewer than `D + 1` in general position).
+    pub fn fit_mean(&self, u_ref: &[f64; 3]) -> Option<([f64; 3], M3)> {
+        let coef = solve(D + 1, &self.a, &self.rhs)?;
+        let fitted = if D == 2 { 2 } else { 3 };
+        let mut mean = [0.0; 3];
+        let mut grad = [[0.0; 3]; 3];
+        for c in 0..fitted {
+            mean[c] = u_ref[c] + coef[c][0];
+            for d in 0..D {
+                grad[c][d] = coef[c][d + 1];
+            }
+        }
+        Some((mean, grad))
     }
 
     /// The fit at `p`: `<u>`, `grad <u>` and the weighted residual covariance scaled by
@@ -372,6 +413,7 @@ mod tests {
             c0_clip: false,
             conserve_in: None,
             leave_one_out: false,
+            log_wall: false,
         }
     }
 
@@ -541,9 +583,44 @@ mod tests {
             dudy: vec![2.0, 2.0, 2.0],
             stress: vec![I3; 3],
             accel_y: Vec::new(),
+            log_wall: false,
         };
         assert_eq!(s.at(1.0).0, 2.0);
         assert_eq!(s.at(0.1).0, 1.0);
         assert_eq!(s.at(2.9).0, 5.0);
+    }
+
+    /// `log_wall`: below the first centre the profile is the log law through the two
+    /// outer centres, exact for a log profile `U = A + B ln z`, with its gradient `B/z`
+    /// (sign by wall); between the centres, interpolation as before.
+    #[test]
+    fn slab_follows_the_log_law_below_its_outer_centres() {
+        let (a, b, dy) = (1.0, 0.3, 0.01);
+        let law = |z: f64| a + b * z.ln();
+        let nb = 6;
+        let z = |i: usize| (i as f64 + 0.5) * dy;
+        let u: Vec<f64> = (0..nb).map(|i| law(z(i).min(z(nb - 1 - i)))).collect();
+        let s = SlabMean {
+            bin_width: dy,
+            dudy: vec![0.0; nb],
+            u,
+            stress: vec![I3; nb],
+            accel_y: Vec::new(),
+            log_wall: true,
+        };
+        for zq in [0.05 * dy, 0.2 * dy, 0.45 * dy] {
+            let (ul, gl, _) = s.at(zq);
+            assert!((ul - law(zq)).abs() < 1e-12, "{ul} {}", law(zq));
+            assert!((gl - b / zq).abs() < 1e-9 * b / zq);
+            let (uu, gu, _) = s.at(nb as f64 * dy - zq);
+            assert!((uu - law(zq)).abs() < 1e-12);
+            assert!((gu + b / zq).abs() < 1e-9 * b / zq);
+        }
+        // Clamped, the first centre's value.
+        let clamp = SlabMean {
+            log_wall: false,
+            ..s.clone()
+        };
+        assert_eq!(clamp.at(0.2 * dy).0, law(z(0)));
     }
 }

@@ -177,6 +177,7 @@ fn integrate_d<const D: usize>(
         p.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab);
     let coupling = Coupling {
         slab: mean == Some(MeanKind::Slab),
+        log_wall: p.langevin.as_ref().is_some_and(|l| l.log_wall),
         slab_pressure,
         ensemble_kernel: mean == Some(MeanKind::EnsembleKernel),
         mean_sound: p.mean_sound_speed(),
@@ -269,6 +270,8 @@ fn integrate_d<const D: usize>(
 /// between its stages).
 struct Coupling<'a> {
     slab: bool,
+    /// The slab's log law below the outer centres (`model.wall_mean`).
+    log_wall: bool,
     slab_pressure: bool,
     ensemble_kernel: bool,
     mean_sound: f64,
@@ -285,7 +288,7 @@ impl Coupling<'_> {
         let views: Vec<(&SphSystem<D>, &[f64])> =
             members.iter_mut().map(|m| m.parts().view()).collect();
         let slab = self.slab.then(|| {
-            let mut s = stats::slab_mean(self.bins, &views);
+            let mut s = stats::slab_mean(self.bins, &views, self.log_wall);
             if self.slab_pressure {
                 s.accel_y = stats::slab_pressure_acceleration(self.bins, &views, self.mean_sound);
             }

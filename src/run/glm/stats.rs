@@ -64,8 +64,13 @@ pub fn gradient(u: &[f64], dy: f64) -> Vec<f64> {
 }
 
 /// The slab mean across all members: `U` per bin, its gradient, and the Reynolds stress
-/// of the fluctuations about `U` interpolated to each particle's height.
-pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])]) -> SlabMean {
+/// of the fluctuations about `U` interpolated to each particle's height (with `log_wall`,
+/// [`SlabMean::log_wall`], between a wall and its first centre).
+pub fn slab_mean<const D: usize>(
+    bins: &Bins,
+    members: &[(&SphSystem<D>, &[f64])],
+    log_wall: bool,
+) -> SlabMean {
     let u = ensemble_u(bins, members);
     let mut slab = SlabMean {
         bin_width: bins.width,
@@ -73,6 +78,7 @@ pub fn slab_mean<const D: usize>(bins: &Bins, members: &[(&SphSystem<D>, &[f64])
         u,
         stress: vec![[[0.0; 3]; 3]; bins.count],
         accel_y: Vec::new(),
+        log_wall,
     };
     let mut sums = vec![([[0.0; 3]; 3], 0usize); bins.count];
     for (sys, y) in members {

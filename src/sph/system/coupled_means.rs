@@ -57,11 +57,7 @@ impl<const D: usize> SphSystem<D> {
             .into_par_iter()
             .with_min_len(this.grain)
             .map(|a| {
-                let empty = crate::sph::langevin::LocalFit {
-                    mean: [0.0; 3],
-                    grad: [[0.0; 3]; 3],
-                    stress: [[0.0; 3]; 3],
-                };
+                let empty = crate::sph::langevin::LocalFit::zero();
                 if !fluid(a) {
                     return Ok((this.fields.p[a], empty));
                 }

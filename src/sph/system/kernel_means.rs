@@ -3,7 +3,7 @@
 //! fluid particle over its own neighbours.
 
 use super::*;
-use crate::sph::langevin::{LocalFit, LocalFitSum};
+use crate::sph::langevin::LocalFitSum;
 
 impl<const D: usize> SphSystem<D> {
     /// Pass [`Pass::MeanFields`] with the kernel mean (eq. 16, Shepard-normalised over the
@@ -197,23 +197,26 @@ impl<const D: usize> SphSystem<D> {
     }
 
     /// Pass [`Pass::MeanFields`] with `model.leave_one_out`: `<p>` the kernel mean of
-    /// eq. 16 (the SPH pressure force's, as without it), `<u>`, `grad <u>` and the stress
-    /// from [`Self::kernel_fit_at`]. A particle whose neighbours do not determine the fit
-    /// stops the run (at its next `prepare`).
+    /// eq. 16 (the SPH pressure force's, as without it); `<u>` and `grad <u>` from the
+    /// linear fit over each particle's neighbours without itself
+    /// ([`Self::kernel_fit_at`]); then the stress, the kernel mean over the neighbours
+    /// without the particle of `(u_b - <u>_b)(u_b - <u>_b)^T` about their own fitted
+    /// means. A particle whose neighbours do not determine its fit stops the run (at its
+    /// next `prepare`).
     fn kernel_fits(&mut self, vel: &[[f64; D]], rho: &[f64], w: &[f64]) {
         let this = &*self;
-        let out: Vec<Option<(f64, LocalFit)>> = (0..self.n())
+        let out: Vec<Option<(f64, [f64; 3], M3)>> = (0..self.n())
             .into_par_iter()
             .with_min_len(this.grain)
             .map(|a| match this.kind[a] {
                 ParticleKind::Fluid => this
                     .kernel_fit_at(vel, rho, w, a)
-                    .map(|f| (this.kernel_pressure(rho, a), f)),
-                ParticleKind::Wall => Some((this.fields.p[a], LocalFit::zero())),
+                    .map(|(u, g)| (this.kernel_pressure(rho, a), u, g)),
+                ParticleKind::Wall => Some((this.fields.p[a], [0.0; 3], [[0.0; 3]; 3])),
             })
             .collect();
         for (a, r) in out.into_iter().enumerate() {
-            let Some((p, f)) = r else {
+            let Some((p, u, g)) = r else {
                 self.pending.get_or_insert(format!(
                     "fluid particle {a}: its neighbours (without itself) do not determine the leave-one-out fit"
                 ));
@@ -222,24 +225,46 @@ impl<const D: usize> SphSystem<D> {
             if self.kind[a] == ParticleKind::Fluid {
                 self.fields.p[a] = p;
             }
-            self.fields.mean_u[a] = f.mean;
-            self.fields.grad_mean_u[a] = f.grad;
-            self.fields.stress[a] = f.stress;
+            self.fields.mean_u[a] = u;
+            self.fields.grad_mean_u[a] = g;
         }
+        let this = &*self;
+        let m = self.p.mass;
+        let stress: Vec<M3> = (0..self.n())
+            .into_par_iter()
+            .with_min_len(this.grain)
+            .map(|a| {
+                let mut s = KernelOuterSum::default();
+                if this.kind[a] == ParticleKind::Fluid {
+                    this.cells.kept_weighted_pairs_of(a, |b, _, _, wab| {
+                        if b != a && this.kind[b] == ParticleKind::Fluid {
+                            let ub = this.velocity3(vel, w, b);
+                            let mb = &this.fields.mean_u[b];
+                            let f: [f64; 3] = std::array::from_fn(|c| ub[c] - mb[c]);
+                            s.add(m / rho[b] * wab, &f);
+                        }
+                    });
+                    return s.shepard();
+                }
+                [[0.0; 3]; 3]
+            })
+            .collect();
+        self.fields.stress = stress;
     }
 
-    /// `model.leave_one_out` at fluid particle `a`: the kernel-weighted (`m/rho_b W_ab`)
-    /// linear fit of the velocity over its fluid neighbours without itself
-    /// ([`LocalFitSum`], about its own velocity; `w'` about zero in 2-D): `<u>_a` carries
-    /// no own weight, and a linear profile is reproduced where the support is one-sided
-    /// (the first row, whose eq. 16 centroid sits 0.36 dx into the fluid).
+    /// `model.leave_one_out` at fluid particle `a`: `<u>_a` and `grad <u>_a` from the
+    /// kernel-weighted (`m/rho_b W_ab`) linear fit of the velocity over its fluid
+    /// neighbours without itself ([`LocalFitSum::fit_mean`], about its own velocity;
+    /// `w'` about zero in 2-D): no own weight, and a linear profile is reproduced where the
+    /// support is one-sided (the first row, whose eq. 16 centroid sits 0.36 dx into the
+    /// fluid).
     pub(super) fn kernel_fit_at(
         &self,
         vel: &[[f64; D]],
         rho: &[f64],
         w: &[f64],
         a: usize,
-    ) -> Option<LocalFit> {
+    ) -> Option<([f64; 3], M3)> {
         let m = self.p.mass;
         let mut u_ref = self.velocity3(vel, w, a);
         if D == 2 {
@@ -254,7 +279,7 @@ impl<const D: usize> SphSystem<D> {
             let du: [f64; 3] = std::array::from_fn(|c| ub[c] - u_ref[c]);
             sum.add(m / rho[b] * wab, &rab.map(|x| -x), &du);
         });
-        sum.fit(&u_ref)
+        sum.fit_mean(&u_ref)
     }
 
     /// `<p>_a`, the Shepard-normalised kernel mean (eq. 16) of the pressure over fluid
