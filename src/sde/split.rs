@@ -85,10 +85,7 @@ pub fn ou_step(
             .into_par_iter()
             .with_min_len(b.grain.max(1))
             .map(|k| {
-                let (mean, c) = (&b.mean[k], &b.comps[k]);
-                let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
-                let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
-                let x = &xi[b.xi_at[k]..b.xi_at[k] + 3];
+                let (mean, f, e, l, x) = block(b, k, y0, dt, xi);
                 std::array::from_fn(|i| {
                     mean[i] + (0..3).map(|j| e[i][j] * f[j] + l[i][j] * x[j]).sum::<f64>()
                 })
@@ -100,6 +97,17 @@ pub fn ou_step(
         }
     }
     Ok(())
+}
+
+/// Block `k` at the state `y0`: its mean `m`, its fluctuation `x - m`, its exact step's
+/// `exp(G dt)` and `L` ([`super::linear::ou_step3`]) and its three increments.
+type Block<'a> = ([f64; 3], [f64; 3], [[f64; 3]; 3], [[f64; 3]; 3], &'a [f64]);
+
+fn block<'a>(b: &OuBlocks, k: usize, y0: &[f64], dt: f64, xi: &'a [f64]) -> Block<'a> {
+    let (mean, c) = (b.mean[k], &b.comps[k]);
+    let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
+    let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
+    (mean, f, e, l, &xi[b.xi_at[k]..b.xi_at[k] + 3])
 }
 
 /// [`ou_step`] with groups ([`OuBlocks::group`]): each block's drift part and its noise
@@ -117,10 +125,7 @@ fn ou_step_conserving(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Resul
         .into_par_iter()
         .with_min_len(b.grain.max(1))
         .map(|k| {
-            let (mean, c) = (&b.mean[k], &b.comps[k]);
-            let f: [f64; 3] = std::array::from_fn(|j| y0[c[j]] - mean[j]);
-            let (e, l) = super::linear::ou_step3(&b.g[k], b.q[k], dt);
-            let x = &xi[b.xi_at[k]..b.xi_at[k] + 3];
+            let (_, f, e, l, x) = block(b, k, y0, dt, xi);
             let drift = std::array::from_fn(|i| (0..3).map(|j| e[i][j] * f[j]).sum::<f64>() - f[i]);
             let noise = std::array::from_fn(|i| (0..3).map(|j| l[i][j] * x[j]).sum::<f64>());
             (drift, noise)
