@@ -59,6 +59,52 @@ impl Check<'_> {
 
 pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
     let c = Check { file };
+    time(&c, spec)?;
+    integrator_and_ensemble(&c, spec)?;
+    model(&c, spec)?;
+    let s = &spec.scene;
+    let channel_keys = [
+        ("dimension", s.dimension.is_some()),
+        ("nx", s.nx.is_some()),
+        ("width", s.width.is_some()),
+        ("length", s.length.is_some()),
+        ("depth", s.depth.is_some()),
+        ("body_force", s.body_force.is_some()),
+        ("density", s.density.is_some()),
+        ("viscosity", s.viscosity.is_some()),
+        ("sound_speed", s.sound_speed.is_some()),
+        ("h_over_dx", s.h_over_dx.is_some()),
+        ("kernel", s.kernel.is_some()),
+        ("eta_over_h", s.eta_over_h.is_some()),
+        ("reynolds", s.reynolds.is_some()),
+        ("initial", s.initial.is_some()),
+        ("viscous_form", s.viscous_form.is_some()),
+        ("wall_beta_max", s.wall_beta_max.is_some()),
+        ("pair_viscosity", s.pair_viscosity.is_some()),
+        ("background_pressure", s.background_pressure.is_some()),
+        ("density_diffusion", s.density_diffusion.is_some()),
+    ];
+    let homogeneous_keys = [
+        ("particles", s.particles.is_some()),
+        ("k", s.k.is_some()),
+        ("omega", s.omega.is_some()),
+        ("shear_rate", s.shear_rate.is_some()),
+        ("epsilon_equation", s.epsilon_equation.is_some()),
+    ];
+    match s.kind {
+        SceneKind::Poiseuille => {
+            c.unused("poiseuille", &homogeneous_keys)?;
+            channel(&c, spec)
+        }
+        kind => {
+            c.unused("homogeneous", &channel_keys)?;
+            homogeneous(&c, spec, kind)
+        }
+    }
+}
+
+/// `[time]` and the checkpoint interval.
+fn time(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     let t = &spec.time;
     c.positive("time.end", Some(t.end))?;
     if t.output_times.is_some() && t.output_every.is_some() {
@@ -125,6 +171,11 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
             ));
         }
     }
+    Ok(())
+}
+
+/// `[integrator]` and `[ensemble]`.
+fn integrator_and_ensemble(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     c.positive("output.checkpoint_every", spec.output.checkpoint_every)?;
     c.positive("integrator.dt", spec.integrator.dt)?;
     c.within("integrator.cfl", Some(spec.integrator.cfl), 1e-6, 1.0)?;
@@ -168,7 +219,11 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         1_000_000,
     )?;
 
-    let s = &spec.scene;
+    Ok(())
+}
+
+/// What a scheme cannot serve, and the model card's constants on any scene.
+fn model(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     let m = &spec.model;
     if spec.integrator.scheme == Some(crate::choice::Scheme::Exponential) {
         if let Some(why) = spec.no_linear_part() {
@@ -208,337 +263,313 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
     c.positive("model.ceps1", m.ceps1)?;
     c.positive("model.ceps2", m.ceps2)?;
 
-    let channel_keys = [
-        ("dimension", s.dimension.is_some()),
-        ("nx", s.nx.is_some()),
-        ("width", s.width.is_some()),
-        ("length", s.length.is_some()),
-        ("depth", s.depth.is_some()),
-        ("body_force", s.body_force.is_some()),
-        ("density", s.density.is_some()),
-        ("viscosity", s.viscosity.is_some()),
-        ("sound_speed", s.sound_speed.is_some()),
-        ("h_over_dx", s.h_over_dx.is_some()),
-        ("kernel", s.kernel.is_some()),
-        ("eta_over_h", s.eta_over_h.is_some()),
-        ("reynolds", s.reynolds.is_some()),
-        ("initial", s.initial.is_some()),
-        ("viscous_form", s.viscous_form.is_some()),
-        ("wall_beta_max", s.wall_beta_max.is_some()),
-        ("pair_viscosity", s.pair_viscosity.is_some()),
-        ("background_pressure", s.background_pressure.is_some()),
-        ("density_diffusion", s.density_diffusion.is_some()),
-    ];
-    let homogeneous_keys = [
-        ("particles", s.particles.is_some()),
-        ("k", s.k.is_some()),
-        ("omega", s.omega.is_some()),
-        ("shear_rate", s.shear_rate.is_some()),
-        ("epsilon_equation", s.epsilon_equation.is_some()),
-    ];
-    match s.kind {
-        SceneKind::Poiseuille => {
-            c.unused("poiseuille", &homogeneous_keys)?;
-            c.count("scene.dimension", s.dimension, 2, 3)?;
-            c.count("scene.nx", s.nx, 4, 4000)?;
-            c.positive("scene.width", s.width)?;
-            c.positive("scene.length", s.length)?;
-            c.positive("scene.depth", s.depth)?;
-            c.positive("scene.density", s.density)?;
-            c.positive("scene.viscosity", s.viscosity)?;
-            c.positive("scene.sound_speed", s.sound_speed)?;
-            c.within("scene.h_over_dx", s.h_over_dx, 1.0, 3.0)?;
-            c.within("scene.eta_over_h", s.eta_over_h, 1e-6, 0.5)?;
-            c.within("scene.wall_beta_max", s.wall_beta_max, 1.0, 1e6)?;
-            if let Some(f) = s.body_force {
-                if !f.is_finite() {
-                    return Err(c.range("scene.body_force", f, "finite"));
-                }
-            }
-            if s.dimension == Some(2) && s.depth.is_some() {
-                return Err(c.key("scene.depth", "only used when scene.dimension = 3"));
-            }
-            c.positive("scene.reynolds", s.reynolds)?;
-            c.within("scene.background_pressure", s.background_pressure, 0.0, 1.0)?;
-            c.within("scene.density_diffusion", s.density_diffusion, 0.0, 1.0)?;
-            if s.reynolds.is_some() && s.body_force.is_some() {
-                return Err(c.key(
-                    "scene.reynolds",
-                    "give either scene.reynolds or scene.body_force, not both",
-                ));
-            }
-            let turbulent = m.variant != Variant::Laminar;
-            let glm = spec.glm_channel();
-            if glm {
-                if m.wall_function == Some(crate::choice::WallFunction::Paper)
-                    && m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel
-                {
-                    return Err(c.range(
-                        "model.wall_function",
-                        "\"paper\"",
-                        &format!(
-                            "\"stress\" or \"reflection\" with model.mean = \"{}\" (the paper's boundary particles enter the kernel mean of eq. 16 as neighbours: use model.mean = \"kernel\")",
-                            m.mean.unwrap_or_default().name()
-                        ),
-                    ));
-                }
-                if m.nu_t.is_some() {
-                    return Err(c.key(
-                        "model.nu_t",
-                        "not used by the GLM on SPH particles: nu_T of eq. 17 is always the mixing length's",
-                    ));
-                }
-                langevin_constants(&c, m)?;
-                if m.c0_clip == Some(true) && !matches!(m.c0, Some(C0Spec::Word(_))) {
-                    return Err(c.range(
-                        "model.c0_clip",
-                        "true",
-                        "false unless model.c0 = \"consistent\" (only eq. 14's C0 can fall below zero)",
-                    ));
-                }
-                if m.epsilon == Some(crate::config::EpsFrom::LengthScale)
-                    && m.k_from != Some(crate::config::KFrom::Particles)
-                {
-                    return Err(c.range(
-                        "model.epsilon",
-                        "\"length-scale\"",
-                        "\"mixing-length\" unless model.k_from = \"particles\" (the length-scale eps is built on the particles' k)",
-                    ));
-                }
-                if m.pressure == Some(crate::config::PressureKind::Slab)
-                    && m.mean != Some(crate::config::MeanKind::Slab)
-                {
-                    return Err(c.range(
-                        "model.pressure",
-                        "\"slab\"",
-                        &format!(
-                            "\"kernel\" with model.mean = \"{}\" (the slab pressure is built on the slab profile: set model.mean = \"slab\" too)",
-                            m.mean.unwrap_or_default().name()
-                        ),
-                    ));
-                }
-                if m.wall_mean.is_some() && m.mean != Some(crate::config::MeanKind::Slab) {
-                    return Err(c.key(
-                        "model.wall_mean",
-                        "only used by the slab mean (set model.mean = \"slab\")",
-                    ));
-                }
-                if m.leave_one_out == Some(true) {
-                    if m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel {
-                        return Err(c.range(
-                            "model.leave_one_out",
-                            "true",
-                            &format!(
-                                "false with model.mean = \"{}\" (the leave-one-out fit replaces the kernel mean of eq. 16: use model.mean = \"kernel\")",
-                                m.mean.unwrap_or_default().name()
-                            ),
-                        ));
-                    }
-                    if m.wall_function == Some(crate::choice::WallFunction::Paper) {
-                        return Err(c.range(
-                            "model.leave_one_out",
-                            "true",
-                            "false with model.wall_function = \"paper\" (the paper's boundary particles enter eq. 16's mean, which the fit replaces): use \"stress\" or \"reflection\"",
-                        ));
-                    }
-                }
-                if m.conserve_momentum == Some(true)
-                    && spec.scheme() == crate::choice::Scheme::Exponential
-                {
-                    return Err(c.range(
-                        "model.conserve_momentum",
-                        "true",
-                        "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
-                    ));
-                }
-                if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
-                    return Err(c.range(
-                        "ensemble.members",
-                        e.members,
-                        ">= 2 for model.mean = \"ensemble-kernel\" (it fits over every member's neighbours; one member's near a wall are too few for the fit, which stopped such a run at t = 0.1 s: use the kernel mean)",
-                    ));
-                }
-            } else {
-                for (key, given) in [
-                    ("model.k_from", m.k_from.is_some()),
-                    ("model.mean", m.mean.is_some()),
-                    ("model.pressure", m.pressure.is_some()),
-                    ("model.epsilon", m.epsilon.is_some()),
-                    ("model.c0_clip", m.c0_clip.is_some()),
-                    ("model.conserve_momentum", m.conserve_momentum.is_some()),
-                    ("model.leave_one_out", m.leave_one_out.is_some()),
-                    ("model.wall_mean", m.wall_mean.is_some()),
-                    ("model.wall_mean", m.wall_mean.is_some()),
-                    ("model.conserve_momentum", m.conserve_momentum.is_some()),
-                    ("model.leave_one_out", m.leave_one_out.is_some()),
-                    ("model.wall_mean", m.wall_mean.is_some()),
-                    ("model.wall_mean", m.wall_mean.is_some()),
-                    ("model.leave_one_out", m.leave_one_out.is_some()),
-                    ("model.wall_mean", m.wall_mean.is_some()),
-                    ("model.wall_mean", m.wall_mean.is_some()),
-                ] {
-                    if given {
-                        return Err(c.key(
-                            key,
-                            format!(
-                                "only used by the GLM on SPH particles (model.variant = {})",
-                                langevin_names(&[])
-                            ),
-                        ));
-                    }
-                }
-            }
-            if turbulent {
-                if !glm && m.nu_t == Some(NuTSource::KEpsilon) {
-                    return Err(c.range(
-                        "model.nu_t",
-                        "\"k-epsilon\"",
-                        "\"mixing-length\" for scene kind `poiseuille` (eqs. 5-6)",
-                    ));
-                }
-                if m.mixing_length.is_some() {
-                    return Err(c.key(
-                        "model.mixing_length",
-                        "not used by the channel: L_m = kappa min(z, model.mixing_length_cap e)",
-                    ));
-                }
-                c.within("model.kappa", m.kappa, 0.1, 1.0)?;
-                c.within("model.mixing_length_cap", m.mixing_length_cap, 0.01, 1.0)?;
-                if s.body_force.is_some_and(|f| f <= 0.0) {
-                    return Err(c.range(
-                        "scene.body_force",
-                        s.body_force.unwrap_or(0.0),
-                        "> 0 for the turbulent channel",
-                    ));
-                }
-                if s.dimension == Some(3) {
-                    return Err(c.range(
-                        "scene.dimension",
-                        3,
-                        "2 for the turbulent channel (3-D is not validated)",
-                    ));
-                }
-                if !glm && m.wall_function == Some(crate::choice::WallFunction::Reflection) {
-                    return Err(c.range(
-                        "model.wall_function",
-                        "\"reflection\"",
-                        "\"stress\" or \"paper\" for the eddy-viscosity channel (the reflection acts on the fluctuations the GLM's particles carry)",
-                    ));
-                }
-            } else {
-                for (key, given) in [
-                    ("model.kappa", m.kappa.is_some()),
-                    ("model.mixing_length_cap", m.mixing_length_cap.is_some()),
-                    ("model.wall_function", m.wall_function.is_some()),
-                    ("scene.pair_viscosity", s.pair_viscosity.is_some()),
-                ] {
-                    if given {
-                        return Err(c.key(
-                            key,
-                            format!(
-                                "only used by the turbulent channels (model.variant = {})",
-                                langevin_names(&["eddy-viscosity"])
-                            ),
-                        ));
-                    }
-                }
-                if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
-                    return Err(c.range(
-                        "scene.initial",
-                        "not \"rest\"",
-                        "\"rest\" for the laminar channel (its reference, the Morris series, starts from rest)",
-                    ));
-                }
-            }
-            if e.members != 1 && !glm {
-                let which = if turbulent {
-                    "the eddy-viscosity model"
-                } else {
-                    "a laminar scene"
-                };
-                return Err(c.range(
-                    "ensemble.members",
-                    e.members,
-                    &format!("1 for {which} (no noise: every member would be the same)"),
-                ));
-            }
-            // What only the built scene decides (the wall function's first layer, a
-            // given dt against the scheme's stable step) is checked by `run::resolve`.
+    Ok(())
+}
+
+/// A channel scene (`poiseuille`): its geometry and fluid, the turbulent channels' and
+/// the GLM's keys.
+fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
+    let (s, m, e) = (&spec.scene, &spec.model, &spec.ensemble);
+    c.count("scene.dimension", s.dimension, 2, 3)?;
+    c.count("scene.nx", s.nx, 4, 4000)?;
+    c.positive("scene.width", s.width)?;
+    c.positive("scene.length", s.length)?;
+    c.positive("scene.depth", s.depth)?;
+    c.positive("scene.density", s.density)?;
+    c.positive("scene.viscosity", s.viscosity)?;
+    c.positive("scene.sound_speed", s.sound_speed)?;
+    c.within("scene.h_over_dx", s.h_over_dx, 1.0, 3.0)?;
+    c.within("scene.eta_over_h", s.eta_over_h, 1e-6, 0.5)?;
+    c.within("scene.wall_beta_max", s.wall_beta_max, 1.0, 1e6)?;
+    if let Some(f) = s.body_force {
+        if !f.is_finite() {
+            return Err(c.range("scene.body_force", f, "finite"));
         }
-        kind => {
-            c.unused("homogeneous", &channel_keys)?;
-            for (key, given) in [
-                ("model.k_from", m.k_from.is_some()),
-                ("model.mean", m.mean.is_some()),
-                ("model.pressure", m.pressure.is_some()),
-                ("model.epsilon", m.epsilon.is_some()),
-                ("model.c0_clip", m.c0_clip.is_some()),
-            ] {
-                if given {
-                    return Err(c.key(
-                        key,
-                        "only used by the GLM on SPH particles (scene kind `poiseuille`)",
-                    ));
-                }
-            }
-            c.count("scene.particles", s.particles, 1, 100_000_000)?;
-            c.positive("scene.k", s.k)?;
-            c.positive("scene.omega", s.omega)?;
-            if let Some(x) = s.shear_rate {
-                if !x.is_finite() {
-                    return Err(c.range("scene.shear_rate", x, "finite"));
-                }
-                if kind == SceneKind::DecayingIsotropic && x != 0.0 {
-                    return Err(c.range("scene.shear_rate", x, "0 for decaying-isotropic"));
-                }
-            }
-            if m.variant == Variant::Laminar {
+    }
+    if s.dimension == Some(2) && s.depth.is_some() {
+        return Err(c.key("scene.depth", "only used when scene.dimension = 3"));
+    }
+    c.positive("scene.reynolds", s.reynolds)?;
+    c.within("scene.background_pressure", s.background_pressure, 0.0, 1.0)?;
+    c.within("scene.density_diffusion", s.density_diffusion, 0.0, 1.0)?;
+    if s.reynolds.is_some() && s.body_force.is_some() {
+        return Err(c.key(
+            "scene.reynolds",
+            "give either scene.reynolds or scene.body_force, not both",
+        ));
+    }
+    let turbulent = m.variant != Variant::Laminar;
+    let glm = spec.glm_channel();
+    if glm {
+        if m.wall_function == Some(crate::choice::WallFunction::Paper)
+            && m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel
+        {
+            return Err(c.range(
+                "model.wall_function",
+                "\"paper\"",
+                &format!(
+                    "\"stress\" or \"reflection\" with model.mean = \"{}\" (the paper's boundary particles enter the kernel mean of eq. 16 as neighbours: use model.mean = \"kernel\")",
+                    m.mean.unwrap_or_default().name()
+                ),
+            ));
+        }
+        if m.nu_t.is_some() {
+            return Err(c.key(
+                "model.nu_t",
+                "not used by the GLM on SPH particles: nu_T of eq. 17 is always the mixing length's",
+            ));
+        }
+        langevin_constants(c, m)?;
+        if m.c0_clip == Some(true) && !matches!(m.c0, Some(C0Spec::Word(_))) {
+            return Err(c.range(
+                "model.c0_clip",
+                "true",
+                "false unless model.c0 = \"consistent\" (only eq. 14's C0 can fall below zero)",
+            ));
+        }
+        if m.epsilon == Some(crate::config::EpsFrom::LengthScale)
+            && m.k_from != Some(crate::config::KFrom::Particles)
+        {
+            return Err(c.range(
+                "model.epsilon",
+                "\"length-scale\"",
+                "\"mixing-length\" unless model.k_from = \"particles\" (the length-scale eps is built on the particles' k)",
+            ));
+        }
+        if m.pressure == Some(crate::config::PressureKind::Slab)
+            && m.mean != Some(crate::config::MeanKind::Slab)
+        {
+            return Err(c.range(
+                "model.pressure",
+                "\"slab\"",
+                &format!(
+                    "\"kernel\" with model.mean = \"{}\" (the slab pressure is built on the slab profile: set model.mean = \"slab\" too)",
+                    m.mean.unwrap_or_default().name()
+                ),
+            ));
+        }
+        if m.wall_mean.is_some() && m.mean != Some(crate::config::MeanKind::Slab) {
+            return Err(c.key(
+                "model.wall_mean",
+                "only used by the slab mean (set model.mean = \"slab\")",
+            ));
+        }
+        if m.leave_one_out == Some(true) {
+            if m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel {
                 return Err(c.range(
-                    "model.variant",
-                    "laminar",
+                    "model.leave_one_out",
+                    "true",
                     &format!(
-                        "{} for a homogeneous scene",
+                        "false with model.mean = \"{}\" (the leave-one-out fit replaces the kernel mean of eq. 16: use model.mean = \"kernel\")",
+                        m.mean.unwrap_or_default().name()
+                    ),
+                ));
+            }
+            if m.wall_function == Some(crate::choice::WallFunction::Paper) {
+                return Err(c.range(
+                    "model.leave_one_out",
+                    "true",
+                    "false with model.wall_function = \"paper\" (the paper's boundary particles enter eq. 16's mean, which the fit replaces): use \"stress\" or \"reflection\"",
+                ));
+            }
+        }
+        if m.conserve_momentum == Some(true) && spec.scheme() == crate::choice::Scheme::Exponential
+        {
+            return Err(c.range(
+                "model.conserve_momentum",
+                "true",
+                "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
+            ));
+        }
+        if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
+            return Err(c.range(
+                "ensemble.members",
+                e.members,
+                ">= 2 for model.mean = \"ensemble-kernel\" (it fits over every member's neighbours; one member's near a wall are too few for the fit, which stopped such a run at t = 0.1 s: use the kernel mean)",
+            ));
+        }
+    } else {
+        for (key, given) in [
+            ("model.k_from", m.k_from.is_some()),
+            ("model.mean", m.mean.is_some()),
+            ("model.pressure", m.pressure.is_some()),
+            ("model.epsilon", m.epsilon.is_some()),
+            ("model.c0_clip", m.c0_clip.is_some()),
+            ("model.conserve_momentum", m.conserve_momentum.is_some()),
+            ("model.leave_one_out", m.leave_one_out.is_some()),
+            ("model.wall_mean", m.wall_mean.is_some()),
+            ("model.wall_mean", m.wall_mean.is_some()),
+            ("model.conserve_momentum", m.conserve_momentum.is_some()),
+            ("model.leave_one_out", m.leave_one_out.is_some()),
+            ("model.wall_mean", m.wall_mean.is_some()),
+            ("model.wall_mean", m.wall_mean.is_some()),
+            ("model.leave_one_out", m.leave_one_out.is_some()),
+            ("model.wall_mean", m.wall_mean.is_some()),
+            ("model.wall_mean", m.wall_mean.is_some()),
+        ] {
+            if given {
+                return Err(c.key(
+                    key,
+                    format!(
+                        "only used by the GLM on SPH particles (model.variant = {})",
+                        langevin_names(&[])
+                    ),
+                ));
+            }
+        }
+    }
+    if turbulent {
+        if !glm && m.nu_t == Some(NuTSource::KEpsilon) {
+            return Err(c.range(
+                "model.nu_t",
+                "\"k-epsilon\"",
+                "\"mixing-length\" for scene kind `poiseuille` (eqs. 5-6)",
+            ));
+        }
+        if m.mixing_length.is_some() {
+            return Err(c.key(
+                "model.mixing_length",
+                "not used by the channel: L_m = kappa min(z, model.mixing_length_cap e)",
+            ));
+        }
+        c.within("model.kappa", m.kappa, 0.1, 1.0)?;
+        c.within("model.mixing_length_cap", m.mixing_length_cap, 0.01, 1.0)?;
+        if s.body_force.is_some_and(|f| f <= 0.0) {
+            return Err(c.range(
+                "scene.body_force",
+                s.body_force.unwrap_or(0.0),
+                "> 0 for the turbulent channel",
+            ));
+        }
+        if s.dimension == Some(3) {
+            return Err(c.range(
+                "scene.dimension",
+                3,
+                "2 for the turbulent channel (3-D is not validated)",
+            ));
+        }
+        if !glm && m.wall_function == Some(crate::choice::WallFunction::Reflection) {
+            return Err(c.range(
+                "model.wall_function",
+                "\"reflection\"",
+                "\"stress\" or \"paper\" for the eddy-viscosity channel (the reflection acts on the fluctuations the GLM's particles carry)",
+            ));
+        }
+    } else {
+        for (key, given) in [
+            ("model.kappa", m.kappa.is_some()),
+            ("model.mixing_length_cap", m.mixing_length_cap.is_some()),
+            ("model.wall_function", m.wall_function.is_some()),
+            ("scene.pair_viscosity", s.pair_viscosity.is_some()),
+        ] {
+            if given {
+                return Err(c.key(
+                    key,
+                    format!(
+                        "only used by the turbulent channels (model.variant = {})",
                         langevin_names(&["eddy-viscosity"])
                     ),
                 ));
             }
-            if let Some(v) = m.variant.langevin().filter(|v| v.reads_stress()) {
-                if kind == SceneKind::FrozenOu {
-                    return Err(c.range(
-                        "model.variant",
-                        format!("\"{}\"", v.name()),
-                        "a variant whose G does not read the stress for frozen-ou (this G follows P/eps, which frozen-ou cannot freeze); use homogeneous-shear",
-                    ));
-                }
-            }
-            if m.variant == Variant::EddyViscosity && e.members != 1 {
-                return Err(c.range(
-                    "ensemble.members",
-                    e.members,
-                    "1 for the eddy-viscosity model (no noise)",
-                ));
-            }
-            if s.epsilon_equation == Some(true) {
-                if kind == SceneKind::FrozenOu {
-                    return Err(c.range(
-                        "scene.epsilon_equation",
-                        "true",
-                        "false for frozen-ou (k and eps are held fixed)",
-                    ));
-                }
-                if m.variant == Variant::EddyViscosity && m.nu_t == Some(NuTSource::MixingLength) {
-                    return Err(c.range(
-                        "scene.epsilon_equation",
-                        "true",
-                        "false with model.nu_t = \"mixing-length\" (eps would not enter nu_T)",
-                    ));
-                }
-            }
-            langevin_constants(&c, m)?;
-            if !m.variant.langevin().is_some_and(|v| v.takes_g()) && m.g.is_some() {
-                return Err(c.key("model.g", takes_g()));
-            }
         }
+        if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
+            return Err(c.range(
+                "scene.initial",
+                "not \"rest\"",
+                "\"rest\" for the laminar channel (its reference, the Morris series, starts from rest)",
+            ));
+        }
+    }
+    if e.members != 1 && !glm {
+        let which = if turbulent {
+            "the eddy-viscosity model"
+        } else {
+            "a laminar scene"
+        };
+        return Err(c.range(
+            "ensemble.members",
+            e.members,
+            &format!("1 for {which} (no noise: every member would be the same)"),
+        ));
+    }
+    // What only the built scene decides (the wall function's first layer, a
+    // given dt against the scheme's stable step) is checked by `run::resolve`.
+    Ok(())
+}
+
+/// A homogeneous scene: its keys, and the model keys only a channel uses.
+fn homogeneous(c: &Check, spec: &EnsembleSpec, kind: SceneKind) -> Result<(), ConfigError> {
+    let (s, m, e) = (&spec.scene, &spec.model, &spec.ensemble);
+    for (key, given) in [
+        ("model.k_from", m.k_from.is_some()),
+        ("model.mean", m.mean.is_some()),
+        ("model.pressure", m.pressure.is_some()),
+        ("model.epsilon", m.epsilon.is_some()),
+        ("model.c0_clip", m.c0_clip.is_some()),
+    ] {
+        if given {
+            return Err(c.key(
+                key,
+                "only used by the GLM on SPH particles (scene kind `poiseuille`)",
+            ));
+        }
+    }
+    c.count("scene.particles", s.particles, 1, 100_000_000)?;
+    c.positive("scene.k", s.k)?;
+    c.positive("scene.omega", s.omega)?;
+    if let Some(x) = s.shear_rate {
+        if !x.is_finite() {
+            return Err(c.range("scene.shear_rate", x, "finite"));
+        }
+        if kind == SceneKind::DecayingIsotropic && x != 0.0 {
+            return Err(c.range("scene.shear_rate", x, "0 for decaying-isotropic"));
+        }
+    }
+    if m.variant == Variant::Laminar {
+        return Err(c.range(
+            "model.variant",
+            "laminar",
+            &format!(
+                "{} for a homogeneous scene",
+                langevin_names(&["eddy-viscosity"])
+            ),
+        ));
+    }
+    if let Some(v) = m.variant.langevin().filter(|v| v.reads_stress()) {
+        if kind == SceneKind::FrozenOu {
+            return Err(c.range(
+                "model.variant",
+                format!("\"{}\"", v.name()),
+                "a variant whose G does not read the stress for frozen-ou (this G follows P/eps, which frozen-ou cannot freeze); use homogeneous-shear",
+            ));
+        }
+    }
+    if m.variant == Variant::EddyViscosity && e.members != 1 {
+        return Err(c.range(
+            "ensemble.members",
+            e.members,
+            "1 for the eddy-viscosity model (no noise)",
+        ));
+    }
+    if s.epsilon_equation == Some(true) {
+        if kind == SceneKind::FrozenOu {
+            return Err(c.range(
+                "scene.epsilon_equation",
+                "true",
+                "false for frozen-ou (k and eps are held fixed)",
+            ));
+        }
+        if m.variant == Variant::EddyViscosity && m.nu_t == Some(NuTSource::MixingLength) {
+            return Err(c.range(
+                "scene.epsilon_equation",
+                "true",
+                "false with model.nu_t = \"mixing-length\" (eps would not enter nu_T)",
+            ));
+        }
+    }
+    langevin_constants(c, m)?;
+    if !m.variant.langevin().is_some_and(|v| v.takes_g()) && m.g.is_some() {
+        return Err(c.key("model.g", takes_g()));
     }
     Ok(())
 }
