@@ -961,3 +961,32 @@ fn resolution_changes_just_work_at_the_files_cfl() {
         }
     }
 }
+
+/// A bad value that a model card gave names the card, not the ensemble file that points
+/// to it; the same key given on the command line names the `--set` argument.
+#[test]
+fn a_model_cards_mistake_names_the_card() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = dir.path().join("bad-card.toml");
+    std::fs::write(
+        &card,
+        "name = \"bad\"\nvariant = \"lrr-ip\"\nc1 = 1.8\nc2 = 5.0\n",
+    )
+    .unwrap();
+    let set = format!("model.card=\"{}\"", card.display());
+    let o = common::command("check", "homogeneous-shear.toml", &[&set])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad-card.toml") && err.contains("model.c2"),
+        "{err}"
+    );
+    assert!(!err.contains("homogeneous-shear.toml"), "{err}");
+    let o = common::command("check", "homogeneous-shear.toml", &[&set, "model.c2=7"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--set model.c2=7"), "{err}");
+}

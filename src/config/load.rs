@@ -13,8 +13,46 @@ pub struct Parsed {
     /// What the command line changed beyond its own keys (a `--set` of one of two
     /// alternative keys replaces the file's other one), for `check` and `run` to say.
     pub notes: Vec<String>,
-    /// The dotted keys the command line set, each with its argument.
+    /// Where the keys came from, for the errors to name it.
+    origin: Origin,
+}
+
+/// Where a configuration's keys came from besides its file: the command line's `--set`
+/// arguments and the model card's keys (the card's path and the dotted keys it filled).
+#[derive(Clone, Debug, Default)]
+struct Origin {
     sets: SetKeys,
+    card: Option<(PathBuf, Vec<String>)>,
+}
+
+impl Origin {
+    /// An error about a key names the `--set` argument that gave it, else the model card
+    /// that filled it, else the file.
+    fn blame(&self, e: ConfigError) -> ConfigError {
+        let e = blame_set(e, &self.sets);
+        let Some((card, keys)) = &self.card else {
+            return e;
+        };
+        match e {
+            ConfigError::Key { key, message, .. } if keys.contains(&key) => ConfigError::Key {
+                file: card.clone(),
+                key,
+                message,
+            },
+            ConfigError::Range {
+                key,
+                value,
+                allowed,
+                ..
+            } if keys.contains(&key) => ConfigError::Range {
+                file: card.clone(),
+                key,
+                value,
+                allowed,
+            },
+            other => other,
+        }
+    }
 }
 
 impl Parsed {
@@ -30,7 +68,7 @@ impl Parsed {
             toml,
             spec,
             notes: self.notes.clone(),
-            sets: self.sets.clone(),
+            origin: self.origin.clone(),
         })
     }
 
@@ -41,9 +79,10 @@ impl Parsed {
         Ok(parsed)
     }
 
-    /// An error about a key: the `--set` argument that gave it, else the file.
+    /// An error about a key: the `--set` argument that gave it, else the model card that
+    /// filled it, else the file.
     pub fn blame(&self, e: ConfigError) -> ConfigError {
-        blame_set(e, &self.sets)
+        self.origin.blame(e)
     }
 }
 
@@ -226,6 +265,10 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Parsed, ConfigError> {
     // Overrides first, so that `--set model.card=...` chooses the card and every
     // `--set model.*` key wins over the card's.
     let (keys, notes) = apply_sets(&mut root, sets)?;
+    let mut origin = Origin {
+        sets: keys,
+        card: None,
+    };
     // Model card: its keys fill in what the ensemble's [model] and the overrides leave
     // unset. A card describes one variant: when [model] or `--set model.variant` asks for
     // another, the card does not apply (that variant's defaults do) and is dropped from the
@@ -264,14 +307,19 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Parsed, ConfigError> {
         if other_variant {
             model.remove("card");
         } else {
+            let mut filled = Vec::new();
             for (k, v) in card_table {
-                model.entry(k).or_insert(v);
+                if !model.contains_key(&k) {
+                    filled.push(format!("model.{k}"));
+                    model.insert(k, v);
+                }
             }
+            origin.card = Some((card_path, filled));
         }
     }
     finish(root, path, notes)
-        .map(|p| p.keeping(keys.clone()))
-        .map_err(|e| blame_set(e, &keys))
+        .map(|p| p.keeping(origin.clone()))
+        .map_err(|e| origin.blame(e))
 }
 
 /// Load a resolved configuration (a run's or checkpoint's `config`, its card already
@@ -286,9 +334,13 @@ pub fn load_text(text: &str, origin: &Path, sets: &[String]) -> Result<Parsed, C
         })?;
     // `model.card` stays (as in the run it came from) but is not read: its keys are merged.
     let (keys, notes) = apply_sets(&mut root, sets)?;
+    let from = Origin {
+        sets: keys,
+        card: None,
+    };
     finish(root, origin, notes)
-        .map(|p| p.keeping(keys.clone()))
-        .map_err(|e| blame_set(e, &keys))
+        .map(|p| p.keeping(from.clone()))
+        .map_err(|e| from.blame(e))
 }
 
 /// Deserialise and validate the merged table.
@@ -346,13 +398,13 @@ fn finish(root: Table, path: &Path, notes: Vec<String>) -> Result<Parsed, Config
         toml,
         spec,
         notes,
-        sets: Vec::new(),
+        origin: Origin::default(),
     })
 }
 
 impl Parsed {
-    fn keeping(mut self, sets: SetKeys) -> Self {
-        self.sets = sets;
+    fn keeping(mut self, origin: Origin) -> Self {
+        self.origin = origin;
         self
     }
 }
