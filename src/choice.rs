@@ -1,7 +1,9 @@
-//! The words of every choice a run makes (`integrator.scheme`, `scene.kernel`,
-//! `model.wall_function`, `scene.pair_viscosity`) and the rule of the Brownian base step:
-//! a leaf module, so that the configuration names them without depending on `sde/` or
-//! `sph/`, which attach their behaviour to the same types.
+//! The words of every choice the integrator and the SPH make (`integrator.scheme`,
+//! `scene.kernel`, `scene.viscous_form`, `scene.pair_viscosity`, `model.wall_function`,
+//! the GLM's `model.mean`, `model.pressure`, `model.k_from`, `model.epsilon`, the eddy
+//! viscosity's `model.nu_t`) and the rule of the Brownian base step: a leaf module, so that
+//! the configuration names them without depending on `sde/` or `sph/`, and `sde/` and
+//! `sph/` take them without depending on the configuration.
 
 use serde::{Deserialize, Serialize};
 
@@ -126,4 +128,119 @@ pub const MAX_REFINE: u32 = 20;
 /// up to [`MAX_REFINE`].
 pub fn refinement(base: f64, dt: f64) -> Option<u32> {
     (0..=MAX_REFINE).find(|&l| ((base / (1u64 << l) as f64) / dt - 1.0).abs() < 1e-9)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViscousForm {
+    /// Eq. 2: `Pi_ab = -4(d+2) nu/(rho_a+rho_b) (u_ab . r_ab)/(r_ab^2 + eta^2)`.
+    Monaghan,
+    /// Morris, Fox & Zhu (1997) eq. 8: `nu (rho_a+rho_b)/(rho_a rho_b) (r_ab . grad W)/(r_ab^2+eta^2) u_ab`;
+    /// the default (docs/validation.md: eq. 2's lattice viscosity is 11 % low).
+    #[default]
+    Morris,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NuTSource {
+    /// `nu_T = C_mu k^2 / eps`.
+    #[default]
+    KEpsilon,
+    /// `nu_T = L_m^2 sqrt(2 S_ij S_ij)` (eq. 6).
+    MixingLength,
+}
+
+/// `model.pressure`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureKind {
+    /// Eq. 15: the SPH pressure force of the kernel-averaged `<p>` of the member's own
+    /// particles (it keeps each member's particles apart, as in any SPH run).
+    #[default]
+    Kernel,
+    /// The mean pressure of particle PDF methods: the members' fluid-particle count per
+    /// bin gives the mean density, the equation of state its pressure, and every particle
+    /// feels `-(1/rho) dP/dy` at its height; no pressure acts between particles.
+    Slab,
+}
+
+impl PressureKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PressureKind::Kernel => "kernel",
+            PressureKind::Slab => "slab",
+        }
+    }
+}
+
+/// `model.k_from`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum KFrom {
+    /// Eq. 17 with docs/theory.md's correction: `nu_T = L_m^2 sqrt(2 S_ij S_ij)`,
+    /// `eps = nu_T 2 S_ij S_ij`, `k = sqrt(nu_T eps / C_mu)`.
+    #[default]
+    MixingLength,
+    /// `k = <u'_i u'_i>/2` from the particles (the mean operator's), eps still eq. 17.
+    Particles,
+}
+
+impl KFrom {
+    pub fn name(self) -> &'static str {
+        match self {
+            KFrom::MixingLength => "mixing-length",
+            KFrom::Particles => "particles",
+        }
+    }
+}
+
+/// `model.epsilon`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EpsFrom {
+    /// Eq. 17: `eps = nu_T 2 S_ij S_ij = L_m^2 S^3`, whatever k is.
+    #[default]
+    MixingLength,
+    /// `eps = C_mu^(3/4) k^(3/2) / L_m` (the k-L relation: `nu_T = C_mu k^2 / eps =
+    /// C_mu^(1/4) k^(1/2) L_m`), with k from the particles: dissipation tied to the
+    /// particles' own energy, finite where the mean shear vanishes.
+    LengthScale,
+}
+
+impl EpsFrom {
+    pub fn name(self) -> &'static str {
+        match self {
+            EpsFrom::MixingLength => "mixing-length",
+            EpsFrom::LengthScale => "length-scale",
+        }
+    }
+}
+
+/// `model.mean`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeanKind {
+    /// Eq. 16 over the member's own neighbours (Shepard-normalised): the paper's "kind of
+    /// LES filter".
+    #[default]
+    Kernel,
+    /// Bins along the homogeneous direction x across all members, interpolated to each
+    /// particle's height: the usual mean of particle PDF methods in statistically 1-D flow.
+    Slab,
+    /// The kernel over the neighbours of all members at once (the members share the
+    /// domain; each keeps its own SPH density and pressure), linearly corrected: a
+    /// kernel-weighted least-squares fit `<u> + grad<u> (x_b - x_a)` whose residuals give
+    /// the Reynolds stress. The paper's "better Reynolds average".
+    EnsembleKernel,
+}
+
+impl MeanKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            MeanKind::Kernel => "kernel",
+            MeanKind::Slab => "slab",
+            MeanKind::EnsembleKernel => "ensemble-kernel",
+        }
+    }
 }

@@ -38,6 +38,37 @@ fn configuration_depends_on_neither_the_integrator_nor_the_sph_nor_the_scenes() 
     assert!(!choice.contains("crate::"), "src/choice.rs is a leaf");
 }
 
+/// The code of a file without its tests (`#[cfg(test)]` on).
+fn code(text: &str) -> &str {
+    text.split("#[cfg(test)]").next().unwrap_or(text)
+}
+
+#[test]
+fn the_integrator_and_the_sph_depend_on_no_configuration() {
+    for (dir, layers) in [
+        (
+            "src/sde",
+            &[
+                "crate::config",
+                "crate::sph",
+                "crate::scene",
+                "crate::run",
+                "crate::closure",
+            ][..],
+        ),
+        (
+            "src/sph",
+            &["crate::config", "crate::scene", "crate::run"][..],
+        ),
+    ] {
+        for (path, text) in files(dir) {
+            for layer in layers {
+                assert!(!code(&text).contains(layer), "{path} uses {layer}");
+            }
+        }
+    }
+}
+
 #[test]
 fn nothing_past_resolve_builds_a_scene_or_fills_a_default_from_the_spec() {
     for (path, text) in files("src/run") {

@@ -6,7 +6,7 @@
 
 use super::point::{PointClosure, PointFields, PointTerm};
 use super::M3;
-use crate::config::NuTSource;
+use crate::choice::NuTSource;
 use crate::sde::{LinearPart, SdeSystem};
 
 #[derive(Clone, Debug)]

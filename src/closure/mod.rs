@@ -37,6 +37,19 @@ pub fn transpose(a: &M3) -> M3 {
     t
 }
 
+/// Strain rate `S_ij = (g_ij + g_ji)/2` of a square gradient, and `sqrt(2 S_ij S_ij)`.
+pub fn strain_rate<const D: usize>(g: &[[f64; D]; D]) -> ([[f64; D]; D], f64) {
+    let mut s = [[0.0; D]; D];
+    let mut ss = 0.0;
+    for i in 0..D {
+        for j in 0..D {
+            s[i][j] = 0.5 * (g[i][j] + g[j][i]);
+            ss += s[i][j] * s[i][j];
+        }
+    }
+    (s, (2.0 * ss).sqrt())
+}
+
 /// How C0 is set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum C0Mode {

@@ -45,7 +45,7 @@ pub trait PointClosure: Send + Sync {
 
 /// `sqrt(2 S_ij S_ij)` of a velocity gradient, `S = (grad U + grad U^T)/2`.
 pub fn strain_magnitude(g: &M3) -> f64 {
-    crate::sph::operators::strain_rate(g).1
+    super::strain_rate(g).1
 }
 
 /// Prandtl's mixing length (eqs. 5-6): `L_m = kappa min(z, cap e)`,

@@ -1,5 +1,6 @@
 //! The typed ensemble spec. Every table rejects unknown keys.
 
+pub use crate::choice::{EpsFrom, KFrom, MeanKind, NuTSource, PressureKind, ViscousForm};
 use crate::choice::{KernelKind, PairViscosity, Scheme, WallFunction};
 use crate::closure::variant::GModel;
 use serde::{Deserialize, Serialize};
@@ -217,17 +218,6 @@ impl<'de> Deserialize<'de> for Variant {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ViscousForm {
-    /// Eq. 2: `Pi_ab = -4(d+2) nu/(rho_a+rho_b) (u_ab . r_ab)/(r_ab^2 + eta^2)`.
-    Monaghan,
-    /// Morris, Fox & Zhu (1997) eq. 8: `nu (rho_a+rho_b)/(rho_a rho_b) (r_ab . grad W)/(r_ab^2+eta^2) u_ab`;
-    /// the default (docs/validation.md: eq. 2's lattice viscosity is 11 % low).
-    #[default]
-    Morris,
-}
-
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum C0Word {
@@ -271,16 +261,6 @@ impl<'de> Deserialize<'de> for C0Spec {
         }
         d.deserialize_any(V)
     }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum NuTSource {
-    /// `nu_T = C_mu k^2 / eps`.
-    #[default]
-    KEpsilon,
-    /// `nu_T = L_m^2 sqrt(2 S_ij S_ij)` (eq. 6).
-    MixingLength,
 }
 
 /// `[model]`: the turbulence-model card (constants and variant).
@@ -356,100 +336,6 @@ pub enum WallMean {
     Clamp,
     /// The log law through the two outer centres.
     LogLaw,
-}
-
-/// `model.pressure`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum PressureKind {
-    /// Eq. 15: the SPH pressure force of the kernel-averaged `<p>` of the member's own
-    /// particles (it keeps each member's particles apart, as in any SPH run).
-    #[default]
-    Kernel,
-    /// The mean pressure of particle PDF methods: the members' fluid-particle count per
-    /// bin gives the mean density, the equation of state its pressure, and every particle
-    /// feels `-(1/rho) dP/dy` at its height; no pressure acts between particles.
-    Slab,
-}
-
-impl PressureKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            PressureKind::Kernel => "kernel",
-            PressureKind::Slab => "slab",
-        }
-    }
-}
-
-/// `model.k_from`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum KFrom {
-    /// Eq. 17 with docs/theory.md's correction: `nu_T = L_m^2 sqrt(2 S_ij S_ij)`,
-    /// `eps = nu_T 2 S_ij S_ij`, `k = sqrt(nu_T eps / C_mu)`.
-    #[default]
-    MixingLength,
-    /// `k = <u'_i u'_i>/2` from the particles (the mean operator's), eps still eq. 17.
-    Particles,
-}
-
-impl KFrom {
-    pub fn name(self) -> &'static str {
-        match self {
-            KFrom::MixingLength => "mixing-length",
-            KFrom::Particles => "particles",
-        }
-    }
-}
-
-/// `model.epsilon`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum EpsFrom {
-    /// Eq. 17: `eps = nu_T 2 S_ij S_ij = L_m^2 S^3`, whatever k is.
-    #[default]
-    MixingLength,
-    /// `eps = C_mu^(3/4) k^(3/2) / L_m` (the k-L relation: `nu_T = C_mu k^2 / eps =
-    /// C_mu^(1/4) k^(1/2) L_m`), with k from the particles: dissipation tied to the
-    /// particles' own energy, finite where the mean shear vanishes.
-    LengthScale,
-}
-
-impl EpsFrom {
-    pub fn name(self) -> &'static str {
-        match self {
-            EpsFrom::MixingLength => "mixing-length",
-            EpsFrom::LengthScale => "length-scale",
-        }
-    }
-}
-
-/// `model.mean`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum MeanKind {
-    /// Eq. 16 over the member's own neighbours (Shepard-normalised): the paper's "kind of
-    /// LES filter".
-    #[default]
-    Kernel,
-    /// Bins along the homogeneous direction x across all members, interpolated to each
-    /// particle's height: the usual mean of particle PDF methods in statistically 1-D flow.
-    Slab,
-    /// The kernel over the neighbours of all members at once (the members share the
-    /// domain; each keeps its own SPH density and pressure), linearly corrected: a
-    /// kernel-weighted least-squares fit `<u> + grad<u> (x_b - x_a)` whose residuals give
-    /// the Reynolds stress. The paper's "better Reynolds average".
-    EnsembleKernel,
-}
-
-impl MeanKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            MeanKind::Kernel => "kernel",
-            MeanKind::Slab => "slab",
-            MeanKind::EnsembleKernel => "ensemble-kernel",
-        }
-    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -9,9 +9,9 @@
 //! ([`SlabMean`]). k and eps come from the mixing length (eq. 17, docs/theory.md) or k
 //! from the particles' own Reynolds stress.
 
+use crate::choice::{EpsFrom, KFrom, MeanKind, PressureKind};
 use crate::closure::point::{strain_magnitude, MixingLength, PointClosure, PointFields};
 use crate::closure::{production, Closure, M3};
-use crate::config::{EpsFrom, KFrom, MeanKind, PressureKind};
 
 /// The GLM acting on SPH particles.
 #[derive(Clone, Debug)]

@@ -34,7 +34,7 @@ impl<const D: usize> SphSystem<D> {
 
     /// Whether the pressure force is the slab's mean pressure (`model.pressure = "slab"`).
     pub(super) fn slab_pressure(&self) -> bool {
-        self.closure.langevin().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab)
+        self.closure.langevin().map(|l| l.pressure) == Some(crate::choice::PressureKind::Slab)
     }
 
     /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel

@@ -20,8 +20,8 @@ use super::closure::ParticleClosure;
 use super::neighbours::{Around, KeepAt, Kept, PairRecorder, Recording, Search, CHUNK};
 use super::operators::*;
 use super::{as_vectors, as_vectors_mut, CellList, Kernel, Tait, Wall};
+use crate::choice::{MeanKind, ViscousForm};
 use crate::closure::M3;
-use crate::config::{MeanKind, ViscousForm};
 use crate::sde::{SdeSystem, Split, StepError};
 use crate::sph::langevin::{EnsembleCloud, SlabMean};
 use crate::sph::turbulence::{WallFunction, WallModel};
@@ -298,7 +298,7 @@ impl<const D: usize> SphSystem<D> {
         // pair pressure, no continuity): nothing to keep.
         let slab_pressure = langevin
             .as_ref()
-            .is_some_and(|l| l.pressure == crate::config::PressureKind::Slab);
+            .is_some_and(|l| l.pressure == crate::choice::PressureKind::Slab);
         if wall_model.is_some() && !slab_pressure {
             // Several passes gather at each fluid particle per build: one search serves
             // them all (a laminar system keeps its pairs once the splitting asks for
