@@ -67,21 +67,41 @@ fn main() {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    for (name, mean, members) in [
-        ("GLM, kernel mean", "kernel", 1),
-        ("GLM, kernel mean", "kernel", 4),
-        ("GLM, slab mean", "slab", 4),
-        ("GLM, slab mean and slab pressure", "slab-pressure", 4),
-        ("GLM, ensemble kernel", "ensemble-kernel", 4),
+    // Issue 21 part 2's estimator options on the paper's and the PDF case.
+    let self_consistent: &[&str] = &["model.conserve_momentum=true", "model.leave_one_out=true"];
+    let pdf_consistent: &[&str] = &[
+        "model.conserve_momentum=true",
+        "model.wall_mean=\"log-law\"",
+    ];
+    for (name, mean, members, extra) in [
+        ("GLM, kernel mean", "kernel", 1, &[][..]),
+        ("GLM, kernel mean", "kernel", 4, &[]),
+        (
+            "GLM, kernel, conserving + leave-one-out",
+            "kernel",
+            4,
+            self_consistent,
+        ),
+        ("GLM, slab mean", "slab", 4, &[]),
+        ("GLM, slab mean and slab pressure", "slab-pressure", 4, &[]),
+        (
+            "GLM, slab + pressure, conserving + log-law",
+            "slab-pressure",
+            4,
+            pdf_consistent,
+        ),
+        ("GLM, ensemble kernel", "ensemble-kernel", 4, &[]),
         (
             "GLM, slab mean + pressure, exponential",
             "slab-pressure-exp",
             4,
+            &[],
         ),
         (
             "GLM, slab mean + pressure, weak2 (Heun)",
             "slab-pressure-heun",
             4,
+            &[],
         ),
     ] {
         let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
@@ -104,6 +124,7 @@ fn main() {
             sets.push("model.wall_function=\"reflection\"".into());
         }
         sets.push(format!("ensemble.members={members}"));
+        sets.extend(extra.iter().map(|s| s.to_string()));
         let loaded = langevin_sph::run::load(&dir.join("channel-glm.toml"), &sets).expect("spec");
         let (mut ratios, mut speeds, mut walls) = (Vec::new(), Vec::new(), Vec::new());
         let (mut steps, mut failed) = (0, false);
