@@ -164,6 +164,70 @@ pub fn lyapunov(a: &M3, q: &M3) -> Option<M3> {
     Some(r)
 }
 
+/// The stationary covariance of the frozen scene (Lyapunov equation) and its C0.
+///
+/// With a consistent C0 (LRR-IP, or a user G) the drift matrix does not depend on C0, so
+/// the Lyapunov solution is linear in it, `R = C0 R_1`, and the consistent value
+/// `C0 = f(R)` (affine in R) solves `C0 = f(0) + (f(R_1) - f(0)) C0` exactly. A G that
+/// reads the stress (through `P/eps`) is that solve at a given `P/eps`, iterated to the
+/// fixed point `P/eps = P(R)/eps`.
+pub fn stationary(closure: &Closure, mf: &MeanField, k: f64) -> Result<(M3, f64), String> {
+    let eps = mf.omega * k;
+    if !closure.variant.langevin().is_some_and(|v| v.reads_stress()) {
+        return stationary_at(closure, mf, k, 0.0);
+    }
+    let mut x = 1.0;
+    for _ in 0..500 {
+        let (r, c0) = stationary_at(closure, mf, k, x)?;
+        let next = production(&r, &mf.grad_u) / eps;
+        if (next - x).abs() <= 1e-13 * x.abs().max(1.0) {
+            return Ok((r, c0));
+        }
+        x = 0.5 * (x + next);
+    }
+    Err(format!(
+        "the stationary P/eps of this G has no fixed point at S/omega = {:.3} (500 iterations)",
+        mf.grad_u[0][1] / mf.omega
+    ))
+}
+
+/// [`stationary`] with G at `P/eps = p_over_eps`.
+fn stationary_at(
+    closure: &Closure,
+    mf: &MeanField,
+    k: f64,
+    p_over_eps: f64,
+) -> Result<(M3, f64), String> {
+    let eps = mf.omega * k;
+    let solve = |c0: f64| -> Result<M3, String> {
+        let a = closure.drift_matrix(mf.omega, &mf.grad_u, c0, p_over_eps);
+        let q = [
+            [c0 * eps, 0.0, 0.0],
+            [0.0, c0 * eps, 0.0],
+            [0.0, 0.0, c0 * eps],
+        ];
+        lyapunov(&a, &q).ok_or_else(|| "the frozen drift has no stationary state".to_string())
+    };
+    let c0 = match closure.c0 {
+        super::C0Mode::Fixed(x) => x,
+        super::C0Mode::Consistent => {
+            let f = |r: &M3| closure.c0_for(r, k, production(r, &mf.grad_u) / eps);
+            let f0 = f(&[[0.0; 3]; 3]);
+            let slope = f(&solve(1.0)?) - f0;
+            if slope >= 1.0 {
+                return Err(format!(
+                    "the consistent C0 has no stationary value at S/omega = {:.3}: the production it \
+                     feeds grows faster than it (slope {slope:.3} >= 1); lower scene.shear_rate \
+                     or give model.c0 a number",
+                    mf.grad_u[0][1] / mf.omega
+                ));
+            }
+            f0 / (1.0 - slope)
+        }
+    };
+    Ok((solve(c0)?, c0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

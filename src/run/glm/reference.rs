@@ -9,7 +9,6 @@
 
 use crate::closure::{Closure, M3};
 use crate::config::{EpsFrom, KFrom};
-use crate::scene::homogeneous::Homogeneous;
 use crate::scene::mixing_length::MixingLengthChannel;
 use anyhow::Result;
 
@@ -31,18 +30,14 @@ pub struct Implied {
 /// C_mu^(3/2))` and the factor is `sqrt(-r_12 / (x^2 C_mu^(3/2)))`.
 pub fn implied(closure: &Closure, k_from: KFrom, eps_from: EpsFrom) -> Result<Implied> {
     let at = |x: f64| -> Result<(M3, f64)> {
-        let sc = Homogeneous {
-            kind: "homogeneous-shear",
-            particles: 1,
-            k: 1.0,
+        // Frozen shear S = 1 at omega = 1/x, k = 1.
+        let mf = crate::closure::moments::MeanField {
             omega: 1.0 / x,
-            shear_rate: 1.0,
-            frozen: true,
-            epsilon_equation: None,
-            nu_t: Default::default(),
-            mixing_length: 0.1,
+            frozen_k: Some(1.0),
+            grad_u: [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]],
+            eps_equation: None,
         };
-        crate::run::homogeneous::stationary(closure, &sc)
+        crate::closure::moments::stationary(closure, &mf, 1.0).map_err(|e| anyhow::anyhow!(e))
     };
     let x = match k_from {
         KFrom::MixingLength => 1.0 / closure.c_mu.sqrt(),

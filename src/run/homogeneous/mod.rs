@@ -142,59 +142,7 @@ pub fn scheme_bias(loaded: &Loaded, setup: &Setup) -> Option<String> {
 /// reads the stress (through `P/eps`) is that solve at a given `P/eps`, iterated to the
 /// fixed point `P/eps = P(R)/eps`.
 pub fn stationary(closure: &Closure, sc: &Homogeneous) -> Result<(M3, f64)> {
-    let mf = sc.mean_field();
-    let eps = sc.omega * sc.k;
-    if !closure.variant.langevin().is_some_and(|v| v.reads_stress()) {
-        return stationary_at(closure, sc, 0.0);
-    }
-    let mut x = 1.0;
-    for _ in 0..500 {
-        let (r, c0) = stationary_at(closure, sc, x)?;
-        let next = crate::closure::production(&r, &mf.grad_u) / eps;
-        if (next - x).abs() <= 1e-13 * x.abs().max(1.0) {
-            return Ok((r, c0));
-        }
-        x = 0.5 * (x + next);
-    }
-    bail!(
-        "the stationary P/eps of this G has no fixed point at S/omega = {:.3} (500 iterations)",
-        sc.shear_rate / sc.omega
-    )
-}
-
-/// [`stationary`] with G at `P/eps = p_over_eps`.
-fn stationary_at(closure: &Closure, sc: &Homogeneous, p_over_eps: f64) -> Result<(M3, f64)> {
-    let mf = sc.mean_field();
-    let eps = sc.omega * sc.k;
-    let solve = |c0: f64| -> Result<M3> {
-        let a = closure.drift_matrix(sc.omega, &mf.grad_u, c0, p_over_eps);
-        let q = [
-            [c0 * eps, 0.0, 0.0],
-            [0.0, c0 * eps, 0.0],
-            [0.0, 0.0, c0 * eps],
-        ];
-        moments::lyapunov(&a, &q)
-            .ok_or_else(|| anyhow::anyhow!("the frozen drift has no stationary state"))
-    };
-    let c0 = match closure.c0 {
-        crate::closure::C0Mode::Fixed(x) => x,
-        crate::closure::C0Mode::Consistent => {
-            let f =
-                |r: &M3| closure.c0_for(r, sc.k, crate::closure::production(r, &mf.grad_u) / eps);
-            let f0 = f(&[[0.0; 3]; 3]);
-            let slope = f(&solve(1.0)?) - f0;
-            if slope >= 1.0 {
-                bail!(
-                    "the consistent C0 has no stationary value at S/omega = {:.3}: the production it \
-                     feeds grows faster than it (slope {slope:.3} >= 1); lower scene.shear_rate \
-                     or give model.c0 a number",
-                    sc.shear_rate / sc.omega
-                );
-            }
-            f0 / (1.0 - slope)
-        }
-    };
-    Ok((solve(c0)?, c0))
+    moments::stationary(closure, &sc.mean_field(), sc.k).map_err(|e| anyhow::anyhow!(e))
 }
 
 fn stationary_c0(closure: &Closure, sc: &Homogeneous) -> Result<f64> {
