@@ -990,3 +990,20 @@ fn a_model_cards_mistake_names_the_card() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--set model.c2=7"), "{err}");
 }
+
+/// The GLM channel's estimator keys are refused by a homogeneous scene (and by the
+/// eddy-viscosity channel), not silently ignored.
+#[test]
+fn glm_only_keys_are_refused_elsewhere() {
+    for (file, set) in [
+        ("homogeneous-shear.toml", "model.conserve_momentum=true"),
+        ("homogeneous-shear.toml", "model.leave_one_out=true"),
+        ("homogeneous-shear.toml", "model.wall_mean=log-law"),
+        ("channel-mixing-length.toml", "model.conserve_momentum=true"),
+    ] {
+        let o = common::command("check", file, &[set]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file} {set}: {err}");
+        assert!(err.contains("only used by the GLM"), "{file} {set}: {err}");
+    }
+}

@@ -389,24 +389,7 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             ));
         }
     } else {
-        for (key, given) in [
-            ("model.k_from", m.k_from.is_some()),
-            ("model.mean", m.mean.is_some()),
-            ("model.pressure", m.pressure.is_some()),
-            ("model.epsilon", m.epsilon.is_some()),
-            ("model.c0_clip", m.c0_clip.is_some()),
-            ("model.conserve_momentum", m.conserve_momentum.is_some()),
-            ("model.leave_one_out", m.leave_one_out.is_some()),
-            ("model.wall_mean", m.wall_mean.is_some()),
-            ("model.wall_mean", m.wall_mean.is_some()),
-            ("model.conserve_momentum", m.conserve_momentum.is_some()),
-            ("model.leave_one_out", m.leave_one_out.is_some()),
-            ("model.wall_mean", m.wall_mean.is_some()),
-            ("model.wall_mean", m.wall_mean.is_some()),
-            ("model.leave_one_out", m.leave_one_out.is_some()),
-            ("model.wall_mean", m.wall_mean.is_some()),
-            ("model.wall_mean", m.wall_mean.is_some()),
-        ] {
+        for (key, given) in glm_keys(m) {
             if given {
                 return Err(c.key(
                     key,
@@ -500,13 +483,7 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
 /// A homogeneous scene: its keys, and the model keys only a channel uses.
 fn homogeneous(c: &Check, spec: &EnsembleSpec, kind: SceneKind) -> Result<(), ConfigError> {
     let (s, m, e) = (&spec.scene, &spec.model, &spec.ensemble);
-    for (key, given) in [
-        ("model.k_from", m.k_from.is_some()),
-        ("model.mean", m.mean.is_some()),
-        ("model.pressure", m.pressure.is_some()),
-        ("model.epsilon", m.epsilon.is_some()),
-        ("model.c0_clip", m.c0_clip.is_some()),
-    ] {
+    for (key, given) in glm_keys(m) {
         if given {
             return Err(c.key(
                 key,
@@ -572,6 +549,20 @@ fn homogeneous(c: &Check, spec: &EnsembleSpec, kind: SceneKind) -> Result<(), Co
         return Err(c.key("model.g", takes_g()));
     }
     Ok(())
+}
+
+/// The model keys only the GLM on SPH particles reads, and whether each is given.
+fn glm_keys(m: &ModelSpec) -> [(&'static str, bool); 8] {
+    [
+        ("model.k_from", m.k_from.is_some()),
+        ("model.mean", m.mean.is_some()),
+        ("model.pressure", m.pressure.is_some()),
+        ("model.epsilon", m.epsilon.is_some()),
+        ("model.c0_clip", m.c0_clip.is_some()),
+        ("model.conserve_momentum", m.conserve_momentum.is_some()),
+        ("model.leave_one_out", m.leave_one_out.is_some()),
+        ("model.wall_mean", m.wall_mean.is_some()),
+    ]
 }
 
 /// What the Langevin variants need of their constants, on any scene.
