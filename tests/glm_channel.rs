@@ -419,7 +419,7 @@ fn the_glm_channel_holds_at_re_one_million() {
 #[test]
 fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
     use langevin_sph::run::channel::profiles::Bins;
-    use langevin_sph::run::glm::stats;
+    use langevin_sph::run::glm::{profile, record};
     use langevin_sph::sph::langevin::SlabMean;
     use rand::RngExt;
     let loaded = load("channel-glm.toml", &["scene.nx=20"]);
@@ -448,12 +448,12 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
         .collect();
     let frame: Vec<_> = members
         .iter()
-        .map(|(s, y)| stats::member_sums(&bins, s, y))
+        .map(|(s, y)| record::member_sums(&bins, s, y))
         .collect();
-    let got = stats::profiles(&frame);
+    let got = profile::profiles(&frame);
     let mean = SlabMean {
         bin_width: bins.width,
-        u: stats::ensemble_profile(&frame),
+        u: profile::ensemble_profile(&frame),
         dudy: vec![0.0; bins.count],
         stress: vec![[[0.0; 3]; 3]; bins.count],
         accel_y: Vec::new(),
@@ -503,7 +503,7 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
 #[test]
 fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse() {
     use langevin_sph::run::channel::profiles::Bins;
-    use langevin_sph::run::glm::stats;
+    use langevin_sph::run::glm::coupling;
     let loaded = load(
         "channel-glm.toml",
         &["scene.nx=20", "model.mean=slab", "model.pressure=slab"],
@@ -514,7 +514,7 @@ fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse(
     let c = 0.5;
     // Zero to rounding (the lattice rows sit on the centres to ~1e-16 m).
     let tiny = 1e-10 * c * c / bins.width;
-    let zero = stats::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
+    let zero = coupling::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
     let nb = bins.count;
     let ends = |b: usize| b < 2 || b + 2 >= nb;
     assert!(
@@ -542,7 +542,7 @@ fn the_slab_pressure_is_zero_inside_the_lattice_and_pushes_from_dense_to_sparse(
             y[2 * i + 1] += 0.5 * bins.width;
         }
     }
-    let a = stats::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
+    let a = coupling::slab_pressure_acceleration(&bins, &[(&sys, &y)], c);
     // Relative densities ... 1, 0.5 (row 7), 1.5 (row 8), 1 ... of the inner nodes'.
     let want = |b: usize, lo: f64, mid: f64, hi: f64| (b, -c * c * (hi - lo) / (2.0 * w) / mid);
     for (b, v) in [
@@ -671,7 +671,7 @@ fn a_momentum_conserving_drift_leaves_the_bulk_to_the_body_force_and_the_wall() 
 /// force (mean, SE across members) and that force.
 #[allow(clippy::needless_range_loop, clippy::type_complexity)]
 fn momentum_balance(wall: &str, extra: &[&str]) -> ((f64, f64), (f64, f64), f64) {
-    use langevin_sph::run::glm::stats::{profiles, MemberSums};
+    use langevin_sph::run::glm::{profile::profiles, record::MemberSums};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("balance");
     let wall_set = format!("model.wall_function={wall}");

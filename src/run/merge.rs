@@ -7,7 +7,7 @@
 //! profile sums (`/per_member/sums`); a GLM channel merges only with the kernel mean,
 //! whose members are independent.
 
-use super::glm::{self, stats::MemberSums, GlmRun, StoredMember};
+use super::glm::{self, record::MemberSums, GlmRun, StoredMember};
 use super::homogeneous::{self, MemberResult, STATE_LEN};
 use super::RunOptions;
 use crate::config::MeanKind;
@@ -191,7 +191,7 @@ fn merge_glm(shards: &[Shard], cfg: &Resolved) -> Result<GlmRun> {
         scene,
         kind: head.kind.clone(),
         time: head.time.clone(),
-        profiles: sums.iter().map(|f| glm::stats::profiles(f)).collect(),
+        profiles: sums.iter().map(|f| glm::profile::profiles(f)).collect(),
         sums,
         stored: parts.iter().flat_map(|p| p.stored.clone()).collect(),
         steps: head.steps,

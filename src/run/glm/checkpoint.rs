@@ -4,7 +4,7 @@
 //! [`SphSystem::carried`](crate::sph::SphSystem::carried)), and what was recorded at the
 //! outputs so far (`/glm`), in one HDF5 file written atomically.
 
-use super::stats::MemberSums;
+use super::record::MemberSums;
 use super::StoredMember;
 use crate::io::h5::{Dataset, RunFile};
 use crate::run::members::{self, Snapshot};

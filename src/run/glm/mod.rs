@@ -9,16 +9,19 @@
 //! ([`crate::sde::together`]).
 
 pub mod checkpoint;
-pub mod output;
+pub mod coupling;
+pub mod file;
 pub mod plots;
+pub mod profile;
+pub mod record;
 pub mod reference;
-pub mod stats;
+pub mod statistics;
 pub mod summary;
 
 use super::RunOptions;
 use crate::config::MeanKind;
 use crate::error::RunFailure;
-use crate::io::{Dataset, RunFile};
+use crate::io::RunFile;
 use crate::run::channel::profiles::Bins;
 use crate::run::members::{self, Members};
 use crate::run::Loaded;
@@ -26,10 +29,12 @@ use crate::scene::poiseuille::Poiseuille;
 use crate::sde::Brownian;
 use crate::sph::{ParticleKind, SphSystem};
 use anyhow::Result;
+use coupling::Coupling;
+use profile::MemberProfile;
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use record::MemberSums;
 use serde_json::json;
-use stats::{MemberProfile, MemberSums};
 
 /// One member: its SPH system, integrator, state and Wiener process.
 type Member<const D: usize> = members::Member<SphSystem<D>>;
@@ -45,7 +50,7 @@ pub struct GlmRun {
     pub time: Vec<f64>,
     /// Per output, per member: the sums the statistics come from (what a shard keeps).
     pub sums: Vec<Vec<MemberSums>>,
-    /// Per output, per member: the profiles ([`stats::profiles`] of `sums`).
+    /// Per output, per member: the profiles ([`profile::profiles`] of `sums`).
     pub profiles: Vec<Vec<MemberProfile>>,
     pub stored: Vec<StoredMember>,
     pub steps: u64,
@@ -252,7 +257,7 @@ fn integrate_d<const D: usize>(
         scene: p,
         kind,
         time: data.time,
-        profiles: data.sums.iter().map(|f| stats::profiles(f)).collect(),
+        profiles: data.sums.iter().map(|f| profile::profiles(f)).collect(),
         sums: data.sums,
         stored: data.stored,
         steps,
@@ -263,49 +268,6 @@ fn integrate_d<const D: usize>(
         fluid,
         failure: run.failure,
         own_weight,
-    }
-}
-
-/// How the members' means couple them (computed from all members before each step and
-/// between its stages).
-struct Coupling<'a> {
-    slab: bool,
-    /// The slab's log law below the outer centres (`model.wall_mean`).
-    log_wall: bool,
-    slab_pressure: bool,
-    ensemble_kernel: bool,
-    mean_sound: f64,
-    bins: &'a Bins,
-}
-
-impl Coupling<'_> {
-    /// The coupled means from every member's state at this stage, set in each member.
-    fn couple<const D: usize>(&self, members: &mut [Member<D>]) {
-        use crate::sde::together::Member as _;
-        if !self.slab && !self.ensemble_kernel {
-            return;
-        }
-        let views: Vec<(&SphSystem<D>, &[f64])> =
-            members.iter_mut().map(|m| m.parts().view()).collect();
-        let slab = self.slab.then(|| {
-            let mut s = stats::slab_mean(self.bins, &views, self.log_wall);
-            if self.slab_pressure {
-                s.accel_y = stats::slab_pressure_acceleration(self.bins, &views, self.mean_sound);
-            }
-            s
-        });
-        let cloud = self.ensemble_kernel.then(|| {
-            let states: Vec<&[f64]> = views.iter().map(|v| v.1).collect();
-            std::sync::Arc::new(views[0].0.ensemble_cloud(&states))
-        });
-        for m in members.iter_mut() {
-            if slab.is_some() {
-                m.sys.slab.clone_from(&slab);
-            }
-            if cloud.is_some() {
-                m.sys.cloud.clone_from(&cloud);
-            }
-        }
     }
 }
 
@@ -330,7 +292,7 @@ impl<const D: usize> members::Record<SphSystem<D>> for Recorder<'_> {
     }
 
     fn observe(&self, _t: f64, k: usize, m: &mut Member<D>) -> Result<GlmItem, String> {
-        let sums = stats::member_sums(self.bins, &m.sys, &m.y);
+        let sums = record::member_sums(self.bins, &m.sys, &m.y);
         let frame = self.store.contains(&k).then(|| {
             let (pos, vel, _) = m.sys.unpack(&m.y);
             (
@@ -380,8 +342,23 @@ pub fn run(loaded: &Loaded, opts: &RunOptions) -> Result<serde_json::Value> {
     resume(loaded, None, opts)
 }
 
-pub use output::write;
-pub use summary::{averages, dispersion, mean_profile_rms, summarise, Averages, Summary};
+pub use statistics::{statistics, Averages, Statistics, Summary};
+
+/// Write `run.h5`, `summary.json` and the plots of a run (or of its merged shards): its
+/// statistics (computed once), then the summary, the plots and the file from them.
+pub fn write(loaded: &Loaded, r: GlmRun, opts: &RunOptions) -> Result<serde_json::Value> {
+    let st = statistics(loaded, &r)?;
+    let summary = summary::json(loaded, &r, &st);
+    if loaded.resolved.plot {
+        plots::all(&r, &st, &opts.out)?;
+    }
+    file::run_file(loaded, &r, &st).write(&opts.out.join("run.h5"))?;
+    crate::io::atomic::write_json(&opts.out.join("summary.json"), &summary)?;
+    if let Some((f, _, _)) = r.failure {
+        return Err(f.into());
+    }
+    Ok(summary)
+}
 
 /// Run from `from` (a checkpoint's state) or from the start, keeping checkpoints where
 /// `opts` says, then write the outputs.

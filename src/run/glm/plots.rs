@@ -3,22 +3,19 @@
 //! particles' stresses in wall units with 3-SE bars, the eddy-viscosity model's `2k/3`
 //! and `nu_T dU/dy`, the DNS) and `shear_stress.png` (the budget against `u*^2 (1 - y/e)`).
 
-use super::{Averages, GlmRun, Summary};
+use super::statistics::Statistics;
+use super::GlmRun;
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use crate::run::channel::plots::{log_law_line, wall_units_line};
-use crate::run::channel::profiles::Bins;
 use anyhow::Result;
 use std::path::Path;
 
-pub fn all(
-    r: &GlmRun,
-    bins: &Bins,
-    a: &Averages,
-    s: &Summary,
-    implied: &super::reference::Implied,
-    glm_1d: &crate::scene::mixing_length::MixingLengthChannel,
-    out: &Path,
-) -> Result<()> {
+/// The three figures of `st`'s time average (none without one).
+pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
+    let Some(av) = &st.average else {
+        return Ok(());
+    };
+    let (bins, a, s, implied, glm_1d) = (&st.bins, &av.a, &av.s, &st.implied, &st.glm_1d);
     let t = r.scene.turbulent.as_ref().expect("turbulent scene");
     let rf = &t.reference;
     let nu = rf.nu;
@@ -100,7 +97,6 @@ pub fn all(
     let u2 = us * us;
     let re_tau = half * us / nu;
     let first = centres[lower[0]] * us / nu;
-    let refs: Vec<&super::MemberProfile> = a.members.iter().collect();
     let mut series = Vec::new();
     let comps: [(&str, usize, usize, f64, Shape); 4] = [
         ("<u'u'>+", 0, 0, 1.0, Shape::Circle),
@@ -110,18 +106,19 @@ pub fn all(
     ];
     let dns_inner_edge = 0.2 * crate::io::dns::RE_TAU;
     for (c, &(name, i, j, sign, shape)) in comps.iter().enumerate() {
-        let (mean, se) = super::stats::across(&refs, bins.count, |p, b| sign * p.stress[b][i][j]);
+        let (mean, se) = (&av.stress.0, &av.stress.1);
+        let at = |b: usize| b * 9 + i * 3 + j;
         let mut sr = Series::markers(
             format!("GLM {name} ({se_note})"),
             lower
                 .iter()
-                .map(|&b| (centres[b] * us / nu, mean[b] / u2))
+                .map(|&b| (centres[b] * us / nu, sign * mean[at(b)] / u2))
                 .collect(),
             c,
         )
         .shaped(shape);
         if m > 1 {
-            sr.y_err = lower.iter().map(|&b| 3.0 * se[b] / u2).collect();
+            sr.y_err = lower.iter().map(|&b| 3.0 * se[at(b)] / u2).collect();
         }
         series.push(sr);
         let value = |p: &crate::io::dns::DnsPoint| match c {

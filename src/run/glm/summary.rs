@@ -1,17 +1,14 @@
-//! The GLM run's summary statistics, pure functions of what the members recorded (their
-//! profile sums at the outputs): the time averages, the wall units and log-law slope, the
-//! shear-stress budget, the mean profile's fluctuation and the particle dispersion. The
-//! output writes and plots them; nothing here writes or draws.
+//! `summary.json` of a GLM run from its statistics ([`super::statistics()`]): formatting
+//! only.
 
-use super::stats::{self, MemberProfile};
+use super::statistics::Statistics;
 use super::GlmRun;
-use crate::run::channel::profiles::Bins;
 use crate::run::Loaded;
 use serde_json::json;
 
 /// A particle's own weight in its mean at the start: the two bins nearest the lower wall
 /// and the centre bin ([`own_weight`]; every bin in `/profiles/own_weight`).
-pub(super) fn own_weight_summary(w: &[f64]) -> serde_json::Value {
+fn own_weight_summary(w: &[f64]) -> serde_json::Value {
     if w.len() < 2 {
         return json!(null);
     }
@@ -22,367 +19,80 @@ pub(super) fn own_weight_summary(w: &[f64]) -> serde_json::Value {
     })
 }
 
-/// Averaged quantities of a finished run, for the summary, the file and the plots.
-pub struct Averages {
-    pub from: f64,
-    pub to: f64,
-    /// Indices of the averaged outputs.
-    pub outputs: Vec<usize>,
-    /// Per member, time-averaged.
-    pub members: Vec<MemberProfile>,
-}
-
-pub fn averages(r: &GlmRun, loaded: &Loaded) -> Option<Averages> {
-    let cfg = &loaded.resolved;
-    let idx: Vec<usize> = (0..r.time.len())
-        .filter(|&k| r.time[k] >= cfg.average_from - 1e-9 * cfg.end)
-        .collect();
-    let idx = if idx.is_empty() {
-        r.time.len().checked_sub(1).into_iter().collect()
-    } else {
-        idx
-    };
-    let frames: Vec<&Vec<MemberProfile>> = idx.iter().map(|&k| &r.profiles[k]).collect();
-    if frames.is_empty() {
-        return None;
-    }
-    Some(Averages {
-        from: r.time[idx[0]],
-        to: r.time[*idx.last().expect("non-empty")],
-        members: stats::time_average(&frames),
-        outputs: idx,
-    })
-}
-
-/// How much the instantaneous mean profile fluctuates about its time average, over the
-/// averaged outputs and the bins with `y+ >= 100`, in units of `u* = sqrt(F e)`: a single
-/// member's bin means (what one realisation's mean operator sees) and the ensemble's;
-/// `_detrended` about each bin's least-squares line in time instead (a flow that is still
-/// accelerating would otherwise count its drift as fluctuation).
-pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
-    let nb = bins.count;
-    let half = 0.5 * r.scene.width;
-    let us = (r.scene.body_force * half).sqrt();
-    let nu = r.scene.viscosity;
-    let centres = bins.centres();
-    let outer: Vec<usize> = (0..nb)
-        .filter(|&b| centres[b].min(r.scene.width - centres[b]) * us / nu >= 100.0)
-        .collect();
-    let frames: Vec<&Vec<MemberProfile>> = a.outputs.iter().map(|&k| &r.profiles[k]).collect();
-    let times: Vec<f64> = a.outputs.iter().map(|&k| r.time[k]).collect();
-    // Per bin: the ensemble's and each member's series over the averaged outputs.
-    let m = a.members.len();
-    let (mut s, mut n) = ([0.0f64; 4], [0usize; 4]);
-    for &b in &outer {
-        let ens: Vec<f64> = frames
-            .iter()
-            .map(|f| f.iter().map(|p| p.u[b]).sum::<f64>() / m as f64)
-            .collect();
-        let mut add = |k: usize, x: &[f64]| {
-            let (about_mean, about_line) = residuals(&times, x);
-            s[k] += about_mean;
-            s[k + 1] += about_line;
-            n[k] += x.len();
-            n[k + 1] += x.len();
-        };
-        add(2, &ens);
-        for k in 0..m {
-            let x: Vec<f64> = frames.iter().map(|f| f[k].u[b]).collect();
-            add(0, &x);
-        }
-    }
-    let rms = |k: usize| (s[k] / n[k].max(1) as f64).sqrt() / us;
-    json!({
-        "member": rms(0),
-        "member_detrended": rms(1),
-        "ensemble": rms(2),
-        "ensemble_detrended": rms(3),
-        "members": m,
-        "outputs": frames.len(),
-    })
-}
-
-/// Sums of squared residuals of `x(t)` about its mean and about its least-squares line
-/// (the flow's drift removed).
-fn residuals(t: &[f64], x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let (tm, xm) = (t.iter().sum::<f64>() / n, x.iter().sum::<f64>() / n);
-    let stt: f64 = t.iter().map(|v| (v - tm).powi(2)).sum();
-    let stx: f64 = t.iter().zip(x).map(|(a, b)| (a - tm) * (b - xm)).sum();
-    let slope = if stt > 0.0 { stx / stt } else { 0.0 };
-    let about_mean = x.iter().map(|v| (v - xm).powi(2)).sum();
-    let about_line = t
-        .iter()
-        .zip(x)
-        .map(|(a, b)| (b - xm - slope * (a - tm)).powi(2))
-        .sum();
-    (about_mean, about_line)
-}
-
-/// Lateral dispersion of the stored members' particles that start the averaging window
-/// at `0.2 e < z < 0.8 e`: `<(y_end - y_start)^2> / (2 T)`, against the diffusivity the
-/// Langevin equation gives free particles, `<v'v'> T_L` with `T_L = -1/G_22` (averaged
-/// over those bins): how far SPH lets the particles carry their fluctuations.
-pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
-    let Some((_, pos, _, _)) = r.stored.first() else {
-        return json!(null);
-    };
-    let (Some(&i0), Some(&i1)) = (a.outputs.first(), a.outputs.last()) else {
-        return json!(null);
-    };
-    if i1 <= i0 {
-        return json!(null);
-    }
-    let (n, d) = (r.kind.len(), r.scene.dimension);
-    let half = 0.5 * r.scene.width;
-    let in_band = |y: f64| {
-        let z = y.min(r.scene.width - y);
-        z > 0.2 * half && z < 0.8 * half
-    };
-    let (mut s, mut cnt) = (0.0, 0usize);
-    for i in (0..n).filter(|&i| r.kind[i] == 0) {
-        let (y0, y1) = (pos[(i0 * n + i) * d + 1], pos[(i1 * n + i) * d + 1]);
-        if in_band(y0) {
-            s += (y1 - y0).powi(2);
-            cnt += 1;
-        }
-    }
-    let span = r.time[i1] - r.time[i0];
-    let measured = s / cnt.max(1) as f64 / (2.0 * span);
+/// `summary.json` of `r` from its statistics.
+pub fn json(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Value {
+    let e = &loaded.resolved.ensemble;
+    let m = e.members;
     let lm = r.scene.langevin.as_ref().expect("GLM");
-    let refs: Vec<&MemberProfile> = a.members.iter().collect();
-    let nb = bins.count;
-    let (vv, _) = stats::across(&refs, nb, |p, b| p.stress[b][1][1]);
-    let (k, _) = stats::across(&refs, nb, |p, b| p.k_closure[b]);
-    let (eps, _) = stats::across(&refs, nb, |p, b| p.eps[b]);
-    let (c0, _) = stats::across(&refs, nb, |p, b| p.c0[b]);
-    let (u, _) = stats::across(&refs, nb, |p, b| p.u[b]);
-    let (uv, _) = stats::across(&refs, nb, |p, b| p.stress[b][0][1]);
-    let band: Vec<usize> = (0..nb).filter(|&b| in_band(bins.centres()[b])).collect();
-    let free = band
-        .iter()
-        .map(|&b| {
-            let omega = eps[b] / k[b];
-            // P/eps of the mean profile (a G that reads the stress needs it).
-            let (lo, hi) = (b.saturating_sub(1), (b + 1).min(nb - 1));
-            let dudy = (u[hi] - u[lo]) / (bins.width * (hi - lo).max(1) as f64);
-            let g = lm
-                .closure
-                .g(omega, &[[0.0; 3]; 3], c0[b], -uv[b] * dudy / eps[b]);
-            vv[b] * (-1.0 / g[1][1])
-        })
-        .sum::<f64>()
-        / band.len().max(1) as f64;
-    json!({
-        "measured": measured,
-        "free_langevin": free,
-        "ratio": measured / free,
-        "particles": cnt,
-        "seconds": span,
-    })
-}
-
-/// The shear-stress budget of the members' mean profile, per bin: the viscous stress
-/// `nu dU/dy`, the wall's share and the mean operator's ([`stats::force_stress`] of the
-/// wall particles' force and of the Langevin drift's net momentum), and the total with
-/// the turbulent `-<u'v'>`.
-pub(super) struct Budget {
-    viscous: Vec<f64>,
-    wall: Vec<f64>,
-    mean_operator: Vec<f64>,
-    total: Vec<f64>,
-}
-
-impl Budget {
-    /// The parts' `/profiles/shear_stress/` names, in the order of [`Budget::parts`] (the
-    /// turbulent one is a profile of its own).
-    pub(super) const NAMES: [&'static str; 4] = ["viscous", "wall", "mean_operator", "total"];
-
-    pub(super) fn parts(&self) -> [&Vec<f64>; 4] {
-        [&self.viscous, &self.wall, &self.mean_operator, &self.total]
+    let mut summary = crate::run::ChannelHead {
+        cfg: &loaded.resolved,
+        scene: &r.scene,
+        failure: r.failure.as_ref().map(|f| f.0.to_string()),
+        particles: r.kind.len(),
+        fluid_particles: r.fluid,
+        steps: r.steps,
+        dt: r.dt,
+        wall_seconds: r.wall_seconds,
+        threads: r.threads,
+        steps_resumed: r.steps_resumed,
     }
-}
-
-pub(super) fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> Budget {
-    let (u, _) = stats::across(members, bins.count, |p, b| p.u[b]);
-    let (uv, _) = stats::across(members, bins.count, |p, b| -p.stress[b][0][1]);
-    let (fw, _) = stats::across(members, bins.count, |p, b| p.wall_accel[b]);
-    let viscous: Vec<f64> = stats::gradient(&u, bins.width)
-        .iter()
-        .map(|g| nu * g)
-        .collect();
-    let (fl, _) = stats::across(members, bins.count, |p, b| p.drift_accel[b]);
-    let wall = stats::force_stress(&fw, bins.width);
-    let mean_operator = stats::force_stress(&fl, bins.width);
-    let total = (0..bins.count)
-        .map(|b| viscous[b] + uv[b] + wall[b] + mean_operator[b])
-        .collect();
-    Budget {
-        viscous,
-        wall,
-        mean_operator,
-        total,
+    .json();
+    for (key, value) in [
+        ("mean", json!(lm.mean.name())),
+        ("pressure", json!(lm.pressure.name())),
+        ("k_from", json!(lm.k_from.name())),
+        ("epsilon", json!(lm.eps_from.name())),
+        ("members", json!(m)),
+        ("first_member", json!(e.first_member)),
+        ("own_weight", own_weight_summary(&r.own_weight)),
+    ] {
+        summary[key] = value;
     }
-}
-
-/// The wall-unit diagnostics and the shear-stress budget of the averaged profiles.
-pub struct Summary {
-    pub u: Vec<f64>,
-    pub u_se: Vec<f64>,
-    pub viscous: Vec<f64>,
-    pub turbulent: Vec<f64>,
-    /// The wall's share ([`stats::force_stress`]), in `total`.
-    pub wall: Vec<f64>,
-    /// The mean operator's share (the Langevin drift's net momentum), in `total`.
-    pub mean_operator: Vec<f64>,
-    pub total: Vec<f64>,
-    pub u_star: [f64; 2],
-    pub u_star_force_balance: f64,
-    pub re_bulk: f64,
-    pub re_tau: f64,
-    pub error_vs_1d: f64,
-    pub log_slope: Option<f64>,
-    /// The fit's range of y+ (the bins' y+ in the run's wall units).
-    pub log_range: [f64; 2],
-    /// The SE across members of the slope (each member's averaged profile, the same y+).
-    pub log_slope_se: Option<f64>,
-    pub log_slope_1d: Option<f64>,
-    /// Mean over the lower-half bins with `y+ >= 100` of `-<u'v'> / (u*^2 (1 - y/e))`.
-    pub turbulent_share: f64,
-    /// Largest `|total - u*^2 (1 - y/e)| / u*^2` over the bins with `y+ >= 100`, with
-    /// `u* = sqrt(F e)`.
-    pub budget_error: f64,
-    /// Over the bins with `0.1 e < y < 1.9 e`: the largest and the rms of
-    /// `(total - u*^2 (1 - y/e)) / SE`, the SE of `-<u'v'>` across members (`None` for
-    /// one member).
-    pub budget_z: Option<[f64; 2]>,
-}
-
-pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
-    let nb = bins.count;
-    let refs: Vec<&MemberProfile> = a.members.iter().collect();
-    let (u, u_se) = stats::across(&refs, nb, |p, b| p.u[b]);
-    let (turbulent, _) = stats::across(&refs, nb, |p, b| -p.stress[b][0][1]);
-    let nu = r.scene.viscosity;
-    let Budget {
-        viscous,
-        wall,
-        mean_operator,
-        total,
-    } = shear_budget(&refs, bins, nu);
-    let mm = a.members.len().max(1) as f64;
-    let u_star = [0, 1].map(|w| a.members.iter().map(|p| p.u_star[w]).sum::<f64>() / mm);
-    let bulk = a.members.iter().map(|p| p.bulk).sum::<f64>() / mm;
-    let half = 0.5 * r.scene.width;
-    let fb = (r.scene.body_force * half).sqrt();
-    let t = r.scene.turbulent.as_ref().expect("turbulent");
-    let rf = &t.reference;
-    let centres = bins.centres();
-    let u_ref: Vec<f64> = centres.iter().map(|&y| rf.velocity(y)).collect();
-    let error_vs_1d = crate::run::channel::profiles::error_vs_reference(&r.scene, bins, &u, &u_ref);
-    let us = 0.5 * (u_star[0] + u_star[1]);
-    let re_tau = us * half / nu;
-    let lower: Vec<usize> = (0..nb).filter(|&b| centres[b] < half).collect();
-    let yp: Vec<f64> = lower.iter().map(|&b| centres[b] * u_star[0] / nu).collect();
-    let up: Vec<f64> = lower.iter().map(|&b| u[b] / u_star[0]).collect();
-    // 100 <= y+ <= 0.2 Re_tau in the run's own wall units (y <= 0.2 e), as the 1-D
-    // solutions' slopes are taken in theirs.
-    let hi = 0.2 * u_star[0] * half / nu;
-    let outer: Vec<usize> = (0..nb)
-        .filter(|&b| centres[b].min(r.scene.width - centres[b]) * fb / nu >= 100.0)
-        .collect();
-    let share = outer
-        .iter()
-        .filter(|&&b| centres[b] < half)
-        .map(|&b| turbulent[b] / (fb * fb * (1.0 - centres[b] / half)))
-        .collect::<Vec<_>>();
-    // The SE of the total across members (each member's own budget; their mean is `total`).
-    let per_member: Vec<Vec<f64>> = refs
-        .iter()
-        .map(|p| shear_budget(&[*p], bins, nu).total)
-        .collect();
-    let total_se: Vec<f64> = (0..nb)
-        .map(|b| crate::ensemble::mean_se(&per_member.iter().map(|t| t[b]).collect::<Vec<_>>()).1)
-        .collect();
-    let z: Vec<f64> = (0..nb)
-        .filter(|&b| centres[b] > 0.1 * half && centres[b] < 1.9 * half)
-        .map(|b| (total[b] - fb * fb * (1.0 - centres[b] / half)) / total_se[b])
-        .collect();
-    Summary {
-        budget_z: (!z.is_empty() && z.iter().all(|v| v.is_finite())).then(|| {
-            [
-                z.iter().map(|v| v.abs()).fold(0.0, f64::max),
-                (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt(),
-            ]
-        }),
-        turbulent_share: share.iter().sum::<f64>() / share.len().max(1) as f64,
-        budget_error: outer
-            .iter()
-            .map(|&b| (total[b] - fb * fb * (1.0 - centres[b] / half)).abs() / (fb * fb))
-            .fold(0.0, f64::max),
-        u,
-        u_se,
-        viscous,
-        turbulent,
-        wall,
-        mean_operator,
-        total,
-        u_star,
-        u_star_force_balance: fb,
-        re_bulk: bulk * half / nu,
-        re_tau,
-        error_vs_1d,
-        log_slope: crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi),
-        log_range: [100.0, hi],
-        log_slope_se: {
-            let per: Option<Vec<f64>> = a
-                .members
-                .iter()
-                .map(|p| {
-                    let up: Vec<f64> = lower.iter().map(|&b| p.u[b] / u_star[0]).collect();
-                    crate::scene::mixing_length::log_slope(&yp, &up, 100.0, hi)
-                })
-                .collect();
-            per.filter(|v| v.len() > 1)
-                .map(|v| crate::ensemble::mean_se(&v).1)
-        },
-        log_slope_1d: slope_1d(rf, bins, rf),
+    let Some(av) = &st.average else {
+        return summary;
+    };
+    let (a, s) = (&av.a, &av.s);
+    if r.failure.is_none() {
+        summary["u_star"] = json!({
+            "lower": s.u_star[0], "upper": s.u_star[1],
+            "force_balance": s.u_star_force_balance,
+            "reference_1d": r.scene.turbulent.as_ref().map(|t| t.reference.u_star),
+        });
+        summary["re_bulk"] = json!(s.re_bulk);
+        summary["re_tau"] = json!(s.re_tau);
+        summary["error_vs_1d"] = json!(s.error_vs_1d);
+        summary["log_law_slope"] = json!({"glm": s.log_slope, "glm_stderr": s.log_slope_se,
+            "reference_1d": s.log_slope_1d,
+            "glm_implied_1d": av.implied_slope,
+            "range_y_plus": s.log_range});
+        summary["turbulent_share_of_shear_stress"] = json!(s.turbulent_share);
+        summary["mean_profile_rms"] = av.mean_profile_rms.clone();
+        summary["particle_dispersion"] = av.dispersion.clone();
+        summary["shear_stress_budget_error"] = json!(s.budget_error);
+        let fe = s.u_star_force_balance.powi(2);
+        let largest = |v: &[f64]| v.iter().map(|w| w.abs() / fe).fold(0.0, f64::max);
+        summary["shear_stress_wall_max"] = json!(largest(&s.wall));
+        summary["shear_stress_mean_operator_max"] = json!(largest(&s.mean_operator));
+        // With the SE estimated from M members each bin's z is Student's t with M - 1
+        // degrees of freedom: rms sqrt((M - 1)/(M - 3)) for a closed budget.
+        let mf = m as f64;
+        let expected = (m > 3).then(|| ((mf - 1.0) / (mf - 3.0)).sqrt());
+        summary["shear_stress_budget_se"] = json!(s.budget_z.map(|z| json!({
+            "max": z[0], "rms": z[1], "range_y_over_e": [0.1, 1.9],
+            "rms_if_closed": expected,
+        })));
+        summary["c0_clipped_fraction"] = json!(av.c0_clipped_fraction);
+        summary["averaged_outputs"] = json!(a.outputs.len());
+        summary["average_time_range"] = json!([a.from, a.to]);
     }
-}
-
-/// The log-law slope of the 1-D solution `sol` at the lower half's bin centres, in the wall
-/// units of the reference `rf`, over `100 <= y+ <= 0.2 Re_tau`.
-pub(super) fn slope_1d(
-    sol: &crate::scene::mixing_length::MixingLengthChannel,
-    bins: &Bins,
-    rf: &crate::scene::mixing_length::MixingLengthChannel,
-) -> Option<f64> {
-    let (yp, up): (Vec<f64>, Vec<f64>) = bins
-        .centres()
-        .into_iter()
-        .filter(|&y| y < rf.half)
-        .map(|y| (y * rf.u_star / rf.nu, sol.velocity(y) / rf.u_star))
-        .unzip();
-    crate::scene::mixing_length::log_slope(&yp, &up, 100.0, 0.2 * rf.re_tau())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn detrending_removes_a_drift_and_keeps_a_fluctuation() {
-        let t: Vec<f64> = (0..11).map(|i| 0.5 + 0.05 * i as f64).collect();
-        let line: Vec<f64> = t.iter().map(|t| 1.3 + 0.026 * t).collect();
-        let (about_mean, about_line) = residuals(&t, &line);
-        assert!(about_line < 1e-28 && about_mean > 1e-5);
-        // An alternating +-a about the line: both see it, the detrended exactly.
-        let wiggle: Vec<f64> = line
-            .iter()
-            .enumerate()
-            .map(|(i, v)| v + if i % 2 == 0 { 0.01 } else { -0.01 })
-            .collect();
-        let (_, about_line) = residuals(&t, &wiggle);
-        assert!((about_line / 11.0 - 1e-4).abs() < 2e-6, "{about_line}");
-    }
+    let (implied, glm_1d) = (&st.implied, &st.glm_1d);
+    summary["glm_implied_1d"] = json!({
+        "length_scale": implied.length_scale,
+        "s_over_omega": implied.s_over_omega,
+        "c0": implied.c0,
+        "stress_over_k": implied.stress_over_k,
+        "error_vs_glm_implied_1d": av.error_vs_implied,
+        "u_centre": glm_1d.velocity(0.5 * r.scene.width),
+    });
+    summary
 }
