@@ -415,7 +415,9 @@ fn the_glm_channel_holds_at_re_one_million() {
 /// fluctuations about the ensemble's mean profile interpolated to each particle's height,
 /// as computed particle by particle with `SlabMean::at`. Three members with jittered
 /// positions (so particles fall on both sides of their bin centre and across bins) and
-/// random velocities with a mean shear.
+/// random velocities with a mean shear. The energy budget's terms too: the Langevin
+/// drift's work on `u - U` plus the noise's `3/2 C0 eps`, and the flux `<v |u - U|^2>/2`
+/// (random G, C0, eps and kernel means at each particle).
 #[test]
 fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
     use langevin_sph::run::channel::profiles::Bins;
@@ -442,6 +444,11 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
                 let m = y.len() - n + i;
                 y[m] = rng.random_range(-0.05..0.05);
                 sys.fields.coef[i].k = rng.random_range(0.0..1.0);
+                sys.fields.coef[i].eps = rng.random_range(0.0..1.0);
+                sys.fields.coef[i].c0 = rng.random_range(0.0..3.0);
+                sys.fields.coef[i].g =
+                    std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-9.0..1.0)));
+                sys.fields.mean_u[i] = [1.0 + 5.0 * h + rng.random_range(-0.05..0.05), 0.01, 0.0];
             }
             (sys, y)
         })
@@ -463,9 +470,15 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
         let (pos, vel, _) = sys.unpack(y);
         let w = sys.w_prime(y);
         let mut want = vec![([[0.0f64; 3]; 3], 0.0, 0usize); bins.count];
+        let mut energy = vec![(0.0f64, 0.0f64); bins.count];
+        let drifts = sys.langevin_drifts(y);
         for i in (0..sys.n()).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
             let u = sys.velocity3(vel, w, i);
             let f = [u[0] - mean.at(pos[i][1]).0, u[1], u[2]];
+            let c = &sys.fields.coef[i];
+            let e = &mut energy[bins.of(pos[i][1])];
+            e.0 += (0..3).map(|a| f[a] * drifts[i][a]).sum::<f64>() + 1.5 * c.c0 * c.eps;
+            e.1 += 0.5 * f[1] * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
             let b = &mut want[bins.of(pos[i][1])];
             for a in 0..3 {
                 for c in 0..3 {
@@ -479,6 +492,21 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
             assert!(*n > 0);
             let n = *n as f64;
             assert!((prof.k_closure[b] - k / n).abs() < 1e-14, "bin {b}");
+            // Rounding: u ~ 1.5 and G ~ 9 against u . d ~ 0.5; u^2 v ~ 0.16 against ~ 1e-4.
+            let (l, q) = (energy[b].0 / n, energy[b].1 / n);
+            let (lg, qg) = (prof.langevin_rate[b], prof.energy_flux[b]);
+            assert!(
+                (lg - l).abs() < 1e-11,
+                "bin {b} Langevin rate: sums {lg:e}, direct {l:e}"
+            );
+            assert!(
+                (qg - q).abs() < 1e-12,
+                "bin {b} energy flux: sums {qg:e}, direct {q:e}"
+            );
+            assert!(
+                l.abs() > 1e-3 && q.abs() > 1e-7,
+                "bin {b}: a test of nothing ({l}, {q})"
+            );
             for (a, row) in r.iter().enumerate() {
                 for (c, v) in row.iter().enumerate() {
                     // Rounding of the expanded sums: u ~ 1.5, u' ~ 0.05.
@@ -924,4 +952,60 @@ fn the_leave_one_out_fit_is_exact_for_a_linear_profile_and_blind_to_the_particle
     assert!((loo.fields.mean_u[k][0] - base).abs() < 1e-10);
     let lean = eq16.fields.mean_u[k][0] - base;
     assert!((lean - 0.246).abs() < 0.01, "eq. 16 leans by {lean}");
+}
+
+/// The channel's C0 check (issue 21, part 2, item 3): the Langevin terms' rate of work on
+/// the fluctuation energy, measured on the particles, `L = <u' . G (u - <u>)> + 3/2 <C0
+/// eps>`. With LRR-IP's G, `tr(G R) = -C1 eps k_p/k - C2 P` (k_p the particles' k, k the
+/// closure's), so a fixed C0 = (2/3)(C1 - 1 + C2) (eq. 14 at P = eps) gives
+/// `-L/eps = C1 k_p/k + C2 P/eps - (C1 - 1 + C2)`, and `-L/eps = 1` only where P = eps:
+/// the homogeneous result (dk/dt = P - eps - C2 (P - eps)) in the flow. The PDF channel
+/// (slab mean and pressure) with k from the particles, nx = 20, 8 members, averaged over
+/// 1-2 s: in the log layer (7.5 to 22.5 mm from each wall) the measured ratio must lie
+/// within 4 SE (of L across members; the prediction's own noise left out, which makes
+/// the bound stricter) of the prediction, and in every bin where P/eps > 2 (at least
+/// two) it must miss 1 by more than 4 SE (the same scale: a consistent closure passes
+/// 4 SE of Student's t with 7 dof with probability 0.995 a bin).
+#[test]
+fn a_fixed_c0_breaks_the_channels_energy_budget_as_lrr_ip_predicts() {
+    let loaded = load(
+        "channel-glm-pdf.toml",
+        &[
+            "scene.nx=20",
+            "time.end=2",
+            "output.average_from=1",
+            "ensemble.members=8",
+            "model.k_from=\"particles\"",
+            "model.c0=0.9333333333",
+            "model.c0_clip=false",
+        ],
+    );
+    let r = langevin_sph::run::glm::integrate(&loaded, false);
+    assert!(r.failure.is_none());
+    let st = langevin_sph::run::glm::statistics(&loaded, &r).unwrap();
+    let av = st.average.as_ref().unwrap();
+    let e = &av.energy;
+    let k = &av.profiles.iter().find(|p| p.0 == "k").unwrap().1;
+    let kc = &av.profiles.iter().find(|p| p.0 == "k_closure").unwrap().1;
+    let (c1, c2) = (1.8, 0.6);
+    let nb = st.bins.count;
+    let mut misses = Vec::new();
+    for b in (1..=4).chain(nb - 5..=nb - 2) {
+        let eps = e.epsilon.mean[b];
+        let ratio = -e.langevin.mean[b] / eps;
+        let se = e.langevin.se[b] / eps;
+        let p = e.production.mean[b] / eps;
+        let want = c1 * k[b] / kc[b] + c2 * p - (c1 - 1.0 + c2);
+        assert!(
+            (ratio - want).abs() < 4.0 * se,
+            "bin {b}: -L/eps {ratio:.3} against LRR-IP's {want:.3} (SE {se:.3}, P/eps {p:.2})"
+        );
+        if p > 2.0 {
+            misses.push((ratio - 1.0) / se);
+        }
+    }
+    assert!(
+        misses.len() >= 2 && misses.iter().all(|z| *z > 4.0),
+        "a fixed C0 should miss -L/eps = 1 where P/eps > 2: {misses:?} SE"
+    );
 }

@@ -97,6 +97,11 @@ pub fn run_file(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> RunFile {
                 v.clone(),
             ));
         }
+        for (name, t) in av.energy.terms() {
+            let at = format!("/profiles/average/energy/{name}");
+            file.push(Dataset::f64(at.clone(), vec![nb], t.mean.clone()));
+            file.push(Dataset::f64(format!("{at}_stderr"), vec![nb], t.se.clone()));
+        }
         file.push(Dataset::f64(
             "/profiles/average/time_range",
             vec![2],

@@ -10,6 +10,7 @@
 
 pub mod checkpoint;
 pub mod coupling;
+pub mod energy;
 pub mod file;
 pub mod plots;
 pub mod profile;

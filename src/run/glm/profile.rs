@@ -4,7 +4,7 @@
 //! friction velocity; and the means and standard errors across members. Pure functions of
 //! the recorded data (docs/output.md).
 
-use super::record::{pair, MemberSums};
+use super::record::{pair, MemberSums, ENERGY};
 use crate::closure::M3;
 
 /// One member's bin means at one output.
@@ -30,6 +30,15 @@ pub struct MemberProfile {
     /// as `wall_accel`: what the mean operator leaves of momentum (zero for a mean that
     /// is the mean of the particles it acts on).
     pub drift_accel: Vec<f64>,
+    /// The Langevin terms' rate of work on the fluctuation energy,
+    /// `<u' . G (u - <u>)> + 3/2 <C0 eps>` with `u' = u - U` about the ensemble's
+    /// interpolated mean: `-eps` where the closure is consistent (NOTES.md: the trace of
+    /// the model is `dk/dt = P - eps` only with eq. 14's C0 and the particles' own k).
+    pub langevin_rate: Vec<f64>,
+    /// The turbulent energy flux `<v' k'> = <v |u'|^2> / 2` (its `-d/dy` is the transport).
+    pub energy_flux: Vec<f64>,
+    /// The noise's part of `langevin_rate`, `3/2 <C0 eps>`.
+    pub noise_rate: Vec<f64>,
 }
 
 /// `dU/dy` of bin means at the centres: central differences, one-sided at the ends.
@@ -80,6 +89,9 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         c0_clipped: vec![0.0; nb],
         wall_accel: vec![0.0; nb],
         drift_accel: vec![0.0; nb],
+        langevin_rate: vec![0.0; nb],
+        energy_flux: vec![0.0; nb],
+        noise_rate: vec![0.0; nb],
         ..Default::default()
     };
     let uniform = s.bins.iter().map(|r| r[0]).sum::<f64>().max(1.0) / nb as f64;
@@ -96,6 +108,9 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         // with U = (1 - f) U_i + f U_{i+1} on each interval.
         let mut uu = [0.0; 3];
         let mut u2 = 0.0;
+        // The energy terms: sum U d_0, sum U u v, sum U^2 v.
+        let (mut ud, mut uuv, mut u2v) = (0.0, 0.0, 0.0);
+        let e = ENERGY;
         for side in 0..2 {
             let o = 13 + 9 * side;
             if r[o] == 0.0 && r[o + 1] == 0.0 && r[o + 2] == 0.0 {
@@ -106,7 +121,14 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
                 *x += lo * r[o + 3 + j] + hi * r[o + 6 + j];
             }
             u2 += lo * lo * r[o] + 2.0 * lo * hi * r[o + 1] + hi * hi * r[o + 2];
+            ud += lo * r[e + 1 + 2 * side] + hi * r[e + 2 + 2 * side];
+            let q = e + 7 + 5 * side;
+            uuv += lo * r[q] + hi * r[q + 1];
+            u2v += lo * lo * r[q + 2] + 2.0 * lo * hi * r[q + 3] + hi * hi * r[q + 4];
         }
+        p.langevin_rate[b] = (r[e] - ud + r[e + 5]) / n;
+        p.noise_rate[b] = r[e + 5] / n;
+        p.energy_flux[b] = 0.5 * (r[e + 6] - 2.0 * uuv + u2v) / n;
         let mut m = [[0.0; 3]; 3];
         for j in 0..3 {
             for k in j..3 {
@@ -162,6 +184,9 @@ pub fn time_average(frames: &[&Vec<MemberProfile>]) -> Vec<MemberProfile> {
                 bulk: frames.iter().map(|f| f[k].bulk).sum::<f64>() / n,
                 wall_accel: avg(&|p| &p.wall_accel),
                 drift_accel: avg(&|p| &p.drift_accel),
+                langevin_rate: avg(&|p| &p.langevin_rate),
+                energy_flux: avg(&|p| &p.energy_flux),
+                noise_rate: avg(&|p| &p.noise_rate),
             }
         })
         .collect()

@@ -12,8 +12,14 @@ use crate::sph::{ParticleKind, SphSystem};
 /// and `b, b + 1`), with `f` its weight on the upper centre: `sum (1-f)^2`, `sum f (1-f)`,
 /// `sum f^2`, `sum (1-f) u_j` (3), `sum f u_j` (3); the sum of the streamwise acceleration
 /// by the wall particles; the sum of the streamwise Langevin drift `G (u - <u>)`; the
-/// count of particles whose C0 is zero (clipped, `model.c0_clip`).
-pub const BIN_SUMS: usize = 34;
+/// count of particles whose C0 is zero (clipped, `model.c0_clip`). The energy budget's
+/// terms ([`super::profile::MemberProfile::langevin_rate`], `energy_flux`): `sum u . d` with
+/// `d = G (u - <u>)` the Langevin drift (3 components), per interval `sum (1-f) d_0`,
+/// `sum f d_0`; `sum 3/2 C0 eps` (the noise's energy); `sum v |u|^2`; per interval
+/// `sum (1-f) u v`, `sum f u v`, `sum (1-f)^2 v`, `sum f (1-f) v`, `sum f^2 v`.
+pub const BIN_SUMS: usize = 51;
+/// Where the energy budget's sums start in a bin's [`BIN_SUMS`].
+pub(super) const ENERGY: usize = 34;
 /// Values per member and output besides the bins: `sum u*`, count, lower then upper wall;
 /// `sum u`, count over all fluid particles.
 pub const TAIL_SUMS: usize = 6;
@@ -102,6 +108,22 @@ pub fn member_sums<const D: usize>(bins: &Bins, sys: &SphSystem<D>, y: &[f64]) -
         r[31] += sys.wall_acceleration(i, y)[0];
         r[32] += drifts[i][0];
         r[33] += f64::from(u8::from(c.c0 == 0.0));
+        // The energy budget: the Langevin terms' work on `u - U` and the flux `v |u - U|^2`
+        // about the interpolated ensemble mean `U = (1 - f) U_b + f U_b+1`, expanded.
+        let d = drifts[i];
+        let e = ENERGY;
+        r[e] += u[0] * d[0] + u[1] * d[1] + u[2] * d[2];
+        r[e + 1 + 2 * side] += g * d[0];
+        r[e + 2 + 2 * side] += f * d[0];
+        r[e + 5] += 1.5 * c.c0 * c.eps;
+        let v = u[1];
+        r[e + 6] += v * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        let o = e + 7 + 5 * side;
+        r[o] += g * u[0] * v;
+        r[o + 1] += f * u[0] * v;
+        r[o + 2] += g * g * v;
+        r[o + 3] += g * f * v;
+        r[o + 4] += f * f * v;
         let us = sys.fields.u_star[i];
         if !us.is_nan() {
             let k = 2 * usize::from(yi > half);

@@ -52,6 +52,10 @@ pub struct Averaged {
     pub c0_clipped_fraction: f64,
     /// The profile's error against the implied 1-D solution (as `Summary::error_vs_1d`).
     pub error_vs_implied: f64,
+    /// The fluctuation-energy budget per bin ([`super::energy`]).
+    pub energy: super::energy::EnergyBudget,
+    /// Its consistency check over the bins with `y+ >= 100` ([`super::energy::consistency`]).
+    pub energy_consistency: serde_json::Value,
 }
 
 /// The mean and SE across `frames` of every scalar of [`scalars`], per bin.
@@ -117,7 +121,19 @@ pub fn statistics(loaded: &Loaded, r: &GlmRun) -> Result<Statistics> {
         let cells = a.members.iter().map(|p| p.c0_clipped.len()).sum::<usize>();
         let c0_clipped_fraction =
             a.members.iter().flat_map(|p| &p.c0_clipped).sum::<f64>() / cells.max(1) as f64;
+        let energy = super::energy::budget(r, &bins, &a);
+        let (half, nu) = (0.5 * r.scene.width, r.scene.viscosity);
+        let us = (r.scene.body_force * half).sqrt();
+        let outer: Vec<usize> = (0..nb)
+            .filter(|&b| {
+                let y = bins.centres()[b];
+                y.min(r.scene.width - y) * us / nu >= 100.0
+            })
+            .collect();
+        let energy_consistency = super::energy::consistency(&energy, &outer);
         Averaged {
+            energy,
+            energy_consistency,
             error_vs_implied,
             c0_clipped_fraction,
             mean_profile_rms: mean_profile_rms(r, &bins, &a),

@@ -82,6 +82,7 @@ pub fn json(loaded: &Loaded, r: &GlmRun, st: &Statistics) -> serde_json::Value {
             "rms_if_closed": expected,
         })));
         summary["c0_clipped_fraction"] = json!(av.c0_clipped_fraction);
+        summary["energy_budget"] = av.energy_consistency.clone();
         summary["averaged_outputs"] = json!(a.outputs.len());
         summary["average_time_range"] = json!([a.from, a.to]);
     }
