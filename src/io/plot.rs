@@ -254,11 +254,18 @@ fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
         f64::NEG_INFINITY,
     );
     for s in series {
-        for &(x, y) in &s.points {
+        for (i, &(x, y)) in s.points.iter().enumerate() {
+            // An error bar is data too: the axis holds it whole.
+            let e = s
+                .y_err
+                .get(i)
+                .copied()
+                .filter(|e| e.is_finite())
+                .unwrap_or(0.0);
             x0 = x0.min(x);
             x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
+            y0 = y0.min(y - e);
+            y1 = y1.max(y + e);
         }
         for &(x, lo, hi) in &s.band {
             x0 = x0.min(x);
@@ -604,6 +611,15 @@ fn draw_side_legend(
 
 #[cfg(test)]
 mod tests {
+    /// An error bar is inside the axes whole (the GLM energy budget's first bar was cut).
+    #[test]
+    fn the_axes_hold_every_error_bar() {
+        let mut s = super::Series::markers("m", vec![(1.0, 0.0), (2.0, 1.0)], 0);
+        s.y_err = vec![3.0, 0.5];
+        let (_, _, y0, y1) = super::bounds(&[s]);
+        assert!(y0 <= -3.0 && y1 >= 1.5, "{y0} {y1}");
+    }
+
     #[test]
     fn a_points_label_has_three_significant_digits() {
         assert_eq!(super::brief(0.000507905), "5.08e-4");

@@ -1,7 +1,8 @@
 //! The GLM channel's plots: `profiles.png` (the paper's Fig. 3: U+ against y+ with the
 //! log law, the 1-D mixing-length solution and the DNS), `reynolds_stress.png` (the
 //! particles' stresses in wall units with 3-SE bars, the eddy-viscosity model's `2k/3`
-//! and `nu_T dU/dy`, the DNS) and `shear_stress.png` (the budget against `u*^2 (1 - y/e)`).
+//! and `nu_T dU/dy`, the DNS), `shear_stress.png` (the budget against `u*^2 (1 - y/e)`)
+//! and `energy_budget.png` (the fluctuation-energy budget, [`super::energy`]).
 
 use super::statistics::Statistics;
 use super::GlmRun;
@@ -234,6 +235,7 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
             .shaped(Shape::Diamond),
         );
     }
+    energy_budget(r, st, out)?;
     plot(
         &out.join("shear_stress.png"),
         &Figure {
@@ -245,5 +247,71 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
             legend: Legend::Right,
         },
         &budget,
+    )
+}
+
+/// `energy_budget.png`: the lower half's fluctuation-energy budget premultiplied by the
+/// wall distance, `y term / u*^3` against y+ (the log layer's production is `1/kappa`
+/// there): production, the Langevin terms' work `L` (3-SE bars) against `-eps`, the
+/// transport and the residual (the SPH forces' work and what the estimates miss).
+fn energy_budget(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
+    let Some(av) = &st.average else {
+        return Ok(());
+    };
+    let e = &av.energy;
+    let us = av.s.u_star_force_balance;
+    let (nu, half) = (r.scene.viscosity, 0.5 * r.scene.width);
+    let centres = st.bins.centres();
+    let lower: Vec<usize> = (0..st.bins.count).filter(|&b| centres[b] < half).collect();
+    let scale = |b: usize| centres[b] / us.powi(3);
+    let pts = |v: &[f64], sign: f64| -> Vec<(f64, f64)> {
+        lower
+            .iter()
+            .map(|&b| (centres[b] * us / nu, sign * v[b] * scale(b)))
+            .collect()
+    };
+    let m = av.a.members.len();
+    let mut langevin = Series::markers(
+        format!("Langevin terms' work L (bars 3 SE, {m} members)"),
+        pts(&e.langevin.mean, 1.0),
+        0,
+    );
+    if m > 1 {
+        langevin.y_err = lower
+            .iter()
+            .map(|&b| 3.0 * e.langevin.se[b] * scale(b))
+            .collect();
+    }
+    let series = [
+        Series::line("production P", pts(&e.production.mean, 1.0), 1),
+        Series::line(
+            "-eps of the closure (what L must be)",
+            pts(&e.epsilon.mean, -1.0),
+            2,
+        ),
+        langevin,
+        Series::markers("transport -d<v'k'>/dy", pts(&e.transport.mean, 1.0), 3)
+            .shaped(Shape::Triangle),
+        Series::markers(
+            "residual dk/dt - (P + L + T)",
+            pts(&e.residual.mean, 1.0),
+            5,
+        )
+        .shaped(Shape::Square),
+    ];
+    plot(
+        &out.join("energy_budget.png"),
+        &Figure {
+            title: &format!(
+                "GLM channel: fluctuation-energy budget, t = {:.2}-{:.2} s",
+                av.a.from, av.a.to
+            ),
+            x_label: "y+ = y u*/nu (lower half)",
+            y_label: "y x term / u*^3",
+            log_x: true,
+            log_y: false,
+            legend: Legend::Right,
+        },
+        &series,
     )
 }
