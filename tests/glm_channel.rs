@@ -416,7 +416,8 @@ fn the_glm_channel_holds_at_re_one_million() {
 /// as computed particle by particle with `SlabMean::at`. Three members with jittered
 /// positions (so particles fall on both sides of their bin centre and across bins) and
 /// random velocities with a mean shear. The energy budget's terms too: the Langevin
-/// drift's work on `u - U` plus the noise's `3/2 C0 eps`, and the flux `<v |u - U|^2>/2`
+/// drift's work on `u - U` plus the noise's `3/2 C0 eps`, and the flux `<v' |u'|^2>/2`
+/// with `u' = (u - U, v - V, w)`, `V` the ensemble's bin mean of v
 /// (random G, C0, eps and kernel means at each particle).
 #[test]
 fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
@@ -466,6 +467,17 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
         accel_y: Vec::new(),
         log_wall: false,
     };
+    // The ensemble's bin mean of v, about which the energy flux is taken.
+    let mut vbin = vec![(0.0f64, 0.0f64); bins.count];
+    for (sys, y) in &members {
+        let (pos, vel, _) = sys.unpack(y);
+        for i in (0..sys.n()).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+            let v = &mut vbin[bins.of(pos[i][1])];
+            v.0 += vel[i][1];
+            v.1 += 1.0;
+        }
+    }
+    let vm: Vec<f64> = vbin.iter().map(|(s, n)| s / n).collect();
     for ((sys, y), prof) in members.iter().zip(&got) {
         let (pos, vel, _) = sys.unpack(y);
         let w = sys.w_prime(y);
@@ -478,7 +490,8 @@ fn profile_sums_give_the_reynolds_stress_about_the_interpolated_mean() {
             let c = &sys.fields.coef[i];
             let e = &mut energy[bins.of(pos[i][1])];
             e.0 += (0..3).map(|a| f[a] * drifts[i][a]).sum::<f64>() + 1.5 * c.c0 * c.eps;
-            e.1 += 0.5 * f[1] * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+            let v = f[1] - vm[bins.of(pos[i][1])];
+            e.1 += 0.5 * v * (f[0] * f[0] + v * v + f[2] * f[2]);
             let b = &mut want[bins.of(pos[i][1])];
             for a in 0..3 {
                 for c in 0..3 {

@@ -35,7 +35,8 @@ pub struct MemberProfile {
     /// interpolated mean: `-eps` where the closure is consistent (NOTES.md: the trace of
     /// the model is `dk/dt = P - eps` only with eq. 14's C0 and the particles' own k).
     pub langevin_rate: Vec<f64>,
-    /// The turbulent energy flux `<v' k'> = <v |u'|^2> / 2` (its `-d/dy` is the transport).
+    /// The turbulent energy flux `<v' k'> = <v' |u'|^2> / 2` with `v' = v - V` about the
+    /// ensemble's bin mean `V` (its `-d/dy` is the transport).
     pub energy_flux: Vec<f64>,
     /// The noise's part of `langevin_rate`, `3/2 <C0 eps>`.
     pub noise_rate: Vec<f64>,
@@ -55,12 +56,17 @@ pub fn gradient(u: &[f64], dy: f64) -> Vec<f64> {
 
 /// The ensemble's mean streamwise velocity per bin, from every member's sums in order.
 pub fn ensemble_profile(frame: &[MemberSums]) -> Vec<f64> {
+    ensemble_mean(frame, 1)
+}
+
+/// The ensemble's mean of velocity component `1 + j`'s sum per bin (NaN in an empty bin).
+fn ensemble_mean(frame: &[MemberSums], at: usize) -> Vec<f64> {
     let nb = frame.first().map_or(0, |s| s.bins.len());
     (0..nb)
         .map(|b| {
-            let (u, n) = frame
-                .iter()
-                .fold((0.0, 0.0), |(u, n), s| (u + s.bins[b][1], n + s.bins[b][0]));
+            let (u, n) = frame.iter().fold((0.0, 0.0), |(u, n), s| {
+                (u + s.bins[b][at], n + s.bins[b][0])
+            });
             if n > 0.0 {
                 u / n
             } else {
@@ -75,10 +81,11 @@ pub fn ensemble_profile(frame: &[MemberSums]) -> Vec<f64> {
 /// centres to each particle's own height (as [`crate::sph::langevin::SlabMean::at`]), expanded in the sums.
 pub fn profiles(frame: &[MemberSums]) -> Vec<MemberProfile> {
     let um = ensemble_profile(frame);
-    frame.iter().map(|s| member_profile(s, &um)).collect()
+    let vm = ensemble_mean(frame, 2);
+    frame.iter().map(|s| member_profile(s, &um, &vm)).collect()
 }
 
-fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
+fn member_profile(s: &MemberSums, um: &[f64], vm: &[f64]) -> MemberProfile {
     let nb = s.bins.len();
     let mut p = MemberProfile {
         u: vec![0.0; nb],
@@ -95,6 +102,7 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         ..Default::default()
     };
     let uniform = s.bins.iter().map(|r| r[0]).sum::<f64>().max(1.0) / nb as f64;
+    let mut flux_about = vec![(0.0, 0.0); nb];
     for (b, r) in s.bins.iter().enumerate() {
         p.wall_accel[b] = r[31] / uniform;
         p.drift_accel[b] = r[32] / uniform;
@@ -128,7 +136,11 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
         }
         p.langevin_rate[b] = (r[e] - ud + r[e + 5]) / n;
         p.noise_rate[b] = r[e + 5] / n;
-        p.energy_flux[b] = 0.5 * (r[e + 6] - 2.0 * uuv + u2v) / n;
+        // <v A> with A = (u - U)^2 + v^2 + w^2, expanded in the sums; the flux is carried by
+        // v' = v - V with V the ensemble's bin mean (a finite ensemble's bins move: 1e-3 m/s,
+        // whose V k is as large as the flux itself).
+        let va = (r[e + 6] - 2.0 * uuv + u2v) / n;
+        flux_about[b] = (va, vm[b]);
         let mut m = [[0.0; 3]; 3];
         for j in 0..3 {
             for k in j..3 {
@@ -144,6 +156,13 @@ fn member_profile(s: &MemberSums, um: &[f64]) -> MemberProfile {
             }
         }
         p.stress[b] = m;
+        // <(v - V) |u'|^2> with |u'|^2 = A - 2 V v + V^2:
+        // <v A> - V <A> - 2 V <v^2> + 3 V^2 <v> - V^3.
+        let (va, v) = flux_about[b];
+        let v = if v.is_finite() { v } else { 0.0 };
+        let a = m[0][0] + m[1][1] + m[2][2];
+        let vmean = r[2] / n;
+        p.energy_flux[b] = 0.5 * (va - v * a - 2.0 * v * m[1][1] + 3.0 * v * v * vmean - v * v * v);
     }
     let t = &s.tail;
     let mean = |sum: f64, n: f64| if n > 0.0 { sum / n } else { f64::NAN };
