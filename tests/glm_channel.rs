@@ -1022,3 +1022,48 @@ fn a_fixed_c0_breaks_the_channels_energy_budget_as_lrr_ip_predicts() {
         "a fixed C0 should miss -L/eps = 1 where P/eps > 2: {misses:?} SE"
     );
 }
+
+/// The whole fluctuation-energy budget `dk/dt = P + L + T + W` closes (W = 0) away from the
+/// walls when the Langevin terms are all that acts on the fluctuations: the PDF channel
+/// with a fixed C0 and the particles' k, nx = 20, 8 members, averaged over 5-10 s
+/// (`docs/validation.md`, "item 3"). Every bin from 12.5 mm to 87.5 mm: |residual| < 4 SE
+/// (Student's t, 7 dof; measured at most 2.4); the rows next to the walls gain what the
+/// reflection does to the fluctuations: > 4 SE, positive. With the flux taken about V = 0
+/// (d67e39c) the centre bin's residual was 10 SE. About 30 s on 2 threads.
+#[test]
+#[ignore = "validation: 10 s of the PDF channel, about 30 s on 2 threads"]
+fn with_a_fixed_c0_the_channels_energy_budget_closes_away_from_the_walls() {
+    let loaded = load(
+        "channel-glm-pdf.toml",
+        &[
+            "scene.nx=20",
+            "time.end=10",
+            "output.average_from=5",
+            "ensemble.members=8",
+            "model.k_from=\"particles\"",
+            "model.c0=0.9333333333",
+            "model.c0_clip=false",
+        ],
+    );
+    let r = langevin_sph::run::glm::integrate(&loaded, false);
+    assert!(r.failure.is_none());
+    let st = langevin_sph::run::glm::statistics(&loaded, &r).unwrap();
+    let e = &st.average.as_ref().unwrap().energy;
+    let nb = st.bins.count;
+    for b in 2..nb - 2 {
+        let z = e.residual.mean[b] / e.residual.se[b];
+        assert!(
+            z.abs() < 4.0,
+            "bin {b}: residual {:.2e}, {z:.1} SE",
+            e.residual.mean[b]
+        );
+    }
+    for b in [0, nb - 1] {
+        let z = e.residual.mean[b] / e.residual.se[b];
+        assert!(
+            z > 4.0,
+            "wall row {b}: residual {:.2e}, {z:.1} SE",
+            e.residual.mean[b]
+        );
+    }
+}
