@@ -163,6 +163,12 @@ pub enum PressureKind {
     /// bin gives the mean density, the equation of state its pressure, and every particle
     /// feels `-(1/rho) dP/dy` at its height; no pressure acts between particles.
     Slab,
+    /// The general-flow form of the slab pressure: the mean density is the kernel sum
+    /// over every member's fluid particles (mirrored at the reflection planes) over the
+    /// members' count, its pressure `c^2 rho`, and each particle feels the SPH gradient
+    /// `-(1/rho) grad P` of that field over the cloud; no pressure acts between a member's
+    /// own particles but through the ensemble's mean.
+    Cloud,
 }
 
 impl PressureKind {
@@ -170,7 +176,13 @@ impl PressureKind {
         match self {
             PressureKind::Kernel => "kernel",
             PressureKind::Slab => "slab",
+            PressureKind::Cloud => "cloud",
         }
+    }
+
+    /// A mean-field pressure (slab or cloud): no pair pressure, no continuity equation.
+    pub fn is_mean(self) -> bool {
+        matches!(self, PressureKind::Slab | PressureKind::Cloud)
     }
 }
 

@@ -315,6 +315,28 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
             ][..],
             "the bin means couple them",
         ),
+        // The cloud's mean pressure couples the members and mirrors at the reflection.
+        (
+            &["model.pressure=cloud"][..],
+            "set model.mean = \"slab\" or \"ensemble-kernel\"",
+        ),
+        (
+            &["model.pressure=cloud", "model.mean=slab"][..],
+            "set model.wall_function = \"reflection\"",
+        ),
+        (
+            &[
+                "model.pressure=cloud",
+                "model.mean=slab",
+                "model.wall_function=reflection",
+                "model.cloud_width=5",
+            ][..],
+            "model.cloud_width=5: allowed 1 to 4",
+        ),
+        (
+            &["model.cloud_width=2"][..],
+            "set model.pressure = \"cloud\"",
+        ),
     ] {
         let mut c = bin();
         c.arg("check")
@@ -1064,6 +1086,72 @@ fn with_a_fixed_c0_the_channels_energy_budget_closes_away_from_the_walls() {
             z > 4.0,
             "wall row {b}: residual {:.2e}, {z:.1} SE",
             e.residual.mean[b]
+        );
+    }
+}
+
+/// The cloud's mean pressure (`model.pressure = "cloud"`, `SphSystem::cloud_pressure`)
+/// against exact fields: 16 members whose fluid particles together fill the fluid's extent
+/// `[y_p, 2e - y_p]` on a lattice four times finer than one member's (each member a shifted
+/// copy), with the density `rho ~ 1 + a (2 eta - 1)` across it (`eta` the height over the
+/// extent, rows placed by the inverse of its distribution): a uniform density (a = 0)
+/// feels no force at any height, the rows next to the reflection planes included (the
+/// mirror images); with a = 0.1 every particle farther than the kernel's support from the
+/// planes feels `-c^2 rho'/rho` along y (the difference form is exact for a linear field
+/// with a full support, the finer lattice makes the sums near-exact) and nothing along x.
+#[test]
+fn the_cloud_pressure_is_zero_for_a_uniform_cloud_and_minus_c2_grad_rho_over_rho() {
+    let loaded = load(
+        "channel-glm-pdf.toml",
+        &["scene.nx=20", "model.pressure=\"cloud\""],
+    );
+    let p = loaded.resolved.channel().clone();
+    let (sys, y0) = p.build::<2>();
+    let n = sys.n();
+    let (dx, y_p) = (p.dx, p.reflection_plane());
+    let extent = p.width - 2.0 * y_p;
+    let c = p.mean_sound_speed();
+    for a in [0.0, 0.1] {
+        let eta = |s: f64| match a {
+            0.0 => s,
+            _ => (-(1.0 - a) + ((1.0 - a) * (1.0 - a) + 4.0 * a * s).sqrt()) / (2.0 * a),
+        };
+        let states: Vec<Vec<f64>> = (0..16)
+            .map(|k| {
+                let (kx, ky) = ((k % 4) as f64, (k / 4) as f64);
+                let mut y = y0.clone();
+                for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+                    let (ix, iy) = ((y0[2 * i] / dx).floor(), (y0[2 * i + 1] / dx).floor());
+                    y[2 * i] = (ix + (kx + 0.5) / 4.0) * dx;
+                    let s = (iy + (ky + 0.5) / 4.0) / p.nx as f64;
+                    y[2 * i + 1] = y_p + extent * eta(s);
+                }
+                y
+            })
+            .collect();
+        let views: Vec<&[f64]> = states.iter().map(|s| &s[..]).collect();
+        let acc = sys.cloud_pressure(&views, c);
+        let scale = c * c * 0.2 / extent; // the a = 0.1 case's force
+        let support = 2.0 * sys.p.kernel.h;
+        let (mut worst_x, mut worst_y) = (0.0f64, 0.0f64);
+        for (state, acc) in states.iter().zip(&acc) {
+            for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+                let y = state[2 * i + 1];
+                let e = (y - y_p) / extent;
+                let want = -c * c * (2.0 * a / extent) / (1.0 + a * (2.0 * e - 1.0));
+                let inside = y - y_p > support && p.width - y_p - y > support;
+                if a == 0.0 || inside {
+                    worst_y = worst_y.max((acc[i][1] - want).abs() / scale);
+                    worst_x = worst_x.max(acc[i][0].abs() / scale);
+                }
+            }
+        }
+        // Uniform: zero to rounding (measured 5e-14); the gradient to 2 % (measured 0.54 %:
+        // the kernel's second-order smoothing of 1/rho).
+        let tol = if a == 0.0 { 1e-9 } else { 0.02 };
+        assert!(
+            worst_y < tol && worst_x < tol,
+            "a = {a}: {worst_y:.3e}, {worst_x:.3e}"
         );
     }
 }

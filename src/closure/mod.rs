@@ -210,6 +210,7 @@ mod tests {
             conserve_momentum: None,
             leave_one_out: None,
             wall_mean: None,
+            cloud_width: None,
         };
         let slm = Closure::from_spec(&base);
         let lrr = Closure::from_spec(&ModelSpec {

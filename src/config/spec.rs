@@ -300,7 +300,8 @@ pub struct ModelSpec {
     /// Reynolds stress at a particle: `"kernel"` (eq. 16, the paper) or `"slab"`.
     pub mean: Option<MeanKind>,
     /// (GLM channel) The pressure force: `"kernel"` (eq. 15 with the kernel-averaged
-    /// `<p>`, the paper) or `"slab"` (the mean-field pressure of the slab, needs
+    /// `<p>`, the paper), `"cloud"` (the mean pressure by SPH over every member's
+    /// particles, `crate::choice::PressureKind::Cloud`) or `"slab"` (the mean-field pressure of the slab, needs
     /// `mean = "slab"`).
     pub pressure: Option<PressureKind>,
     /// (GLM channel, with `c0 = "consistent"`) Clip eq. 14's C0 at zero where the
@@ -325,6 +326,10 @@ pub struct ModelSpec {
     /// `"clamp"` (default: the first centre's values) or `"log-law"` (the log law through
     /// the two outer centres, `U_0 + (U_1 - U_0) ln(z/z_0)/ln 3`, its gradient `1/z`).
     pub wall_mean: Option<WallMean>,
+    /// (GLM channel, `pressure = "cloud"`) The cloud pressure's smoothing length over the
+    /// SPH one, 1 to 4 (default 1): the kernel the mean density and its gradient are
+    /// estimated with over every member's particles.
+    pub cloud_width: Option<f64>,
 }
 
 /// `model.wall_mean`.

@@ -348,6 +348,37 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
                 ),
             ));
         }
+        if let Some(w) = m.cloud_width {
+            if m.pressure != Some(crate::config::PressureKind::Cloud) {
+                return Err(c.key(
+                    "model.cloud_width",
+                    "only used by the cloud's mean pressure (set model.pressure = \"cloud\")",
+                ));
+            }
+            if !(1.0..=4.0).contains(&w) {
+                return Err(c.range("model.cloud_width", w.to_string(), "1 to 4"));
+            }
+        }
+        if m.pressure == Some(crate::config::PressureKind::Cloud) {
+            let mean = m.mean.unwrap_or_default();
+            if mean == crate::config::MeanKind::Kernel {
+                return Err(c.range(
+                    "model.pressure",
+                    "\"cloud\"",
+                    "\"kernel\" with model.mean = \"kernel\" (the cloud's pressure couples the members: set model.mean = \"slab\" or \"ensemble-kernel\")",
+                ));
+            }
+            if m.wall_function != Some(crate::choice::WallFunction::Reflection) {
+                return Err(c.range(
+                    "model.pressure",
+                    "\"cloud\"",
+                    &format!(
+                        "\"kernel\" with model.wall_function = \"{}\" (the cloud is mirrored at the reflection planes: set model.wall_function = \"reflection\")",
+                        m.wall_function.unwrap_or_default().name()
+                    ),
+                ));
+            }
+        }
         if m.wall_mean.is_some() && m.mean != Some(crate::config::MeanKind::Slab) {
             return Err(c.key(
                 "model.wall_mean",
@@ -552,7 +583,7 @@ fn homogeneous(c: &Check, spec: &EnsembleSpec, kind: SceneKind) -> Result<(), Co
 }
 
 /// The model keys only the GLM on SPH particles reads, and whether each is given.
-fn glm_keys(m: &ModelSpec) -> [(&'static str, bool); 8] {
+fn glm_keys(m: &ModelSpec) -> [(&'static str, bool); 9] {
     [
         ("model.k_from", m.k_from.is_some()),
         ("model.mean", m.mean.is_some()),
@@ -562,6 +593,7 @@ fn glm_keys(m: &ModelSpec) -> [(&'static str, bool); 8] {
         ("model.conserve_momentum", m.conserve_momentum.is_some()),
         ("model.leave_one_out", m.leave_one_out.is_some()),
         ("model.wall_mean", m.wall_mean.is_some()),
+        ("model.cloud_width", m.cloud_width.is_some()),
     ]
 }
 

@@ -24,6 +24,10 @@ pub fn estimate(loaded: &Loaded) -> Option<Estimate> {
             let p = r.channel();
             let (rate, basis) = match (&p.langevin, &p.turbulent) {
                 (Some(lm), _) => match (lm.mean, lm.pressure) {
+                    (_, crate::config::PressureKind::Cloud) => (
+                        1.0e5,
+                        "GLM with the cloud's mean pressure: 1.0e5 fluid particle-steps/s",
+                    ),
                     (_, crate::config::PressureKind::Slab) => (
                         2.5e5,
                         "GLM with the slab pressure: 2.5e5 fluid particle-steps/s",

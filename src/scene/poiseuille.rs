@@ -108,6 +108,7 @@ impl Poiseuille {
             conserve_in: (m.conserve_momentum == Some(true)).then_some(dx),
             leave_one_out: m.leave_one_out.unwrap_or(false),
             log_wall: m.wall_mean == Some(crate::config::WallMean::LogLaw),
+            cloud_width: m.cloud_width.unwrap_or(1.0),
         });
         let (body_force, reynolds, turbulent) = if turbulent_model {
             let law = LogLaw::new(
@@ -348,7 +349,7 @@ impl Poiseuille {
     pub fn mean_field_step(&self) -> Option<f64> {
         let lm = self.langevin.as_ref()?;
         let t = self.turbulent.as_ref()?;
-        if lm.pressure != crate::config::PressureKind::Slab {
+        if !lm.pressure.is_mean() {
             return None;
         }
         let u_star = t.reference.u_star;

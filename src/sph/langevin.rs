@@ -33,6 +33,8 @@ pub struct LangevinModel {
     pub leave_one_out: bool,
     /// `model.wall_mean = "log-law"` ([`SlabMean::log_wall`]).
     pub log_wall: bool,
+    /// The cloud pressure's smoothing length over the SPH one (`model.cloud_width`).
+    pub cloud_width: f64,
 }
 
 /// The closure's coefficients at one particle.
@@ -414,6 +416,7 @@ mod tests {
             conserve_in: None,
             leave_one_out: false,
             log_wall: false,
+            cloud_width: 1.0,
         }
     }
 

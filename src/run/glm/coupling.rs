@@ -1,7 +1,8 @@
 //! How the members of a coupled GLM ensemble share their means: the slab mean across all
 //! members (velocity, gradient and Reynolds stress per bin) and the slab's mean pressure,
 //! computed from every member's state before each step and between its stages
-//! ([`crate::sde::together`]), and the ensemble kernel's cloud.
+//! ([`crate::sde::together`]), the ensemble kernel's cloud, and the cloud's mean pressure
+//! ([`SphSystem::cloud_pressure`]).
 
 use super::profile::gradient;
 use super::Member;
@@ -17,6 +18,8 @@ pub(super) struct Coupling<'a> {
     /// The slab's log law below the outer centres (`model.wall_mean`).
     pub(super) log_wall: bool,
     pub(super) slab_pressure: bool,
+    /// The cloud's mean pressure (`model.pressure = "cloud"`).
+    pub(super) cloud_pressure: bool,
     pub(super) ensemble_kernel: bool,
     pub(super) mean_sound: f64,
     pub(super) bins: &'a Bins,
@@ -38,16 +41,24 @@ impl Coupling<'_> {
             }
             s
         });
-        let cloud = self.ensemble_kernel.then(|| {
-            let states: Vec<&[f64]> = views.iter().map(|v| v.1).collect();
-            std::sync::Arc::new(views[0].0.ensemble_cloud(&states))
-        });
+        let states: Vec<&[f64]> = views.iter().map(|v| v.1).collect();
+        let cloud = self
+            .ensemble_kernel
+            .then(|| std::sync::Arc::new(views[0].0.ensemble_cloud(&states)));
+        let pressure = match self.cloud_pressure {
+            true => views[0].0.cloud_pressure(&states, self.mean_sound),
+            false => Vec::new(),
+        };
+        let mut pressure = pressure.into_iter();
         for m in members.iter_mut() {
             if slab.is_some() {
                 m.sys.slab.clone_from(&slab);
             }
             if cloud.is_some() {
                 m.sys.cloud.clone_from(&cloud);
+            }
+            if let Some(a) = pressure.next() {
+                m.sys.mean_accel = a;
             }
         }
     }

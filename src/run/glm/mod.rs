@@ -179,12 +179,14 @@ fn integrate_d<const D: usize>(
     let (dt_max, outputs) = (cfg.dt, cfg.outputs.clone());
     let bins = Bins::new(&p);
     let mean = p.langevin.as_ref().map(|l| l.mean);
-    let slab_pressure =
-        p.langevin.as_ref().map(|l| l.pressure) == Some(crate::config::PressureKind::Slab);
+    let pressure = p.langevin.as_ref().map(|l| l.pressure);
+    let slab_pressure = pressure == Some(crate::config::PressureKind::Slab);
+    let cloud_pressure = pressure == Some(crate::config::PressureKind::Cloud);
     let coupling = Coupling {
         slab: mean == Some(MeanKind::Slab),
         log_wall: p.langevin.as_ref().is_some_and(|l| l.log_wall),
         slab_pressure,
+        cloud_pressure,
         ensemble_kernel: mean == Some(MeanKind::EnsembleKernel),
         mean_sound: p.mean_sound_speed(),
         bins: &bins,

@@ -32,6 +32,7 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
         .map(|l| {
             let pressure = match l.pressure {
                 crate::config::PressureKind::Slab => ", slab pressure",
+                crate::config::PressureKind::Cloud => ", cloud pressure",
                 crate::config::PressureKind::Kernel => "",
             };
             format!(

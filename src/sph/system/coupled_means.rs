@@ -32,9 +32,12 @@ impl<const D: usize> SphSystem<D> {
         self.slab_fields(pos);
     }
 
-    /// Whether the pressure force is the slab's mean pressure (`model.pressure = "slab"`).
+    /// Whether the pressure force is a mean-field pressure (`model.pressure = "slab"` or
+    /// `"cloud"`), not the pair pressure of eq. 15.
     pub(super) fn slab_pressure(&self) -> bool {
-        self.closure.langevin().map(|l| l.pressure) == Some(crate::choice::PressureKind::Slab)
+        self.closure
+            .langevin()
+            .is_some_and(|l| l.pressure.is_mean())
     }
 
     /// Pass [`Pass::MeanFields`] with the ensemble kernel: `<p>` the member's own kernel
@@ -61,7 +64,10 @@ impl<const D: usize> SphSystem<D> {
                 if !fluid(a) {
                     return Ok((this.fields.p[a], empty));
                 }
-                let p = this.kernel_pressure(rho, a);
+                let p = match this.slab_pressure() {
+                    true => 0.0,
+                    false => this.kernel_pressure(rho, a),
+                };
                 let mut u_ref = this.velocity3(vel, w, a);
                 if D == 2 {
                     u_ref[2] = 0.0;
@@ -112,6 +118,81 @@ impl<const D: usize> SphSystem<D> {
         }
         cells.build(&pos);
         EnsembleCloud { cells, vel, volume }
+    }
+
+    /// The mean pressure by SPH over the ensemble cloud (`model.pressure = "cloud"`), per
+    /// member and particle: `-(1/rho) grad P` with `rho(x) = (m/M) sum_b W(x - x_b)` over
+    /// the fluid particles of the `M` member states in `members` and their mirror images
+    /// at the reflection planes (so a uniform density is uniform up to the planes),
+    /// `P = c^2 rho` (`c` = `sound_speed`), and the gradient in its difference form
+    /// `sum_b (m/M) (P_b - P_a)/rho_b grad_a W_ab`, zero for a uniform density. The
+    /// general-flow form of the slab pressure (`run::glm::coupling`): a member's own
+    /// particles do not repel each other but through the ensemble's mean field.
+    pub fn cloud_pressure(&self, members: &[&[f64]], sound_speed: f64) -> Vec<Vec<[f64; D]>> {
+        let n = self.n();
+        let width = self.closure.langevin().map_or(1.0, |l| l.cloud_width);
+        let k = &self.p.kernel;
+        let kernel = crate::sph::Kernel::new(k.kind, width * k.h, D);
+        let support = kernel.support();
+        let mut pts: Vec<[f64; D]> = Vec::new();
+        let mut owner: Vec<(usize, usize)> = Vec::new();
+        for (k, y) in members.iter().enumerate() {
+            let (x, _, _) = self.unpack(y);
+            for i in (0..n).filter(|&i| self.kind[i] == ParticleKind::Fluid) {
+                pts.push(x[i]);
+                owner.push((k, i));
+            }
+        }
+        let real = pts.len();
+        let mut source: Vec<usize> = (0..real).collect();
+        for w in &self.p.walls {
+            let plane = w.position + w.inward * self.p.reflect_at;
+            for s in 0..real {
+                let d = (pts[s][w.axis] - plane) * w.inward;
+                if d < support {
+                    let mut q = pts[s];
+                    q[w.axis] = plane - w.inward * d;
+                    pts.push(q);
+                    source.push(s);
+                }
+            }
+        }
+        let mut cells = CellList::new(support, self.p.lo, self.p.period);
+        cells.build(&pts);
+        let volume = self.p.mass / members.len().max(1) as f64;
+        // Called by the runner between the members' steps: spread over the threads.
+        let grain = 64;
+        let rho: Vec<f64> = (0..real)
+            .into_par_iter()
+            .with_min_len(grain)
+            .map(|a| {
+                let mut s = 0.0;
+                cells.for_each_neighbour(&pts[a], |_, _, r2| s += kernel.w(r2.sqrt()));
+                volume * s
+            })
+            .collect();
+        let c2 = sound_speed * sound_speed;
+        let acc: Vec<[f64; D]> = (0..real)
+            .into_par_iter()
+            .with_min_len(grain)
+            .map(|a| {
+                let mut g = [0.0; D];
+                cells.for_each_neighbour(&pts[a], |b, r, r2| {
+                    let rb = rho[source[b]];
+                    // r = x_a - x_b: grad_a W_ab = F r.
+                    let f = volume * (rb - rho[a]) / rb * kernel.grad_factor(r2.sqrt());
+                    for (gd, rd) in g.iter_mut().zip(&r) {
+                        *gd += f * rd;
+                    }
+                });
+                g.map(|gd| -c2 * gd / rho[a])
+            })
+            .collect();
+        let mut out = vec![vec![[0.0; D]; n]; members.len()];
+        for (a, &(k, i)) in owner.iter().enumerate() {
+            out[k][i] = acc[a];
+        }
+        out
     }
 
     /// The slab mean's `<u>`, `d<u>/dy` and stress at each fluid particle's height (what

@@ -212,6 +212,9 @@ pub struct SphSystem<const D: usize> {
     /// Every member's fluid particles at the stage being evaluated, set by the runner
     /// (`model.mean = "ensemble-kernel"`).
     pub cloud: Option<std::sync::Arc<EnsembleCloud<D>>>,
+    /// The cloud's mean pressure acceleration at each particle, set by the runner
+    /// (`model.pressure = "cloud"`, [`Self::cloud_pressure`]); empty otherwise.
+    pub mean_accel: Vec<[f64; D]>,
     /// State components after the densities: `w'` per particle (GLM in 2-D), else 0.
     extra: usize,
     /// The state whose field passes `linear_part` just ran, for the drift at the same
@@ -296,9 +299,7 @@ impl<const D: usize> SphSystem<D> {
         let n = kind.len();
         // The slab's mean pressure leaves the pair pass as the only gather of a build (no
         // pair pressure, no continuity): nothing to keep.
-        let slab_pressure = langevin
-            .as_ref()
-            .is_some_and(|l| l.pressure == crate::choice::PressureKind::Slab);
+        let slab_pressure = langevin.as_ref().is_some_and(|l| l.pressure.is_mean());
         if wall_model.is_some() && !slab_pressure {
             // Several passes gather at each fluid particle per build: one search serves
             // them all (a laminar system keeps its pairs once the splitting asks for
@@ -332,6 +333,7 @@ impl<const D: usize> SphSystem<D> {
             closure,
             slab: None,
             cloud: None,
+            mean_accel: Vec::new(),
             fields_for: Vec::new(),
             fields_fresh: false,
             ou: Default::default(),

@@ -237,12 +237,25 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
             // The particles are samples of the flow's PDF, not fluid volumes: their SPH
             // density would only wander (continuity of random velocities), and no force
             // reads it; each keeps rho_0, and the mean pressure of the slab acts instead.
-            let slab = self.slab.as_ref().expect("the runner sets the slab mean");
+            let cloud = self.closure.langevin().map(|l| l.pressure)
+                == Some(crate::choice::PressureKind::Cloud);
             for (i, acc) in as_vectors_mut::<D>(au).iter_mut().enumerate() {
-                if self.kind[i] == ParticleKind::Fluid {
-                    acc[1] += slab.accel_at(pos[i][1]);
-                    arho[i] = 0.0;
+                if self.kind[i] != ParticleKind::Fluid {
+                    continue;
                 }
+                if cloud {
+                    let m = self
+                        .mean_accel
+                        .get(i)
+                        .expect("the runner sets the cloud's pressure");
+                    for (a, b) in acc.iter_mut().zip(m) {
+                        *a += b;
+                    }
+                } else {
+                    let slab = self.slab.as_ref().expect("the runner sets the slab mean");
+                    acc[1] += slab.accel_at(pos[i][1]);
+                }
+                arho[i] = 0.0;
             }
         }
     }
