@@ -5,7 +5,8 @@
 //! kernel's fit over every member's neighbours), the coefficients, one exact OU step (a
 //! 2 x 2 and a 1 x 1 block in 2-D) and three normals per particle; the slab pressure
 //! replaces the pair pressure and the continuity equation by one deposit of every
-//! member's particles. The last two
+//! member's particles; the cloud pressure replaces the slab's deposit by two SPH gathers
+//! over every member's particles (M times a member's own). The last two
 //! rows step the slab-pressure case with the exponential scheme (each particle's velocity
 //! block with its own G, two force evaluations per step) and with Heun.
 //!
@@ -91,6 +92,12 @@ fn main() {
             pdf_consistent,
         ),
         ("GLM, ensemble kernel", "ensemble-kernel", 4, &[]),
+        (
+            "GLM, slab mean + cloud pressure",
+            "slab-pressure",
+            4,
+            &["model.pressure=\"cloud\""],
+        ),
         (
             "GLM, slab mean + pressure, exponential",
             "slab-pressure-exp",
