@@ -1155,3 +1155,41 @@ fn the_cloud_pressure_is_zero_for_a_uniform_cloud_and_minus_c2_grad_rho_over_rho
         );
     }
 }
+
+/// The cloud's mean pressure is summed in a fixed neighbour order over the whole
+/// ensemble, between the members' steps: the same bits on 1, 2 and 3 threads.
+#[test]
+fn the_cloud_pressure_gives_the_same_bits_for_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets = [
+        "time.end=0.01",
+        "time.output_every=0.005",
+        "model.mean=\"slab\"",
+        "model.pressure=\"cloud\"",
+        "model.wall_function=\"reflection\"",
+        "ensemble.members=2",
+        "ensemble.store_members=2",
+        "output.plot=false",
+    ];
+    let outs: Vec<_> = [1, 2, 3]
+        .iter()
+        .map(|&t| {
+            let out = dir.path().join(format!("t{t}"));
+            let o = run(&out, &sets, t);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            out
+        })
+        .collect();
+    for name in ["/members/0/velocity", "/members/1/position"] {
+        let a = dataset(&outs[0], name);
+        assert!(a.iter().any(|x| *x != 0.0));
+        for other in &outs[1..] {
+            let b = dataset(other, name);
+            assert!(
+                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{name} differs in {}",
+                other.display()
+            );
+        }
+    }
+}
