@@ -14,8 +14,9 @@
 //! profiles with its SE across members; `dk/dt` is each member's least-squares slope of
 //! its bin's k over the averaged outputs.
 
+use super::diagnostics::line;
 use super::profile::{gradient, MemberProfile};
-use super::statistics::Averages;
+use super::statistics::{across, Averages};
 use super::GlmRun;
 use crate::run::channel::profiles::Bins;
 
@@ -71,19 +72,13 @@ fn term(x: &[Vec<f64>], nb: usize) -> Term {
     Term { mean, se }
 }
 
-fn k_of(p: &MemberProfile, b: usize) -> f64 {
-    0.5 * (p.stress[b][0][0] + p.stress[b][1][1] + p.stress[b][2][2])
-}
-
 /// The budget of the time average `a` of `r` (its members' averaged profiles, and their
 /// per-output profiles for `dk/dt`).
 pub fn budget(r: &GlmRun, bins: &Bins, a: &Averages) -> EnergyBudget {
     let nb = bins.count;
-    let m = a.members.len();
     // The mean profile the fluctuations are about: the ensemble's.
-    let u: Vec<f64> = (0..nb)
-        .map(|b| a.members.iter().map(|p| p.u[b]).sum::<f64>() / m.max(1) as f64)
-        .collect();
+    let refs: Vec<&MemberProfile> = a.members.iter().collect();
+    let (u, _) = across(&refs, nb, |p, b| p.u[b]);
     let dudy = gradient(&u, bins.width);
     let times: Vec<f64> = a.outputs.iter().map(|&k| r.time[k]).collect();
     let (mut pr, mut la, mut ep, mut ex, mut tr, mut dk, mut re) =
@@ -97,12 +92,8 @@ pub fn budget(r: &GlmRun, bins: &Bins, a: &Averages) -> EnergyBudget {
             .collect();
         let rate: Vec<f64> = (0..nb)
             .map(|b| {
-                let series: Vec<f64> = a
-                    .outputs
-                    .iter()
-                    .map(|&o| k_of(&r.profiles[o][k], b))
-                    .collect();
-                slope(&times, &series)
+                let series: Vec<f64> = a.outputs.iter().map(|&o| r.profiles[o][k].k(b)).collect();
+                line(&times, &series).2
             })
             .collect();
         let residual = (0..nb)
@@ -128,22 +119,6 @@ pub fn budget(r: &GlmRun, bins: &Bins, a: &Averages) -> EnergyBudget {
         transport: term(&tr, nb),
         dk_dt: term(&dk, nb),
         residual: term(&re, nb),
-    }
-}
-
-/// The least-squares slope of `x(t)` (0 for fewer than two times).
-fn slope(t: &[f64], x: &[f64]) -> f64 {
-    let n = t.len() as f64;
-    if t.len() < 2 {
-        return 0.0;
-    }
-    let (tm, xm) = (t.iter().sum::<f64>() / n, x.iter().sum::<f64>() / n);
-    let stt: f64 = t.iter().map(|v| (v - tm).powi(2)).sum();
-    let stx: f64 = t.iter().zip(x).map(|(a, b)| (a - tm) * (b - xm)).sum();
-    if stt > 0.0 {
-        stx / stt
-    } else {
-        0.0
     }
 }
 
@@ -173,17 +148,4 @@ pub fn consistency(e: &EnergyBudget, range: &[usize]) -> serde_json::Value {
         })),
         "bins": range.len(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::slope;
-
-    #[test]
-    fn the_slope_of_a_line_is_its_rate() {
-        let t = [0.5, 0.6, 0.7, 0.9];
-        let x: Vec<f64> = t.iter().map(|t| 2.0 - 0.25 * t).collect();
-        assert!((slope(&t, &x) + 0.25).abs() < 1e-14);
-        assert_eq!(slope(&[1.0], &[3.0]), 0.0);
-    }
 }

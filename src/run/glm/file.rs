@@ -1,7 +1,8 @@
 //! `run.h5` of a GLM run from its statistics ([`super::statistics()`]; docs/output.md).
 
 use super::record::MemberSums;
-use super::statistics::{Budget, Scalars, Statistics};
+use super::shear::Budget;
+use super::statistics::{Scalars, Statistics};
 use super::GlmRun;
 use crate::io::Dataset;
 use crate::io::RunFile;

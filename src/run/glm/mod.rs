@@ -10,12 +10,14 @@
 
 pub mod checkpoint;
 pub mod coupling;
+pub mod diagnostics;
 pub mod energy;
 pub mod file;
 pub mod plots;
 pub mod profile;
 pub mod record;
 pub mod reference;
+pub mod shear;
 pub mod statistics;
 pub mod summary;
 

@@ -24,7 +24,7 @@ pub struct MemberProfile {
     pub bulk: f64,
     /// Streamwise acceleration by the wall particles ([`crate::sph::SphSystem::wall_acceleration`])
     /// per unit mass at each bin: the bin's sum over the count of a uniform bin (the
-    /// member's fluid particles over the bins), so that [`super::statistics::force_stress`] integrates it.
+    /// member's fluid particles over the bins), so that [`super::shear::force_stress`] integrates it.
     pub wall_accel: Vec<f64>,
     /// The streamwise Langevin drift `G (u - <u>)` per unit mass at each bin, normalised
     /// as `wall_accel`: what the mean operator leaves of momentum (zero for a mean that
@@ -40,6 +40,13 @@ pub struct MemberProfile {
     pub energy_flux: Vec<f64>,
     /// The noise's part of `langevin_rate`, `3/2 <C0 eps>`.
     pub noise_rate: Vec<f64>,
+}
+
+impl MemberProfile {
+    /// The fluctuation energy `tr R / 2` of bin `b`.
+    pub fn k(&self, b: usize) -> f64 {
+        0.5 * (self.stress[b][0][0] + self.stress[b][1][1] + self.stress[b][2][2])
+    }
 }
 
 /// `dU/dy` of bin means at the centres: central differences, one-sided at the ends.
@@ -59,7 +66,8 @@ pub fn ensemble_profile(frame: &[MemberSums]) -> Vec<f64> {
     ensemble_mean(frame, 1)
 }
 
-/// The ensemble's mean of velocity component `1 + j`'s sum per bin (NaN in an empty bin).
+/// The ensemble's mean per bin of the bin sum at index `at` of [`MemberSums`] over the
+/// count (`at` = 1, 2, 3: the velocity's components; NaN in an empty bin).
 fn ensemble_mean(frame: &[MemberSums], at: usize) -> Vec<f64> {
     let nb = frame.first().map_or(0, |s| s.bins.len());
     (0..nb)
@@ -102,7 +110,6 @@ fn member_profile(s: &MemberSums, um: &[f64], vm: &[f64]) -> MemberProfile {
         ..Default::default()
     };
     let uniform = s.bins.iter().map(|r| r[0]).sum::<f64>().max(1.0) / nb as f64;
-    let mut flux_about = vec![(0.0, 0.0); nb];
     for (b, r) in s.bins.iter().enumerate() {
         p.wall_accel[b] = r[31] / uniform;
         p.drift_accel[b] = r[32] / uniform;
@@ -140,7 +147,6 @@ fn member_profile(s: &MemberSums, um: &[f64], vm: &[f64]) -> MemberProfile {
         // v' = v - V with V the ensemble's bin mean (a finite ensemble's bins move: 1e-3 m/s,
         // whose V k is as large as the flux itself).
         let va = (r[e + 6] - 2.0 * uuv + u2v) / n;
-        flux_about[b] = (va, vm[b]);
         let mut m = [[0.0; 3]; 3];
         for j in 0..3 {
             for k in j..3 {
@@ -158,8 +164,7 @@ fn member_profile(s: &MemberSums, um: &[f64], vm: &[f64]) -> MemberProfile {
         p.stress[b] = m;
         // <(v - V) |u'|^2> with |u'|^2 = A - 2 V v + V^2:
         // <v A> - V <A> - 2 V <v^2> + 3 V^2 <v> - V^3.
-        let (va, v) = flux_about[b];
-        let v = if v.is_finite() { v } else { 0.0 };
+        let v = if vm[b].is_finite() { vm[b] } else { 0.0 };
         let a = m[0][0] + m[1][1] + m[2][2];
         let vmean = r[2] / n;
         p.energy_flux[b] = 0.5 * (va - v * a - 2.0 * v * m[1][1] + 3.0 * v * v * vmean - v * v * v);

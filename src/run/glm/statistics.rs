@@ -5,14 +5,15 @@
 //! dispersion; the closure the GLM implies in 1-D. Computed once, in [`statistics`];
 //! the summary, the plots and `run.h5` read them and compute nothing.
 
+use super::diagnostics::{dispersion, mean_profile_rms};
 use super::profile::{self, MemberProfile};
 use super::reference::{self, Implied};
+use super::shear::{shear_budget, Budget};
 use super::GlmRun;
 use crate::run::channel::profiles::Bins;
 use crate::run::Loaded;
 use crate::scene::mixing_length::MixingLengthChannel;
 use anyhow::Result;
-use serde_json::json;
 
 /// Per bin: the mean and SE across members of each scalar of [`scalars`], by name.
 pub type Scalars = Vec<(&'static str, Vec<f64>, Vec<f64>)>;
@@ -122,15 +123,7 @@ pub fn statistics(loaded: &Loaded, r: &GlmRun) -> Result<Statistics> {
         let c0_clipped_fraction =
             a.members.iter().flat_map(|p| &p.c0_clipped).sum::<f64>() / cells.max(1) as f64;
         let energy = super::energy::budget(r, &bins, &a);
-        let (half, nu) = (0.5 * r.scene.width, r.scene.viscosity);
-        let us = (r.scene.body_force * half).sqrt();
-        let outer: Vec<usize> = (0..nb)
-            .filter(|&b| {
-                let y = bins.centres()[b];
-                y.min(r.scene.width - y) * us / nu >= 100.0
-            })
-            .collect();
-        let energy_consistency = super::energy::consistency(&energy, &outer);
+        let energy_consistency = super::energy::consistency(&energy, &outer_bins(&r.scene, &bins));
         Averaged {
             energy,
             energy_consistency,
@@ -188,184 +181,13 @@ pub fn averages(r: &GlmRun, loaded: &Loaded) -> Option<Averages> {
     })
 }
 
-/// How much the instantaneous mean profile fluctuates about its time average, over the
-/// averaged outputs and the bins with `y+ >= 100`, in units of `u* = sqrt(F e)`: a single
-/// member's bin means (what one realisation's mean operator sees) and the ensemble's;
-/// `_detrended` about each bin's least-squares line in time instead (a flow that is still
-/// accelerating would otherwise count its drift as fluctuation).
-pub fn mean_profile_rms(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
-    let nb = bins.count;
-    let half = 0.5 * r.scene.width;
-    let us = (r.scene.body_force * half).sqrt();
-    let nu = r.scene.viscosity;
-    let centres = bins.centres();
-    let outer: Vec<usize> = (0..nb)
-        .filter(|&b| centres[b].min(r.scene.width - centres[b]) * us / nu >= 100.0)
-        .collect();
-    let frames: Vec<&Vec<MemberProfile>> = a.outputs.iter().map(|&k| &r.profiles[k]).collect();
-    let times: Vec<f64> = a.outputs.iter().map(|&k| r.time[k]).collect();
-    // Per bin: the ensemble's and each member's series over the averaged outputs.
-    let m = a.members.len();
-    let (mut s, mut n) = ([0.0f64; 4], [0usize; 4]);
-    for &b in &outer {
-        let ens: Vec<f64> = frames
-            .iter()
-            .map(|f| f.iter().map(|p| p.u[b]).sum::<f64>() / m as f64)
-            .collect();
-        let mut add = |k: usize, x: &[f64]| {
-            let (about_mean, about_line) = residuals(&times, x);
-            s[k] += about_mean;
-            s[k + 1] += about_line;
-            n[k] += x.len();
-            n[k + 1] += x.len();
-        };
-        add(2, &ens);
-        for k in 0..m {
-            let x: Vec<f64> = frames.iter().map(|f| f[k].u[b]).collect();
-            add(0, &x);
-        }
-    }
-    let rms = |k: usize| (s[k] / n[k].max(1) as f64).sqrt() / us;
-    json!({
-        "member": rms(0),
-        "member_detrended": rms(1),
-        "ensemble": rms(2),
-        "ensemble_detrended": rms(3),
-        "members": m,
-        "outputs": frames.len(),
-    })
-}
-
-/// Sums of squared residuals of `x(t)` about its mean and about its least-squares line
-/// (the flow's drift removed).
-fn residuals(t: &[f64], x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let (tm, xm) = (t.iter().sum::<f64>() / n, x.iter().sum::<f64>() / n);
-    let stt: f64 = t.iter().map(|v| (v - tm).powi(2)).sum();
-    let stx: f64 = t.iter().zip(x).map(|(a, b)| (a - tm) * (b - xm)).sum();
-    let slope = if stt > 0.0 { stx / stt } else { 0.0 };
-    let about_mean = x.iter().map(|v| (v - xm).powi(2)).sum();
-    let about_line = t
-        .iter()
-        .zip(x)
-        .map(|(a, b)| (b - xm - slope * (a - tm)).powi(2))
-        .sum();
-    (about_mean, about_line)
-}
-
-/// Lateral dispersion of the stored members' particles that start the averaging window
-/// at `0.2 e < z < 0.8 e`: `<(y_end - y_start)^2> / (2 T)`, against the diffusivity the
-/// Langevin equation gives free particles, `<v'v'> T_L` with `T_L = -1/G_22` (averaged
-/// over those bins): how far SPH lets the particles carry their fluctuations.
-pub fn dispersion(r: &GlmRun, bins: &Bins, a: &Averages) -> serde_json::Value {
-    let Some((_, pos, _, _)) = r.stored.first() else {
-        return json!(null);
-    };
-    let (Some(&i0), Some(&i1)) = (a.outputs.first(), a.outputs.last()) else {
-        return json!(null);
-    };
-    if i1 <= i0 {
-        return json!(null);
-    }
-    let (n, d) = (r.kind.len(), r.scene.dimension);
-    let half = 0.5 * r.scene.width;
-    let in_band = |y: f64| {
-        let z = y.min(r.scene.width - y);
-        z > 0.2 * half && z < 0.8 * half
-    };
-    let (mut s, mut cnt) = (0.0, 0usize);
-    for i in (0..n).filter(|&i| r.kind[i] == 0) {
-        let (y0, y1) = (pos[(i0 * n + i) * d + 1], pos[(i1 * n + i) * d + 1]);
-        if in_band(y0) {
-            s += (y1 - y0).powi(2);
-            cnt += 1;
-        }
-    }
-    let span = r.time[i1] - r.time[i0];
-    let measured = s / cnt.max(1) as f64 / (2.0 * span);
-    let lm = r.scene.langevin.as_ref().expect("GLM");
-    let refs: Vec<&MemberProfile> = a.members.iter().collect();
-    let nb = bins.count;
-    let (vv, _) = across(&refs, nb, |p, b| p.stress[b][1][1]);
-    let (k, _) = across(&refs, nb, |p, b| p.k_closure[b]);
-    let (eps, _) = across(&refs, nb, |p, b| p.eps[b]);
-    let (c0, _) = across(&refs, nb, |p, b| p.c0[b]);
-    let (u, _) = across(&refs, nb, |p, b| p.u[b]);
-    let (uv, _) = across(&refs, nb, |p, b| p.stress[b][0][1]);
-    let band: Vec<usize> = (0..nb).filter(|&b| in_band(bins.centres()[b])).collect();
-    let free = band
-        .iter()
-        .map(|&b| {
-            let omega = eps[b] / k[b];
-            // P/eps of the mean profile (a G that reads the stress needs it).
-            let (lo, hi) = (b.saturating_sub(1), (b + 1).min(nb - 1));
-            let dudy = (u[hi] - u[lo]) / (bins.width * (hi - lo).max(1) as f64);
-            let g = lm
-                .closure
-                .g(omega, &[[0.0; 3]; 3], c0[b], -uv[b] * dudy / eps[b]);
-            vv[b] * (-1.0 / g[1][1])
-        })
-        .sum::<f64>()
-        / band.len().max(1) as f64;
-    json!({
-        "measured": measured,
-        "free_langevin": free,
-        "ratio": measured / free,
-        "particles": cnt,
-        "seconds": span,
-    })
-}
-
-/// The shear-stress budget of the members' mean profile, per bin: the viscous stress
-/// `nu dU/dy`, the wall's share and the mean operator's ([`force_stress`] of the
-/// wall particles' force and of the Langevin drift's net momentum), and the total with
-/// the turbulent `-<u'v'>`.
-pub struct Budget {
-    viscous: Vec<f64>,
-    wall: Vec<f64>,
-    mean_operator: Vec<f64>,
-    total: Vec<f64>,
-}
-
-impl Budget {
-    /// The parts' `/profiles/shear_stress/` names, in the order of [`Budget::parts`] (the
-    /// turbulent one is a profile of its own).
-    pub const NAMES: [&'static str; 4] = ["viscous", "wall", "mean_operator", "total"];
-
-    pub fn parts(&self) -> [&Vec<f64>; 4] {
-        [&self.viscous, &self.wall, &self.mean_operator, &self.total]
-    }
-}
-
-fn shear_budget(members: &[&MemberProfile], bins: &Bins, nu: f64) -> Budget {
-    let (u, _) = across(members, bins.count, |p, b| p.u[b]);
-    let (uv, _) = across(members, bins.count, |p, b| -p.stress[b][0][1]);
-    let (fw, _) = across(members, bins.count, |p, b| p.wall_accel[b]);
-    let viscous: Vec<f64> = profile::gradient(&u, bins.width)
-        .iter()
-        .map(|g| nu * g)
-        .collect();
-    let (fl, _) = across(members, bins.count, |p, b| p.drift_accel[b]);
-    let wall = force_stress(&fw, bins.width);
-    let mean_operator = force_stress(&fl, bins.width);
-    let total = (0..bins.count)
-        .map(|b| viscous[b] + uv[b] + wall[b] + mean_operator[b])
-        .collect();
-    Budget {
-        viscous,
-        wall,
-        mean_operator,
-        total,
-    }
-}
-
 /// The wall-unit diagnostics and the shear-stress budget of the averaged profiles.
 pub struct Summary {
     pub u: Vec<f64>,
     pub u_se: Vec<f64>,
     pub viscous: Vec<f64>,
     pub turbulent: Vec<f64>,
-    /// The wall's share ([`force_stress`]), in `total`.
+    /// The wall's share ([`super::shear::force_stress`]), in `total`.
     pub wall: Vec<f64>,
     /// The mean operator's share (the Langevin drift's net momentum), in `total`.
     pub mean_operator: Vec<f64>,
@@ -422,9 +244,7 @@ pub fn summarise(r: &GlmRun, bins: &Bins, a: &Averages) -> Summary {
     // 100 <= y+ <= 0.2 Re_tau in the run's own wall units (y <= 0.2 e), as the 1-D
     // solutions' slopes are taken in theirs.
     let hi = 0.2 * u_star[0] * half / nu;
-    let outer: Vec<usize> = (0..nb)
-        .filter(|&b| centres[b].min(r.scene.width - centres[b]) * fb / nu >= 100.0)
-        .collect();
+    let outer = outer_bins(&r.scene, bins);
     let share = outer
         .iter()
         .filter(|&&b| centres[b] < half)
@@ -500,48 +320,29 @@ fn slope_1d(
     crate::scene::mixing_length::log_slope(&yp, &up, 100.0, 0.2 * rf.re_tau())
 }
 
-/// The shear stress a streamwise force per unit mass `f` (`accel`, constant over each of
-/// the bins of `width` that tile `0..2e`) takes out of the fluid, at each bin centre:
-/// `int_e^y f dy'`. The steady mean momentum balance `0 = F + d tau/dy + f`, integrated
-/// from the centreline (where the stress `tau` vanishes), gives
-/// `tau + int_e^y f = u*^2 (1 - y/e)` with `u*^2 = F e`: the term that closes the budget
-/// where the wall acts inside the fluid (its particles' pair forces, `f_w`) or the mean
-/// operator leaves momentum (`f_L`); zero where there is no such force.
-pub fn force_stress(accel: &[f64], width: f64) -> Vec<f64> {
-    let nb = accel.len();
-    let e = 0.5 * nb as f64;
-    (0..nb)
-        .map(|b| {
-            let y = b as f64 + 0.5;
-            let (lo, hi, sign) = if y < e { (y, e, -1.0) } else { (e, y, 1.0) };
-            let covered: f64 = accel
-                .iter()
-                .enumerate()
-                .map(|(k, f)| {
-                    let overlap = (hi.min(k as f64 + 1.0) - lo.max(k as f64)).max(0.0);
-                    f * overlap
-                })
-                .sum();
-            sign * covered * width
-        })
-        .collect()
-}
-
 /// The quantities of a profile, by their `/profiles/` names; the stress is stored whole.
 pub type Get = fn(&MemberProfile, usize) -> f64;
 
 pub fn scalars() -> Vec<(&'static str, Get)> {
     vec![
         ("u", |p, b| p.u[b]),
-        ("k", |p, b| {
-            0.5 * (p.stress[b][0][0] + p.stress[b][1][1] + p.stress[b][2][2])
-        }),
+        ("k", |p, b| p.k(b)),
         ("k_closure", |p, b| p.k_closure[b]),
         ("epsilon", |p, b| p.eps[b]),
         ("c0", |p, b| p.c0[b]),
         ("c0_clipped", |p, b| p.c0_clipped[b]),
         ("shear_stress/turbulent", |p, b| -p.stress[b][0][1]),
     ]
+}
+
+/// The bins with `y+ >= 100` from the nearer wall, in the units of `u* = sqrt(F e)`: where
+/// the profile, the budgets and the C0 check are judged.
+pub(super) fn outer_bins(scene: &crate::scene::poiseuille::Poiseuille, bins: &Bins) -> Vec<usize> {
+    let us = (scene.body_force * 0.5 * scene.width).sqrt();
+    let centres = bins.centres();
+    (0..bins.count)
+        .filter(|&b| centres[b].min(scene.width - centres[b]) * us / scene.viscosity >= 100.0)
+        .collect()
 }
 
 /// Mean and SE across members of `get` per bin (SE NaN for one member).
@@ -556,51 +357,4 @@ pub fn across(
             crate::ensemble::mean_se(&x)
         })
         .unzip()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A drag `c` in the two bins next to each wall (of 8, width 0.5): the stress it
-    /// takes is `int_e^y c dy'`, zero beyond its reach, `-1.5 c w` and `-0.5 c w` at the
-    /// lower centres (sign reversed at the upper ones); a force in the centre bins counts
-    /// from the centreline out.
-    #[test]
-    fn the_stress_of_a_force_is_its_integral_from_the_centreline() {
-        let (c, w) = (-2.0, 0.5);
-        let f = [c, c, 0.0, 0.0, 0.0, 0.0, c, c];
-        let s = force_stress(&f, w);
-        let want = [
-            -1.5 * c * w,
-            -0.5 * c * w,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.5 * c * w,
-            1.5 * c * w,
-        ];
-        for (a, b) in s.iter().zip(&want) {
-            assert!((a - b).abs() < 1e-15, "{s:?}");
-        }
-        let s = force_stress(&[0.0, 0.0, 1.0, 1.0, 0.0, 0.0], 1.0);
-        assert_eq!(s, vec![-1.0, -1.0, -0.5, 0.5, 1.0, 1.0]);
-    }
-
-    #[test]
-    fn detrending_removes_a_drift_and_keeps_a_fluctuation() {
-        let t: Vec<f64> = (0..11).map(|i| 0.5 + 0.05 * i as f64).collect();
-        let line: Vec<f64> = t.iter().map(|t| 1.3 + 0.026 * t).collect();
-        let (about_mean, about_line) = residuals(&t, &line);
-        assert!(about_line < 1e-28 && about_mean > 1e-5);
-        // An alternating +-a about the line: both see it, the detrended exactly.
-        let wiggle: Vec<f64> = line
-            .iter()
-            .enumerate()
-            .map(|(i, v)| v + if i % 2 == 0 { 0.01 } else { -0.01 })
-            .collect();
-        let (_, about_line) = residuals(&t, &wiggle);
-        assert!((about_line / 11.0 - 1e-4).abs() < 2e-6, "{about_line}");
-    }
 }
