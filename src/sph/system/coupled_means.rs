@@ -14,7 +14,7 @@ impl<const D: usize> SphSystem<D> {
             self.slab.is_some(),
             "the runner sets the slab mean before a step"
         );
-        if self.slab_pressure() {
+        if self.mean_pressure() {
             // No pressure between particles: the mean pressure acts in `drift`.
             self.fields.p.iter_mut().for_each(|p| *p = 0.0);
         } else {
@@ -34,7 +34,7 @@ impl<const D: usize> SphSystem<D> {
 
     /// Whether the pressure force is a mean-field pressure (`model.pressure = "slab"` or
     /// `"cloud"`), not the pair pressure of eq. 15.
-    pub(super) fn slab_pressure(&self) -> bool {
+    pub(super) fn mean_pressure(&self) -> bool {
         self.closure
             .langevin()
             .is_some_and(|l| l.pressure.is_mean())
@@ -56,6 +56,7 @@ impl<const D: usize> SphSystem<D> {
             .expect("the runner sets the ensemble cloud before a step");
         let this = &*self;
         let fluid = |b: usize| this.kind[b] == ParticleKind::Fluid;
+        let pair_pressure = !self.mean_pressure();
         let out: Vec<Result<(f64, crate::sph::langevin::LocalFit), String>> = (0..self.n())
             .into_par_iter()
             .with_min_len(this.grain)
@@ -64,9 +65,9 @@ impl<const D: usize> SphSystem<D> {
                 if !fluid(a) {
                     return Ok((this.fields.p[a], empty));
                 }
-                let p = match this.slab_pressure() {
-                    true => 0.0,
-                    false => this.kernel_pressure(rho, a),
+                let p = match pair_pressure {
+                    true => this.kernel_pressure(rho, a),
+                    false => 0.0,
                 };
                 let mut u_ref = this.velocity3(vel, w, a);
                 if D == 2 {

@@ -233,27 +233,34 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         if let Some(rec) = recorder {
             self.cells.recorded(rec);
         }
-        if self.slab_pressure() {
+        if self.mean_pressure() {
             // The particles are samples of the flow's PDF, not fluid volumes: their SPH
             // density would only wander (continuity of random velocities), and no force
-            // reads it; each keeps rho_0, and the mean pressure of the slab acts instead.
+            // reads it; each keeps rho_0, and the mean pressure (slab or cloud) acts instead.
             let cloud = self.closure.langevin().map(|l| l.pressure)
                 == Some(crate::choice::PressureKind::Cloud);
+            let slab = match cloud {
+                true => {
+                    assert_eq!(
+                        self.mean_accel.len(),
+                        self.n(),
+                        "the runner sets the cloud's pressure"
+                    );
+                    None
+                }
+                false => Some(self.slab.as_ref().expect("the runner sets the slab mean")),
+            };
             for (i, acc) in as_vectors_mut::<D>(au).iter_mut().enumerate() {
                 if self.kind[i] != ParticleKind::Fluid {
                     continue;
                 }
-                if cloud {
-                    let m = self
-                        .mean_accel
-                        .get(i)
-                        .expect("the runner sets the cloud's pressure");
-                    for (a, b) in acc.iter_mut().zip(m) {
-                        *a += b;
+                match slab {
+                    Some(slab) => acc[1] += slab.accel_at(pos[i][1]),
+                    None => {
+                        for (a, b) in acc.iter_mut().zip(&self.mean_accel[i]) {
+                            *a += b;
+                        }
                     }
-                } else {
-                    let slab = self.slab.as_ref().expect("the runner sets the slab mean");
-                    acc[1] += slab.accel_at(pos[i][1]);
                 }
                 arho[i] = 0.0;
             }
@@ -276,7 +283,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     fn position_rates(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
         let n = self.n();
         let (pos, vel, rho) = self.unpack(y);
-        if !self.cells.keeps_pairs() && !self.slab_pressure() {
+        if !self.cells.keeps_pairs() && !self.mean_pressure() {
             // From the next build on, the pair pass and this one share one search.
             self.cells
                 .keep_pairs(fluid_flags(&self.kind), self.p.kernel, KeepAt::FirstPass);
@@ -292,7 +299,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         ou.iter_mut().for_each(|v| *v = 0.0);
         let this = &*self;
         // With the slab's mean pressure no force reads the density: it stays rho_0.
-        let frozen = self.slab_pressure();
+        let frozen = self.mean_pressure();
         let (cells, kernel) = (&this.cells, &this.p.kernel);
         if cells.has_pairs() {
             this.density_pass(orho, vel, rho, frozen, |a| Kept { cells, a });
