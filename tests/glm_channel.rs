@@ -989,6 +989,27 @@ fn the_leave_one_out_fit_is_exact_for_a_linear_profile_and_blind_to_the_particle
     assert!((lean - 0.246).abs() < 0.01, "eq. 16 leans by {lean}");
 }
 
+/// The statistics of the PDF channel (slab mean and pressure) with k from the particles and
+/// a fixed C0 = 0.9333 (eq. 14 at P = eps), nx = 20, 8 members, to `end`, averaged from
+/// `from` (both as `--set` words).
+fn pdf_channel_with_a_fixed_c0(end: &str, from: &str) -> langevin_sph::run::glm::Statistics {
+    let loaded = load(
+        "channel-glm-pdf.toml",
+        &[
+            "scene.nx=20",
+            end,
+            from,
+            "ensemble.members=8",
+            "model.k_from=\"particles\"",
+            "model.c0=0.9333333333",
+            "model.c0_clip=false",
+        ],
+    );
+    let r = langevin_sph::run::glm::integrate(&loaded, false);
+    assert!(r.failure.is_none());
+    langevin_sph::run::glm::statistics(&loaded, &r).unwrap()
+}
+
 /// The channel's C0 check (issue 21, part 2, item 3): the Langevin terms' rate of work on
 /// the fluctuation energy, measured on the particles, `L = <u' . G (u - <u>)> + 3/2 <C0
 /// eps>`. With LRR-IP's G, `tr(G R) = -C1 eps k_p/k - C2 P` (k_p the particles' k, k the
@@ -1003,21 +1024,7 @@ fn the_leave_one_out_fit_is_exact_for_a_linear_profile_and_blind_to_the_particle
 /// 4 SE of Student's t with 7 dof with probability 0.995 a bin).
 #[test]
 fn a_fixed_c0_breaks_the_channels_energy_budget_as_lrr_ip_predicts() {
-    let loaded = load(
-        "channel-glm-pdf.toml",
-        &[
-            "scene.nx=20",
-            "time.end=2",
-            "output.average_from=1",
-            "ensemble.members=8",
-            "model.k_from=\"particles\"",
-            "model.c0=0.9333333333",
-            "model.c0_clip=false",
-        ],
-    );
-    let r = langevin_sph::run::glm::integrate(&loaded, false);
-    assert!(r.failure.is_none());
-    let st = langevin_sph::run::glm::statistics(&loaded, &r).unwrap();
+    let st = pdf_channel_with_a_fixed_c0("time.end=2", "output.average_from=1");
     let av = st.average.as_ref().unwrap();
     let e = &av.energy;
     let k = &av.profiles.iter().find(|p| p.0 == "k").unwrap().1;
@@ -1055,21 +1062,7 @@ fn a_fixed_c0_breaks_the_channels_energy_budget_as_lrr_ip_predicts() {
 #[test]
 #[ignore = "validation: 10 s of the PDF channel, about 30 s on 2 threads"]
 fn with_a_fixed_c0_the_channels_energy_budget_closes_away_from_the_walls() {
-    let loaded = load(
-        "channel-glm-pdf.toml",
-        &[
-            "scene.nx=20",
-            "time.end=10",
-            "output.average_from=5",
-            "ensemble.members=8",
-            "model.k_from=\"particles\"",
-            "model.c0=0.9333333333",
-            "model.c0_clip=false",
-        ],
-    );
-    let r = langevin_sph::run::glm::integrate(&loaded, false);
-    assert!(r.failure.is_none());
-    let st = langevin_sph::run::glm::statistics(&loaded, &r).unwrap();
+    let st = pdf_channel_with_a_fixed_c0("time.end=10", "output.average_from=5");
     let e = &st.average.as_ref().unwrap().energy;
     let nb = st.bins.count;
     for b in 2..nb - 2 {
