@@ -236,7 +236,7 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
             .shaped(Shape::Diamond),
         );
     }
-    energy_budget(r, st, out)?;
+    energy_budget(r, st, &variant, out)?;
     plot(
         &out.join("shear_stress.png"),
         &Figure {
@@ -255,11 +255,15 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
 /// wall distance, `y term / u*^3` against y+ (the log layer's production is `1/kappa`
 /// there): production, the Langevin terms' work `L` (3-SE bars) against `-eps`, the
 /// transport and the residual (the SPH forces' work and what the estimates miss).
-fn energy_budget(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
+fn energy_budget(r: &GlmRun, st: &Statistics, variant: &str, out: &Path) -> Result<()> {
     let Some(av) = &st.average else {
         return Ok(());
     };
     let e = &av.energy;
+    let c0 = match r.scene.langevin.as_ref().map(|l| l.closure.c0) {
+        Some(crate::closure::C0Mode::Fixed(c)) => format!("fixed C0 = {c:.4}"),
+        _ => "consistent C0".into(),
+    };
     let us = av.s.u_star_force_balance;
     let (nu, half) = (r.scene.viscosity, 0.5 * r.scene.width);
     let centres = st.bins.centres();
@@ -273,7 +277,10 @@ fn energy_budget(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
     };
     let m = av.a.members.len();
     let mut langevin = Series::markers(
-        format!("Langevin terms' work L (bars 3 SE, {m} members)"),
+        format!(
+            "Langevin work L, {:.2}-{:.2} s (3 SE, M = {m})",
+            av.a.from, av.a.to
+        ),
         pts(&e.langevin.mean, 1.0),
         0,
     );
@@ -286,7 +293,7 @@ fn energy_budget(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
     let series = [
         Series::line("production P", pts(&e.production.mean, 1.0), 1),
         Series::line(
-            "-eps of the closure (what L must be)",
+            "-eps (L of a consistent closure)",
             pts(&e.epsilon.mean, -1.0),
             2,
         ),
@@ -303,10 +310,7 @@ fn energy_budget(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
     plot(
         &out.join("energy_budget.png"),
         &Figure {
-            title: &format!(
-                "GLM channel: fluctuation-energy budget, t = {:.2}-{:.2} s",
-                av.a.from, av.a.to
-            ),
+            title: &format!("Energy budget: {variant}, {c0}"),
             x_label: "y+ = y u*/nu (lower half)",
             y_label: "y x term / u*^3",
             log_x: true,
