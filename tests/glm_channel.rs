@@ -117,6 +117,11 @@ fn dataset(path: &std::path::Path, name: &str) -> Vec<f64> {
         .unwrap()
 }
 
+/// The same values to the bit, and as many.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 #[test]
 fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
     let dir = tempfile::tempdir().unwrap();
@@ -145,15 +150,9 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
         "/profiles/reynolds_stress",
     ] {
         let (a, b) = (dataset(&one, name), dataset(&two, name));
-        assert!(
-            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-            "{name} differs between 1 and 2 threads"
-        );
+        assert!(same_bits(&a, &b), "{name} differs between 1 and 2 threads");
         let c = dataset(&three, name);
-        assert!(
-            a.iter().zip(&c).all(|(x, y)| x.to_bits() == y.to_bits()),
-            "{name} differs between 1 and 3 threads"
-        );
+        assert!(same_bits(&a, &c), "{name} differs between 1 and 3 threads");
     }
     // Member 1 alone (kernel mean: members do not interact) has the same bits.
     let alone = dir.path().join("alone");
@@ -165,7 +164,7 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
         dataset(&two, "/members/1/velocity"),
         dataset(&alone, "/members/1/velocity"),
     );
-    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(same_bits(&a, &b));
     // And the members differ from each other (their own streams).
     assert_ne!(dataset(&two, "/members/0/velocity"), a);
     // The coupled means step all members together: still the same bits on 1 and 2
@@ -199,7 +198,7 @@ fn same_seed_same_bits_for_any_thread_count_and_member_alone() {
         for name in ["/members/1/velocity", "/profiles/reynolds_stress"] {
             let (a, b) = (dataset(&p1, name), dataset(&p2, name));
             assert!(
-                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                same_bits(&a, &b),
                 "{mean}: {name} differs between 1 and 2 threads"
             );
         }
@@ -1178,11 +1177,7 @@ fn the_cloud_pressure_gives_the_same_bits_for_any_thread_count() {
         assert!(a.iter().any(|x| *x != 0.0));
         for other in &outs[1..] {
             let b = dataset(other, name);
-            assert!(
-                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-                "{name} differs in {}",
-                other.display()
-            );
+            assert!(same_bits(&a, &b), "{name} differs in {}", other.display());
         }
     }
 }
