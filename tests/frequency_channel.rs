@@ -394,13 +394,15 @@ fn the_channel_with_the_carried_frequency_is_steady_and_removes_eps() {
 
 /// `model.frequency.mixing`: the C3 term relaxes each particle towards its bin's ensemble
 /// mean (`"bin"`: so that the term sums to zero over every bin) or towards the
-/// interpolated `<omega>` at its height (the default); the production term always uses
-/// the interpolated one.
+/// interpolated `<omega>` at its height (the code's default; the card
+/// `models/lrr-ip-frequency.toml` says `"bin"`); the production term always uses the
+/// interpolated one.
 #[test]
 fn the_frequencys_mixing_target_is_the_bin_mean_or_the_interpolated_mean() {
     for (sets, bin) in [
         (&["model.frequency.mixing=\"bin\""][..], true),
-        (&[][..], false),
+        (&[][..], true),
+        (&["model.frequency.mixing=\"interpolated\""][..], false),
     ] {
         let loaded = load("channel-pdf-frequency.toml", sets);
         let p = loaded.resolved.channel().clone();
