@@ -44,7 +44,7 @@ fn code(text: &str) -> &str {
 }
 
 #[test]
-fn the_integrator_and_the_sph_depend_on_no_configuration() {
+fn the_integrator_the_sph_and_the_closures_depend_on_no_configuration() {
     for (dir, layers) in [
         (
             "src/sde",
@@ -59,6 +59,12 @@ fn the_integrator_and_the_sph_depend_on_no_configuration() {
         (
             "src/sph",
             &["crate::config", "crate::scene", "crate::run"][..],
+        ),
+        // The closures know no configuration (`config::closure` builds them from a card):
+        // the configuration reads the variants' table, not the other way round.
+        (
+            "src/closure",
+            &["crate::config", "crate::sph", "crate::scene", "crate::run"][..],
         ),
     ] {
         for (path, text) in files(dir) {
@@ -78,7 +84,8 @@ fn nothing_past_resolve_builds_a_scene_or_fills_a_default_from_the_spec() {
         for built in [
             "Poiseuille::from_spec",
             "Homogeneous::from_spec",
-            "Closure::from_spec",
+            "model.closure()",
+            "carried_frequency()",
         ] {
             assert!(
                 !text.contains(built),

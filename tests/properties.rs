@@ -157,7 +157,7 @@ proptest! {
         let k = 0.5 * (r[0][0] + r[1][1] + r[2][2]);
         for variant in langevin_sph::closure::variant::ALL {
             // A variant that refuses "consistent" (SLM) is consistent for its fixed C0.
-            let c0 = match variant.refuse(&card(variant.name(), true)) {
+            let c0 = match variant.refuse(&card(variant.name(), true).closure()) {
                 Some(_) => C0Mode::Fixed(2.1),
                 None => C0Mode::Consistent,
             };

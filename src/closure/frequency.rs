@@ -197,34 +197,34 @@ impl FrequencyModel {
     }
 }
 
-/// The frequency model of `model.frequency` (each constant the published one unless
-/// given; `c3 = "log-law"`: the C3 that gives `model.kappa`) with the log law it implies;
-/// `Err` (key, message) when the constants give no log layer (validation reports it).
-pub fn from_spec(m: &crate::config::ModelSpec) -> Result<Carried, (&'static str, String)> {
-    use crate::config::C3Spec;
-    let f = m.frequency.clone().unwrap_or_default();
+/// The frequency model with the constants a card gives (each the published one unless
+/// given; `c3 = None` with `c3_log_law`: the C3 that gives `kappa`) and the log law it
+/// implies for `closure`; `Err` (key, message) when the constants give no log layer.
+pub fn carried(
+    closure: &Closure,
+    constants: [Option<f64>; 4],
+    c3_log_law: bool,
+    kappa: f64,
+    bin_mixing: bool,
+) -> Result<Carried, (&'static str, String)> {
     let d = FrequencyModel::default();
-    let closure = crate::closure::Closure::from_spec(m);
+    let [c3, c4, c_omega1, c_omega2] = constants;
     let mut model = FrequencyModel {
-        c3: d.c3,
-        c4: f.c4.unwrap_or(d.c4),
-        c_omega1: f.c_omega1.unwrap_or(d.c_omega1),
-        c_omega2: f.c_omega2.unwrap_or(d.c_omega2),
+        c3: c3.unwrap_or(d.c3),
+        c4: c4.unwrap_or(d.c4),
+        c_omega1: c_omega1.unwrap_or(d.c_omega1),
+        c_omega2: c_omega2.unwrap_or(d.c_omega2),
     };
-    model.c3 = match f.c3 {
-        Some(C3Spec::Value(x)) => x,
-        None => d.c3,
-        Some(C3Spec::LogLaw) => model
-            .c3_for_kappa(&closure, m.kappa.unwrap_or(crate::closure::wall::KAPPA))
-            .map_err(|e| ("model.frequency.c3", e))?,
-    };
-    let log_law = model
-        .log_law(&closure)
-        .map_err(|e| ("model.frequency", e))?;
+    if c3_log_law {
+        model.c3 = model
+            .c3_for_kappa(closure, kappa)
+            .map_err(|e| ("model.frequency.c3", e))?;
+    }
+    let log_law = model.log_law(closure).map_err(|e| ("model.frequency", e))?;
     Ok(Carried {
         model,
         log_law,
-        bin_mixing: f.mixing == Some(crate::config::MixingTarget::Bin),
+        bin_mixing,
     })
 }
 
@@ -234,7 +234,7 @@ mod tests {
     use crate::closure::C0Mode;
 
     fn lrr_ip() -> Closure {
-        let v = crate::config::Variant::from_name("lrr-ip").unwrap();
+        let v = crate::closure::Variant::from_name("lrr-ip").unwrap();
         Closure::of(v.langevin().unwrap(), C0Mode::Consistent, 1.8, 0.6)
     }
 

@@ -9,7 +9,7 @@ pub mod point;
 pub mod variant;
 pub mod wall;
 
-use crate::config::{C0Spec, ModelSpec, Variant};
+pub use variant::Variant;
 
 /// A 3 x 3 matrix, row-major `[i][j]`.
 pub type M3 = [[f64; 3]; 3];
@@ -73,21 +73,24 @@ pub struct Closure {
 }
 
 impl Closure {
-    /// The card's constants, each default the variant's own.
-    pub fn from_spec(m: &ModelSpec) -> Self {
-        let v = m.variant.langevin();
-        let c0 = match m.c0 {
-            Some(C0Spec::Value(x)) => C0Mode::Fixed(x),
-            Some(C0Spec::Word(_)) => C0Mode::Consistent,
-            None => v.map_or(C0Mode::Fixed(2.1), |v| v.default_c0()),
-        };
+    /// The closure of `variant` with the constants a card gives, each default the
+    /// variant's own (C1 1.8, C2 0.6, C0 2.1, C_mu 0.09 where a variant has none).
+    pub fn with_defaults(
+        variant: Variant,
+        c0: Option<C0Mode>,
+        c1: Option<f64>,
+        c2: Option<f64>,
+        c_mu: Option<f64>,
+        g_user: Option<M3>,
+    ) -> Self {
+        let v = variant.langevin();
         Self {
-            variant: m.variant,
-            c0,
-            c1: m.c1.unwrap_or(v.map_or(1.8, |v| v.default_c1())),
-            c2: m.c2.unwrap_or(v.map_or(0.6, |v| v.default_c2())),
-            c_mu: m.c_mu.unwrap_or(0.09),
-            g_user: m.g,
+            variant,
+            c0: c0.unwrap_or_else(|| v.map_or(C0Mode::Fixed(2.1), |v| v.default_c0())),
+            c1: c1.unwrap_or(v.map_or(1.8, |v| v.default_c1())),
+            c2: c2.unwrap_or(v.map_or(0.6, |v| v.default_c2())),
+            c_mu: c_mu.unwrap_or(0.09),
+            g_user,
         }
     }
 
@@ -176,58 +179,4 @@ pub fn anisotropy(r: &M3) -> M3 {
         }
     }
     b
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn slm_is_lrr_ip_with_rotta_constant_and_consistent_for_any_c0() {
-        // SLM: C2 = 0, C1 = 1 + 3/2 C0 makes G identical and eq. 14 hold.
-        let c0 = 2.1;
-        let base = ModelSpec {
-            card: None,
-            name: None,
-            description: None,
-            variant: Variant::from_name("slm").unwrap(),
-            c0: Some(C0Spec::Value(c0)),
-            c1: None,
-            c2: None,
-            c_mu: None,
-            g: None,
-            nu_t: None,
-            mixing_length: None,
-            kappa: None,
-            mixing_length_cap: None,
-            wall_function: None,
-            ceps1: None,
-            ceps2: None,
-            k_from: None,
-            mean: None,
-            pressure: None,
-            epsilon: None,
-            c0_clip: None,
-            conserve_momentum: None,
-            leave_one_out: None,
-            wall_mean: None,
-            cloud_width: None,
-            frequency: None,
-        };
-        let slm = Closure::from_spec(&base);
-        let lrr = Closure::from_spec(&ModelSpec {
-            variant: Variant::from_name("lrr-ip").unwrap(),
-            c0: None,
-            c1: Some(1.0 + 1.5 * c0),
-            c2: Some(0.0),
-            ..base
-        });
-        let gu = [[0.0, 1.0, 0.0], [0.0; 3], [0.0; 3]];
-        let r = variant::isotropic(1.0);
-        assert_eq!(
-            slm.g(0.7, &gu, c0, 0.3),
-            lrr.g(0.7, &gu, lrr.c0_for(&r, 1.0, 0.3), 0.3)
-        );
-        assert!((lrr.c0_for(&r, 1.0, 0.3) - c0).abs() < 1e-14);
-    }
 }

@@ -232,7 +232,7 @@ fn stationary_at(
 mod tests {
     use super::*;
     use crate::closure::C0Mode;
-    use crate::config::Variant;
+    use crate::closure::Variant;
 
     fn lrr(c0: C0Mode) -> Closure {
         Closure {

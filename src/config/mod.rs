@@ -6,6 +6,7 @@
 //! deserialisation (unknown keys rejected) and range checks. The resolved TOML text is
 //! stored with every run; `run::resolve` turns the spec into the values a run uses.
 
+mod closure;
 mod load;
 pub mod reference;
 mod spec;

@@ -2,7 +2,7 @@
 
 pub use crate::choice::{EpsFrom, KFrom, MeanKind, NuTSource, PressureKind, ViscousForm};
 use crate::choice::{KernelKind, PairViscosity, Scheme, WallFunction};
-use crate::closure::variant::GModel;
+pub use crate::closure::Variant;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -129,93 +129,6 @@ pub enum InitialProfile {
     #[serde(rename = "1d-solution")]
     Solution1d,
     Parabolic,
-}
-
-/// `model.variant`: no model, the eddy-viscosity model (the zero-noise case) or one of
-/// the Langevin G variants of [`crate::closure::variant::ALL`].
-#[derive(Clone, Copy)]
-pub enum Variant {
-    /// No turbulence model: molecular viscosity only, no noise.
-    Laminar,
-    /// Boussinesq eddy viscosity: the zero-noise limit.
-    EddyViscosity,
-    /// A Langevin closure with this G (SLM, LRR-IP, a user G, ...).
-    Langevin(&'static dyn GModel),
-}
-
-impl Variant {
-    /// The name as the TOML spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Variant::Laminar => "laminar",
-            Variant::EddyViscosity => "eddy-viscosity",
-            Variant::Langevin(v) => v.name(),
-        }
-    }
-
-    /// The variant a card names, if any does.
-    pub fn from_name(name: &str) -> Option<Variant> {
-        match name {
-            "laminar" => Some(Variant::Laminar),
-            "eddy-viscosity" => Some(Variant::EddyViscosity),
-            _ => crate::closure::variant::by_name(name).map(Variant::Langevin),
-        }
-    }
-
-    /// Every name `model.variant` takes, quoted, comma-separated.
-    pub fn allowed() -> String {
-        std::iter::once("laminar")
-            .chain(crate::closure::variant::ALL.iter().map(|v| v.name()))
-            .chain(std::iter::once("eddy-viscosity"))
-            .map(|n| format!("`{n}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-
-    /// The G variant, when this is a Langevin closure.
-    pub fn langevin(self) -> Option<&'static dyn GModel> {
-        match self {
-            Variant::Langevin(v) => Some(v),
-            _ => None,
-        }
-    }
-
-    pub fn is_langevin(self) -> bool {
-        matches!(self, Variant::Langevin(_))
-    }
-}
-
-impl PartialEq for Variant {
-    fn eq(&self, other: &Self) -> bool {
-        self.name() == other.name()
-    }
-}
-
-impl Eq for Variant {}
-
-impl std::fmt::Debug for Variant {
-    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        write!(f, "{:?}", self.name())
-    }
-}
-
-impl Serialize for Variant {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl<'de> Deserialize<'de> for Variant {
-    /// One of the names, with an error that lists them all.
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        Variant::from_name(&name).ok_or_else(|| {
-            serde::de::Error::custom(format!(
-                "unknown variant `{name}`, expected one of {}",
-                Variant::allowed()
-            ))
-        })
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

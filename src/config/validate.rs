@@ -603,7 +603,7 @@ fn langevin_constants(c: &Check, m: &crate::config::ModelSpec) -> Result<(), Con
     let Some(v) = m.variant.langevin() else {
         return Ok(());
     };
-    if let Some((key, value, allowed)) = v.refuse(m) {
+    if let Some((key, value, allowed)) = v.refuse(&m.closure()) {
         return Err(c.range(key, value, allowed));
     }
     if v.takes_g() && m.g.is_none() {
@@ -662,7 +662,7 @@ fn frequency(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             ));
         }
     }
-    let carried = crate::closure::frequency::from_spec(m).map_err(|(k, e)| c.key(k, e))?;
+    let carried = m.carried_frequency().map_err(|(k, e)| c.key(k, e))?;
     if let Err((key, value, allowed)) = carried.model.check() {
         return Err(c.range(&format!("model.frequency.{key}"), value, allowed));
     }

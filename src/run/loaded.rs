@@ -143,7 +143,7 @@ pub fn resolve(parsed: Parsed) -> Result<Loaded, ConfigError> {
         members,
         variant: spec.model.variant,
         scene,
-        closure: Closure::from_spec(&spec.model),
+        closure: spec.model.closure(),
         scheme,
         dt,
         outputs,

@@ -94,7 +94,7 @@ impl Poiseuille {
         let viscosity = s.viscosity.unwrap_or(1e-6);
         let turbulent_model = m.variant != Variant::Laminar;
         let langevin = m.variant.is_langevin().then(|| LangevinModel {
-            closure: crate::closure::Closure::from_spec(m),
+            closure: m.closure(),
             mixing: MixingLength {
                 kappa: m.kappa.unwrap_or(crate::closure::wall::KAPPA),
                 cap: m.mixing_length_cap.unwrap_or(0.2) * half,
@@ -110,7 +110,7 @@ impl Poiseuille {
             log_wall: m.wall_mean == Some(crate::config::WallMean::LogLaw),
             cloud_width: m.cloud_width.unwrap_or(1.0),
             frequency: (m.epsilon == Some(crate::config::EpsFrom::Frequency))
-                .then(|| crate::closure::frequency::from_spec(m))
+                .then(|| m.carried_frequency())
                 .and_then(Result::ok),
         });
         let (body_force, reynolds, turbulent) = if turbulent_model {

@@ -335,7 +335,7 @@ fn solve(n: usize, a: &[[f64; 4]; 4], rhs: &[[f64; 4]; 3]) -> Option<[[f64; 4]; 
 mod tests {
     use super::*;
     use crate::closure::{C0Mode, I3};
-    use crate::config::Variant;
+    use crate::closure::Variant;
 
     fn lrr() -> LangevinModel {
         LangevinModel {

@@ -12,7 +12,6 @@ mod user_g;
 pub use lrr_ip::lrr_ip_equilibrium;
 
 use super::{C0Mode, Closure, M3};
-use crate::config::ModelSpec;
 
 /// What G is evaluated at, at one particle or member.
 #[derive(Clone, Copy, Debug)]
@@ -60,8 +59,8 @@ pub trait GModel: Send + Sync {
     fn takes_g(&self) -> bool {
         false
     }
-    /// What the variant refuses of a card: `(key, allowed)`.
-    fn refuse(&self, _m: &ModelSpec) -> Option<(&'static str, String, &'static str)> {
+    /// What the variant refuses of the closure a card gives: `(key, value, allowed)`.
+    fn refuse(&self, _c: &Closure) -> Option<(&'static str, String, &'static str)> {
         None
     }
     /// Why `c0-check` has nothing to check, if it has nothing.
@@ -95,6 +94,93 @@ pub fn budget_c0(g: &M3, r: &M3, eps: f64) -> f64 {
         .map(|i| (0..3).map(|j| g[i][j] * r[j][i]).sum::<f64>())
         .sum();
     -2.0 / 3.0 * (1.0 + tr / eps)
+}
+
+/// `model.variant`: no model, the eddy-viscosity model (the zero-noise case) or one of
+/// the Langevin G variants of [`ALL`].
+#[derive(Clone, Copy)]
+pub enum Variant {
+    /// No turbulence model: molecular viscosity only, no noise.
+    Laminar,
+    /// Boussinesq eddy viscosity: the zero-noise limit.
+    EddyViscosity,
+    /// A Langevin closure with this G (SLM, LRR-IP, a user G, ...).
+    Langevin(&'static dyn GModel),
+}
+
+impl Variant {
+    /// The name as the TOML spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Laminar => "laminar",
+            Variant::EddyViscosity => "eddy-viscosity",
+            Variant::Langevin(v) => v.name(),
+        }
+    }
+
+    /// The variant a card names, if any does.
+    pub fn from_name(name: &str) -> Option<Variant> {
+        match name {
+            "laminar" => Some(Variant::Laminar),
+            "eddy-viscosity" => Some(Variant::EddyViscosity),
+            _ => by_name(name).map(Variant::Langevin),
+        }
+    }
+
+    /// Every name `model.variant` takes, quoted, comma-separated.
+    pub fn allowed() -> String {
+        std::iter::once("laminar")
+            .chain(ALL.iter().map(|v| v.name()))
+            .chain(std::iter::once("eddy-viscosity"))
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The G variant, when this is a Langevin closure.
+    pub fn langevin(self) -> Option<&'static dyn GModel> {
+        match self {
+            Variant::Langevin(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    pub fn is_langevin(self) -> bool {
+        matches!(self, Variant::Langevin(_))
+    }
+}
+
+impl PartialEq for Variant {
+    fn eq(&self, other: &Self) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl Eq for Variant {}
+
+impl std::fmt::Debug for Variant {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "{:?}", self.name())
+    }
+}
+
+impl serde::Serialize for Variant {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Variant {
+    /// One of the names, with an error that lists them all.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = <String as serde::Deserialize>::deserialize(d)?;
+        Variant::from_name(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown variant `{name}`, expected one of {}",
+                Variant::allowed()
+            ))
+        })
+    }
 }
 
 #[cfg(test)]

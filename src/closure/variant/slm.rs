@@ -3,7 +3,6 @@
 
 use super::{isotropic, lrr_ip_equilibrium, GAt, GModel};
 use crate::closure::{C0Mode, Closure, M3};
-use crate::config::{C0Spec, ModelSpec};
 
 pub struct Slm;
 
@@ -37,8 +36,8 @@ impl GModel for Slm {
             C0Mode::Consistent => isotropic(k),
         }
     }
-    fn refuse(&self, m: &ModelSpec) -> Option<(&'static str, String, &'static str)> {
-        matches!(m.c0, Some(C0Spec::Word(_))).then(|| {
+    fn refuse(&self, c: &Closure) -> Option<(&'static str, String, &'static str)> {
+        (c.c0 == C0Mode::Consistent).then(|| {
             (
                 "model.c0",
                 "\"consistent\"".to_string(),

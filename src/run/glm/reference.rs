@@ -124,7 +124,7 @@ pub fn channel(reference: &MixingLengthChannel, imp: &Implied) -> MixingLengthCh
 mod tests {
     use super::*;
     use crate::closure::C0Mode;
-    use crate::config::Variant;
+    use crate::closure::Variant;
 
     #[test]
     fn lrr_ip_in_frozen_shear_matches_its_closed_form() {

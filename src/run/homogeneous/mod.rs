@@ -12,7 +12,7 @@ pub use stats::{Stats, TimeAverage};
 
 use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
 use crate::closure::{Closure, M3};
-use crate::config::Variant;
+use crate::closure::Variant;
 use crate::ensemble::member_streams;
 use crate::error::RunFailure;
 use crate::run::members::{Member, Members};
