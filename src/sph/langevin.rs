@@ -334,8 +334,8 @@ fn solve(n: usize, a: &[[f64; 4]; 4], rhs: &[[f64; 4]; 3]) -> Option<[[f64; 4]; 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closure::{C0Mode, I3};
     use crate::closure::Variant;
+    use crate::closure::{C0Mode, I3};
 
     fn lrr() -> LangevinModel {
         LangevinModel {

@@ -11,8 +11,8 @@ pub use output::{resume, run, write, STATE_LEN};
 pub use stats::{Stats, TimeAverage};
 
 use crate::closure::moments::{self, langevin_rhs_at, lrr_ip_rhs_at};
-use crate::closure::{Closure, M3};
 use crate::closure::Variant;
+use crate::closure::{Closure, M3};
 use crate::ensemble::member_streams;
 use crate::error::RunFailure;
 use crate::run::members::{Member, Members};

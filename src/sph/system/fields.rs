@@ -41,6 +41,9 @@ pub enum Field {
     GradMeanU,
     /// The Reynolds stress the mean operator gives.
     R,
+    /// The carried turbulent frequency's mean `<omega>` at each particle (the slab's;
+    /// `model.epsilon = "frequency"`).
+    MeanOmega,
     /// The closure's k, eps, C0 and G (one record per particle, [`Coefficients`]).
     K,
     Eps,
@@ -70,6 +73,7 @@ impl Field {
             Field::MeanU => "<u>",
             Field::GradMeanU => "grad <u>",
             Field::R => "R",
+            Field::MeanOmega => "<omega>",
             Field::K => "k",
             Field::Eps => "eps",
             Field::C0 => "C0",

@@ -145,14 +145,18 @@ impl Pass {
             (Pass::EddyViscosity, _) => (&[GradU, Wall, UStar], &[NuT, DuDy]),
             // The kernel mean over the member's pairs, or the slab / the ensemble cloud
             // the runner set; `p` becomes `<p>`.
-            (Pass::MeanFields, _) => (&[Pairs, X, U, WPrime, Rho, P], &[MeanU, P, GradMeanU, R]),
+            (Pass::MeanFields, _) => (
+                &[Pairs, X, U, WPrime, Rho, P],
+                &[MeanU, P, GradMeanU, R, MeanOmega],
+            ),
             (Pass::WallMeans, _) => (
                 &[Pairs, U, WPrime, Rho, MeanU, Wall, UStar, Tangent],
                 &[MeanU, GradMeanU, R],
             ),
-            (Pass::LangevinCoefficients, _) => {
-                (&[GradMeanU, R, Wall, UStar], &[GradMeanU, K, Eps, C0, G])
-            }
+            (Pass::LangevinCoefficients, _) => (
+                &[GradMeanU, R, MeanOmega, Wall, UStar],
+                &[GradMeanU, K, Eps, C0, G],
+            ),
             (Pass::PairForces, false) => (
                 &[Pairs, X, U, Rho, P, NuT, Wall, UStar, Tangent],
                 &[DuDt, DrhoDt],
@@ -354,6 +358,15 @@ impl<const D: usize> SphSystem<D> {
         self.kind.len()
     }
 
+    /// What [`Pass::list`] and [`Pass::io`] take: the channel's wall treatment (None:
+    /// laminar) and whether the particles carry the GLM.
+    pub fn pass_context(&self) -> (Option<WallFunction>, bool) {
+        (
+            self.wall_model.as_ref().map(|t| t.wall_function),
+            self.closure.langevin().is_some(),
+        )
+    }
+
     /// Pack positions, velocities and densities into a state vector (`w' = 0`).
     pub fn pack(&self, pos: &[[f64; D]], vel: &[[f64; D]], rho: &[f64]) -> Vec<f64> {
         let mut y = Vec::with_capacity(self.dim());
@@ -508,35 +521,42 @@ impl<const D: usize> SphSystem<D> {
     /// Run the field passes at state `y` (the pair pass aside): the per-particle fields
     /// of [`Self::fields`] are then those of `y`.
     pub fn field_passes(&mut self, y: &[f64]) {
+        for k in 0..self.passes.len() {
+            self.run_pass(self.passes[k], y);
+        }
+    }
+
+    /// Run field pass `pass` at state `y` alone, on the store as the earlier passes left
+    /// it ([`Pass::PairForces`] is [`Self::pair_rates`]'s): what `tests/pass_io.rs` runs
+    /// to check that a pass reads only what [`Pass::io`] declares.
+    pub fn run_pass(&mut self, pass: Pass, y: &[f64]) {
         let n = self.n();
         let (x, rest) = y.split_at(n * D);
         let (u, rho) = rest.split_at(n * D);
         let (pos, vel) = (as_vectors::<D>(x), as_vectors::<D>(u));
         let (rho, w) = rho.split_at(n);
-        for k in 0..self.passes.len() {
-            match self.passes[k] {
-                Pass::DensityPressure => {
-                    self.cells.build(pos);
-                    let eos = self.p.eos;
-                    self.fields
-                        .p
-                        .par_iter_mut()
-                        .zip(rho)
-                        .with_min_len(self.grain)
-                        .for_each(|(p, &r)| *p = eos.pressure(r));
-                }
-                Pass::WallFriction => self.wall_friction(pos, vel),
-                Pass::VelocityGradient => self.velocity_gradient(vel, rho),
-                Pass::EddyViscosity => self.eddy_viscosity(),
-                Pass::MeanFields => match self.closure.langevin().map(|l| l.mean) {
-                    Some(MeanKind::Slab) => self.slab_means(pos, rho),
-                    Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
-                    _ => self.kernel_means(vel, rho, w),
-                },
-                Pass::WallMeans => self.wall_means(vel, rho, w),
-                Pass::LangevinCoefficients => self.langevin_coefficients(),
-                Pass::PairForces => {}
+        match pass {
+            Pass::DensityPressure => {
+                self.cells.build(pos);
+                let eos = self.p.eos;
+                self.fields
+                    .p
+                    .par_iter_mut()
+                    .zip(rho)
+                    .with_min_len(self.grain)
+                    .for_each(|(p, &r)| *p = eos.pressure(r));
             }
+            Pass::WallFriction => self.wall_friction(pos, vel),
+            Pass::VelocityGradient => self.velocity_gradient(vel, rho),
+            Pass::EddyViscosity => self.eddy_viscosity(),
+            Pass::MeanFields => match self.closure.langevin().map(|l| l.mean) {
+                Some(MeanKind::Slab) => self.slab_means(pos, rho),
+                Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
+                _ => self.kernel_means(vel, rho, w),
+            },
+            Pass::WallMeans => self.wall_means(vel, rho, w),
+            Pass::LangevinCoefficients => self.langevin_coefficients(),
+            Pass::PairForces => {}
         }
     }
 }

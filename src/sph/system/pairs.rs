@@ -5,6 +5,73 @@
 use super::*;
 
 impl<const D: usize> SphSystem<D> {
+    /// Pass [`Pass::PairForces`] at `y` on the field store as the field passes left it:
+    /// the rates of every state component (the mean pressure's included).
+    pub fn pair_rates(&mut self, y: &[f64], a: &mut [f64]) {
+        let n = self.n();
+        let (pos, vel, rho) = self.unpack(y);
+        let (ax, rest) = a.split_at_mut(n * D);
+        let (au, arho) = rest.split_at_mut(n * D);
+        // w' changes only in the O step.
+        let (arho, aw) = arho.split_at_mut(n);
+        aw.iter_mut().for_each(|v| *v = 0.0);
+        // dx/dt = u for fluid; walls are fixed.
+        ax.copy_from_slice(&y[n * D..2 * n * D]);
+        let mut recorder = self.cells.recorder();
+        let this = &*self;
+        as_vectors_mut::<D>(ax)
+            .par_iter_mut()
+            .zip(&this.kind)
+            .with_min_len(this.grain)
+            .filter(|(_, k)| **k == ParticleKind::Wall)
+            .for_each(|(v, _)| *v = [0.0; D]);
+        let (cells, kernel, state) = (&this.cells, &this.p.kernel, (pos, vel, rho));
+        match recorder.as_mut() {
+            Some(rec) => this.recording_pair_pass(au, arho, state, rec),
+            None if cells.has_pairs() => this.pair_pass(au, arho, state, |a| Kept { cells, a }),
+            None => this.pair_pass(au, arho, state, |a| Search {
+                cells,
+                p: &pos[a],
+                kernel,
+            }),
+        }
+        if let Some(rec) = recorder {
+            self.cells.recorded(rec);
+        }
+        if self.mean_pressure() {
+            // The particles are samples of the flow's PDF, not fluid volumes: their SPH
+            // density would only wander (continuity of random velocities), and no force
+            // reads it; each keeps rho_0, and the mean pressure (slab or cloud) acts instead.
+            let cloud = self.closure.langevin().map(|l| l.pressure)
+                == Some(crate::choice::PressureKind::Cloud);
+            let slab = match cloud {
+                true => {
+                    assert_eq!(
+                        self.mean_accel.len(),
+                        self.n(),
+                        "the runner sets the cloud's pressure"
+                    );
+                    None
+                }
+                false => Some(self.slab.as_ref().expect("the runner sets the slab mean")),
+            };
+            for (i, acc) in as_vectors_mut::<D>(au).iter_mut().enumerate() {
+                if self.kind[i] != ParticleKind::Fluid {
+                    continue;
+                }
+                match slab {
+                    Some(slab) => acc[1] += slab.accel_at(pos[i][1]),
+                    None => {
+                        for (a, b) in acc.iter_mut().zip(&self.mean_accel[i]) {
+                            *a += b;
+                        }
+                    }
+                }
+                arho[i] = 0.0;
+            }
+        }
+    }
+
     /// Rates of change `(du/dt, drho/dt)` of fluid particle `a`. `TURB` says whether the
     /// system has an eddy-viscosity model: monomorphised, so that the laminar pair loop
     /// carries none of its branches.
