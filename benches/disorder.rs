@@ -7,7 +7,11 @@
 //! value `-F`. The rms and largest error between two kernel supports from either wall and
 //! 0.2 e from the centreline (where the mixing length's nu_T has its cusp), relative to F,
 //! at nx = 20, 40, 80 (three frames each), and the observed order between successive
-//! resolutions. `cargo bench --bench disorder`.
+//! resolutions. The eddy-viscosity channel runs with the Morris term and with its
+//! corrected form (`scene.viscous_form = "morris-corrected"`: the pair difference less its
+//! linear part). `cargo bench --bench disorder [-- --form WORD]` (the rows of one form).
+
+mod args;
 
 use langevin_sph::sph::ParticleKind;
 use rand::{RngExt, SeedableRng};
@@ -16,11 +20,14 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 /// The region's rms and largest `|acc + F| / F` of one frame, and the rms over its bins
 /// (one row, `dx` high, each) of the bin means of `(acc + F) / F`: what the mean flow
 /// feels (the run's `/profiles/viscous_operator_error` is such a bin mean).
-fn frame_error(file: &str, nx: usize, a: f64, seed: u64) -> (f64, f64, f64) {
+fn frame_error(file: &str, form: &str, nx: usize, a: f64, seed: u64) -> (f64, f64, f64) {
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let loaded = langevin_sph::run::load(
         &repo.join("ensembles").join(file),
-        &[format!("scene.nx={nx}")],
+        &[
+            format!("scene.nx={nx}"),
+            format!("scene.viscous_form=\"{form}\""),
+        ],
     )
     .expect("a shipped spec");
     let p = loaded.resolved.channel().clone();
@@ -70,21 +77,30 @@ fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
     }
+    let only = args::word("--form");
     println!(
-        "scene                      nx   a (dx)   rms |err|/F   max |err|/F   order (rms)   bin-mean rms"
+        "scene                      form               nx   a (dx)   rms |err|/F   max |err|/F   order (rms)   bin-mean rms"
     );
-    for file in ["poiseuille-laminar.toml", "channel-mixing-length.toml"] {
+    for (file, form) in [
+        ("poiseuille-laminar.toml", "morris"),
+        ("channel-mixing-length.toml", "morris"),
+        ("channel-mixing-length.toml", "morris-corrected"),
+    ] {
+        if only.as_ref().is_some_and(|w| w != form) {
+            continue;
+        }
         for a in [0.0, 0.05, 0.1, 0.2, 0.3] {
             let mut last: Option<f64> = None;
             for nx in [20, 40, 80] {
                 // Three frames (seeds) per point: their mean rms and largest error.
-                let e: Vec<(f64, f64, f64)> = (0..3).map(|s| frame_error(file, nx, a, s)).collect();
+                let e: Vec<(f64, f64, f64)> =
+                    (0..3).map(|s| frame_error(file, form, nx, a, s)).collect();
                 let rms = e.iter().map(|x| x.0).sum::<f64>() / 3.0;
                 let max = e.iter().map(|x| x.1).fold(0.0, f64::max);
                 let bin = e.iter().map(|x| x.2).sum::<f64>() / 3.0;
                 let order = last.map_or(String::from("-"), |l| format!("{:.2}", (l / rms).log2()));
                 println!(
-                    "{file:<26} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order:<11}   {bin:>10.3e}"
+                    "{file:<26} {form:<18} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order:<11}   {bin:>10.3e}"
                 );
                 last = Some(rms);
             }

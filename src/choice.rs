@@ -139,6 +139,13 @@ pub enum ViscousForm {
     /// the default (docs/validation.md: eq. 2's lattice viscosity is 11 % low).
     #[default]
     Morris,
+    /// Morris's term on the velocity difference less its linear part, `u_a - u_b -
+    /// grad u_a . r_ab` with eq. 7's corrected gradient (the eddy-viscosity channel's):
+    /// zero for a linear field on any arrangement of the particles, so the first moment
+    /// of a disordered neighbourhood no longer acts on the mean shear (Fatehi & Manzari
+    /// 2011's first-order consistency; a particle's correction is its own, so the pairs
+    /// no longer conserve momentum exactly). Issue 20.
+    MorrisCorrected,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

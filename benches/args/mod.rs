@@ -1,6 +1,7 @@
 //! The benches' own options after `--`: `--NAME N`.
 
 /// The whole number after `name` on the command line, or `default`.
+#[allow(dead_code)] // used by some benches only
 pub fn arg(name: &str, default: usize) -> usize {
     let args: Vec<String> = std::env::args().collect();
     args.iter()

@@ -83,7 +83,7 @@ pub const KEYS: &[Key] = keys![
     ("scene.background_pressure", "channel", "rho_0 c_0^2", "laminar 0, turbulent 0.002", "0 to 1", "background pressure, a fraction of rho_0 c_0^2 (docs/validation.md)"),
     ("scene.density_diffusion", "channel", "", "laminar 0, turbulent 0.1", "0 to 1", "delta of the delta-SPH density diffusion (Molteni & Colagrossi 2009); the step keeps to 0.25 h / (delta c_0)"),
     ("scene.pair_viscosity", "turbulent channel", "", "`logarithmic`", "`arithmetic`, `logarithmic`", "how a pair's viscosity is formed from the two particles' nu + nu_T"),
-    ("scene.viscous_form", "channel", "", "`morris`", "`morris`, `monaghan` (the paper's eq. 2)", "SPH form of the viscous term"),
+    ("scene.viscous_form", "channel", "", "`morris`", "`morris`, `monaghan` (the paper's eq. 2), `morris-corrected` (eddy-viscosity channel: the pair difference less its linear part `grad u_a . r_ab`, first-order consistent off the lattice)", "SPH form of the viscous term"),
     ("scene.wall_beta_max", "channel", "", "none (no limit)", "1 to 1e6", "Morris wall extrapolation limit beta_max (Morris et al. 1997 use 1.5)"),
     ("scene.particles", "homogeneous", "", "10000", "1 to 100000000", "particles per member"),
     ("scene.k", "homogeneous", "m^2/s^2", "1", "> 0", "turbulent kinetic energy: frozen (frozen-ou) or initial"),

@@ -433,6 +433,15 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             }
         }
     }
+    if s.viscous_form == Some(crate::choice::ViscousForm::MorrisCorrected)
+        && m.variant != Variant::EddyViscosity
+    {
+        return Err(c.range(
+            "scene.viscous_form",
+            "\"morris-corrected\"",
+            "`morris` or `monaghan` unless model.variant = \"eddy-viscosity\" (the correction is eq. 7's velocity gradient, which only the eddy-viscosity channel computes)",
+        ));
+    }
     if turbulent {
         if !glm && m.nu_t == Some(NuTSource::KEpsilon) {
             return Err(c.range(

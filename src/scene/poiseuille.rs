@@ -377,7 +377,7 @@ impl Poiseuille {
             Scheme::EulerMaruyama => 0.125 * base,
             Scheme::KickDriftKick => {
                 let c = match self.viscous_form {
-                    ViscousForm::Morris => 0.11,
+                    ViscousForm::Morris | ViscousForm::MorrisCorrected => 0.11,
                     ViscousForm::Monaghan => 0.028,
                 };
                 base.min(c * self.h * self.h / self.nu_max())

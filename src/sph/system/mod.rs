@@ -157,8 +157,9 @@ impl Pass {
                 &[GradMeanU, R, MeanOmega, Wall, UStar],
                 &[GradMeanU, K, Eps, C0, G],
             ),
+            // (`grad u`: `scene.viscous_form = "morris-corrected"` subtracts its linear part.)
             (Pass::PairForces, false) => (
-                &[Pairs, X, U, Rho, P, NuT, Wall, UStar, Tangent],
+                &[Pairs, X, U, Rho, P, NuT, GradU, Wall, UStar, Tangent],
                 &[DuDt, DrhoDt],
             ),
             (Pass::PairForces, true) => (

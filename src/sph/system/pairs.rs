@@ -95,7 +95,7 @@ impl<const D: usize> SphSystem<D> {
             if b == a {
                 return;
             }
-            let (pair, u_cont, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb);
+            let (pair, u_cont, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb, &r);
             drho += self.density_pair(ra, pair.rb, &u_cont, &r, f);
             self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
         });
@@ -259,6 +259,7 @@ impl<const D: usize> SphSystem<D> {
         nu_a: f64,
         (pos, vel, rho): (&[[f64; D]], &[[f64; D]], &[f64]),
         turb: Option<&WallModel>,
+        r: &[f64; D],
     ) -> (Pair, [f64; D], [f64; D]) {
         let (xa, ua, ra) = (&pos[a], &vel[a], rho[a]);
         let (rb, pb2, u_cont, u_visc, nu_ab) = match self.kind[b] {
@@ -271,7 +272,19 @@ impl<const D: usize> SphSystem<D> {
                     None => self.p.nu,
                     Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
                 };
-                (rho[b], self.fields.p[b] / (rho[b] * rho[b]), du, du, nu_ab)
+                let mut dv = du;
+                if self.p.viscous_form == ViscousForm::MorrisCorrected {
+                    // `nu_ab (u_a - u_b) - nu_a grad u_a . r`: the linear part leaves the
+                    // particle's own viscosity only, so that `(nu_ab - nu_a)` still acts on
+                    // it and gives `grad nu . grad u` (the log layer's two terms cancel to
+                    // `-F`: both must stay).
+                    let g = &self.fields.grad_u[a];
+                    let w = nu_a / nu_ab;
+                    for i in 0..D {
+                        dv[i] -= w * (0..D).map(|j| g[i][j] * r[j]).sum::<f64>();
+                    }
+                }
+                (rho[b], self.fields.p[b] / (rho[b] * rho[b]), du, dv, nu_ab)
             }
             ParticleKind::Wall => {
                 let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
@@ -309,7 +322,7 @@ impl<const D: usize> SphSystem<D> {
             ViscousForm::Monaghan => {
                 cr += viscous_pair_monaghan(m, q.nu_ab, q.ra, q.rb, u_visc, r, r2, self.eta2, f);
             }
-            ViscousForm::Morris => {
+            ViscousForm::Morris | ViscousForm::MorrisCorrected => {
                 let cu = viscous_pair_morris(m, q.nu_ab, q.ra, q.rb, r2, self.eta2, f);
                 for i in 0..D {
                     acc[i] += cu * u_visc[i];
@@ -365,7 +378,7 @@ impl<const D: usize> SphSystem<D> {
                     return;
                 }
                 let f = p.kernel.grad_factor(r2.sqrt());
-                let (pair, _, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb);
+                let (pair, _, u_visc) = self.pair_with(a, b, pa2, nu_a, (pos, vel, rho), turb, &r);
                 let mut acc = [0.0; D];
                 self.pair_acceleration(&mut acc, &pair, &u_visc, &r, r2, f);
                 // The force on the lower particle from the upper: `a`'s own when `a` is
