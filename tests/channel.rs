@@ -334,3 +334,59 @@ fn the_viscous_operator_error_is_small_on_the_lattice_where_nu_t_is_smooth() {
     eprintln!("lattice: viscous operator error at most {worst:.4} F over 0.35 e < z < 0.8 e");
     assert!(!mid.is_empty() && worst < 0.01, "{worst}");
 }
+
+/// `scene.viscous_form = "morris-corrected"` (issue 20): on a frozen disordered frame of
+/// the eddy-viscosity channel (fluid particles moved off their lattice by up to 0.2 dx,
+/// every particle given the 1-D mixing-length solution), Morris's term errs by several
+/// times its lattice error (the first moment of a disordered neighbourhood acting on the
+/// mean shear), the corrected term by no more than its lattice error and a little: it is
+/// exact for the linear part of the field on any arrangement. On the lattice the two are
+/// the same operator (the first moment vanishes by symmetry).
+#[test]
+fn the_corrected_viscous_term_keeps_its_lattice_accuracy_on_disordered_particles() {
+    use langevin_sph::sph::ParticleKind;
+    use rand::{RngExt, SeedableRng};
+    let rms_error = |form: &str, jitter: f64| {
+        let loaded = common::load(
+            "channel-mixing-length.toml",
+            &["scene.nx=20", &format!("scene.viscous_form=\"{form}\"")],
+        );
+        let p = loaded.resolved.channel().clone();
+        let (mut sys, mut y) = p.build::<2>();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let n = sys.n();
+        for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+            let (dx, dy): (f64, f64) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            y[2 * i] = (y[2 * i] + jitter * p.dx * dx).rem_euclid(p.length);
+            y[2 * i + 1] =
+                (y[2 * i + 1] + jitter * p.dx * dy).clamp(0.5 * p.dx, p.width - 0.5 * p.dx);
+        }
+        let acc = sys.viscous_acceleration_of(&y, |z| p.steady(z));
+        // Between two kernel supports from either wall and 0.2 e from the centreline.
+        let near = 2.0 * 1.5 * p.dx * 2.0;
+        let e = 0.5 * p.width;
+        let errs: Vec<f64> = (0..n)
+            .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
+            .filter(|&i| {
+                let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
+                z > near && z < 0.8 * e
+            })
+            .map(|i| (acc[i] + p.body_force) / p.body_force)
+            .collect();
+        (errs.iter().map(|x| x * x).sum::<f64>() / errs.len() as f64).sqrt()
+    };
+    let lattice = rms_error("morris", 0.0);
+    assert!(
+        (rms_error("morris-corrected", 0.0) - lattice).abs() < 1e-6 * lattice.max(1e-3),
+        "on the lattice the corrected term is Morris's"
+    );
+    let (morris, corrected) = (rms_error("morris", 0.2), rms_error("morris-corrected", 0.2));
+    assert!(
+        morris > 3.0 * lattice,
+        "Morris off the lattice: {morris} vs {lattice}"
+    );
+    assert!(
+        corrected < 1.5 * lattice,
+        "corrected off the lattice: {corrected} vs {lattice}"
+    );
+}

@@ -49,7 +49,9 @@ def summary(d, times=None, windows=()):
           f"({100 * (s['re_bulk'] / s['reynolds_target'] - 1):+.1f} %), Re_tau {s['re_tau']:.0f}")
     print(f"  turbulent share {s['turbulent_share_of_shear_stress']:.2f}, budget error {s['shear_stress_budget_error']:.2f}, "
           f"budget rms {b.get('rms', float('nan')):.2f} SE (closed: {b.get('rms_if_closed', float('nan')):.2f})")
-    print(f"  log slope {ls['glm']:.2f} ± {ls['glm_stderr'] or 0:.2f} (implied closure {ls['glm_implied_1d']:.2f}, 1-D mixing length {ls['reference_1d']:.2f})")
+    fmt = lambda x: "none" if x is None else f"{x:.2f}"
+    print(f"  log slope {fmt(ls['glm'])} ± {fmt(ls['glm_stderr'])} (implied closure {fmt(ls['glm_implied_1d'])}, "
+          f"1-D mixing length {fmt(ls['reference_1d'])}; none: fewer than two bin centres in the fit's range)")
     print(f"  C0 clipped {100 * s.get('c0_clipped_fraction', 0):.1f} %, own weight {s.get('own_weight')}")
     t, u = bulk(f)
     if times:
