@@ -50,8 +50,9 @@ def summary(d, times=None, windows=()):
     print(f"  turbulent share {s['turbulent_share_of_shear_stress']:.2f}, budget error {s['shear_stress_budget_error']:.2f}, "
           f"budget rms {b.get('rms', float('nan')):.2f} SE (closed: {b.get('rms_if_closed', float('nan')):.2f})")
     fmt = lambda x: "none" if x is None else f"{x:.2f}"
+    none = "; none: fewer than two bin centres in the fit's range" if ls['glm'] is None else ""
     print(f"  log slope {fmt(ls['glm'])} ± {fmt(ls['glm_stderr'])} (implied closure {fmt(ls['glm_implied_1d'])}, "
-          f"1-D mixing length {fmt(ls['reference_1d'])}; none: fewer than two bin centres in the fit's range)")
+          f"1-D mixing length {fmt(ls['reference_1d'])}{none})")
     print(f"  C0 clipped {100 * s.get('c0_clipped_fraction', 0):.1f} %, own weight {s.get('own_weight')}")
     t, u = bulk(f)
     if times:

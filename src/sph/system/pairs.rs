@@ -272,25 +272,27 @@ impl<const D: usize> SphSystem<D> {
                     None => self.p.nu,
                     Some(tm) => tm.pair_viscosity.mean(nu_a, self.total_nu(b)),
                 };
-                let mut dv = du;
-                if self.p.viscous_form == ViscousForm::MorrisCorrected {
-                    // `nu_ab (u_a - u_b) - nu_a grad u_a . r`: the linear part leaves the
-                    // particle's own viscosity only, so that `(nu_ab - nu_a)` still acts on
-                    // it and gives `grad nu . grad u` (the log layer's two terms cancel to
-                    // `-F`: both must stay).
-                    let g = &self.fields.grad_u[a];
-                    let w = nu_a / nu_ab;
-                    for i in 0..D {
-                        dv[i] -= w * (0..D).map(|j| g[i][j] * r[j]).sum::<f64>();
-                    }
-                }
-                (rho[b], self.fields.p[b] / (rho[b] * rho[b]), du, dv, nu_ab)
+                (rho[b], self.fields.p[b] / (rho[b] * rho[b]), du, du, nu_ab)
             }
             ParticleKind::Wall => {
                 let (uv, nu_ab, pb2) = self.wall_pair(a, xa, ua, pa2, nu_a, b, turb);
                 (ra, pb2, *ua, uv, nu_ab)
             }
         };
+        let mut u_visc = u_visc;
+        if self.p.viscous_form == ViscousForm::MorrisCorrected {
+            // `nu_ab (u_a - u_b) - nu_a grad u_a . r` over every neighbour, the wall's
+            // dummies too (so that on the lattice, whose first moment vanishes over the
+            // whole support, the corrections cancel): the linear part leaves the
+            // particle's own viscosity only, and `(nu_ab - nu_a)` still acts on it and
+            // gives `grad nu . grad u` (the log layer's two terms cancel to `-F`: both
+            // must stay).
+            let g = &self.fields.grad_u[a];
+            let w = nu_a / nu_ab;
+            for i in 0..D {
+                u_visc[i] -= w * (0..D).map(|j| g[i][j] * r[j]).sum::<f64>();
+            }
+        }
         (
             Pair {
                 pa2,
