@@ -390,3 +390,59 @@ fn the_corrected_viscous_term_keeps_its_lattice_accuracy_on_disordered_particles
         "corrected off the lattice: {corrected} vs {lattice}"
     );
 }
+
+/// `model.eddy_gradient = "slab"` (issue 20): the mixing length reads the mean profile's
+/// gradient. On the lattice with the 1-D solution it gives the `nu_T` each particle's own
+/// gradient gives (bin means within 2 % over 0.3 e to 0.8 e, beyond the kernel support),
+/// and it reads the profile:
+/// a uniform `u` added to every particle leaves it unchanged.
+#[test]
+fn the_mean_profiles_gradient_gives_the_particles_nu_t() {
+    use langevin_sph::sph::ParticleKind;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let bin_nu_t = |gradient: &str, noise: f64| {
+        let (gradient, shift) = match gradient.strip_suffix("-shift") {
+            Some(g) => (g, 0.5),
+            None => (gradient, 0.0),
+        };
+        let loaded = common::load(
+            "channel-mixing-length.toml",
+            &[
+                "scene.nx=20",
+                &format!("model.eddy_gradient=\"{gradient}\""),
+            ],
+        );
+        let p = loaded.resolved.channel().clone();
+        let (mut sys, mut y) = p.build::<2>();
+        let n = sys.n();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let u_star = (p.body_force * 0.5 * p.width).sqrt();
+        for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+            let xi: f64 = StandardNormal.sample(&mut rng);
+            y[2 * n + 2 * i] += noise * u_star * xi + shift;
+        }
+        sys.field_passes(&y);
+        let e = 0.5 * p.width;
+        let (mut sum, mut count) = (0.0, 0);
+        for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
+            let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
+            // Beyond the kernel support (the near-wall particles take the log law's).
+            if z > 0.3 * e && z < 0.8 * e {
+                sum += sys.fields.nu_t[i];
+                count += 1;
+            }
+        }
+        sum / count as f64
+    };
+    let (slab, particle) = (bin_nu_t("slab", 0.0), bin_nu_t("particle", 0.0));
+    assert!(
+        (slab / particle - 1.0).abs() < 0.02,
+        "lattice: {slab} vs {particle}"
+    );
+    let shifted = bin_nu_t("slab-shift", 0.0);
+    assert!(
+        (shifted / slab - 1.0).abs() < 1e-9,
+        "a uniform velocity moved the slab's nu_T: {shifted} vs {slab}"
+    );
+}

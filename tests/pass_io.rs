@@ -162,6 +162,16 @@ fn every_pass_reads_only_what_it_declares() {
             &["scene.nx=10"][..],
         ),
         (
+            "eddy viscosity, corrected Morris term",
+            "channel-mixing-length.toml",
+            &["scene.nx=10", "scene.viscous_form=\"morris-corrected\""][..],
+        ),
+        (
+            "eddy viscosity, the mean profile's gradient",
+            "channel-mixing-length.toml",
+            &["scene.nx=10", "model.eddy_gradient=\"slab\""][..],
+        ),
+        (
             "paper GLM (kernel mean, boundary particles)",
             "channel-glm-fig3.toml",
             &["scene.nx=10"][..],

@@ -79,6 +79,7 @@ mod tests {
             leave_one_out: None,
             wall_mean: None,
             cloud_width: None,
+            eddy_gradient: None,
             frequency: None,
         };
         let slm = base.closure();

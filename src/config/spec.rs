@@ -244,6 +244,11 @@ pub struct ModelSpec {
     /// SPH one, 1 to 4 (default 1): the kernel the mean density and its gradient are
     /// estimated with over every member's particles.
     pub cloud_width: Option<f64>,
+    /// (eddy-viscosity channel) The gradient the mixing length's `nu_T` reads:
+    /// `"particle"` (default: eq. 7 at each particle) or `"slab"` (the mean profile's:
+    /// the member's particles' mean `u` in bins one spacing high across the channel, its
+    /// central differences interpolated to the particle's height).
+    pub eddy_gradient: Option<EddyGradient>,
     /// (GLM channel, `epsilon = "frequency"`) The turbulent frequency's constants
     /// ([`crate::closure::frequency::FrequencyModel`]); each default the published one.
     pub frequency: Option<FrequencySpec>,
@@ -314,6 +319,17 @@ impl<'de> Deserialize<'de> for C3Spec {
         }
         d.deserialize_any(V)
     }
+}
+
+/// `model.eddy_gradient`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EddyGradient {
+    /// Eq. 7's corrected gradient at each particle.
+    #[default]
+    Particle,
+    /// The mean profile's gradient (bins one spacing high).
+    Slab,
 }
 
 /// `model.wall_mean`.

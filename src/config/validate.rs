@@ -433,6 +433,12 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             }
         }
     }
+    if m.eddy_gradient.is_some() && m.variant != Variant::EddyViscosity {
+        return Err(c.key(
+            "model.eddy_gradient",
+            "only used by the eddy-viscosity channel (model.variant = \"eddy-viscosity\")",
+        ));
+    }
     if s.viscous_form == Some(crate::choice::ViscousForm::MorrisCorrected)
         && m.variant != Variant::EddyViscosity
     {

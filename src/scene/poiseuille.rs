@@ -72,6 +72,9 @@ pub struct Poiseuille {
     pub background_pressure: f64,
     /// delta of the delta-SPH density diffusion.
     pub density_diffusion: f64,
+    /// The eddy viscosity reads the mean profile's gradient (`model.eddy_gradient =
+    /// "slab"`), not each particle's.
+    pub eddy_slab: bool,
     /// The GLM on the particles (`model.variant` slm, lrr-ip or user-g): the paper's
     /// second attempt (Fig. 3).
     #[serde(skip)]
@@ -211,6 +214,7 @@ impl Poiseuille {
             } else {
                 0.0
             }),
+            eddy_slab: m.eddy_gradient == Some(crate::config::EddyGradient::Slab),
             turbulent,
             langevin,
         }
@@ -493,6 +497,7 @@ impl Poiseuille {
             } else {
                 0.0
             },
+            eddy_slab: self.eddy_slab.then_some(self.dx),
             body_force,
             mass: self.density * self.dx.powi(D as i32),
             period,

@@ -44,10 +44,14 @@ impl<const D: usize> SphSystem<D> {
     /// Pass [`Pass::EddyViscosity`]: the closure's `nu_T` at each fluid particle from its
     /// gradient and wall distance; under the stress wall function, near-wall particles
     /// take the log-law gradient `u*/(kappa z)` instead.
-    pub(super) fn eddy_viscosity(&mut self) {
+    pub(super) fn eddy_viscosity(&mut self, pos: &[[f64; D]], vel: &[[f64; D]]) {
         let Some(tm) = self.wall_model.as_ref() else {
             return;
         };
+        let slab = self
+            .p
+            .eddy_slab
+            .map(|dy| self.mean_profile_gradient(pos, vel, dy));
         let this = &*self;
         let out: Vec<(f64, f64)> = (0..self.n())
             .into_par_iter()
@@ -64,6 +68,15 @@ impl<const D: usize> SphSystem<D> {
                     let nu_t = this.closure.nu_t([[0.0, g, 0.0], [0.0; 3], [0.0; 3]], z);
                     return (nu_t, sign * us / (tm.law.kappa * z));
                 }
+                if let Some((lo, dy, g)) = slab.as_ref() {
+                    // The mean profile's dU/dy, linear between the bin centres.
+                    let s = ((pos[a][1] - lo) / dy - 0.5).clamp(0.0, (g.len() - 1) as f64);
+                    let k = (s.floor() as usize).min(g.len().saturating_sub(2));
+                    let t = s - k as f64;
+                    let dudy = g[k] * (1.0 - t) + g[(k + 1).min(g.len() - 1)] * t;
+                    let nu_t = this.closure.nu_t([[0.0, dudy, 0.0], [0.0; 3], [0.0; 3]], z);
+                    return (nu_t, dudy);
+                }
                 let g = &this.fields.grad_u[a];
                 let g3 = std::array::from_fn(|i| {
                     std::array::from_fn(|j| if i < D && j < D { g[i][j] } else { 0.0 })
@@ -75,5 +88,45 @@ impl<const D: usize> SphSystem<D> {
             self.fields.nu_t[i] = nt;
             self.fields.dudy[i] = g;
         }
+    }
+
+    /// The mean profile across the channel: the fluid particles' mean `u_x` in bins `dy`
+    /// high from the lower wall, and its gradient at the bin centres (central
+    /// differences, one-sided at the two end bins): `(lower wall, dy, dU/dy per bin)`.
+    fn mean_profile_gradient(
+        &self,
+        pos: &[[f64; D]],
+        vel: &[[f64; D]],
+        dy: f64,
+    ) -> (f64, f64, Vec<f64>) {
+        let (lo, hi) = self
+            .p
+            .walls
+            .iter()
+            .filter(|w| w.axis == 1)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
+                (l.min(w.position), h.max(w.position))
+            });
+        let nb = (((hi - lo) / dy).round() as usize).max(2);
+        let mut sum = vec![(0.0f64, 0usize); nb];
+        for (x, u) in pos
+            .iter()
+            .zip(vel)
+            .zip(&self.kind)
+            .filter(|(_, k)| **k == ParticleKind::Fluid)
+            .map(|(xu, _)| xu)
+        {
+            let b = (((x[1] - lo) / dy).floor().max(0.0) as usize).min(nb - 1);
+            sum[b].0 += u[0];
+            sum[b].1 += 1;
+        }
+        let u: Vec<f64> = sum.iter().map(|(s, c)| s / (*c).max(1) as f64).collect();
+        let g = (0..nb)
+            .map(|b| {
+                let (l, r) = (b.saturating_sub(1), (b + 1).min(nb - 1));
+                (u[r] - u[l]) / ((r - l) as f64 * dy)
+            })
+            .collect();
+        (lo, dy, g)
     }
 }

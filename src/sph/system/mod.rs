@@ -66,6 +66,9 @@ pub struct SphParams<const D: usize> {
     /// particle spacing, below the first fluid layer (at half a spacing): the lattice
     /// never reaches it; only a particle of a disordered flow does.
     pub reflect_at: f64,
+    /// The bin height of the mean profile whose gradient the eddy viscosity reads
+    /// (`model.eddy_gradient = "slab"`; None: each particle's own, eq. 7).
+    pub eddy_slab: Option<f64>,
     pub body_force: [f64; D],
     /// Particle mass (uniform).
     pub mass: f64,
@@ -142,7 +145,8 @@ impl Pass {
             // Under the GLM the log law sees the particle's mean velocity.
             (Pass::WallFriction, true) => (&[X, MeanU], &[Wall, UStar, Tangent]),
             (Pass::VelocityGradient, _) => (&[Pairs, U, Rho, UStar, Tangent], &[GradU]),
-            (Pass::EddyViscosity, _) => (&[GradU, Wall, UStar], &[NuT, DuDy]),
+            // (`x`, `u`: the mean profile's gradient, `model.eddy_gradient = "slab"`.)
+            (Pass::EddyViscosity, _) => (&[X, U, GradU, Wall, UStar], &[NuT, DuDy]),
             // The kernel mean over the member's pairs, or the slab / the ensemble cloud
             // the runner set; `p` becomes `<p>`.
             (Pass::MeanFields, _) => (
@@ -549,7 +553,7 @@ impl<const D: usize> SphSystem<D> {
             }
             Pass::WallFriction => self.wall_friction(pos, vel),
             Pass::VelocityGradient => self.velocity_gradient(vel, rho),
-            Pass::EddyViscosity => self.eddy_viscosity(),
+            Pass::EddyViscosity => self.eddy_viscosity(pos, vel),
             Pass::MeanFields => match self.closure.langevin().map(|l| l.mean) {
                 Some(MeanKind::Slab) => self.slab_means(pos, rho),
                 Some(MeanKind::EnsembleKernel) => self.ensemble_means(pos, vel, rho, w),
