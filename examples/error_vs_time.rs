@@ -22,9 +22,12 @@ fn main() -> anyhow::Result<()> {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let s: serde_json::Value = serde_json::from_str(&text)?;
-        let by = s["error_vs_1d_by_output"]
-            .as_array()
-            .ok_or_else(|| anyhow::anyhow!("{}: no error_vs_1d_by_output (a channel run?)", path.display()))?;
+        let by = s["error_vs_1d_by_output"].as_array().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: no error_vs_1d_by_output (a channel run?)",
+                path.display()
+            )
+        })?;
         let points = by
             .iter()
             .filter_map(|o| Some((o["time"].as_f64()?, 100.0 * o["rel_l2"].as_f64()?)))
