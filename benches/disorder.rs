@@ -9,7 +9,13 @@
 //! at nx = 20, 40, 80 (three frames each), and the observed order between successive
 //! resolutions. The eddy-viscosity channel runs with the Morris term and with its
 //! corrected form (`scene.viscous_form = "morris-corrected"`: the pair difference less its
-//! linear part). `cargo bench --bench disorder [-- --form WORD]` (the rows of one form).
+//! linear part). Then the pressure operator (eq. 1's symmetric form) on the same frames:
+//! every particle at rest at `rho_0` with the linear pressure `p_b + rho_0 F (e - y)` (its
+//! exact acceleration `F` along y), with the channel's background pressure `p_b` (0.002
+//! `rho_0 c_0^2`) and without it: the zeroth moment of a disordered neighbourhood times
+//! `p / rho` is the error no consistent gradient has.
+//! `cargo bench --bench disorder [-- --form WORD]` (the viscous rows of one form;
+//! `--form pressure`: the pressure rows alone).
 
 mod args;
 
@@ -73,6 +79,58 @@ fn frame_error(file: &str, form: &str, nx: usize, a: f64, seed: u64) -> (f64, f6
     (rms, max, bin_rms)
 }
 
+/// The pressure operator's rms and largest `|a_y - F| / F` on one jittered frame (the same
+/// region as [`frame_error`]), with background pressure `pb` (Pa) under the linear field.
+fn pressure_error(nx: usize, a: f64, seed: u64, with_background: bool) -> (f64, f64) {
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = langevin_sph::run::load(
+        &repo.join("ensembles").join("channel-mixing-length.toml"),
+        &[format!("scene.nx={nx}")],
+    )
+    .expect("a shipped spec");
+    let p = loaded.resolved.channel().clone();
+    let (mut sys, mut y) = p.build::<2>();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let n = sys.n();
+    let margin = 0.5 * p.dx;
+    for i in 0..n {
+        if sys.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let dx: f64 = rng.random_range(-1.0..1.0);
+        let dy: f64 = rng.random_range(-1.0..1.0);
+        y[2 * i] = (y[2 * i] + a * p.dx * dx).rem_euclid(p.length);
+        y[2 * i + 1] = (y[2 * i + 1] + a * p.dx * dy).clamp(margin, p.width - margin);
+    }
+    y[2 * n..4 * n].fill(0.0);
+    y[4 * n..5 * n].fill(p.density);
+    sys.field_passes(&y);
+    let e = 0.5 * p.width;
+    let pb = if with_background {
+        p.background_pressure * p.density * p.sound_speed.powi(2)
+    } else {
+        0.0
+    };
+    let f = p.body_force;
+    for i in 0..n {
+        sys.fields.p[i] = pb + p.density * f * (e - y[2 * i + 1]);
+    }
+    let mut rates = vec![0.0; y.len()];
+    sys.pair_rates(&y, &mut rates);
+    let near = 2.0 * langevin_sph::sph::Kernel::new(p.kernel, p.h, 2).support();
+    let errs: Vec<f64> = (0..n)
+        .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
+        .filter(|&i| {
+            let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
+            z > near
+        })
+        .map(|i| (rates[2 * n + 2 * i + 1] - f) / f)
+        .collect();
+    let rms = (errs.iter().map(|x| x * x).sum::<f64>() / errs.len() as f64).sqrt();
+    let max = errs.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    (rms, max)
+}
+
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
@@ -89,6 +147,9 @@ fn main() {
         if only.as_ref().is_some_and(|w| w != form) {
             continue;
         }
+        if only.as_deref() == Some("pressure") {
+            continue;
+        }
         for a in [0.0, 0.05, 0.1, 0.2, 0.3] {
             let mut last: Option<f64> = None;
             for nx in [20, 40, 80] {
@@ -101,6 +162,34 @@ fn main() {
                 let order = last.map_or(String::from("-"), |l| format!("{:.2}", (l / rms).log2()));
                 println!(
                     "{file:<26} {form:<18} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order:<11}   {bin:>10.3e}"
+                );
+                last = Some(rms);
+            }
+        }
+    }
+    if only.as_ref().is_some_and(|w| w != "pressure") {
+        return;
+    }
+    println!();
+    println!("pressure operator, linear p (exact a_y = F), interior beyond two supports");
+    println!("background        nx   a (dx)   rms |err|/F   max |err|/F   order (rms)");
+    for with_background in [true, false] {
+        let label = if with_background {
+            "p_b = 0.002 rho c^2"
+        } else {
+            "none"
+        };
+        for a in [0.0, 0.05, 0.1, 0.3] {
+            let mut last: Option<f64> = None;
+            for nx in [20, 40, 80] {
+                let e: Vec<(f64, f64)> = (0..3)
+                    .map(|s| pressure_error(nx, a, s, with_background))
+                    .collect();
+                let rms = e.iter().map(|x| x.0).sum::<f64>() / 3.0;
+                let max = e.iter().map(|x| x.1).fold(0.0, f64::max);
+                let order = last.map_or(String::from("-"), |l| format!("{:.2}", (l / rms).log2()));
+                println!(
+                    "{label:<17} {nx:>3}   {a:>5.2}    {rms:>10.3e}    {max:>10.3e}    {order}"
                 );
                 last = Some(rms);
             }
