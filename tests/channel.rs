@@ -446,3 +446,99 @@ fn the_mean_profiles_gradient_gives_the_particles_nu_t() {
         "a uniform velocity moved the slab's nu_T: {shifted} vs {slab}"
     );
 }
+
+/// `scene.transport_pressure` (issue 20, the transport-velocity formulation): the drift
+/// moves each fluid particle with `u + tau a_t`, the background pressure's push, which is
+/// zero on the lattice and points a displaced particle back towards its site; the
+/// momentum equation then has no background pressure. Refused where it cannot serve.
+#[test]
+fn the_transport_velocity_restores_a_displaced_particle_and_nothing_else() {
+    use langevin_sph::sde::SdeSystem;
+    use langevin_sph::sph::ParticleKind;
+    let loaded = common::load(
+        "channel-mixing-length.toml",
+        &["scene.nx=10", "scene.transport_pressure=0.1"],
+    );
+    let p = loaded.resolved.channel().clone();
+    assert_eq!(
+        p.background_pressure, 0.0,
+        "no background pressure in the momentum"
+    );
+    let (mut sys, mut y) = p.build::<2>();
+    let tau = 0.5 * loaded.resolved.dt;
+    sys.p.transport = sys.p.transport.map(|(pt, _)| (pt, tau));
+    let n = sys.n();
+    let push = |sys: &mut langevin_sph::sph::SphSystem<2>, y: &[f64]| {
+        let mut out = vec![0.0; y.len()];
+        sys.position_rates(0.0, y, &mut out);
+        (0..n)
+            .map(|i| {
+                [
+                    out[2 * i] - y[2 * n + 2 * i],
+                    out[2 * i + 1] - y[2 * n + 2 * i + 1],
+                ]
+            })
+            .collect::<Vec<_>>()
+    };
+    let on_lattice = push(&mut sys, &y);
+    let scale = p.dx / tau;
+    for (i, v) in on_lattice.iter().enumerate() {
+        if sys.kind[i] == ParticleKind::Fluid {
+            assert!(
+                v[0].abs() < 1e-9 * scale && v[1].abs() < 1e-9 * scale,
+                "particle {i}: {v:?}"
+            );
+        }
+    }
+    // A fluid particle in the middle of the channel, moved up by 0.2 dx.
+    let i = (0..n)
+        .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
+        .min_by(|&a, &b| {
+            let d =
+                |k: usize| (y[2 * k + 1] - 0.5 * p.width).abs() + (y[2 * k] - 0.5 * p.length).abs();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    y[2 * i + 1] += 0.2 * p.dx;
+    let moved = push(&mut sys, &y);
+    assert!(
+        moved[i][1] < -1e-6 * scale,
+        "not pushed back: {:?}",
+        moved[i]
+    );
+    assert!(
+        moved[i][0].abs() < 1e-9 * scale,
+        "pushed along x: {:?}",
+        moved[i]
+    );
+    // Refused: with a background pressure, with the GLM, with another scheme.
+    for (file, sets, needle) in [
+        (
+            "channel-mixing-length.toml",
+            &[
+                "scene.transport_pressure=0.1",
+                "scene.background_pressure=0.002",
+            ][..],
+            "not with scene.background_pressure",
+        ),
+        (
+            "channel-glm.toml",
+            &["scene.transport_pressure=0.1"][..],
+            "only for the laminar and eddy-viscosity",
+        ),
+        (
+            "channel-mixing-length.toml",
+            &[
+                "scene.transport_pressure=0.1",
+                "integrator.scheme=\"weak2\"",
+            ][..],
+            "kick-drift-kick",
+        ),
+    ] {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let e = langevin_sph::run::load(&common::repo().join("ensembles").join(file), &sets)
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains(needle), "{file}: {e}");
+    }
+}

@@ -82,6 +82,7 @@ pub fn validate(spec: &EnsembleSpec, file: &Path) -> Result<(), ConfigError> {
         ("wall_beta_max", s.wall_beta_max.is_some()),
         ("pair_viscosity", s.pair_viscosity.is_some()),
         ("background_pressure", s.background_pressure.is_some()),
+        ("transport_pressure", s.transport_pressure.is_some()),
         ("density_diffusion", s.density_diffusion.is_some()),
     ];
     let homogeneous_keys = [
@@ -291,6 +292,27 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     }
     c.positive("scene.reynolds", s.reynolds)?;
     c.within("scene.background_pressure", s.background_pressure, 0.0, 1.0)?;
+    c.within("scene.transport_pressure", s.transport_pressure, 0.0, 10.0)?;
+    if s.transport_pressure.is_some() {
+        if s.background_pressure.is_some() {
+            return Err(c.key(
+                "scene.transport_pressure",
+                "not with scene.background_pressure: the transport-velocity formulation takes the background pressure out of the momentum equation (it is zero there)",
+            ));
+        }
+        if m.variant.is_langevin() {
+            return Err(c.key(
+                "scene.transport_pressure",
+                "only for the laminar and eddy-viscosity channels (the GLM's particles are samples of the flow's PDF, not fluid volumes to regularise)",
+            ));
+        }
+        if spec.scheme() != crate::choice::Scheme::KickDriftKick {
+            return Err(c.key(
+                "scene.transport_pressure",
+                "needs integrator.scheme = \"kick-drift-kick\" (the transport velocity moves the positions in its drift)",
+            ));
+        }
+    }
     c.within("scene.density_diffusion", s.density_diffusion, 0.0, 1.0)?;
     if s.reynolds.is_some() && s.body_force.is_some() {
         return Err(c.key(

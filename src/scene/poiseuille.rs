@@ -75,6 +75,9 @@ pub struct Poiseuille {
     /// The eddy viscosity reads the mean profile's gradient (`model.eddy_gradient =
     /// "slab"`), not each particle's.
     pub eddy_slab: bool,
+    /// The transport-velocity formulation's background pressure, a fraction of `rho_0
+    /// c_0^2` (`scene.transport_pressure`; None: none).
+    pub transport_pressure: Option<f64>,
     /// The GLM on the particles (`model.variant` slm, lrr-ip or user-g): the paper's
     /// second attempt (Fig. 3).
     #[serde(skip)]
@@ -204,17 +207,20 @@ impl Poiseuille {
             initial,
             reynolds,
             reynolds_target: s.reynolds.unwrap_or(reynolds),
-            background_pressure: s.background_pressure.unwrap_or(if turbulent.is_some() {
-                DEFAULT_TURBULENT_BACKGROUND
-            } else {
-                0.0
-            }),
+            background_pressure: s.background_pressure.unwrap_or(
+                if turbulent.is_some() && s.transport_pressure.is_none() {
+                    DEFAULT_TURBULENT_BACKGROUND
+                } else {
+                    0.0
+                },
+            ),
             density_diffusion: s.density_diffusion.unwrap_or(if turbulent.is_some() {
                 DEFAULT_TURBULENT_DENSITY_DIFFUSION
             } else {
                 0.0
             }),
             eddy_slab: m.eddy_gradient == Some(crate::config::EddyGradient::Slab),
+            transport_pressure: s.transport_pressure,
             turbulent,
             langevin,
         }
@@ -498,6 +504,10 @@ impl Poiseuille {
                 0.0
             },
             eddy_slab: self.eddy_slab.then_some(self.dx),
+            // The step's half is set by the runner (`SphParams::transport`).
+            transport: self
+                .transport_pressure
+                .map(|f| (f * self.density * self.sound_speed.powi(2), 0.0)),
             body_force,
             mass: self.density * self.dx.powi(D as i32),
             period,

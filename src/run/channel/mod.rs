@@ -147,8 +147,11 @@ fn integrate_d<const D: usize>(
     mut how: Resumable,
 ) -> ChannelRun {
     let r = &loaded.resolved;
-    let (sys, y0) = p.build::<D>();
+    let (mut sys, y0) = p.build::<D>();
     let (dt_max, outputs) = (r.dt, r.outputs.clone());
+    if let Some((_, tau)) = sys.p.transport.as_mut() {
+        *tau = 0.5 * dt_max;
+    }
     let fluid = sys
         .kind
         .iter()

@@ -260,8 +260,15 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let (ou, orho) = rest.split_at_mut(n * D);
         let (orho, ow) = orho.split_at_mut(n);
         ow.iter_mut().for_each(|v| *v = 0.0);
-        ox.copy_from_slice(&y[n * D..2 * n * D]);
         ou.iter_mut().for_each(|v| *v = 0.0);
+        // The transport velocity (`SphParams::transport`): the positions and the
+        // continuity equation move with it.
+        let transported = self
+            .p
+            .transport
+            .map(|(pt, tau)| self.transport_velocity(pos, vel, pt, tau));
+        let vel = transported.as_deref().unwrap_or(vel);
+        as_vectors_mut::<D>(ox).copy_from_slice(vel);
         let this = &*self;
         // With the slab's mean pressure no force reads the density: it stays rho_0.
         let frozen = self.mean_pressure();
