@@ -536,9 +536,10 @@ fn the_transport_velocity_restores_a_displaced_particle_and_nothing_else() {
         ),
     ] {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        let e = langevin_sph::run::load(&common::repo().join("ensembles").join(file), &sets)
-            .err()
-            .expect("refused");
+        let Err(e) = langevin_sph::run::load(&common::repo().join("ensembles").join(file), &sets)
+        else {
+            panic!("{file} {sets:?}: not refused");
+        };
         assert!(e.to_string().contains(needle), "{file}: {e}");
     }
 }
