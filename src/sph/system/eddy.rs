@@ -99,14 +99,7 @@ impl<const D: usize> SphSystem<D> {
         vel: &[[f64; D]],
         dy: f64,
     ) -> (f64, f64, Vec<f64>) {
-        let (lo, hi) = self
-            .p
-            .walls
-            .iter()
-            .filter(|w| w.axis == 1)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
-                (l.min(w.position), h.max(w.position))
-            });
+        let (lo, hi) = self.wall_heights();
         let nb = (((hi - lo) / dy).round() as usize).max(2);
         let mut sum = vec![(0.0f64, 0usize); nb];
         for (x, u) in pos

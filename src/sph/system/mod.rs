@@ -480,18 +480,22 @@ impl<const D: usize> SphSystem<D> {
     /// slab of a height (bins of [`LangevinModel::conserve_in`] from the lower wall).
     pub fn conserving_groups(&self) -> Option<(usize, impl Fn(f64) -> usize)> {
         let width = self.closure.langevin()?.conserve_in?;
-        let (lo, hi) = self
-            .p
+        let (lo, hi) = self.wall_heights();
+        let groups = (((hi - lo) / width).round() as usize).max(1);
+        Some((groups, move |y: f64| {
+            (((y - lo) / width).floor().max(0.0) as usize).min(groups - 1)
+        }))
+    }
+
+    /// The lower and upper walls' heights (the walls normal to y).
+    pub(super) fn wall_heights(&self) -> (f64, f64) {
+        self.p
             .walls
             .iter()
             .filter(|w| w.axis == 1)
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
                 (l.min(w.position), h.max(w.position))
-            });
-        let groups = (((hi - lo) / width).round() as usize).max(1);
-        Some((groups, move |y: f64| {
-            (((y - lo) / width).floor().max(0.0) as usize).min(groups - 1)
-        }))
+            })
     }
 
     /// `G_i (u_i - <u>_i)` of fluid particle `i` with the last coefficients.
