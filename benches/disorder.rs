@@ -20,8 +20,6 @@
 mod args;
 
 use langevin_sph::sph::ParticleKind;
-use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// The region's rms and largest `|acc + F| / F` of one frame, and the rms over its bins
 /// (one row, `dx` high, each) of the bin means of `(acc + F) / F`: what the mean flow
@@ -38,27 +36,11 @@ fn frame_error(file: &str, form: &str, nx: usize, a: f64, seed: u64) -> (f64, f6
     .expect("a shipped spec");
     let p = loaded.resolved.channel().clone();
     let (mut sys, mut y) = p.build::<2>();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    p.jitter(&sys.kind, &mut y, a, seed);
     let n = sys.n();
-    let margin = 0.5 * p.dx;
-    for i in 0..n {
-        if sys.kind[i] != ParticleKind::Fluid {
-            continue;
-        }
-        let dx: f64 = rng.random_range(-1.0..1.0);
-        let dy: f64 = rng.random_range(-1.0..1.0);
-        y[2 * i] = (y[2 * i] + a * p.dx * dx).rem_euclid(p.length);
-        y[2 * i + 1] = (y[2 * i + 1] + a * p.dx * dy).clamp(margin, p.width - margin);
-    }
     let acc = sys.viscous_acceleration_of(&y, |z| p.steady(z));
-    let near = 2.0 * langevin_sph::sph::Kernel::new(p.kernel, p.h, 2).support();
-    let e = 0.5 * p.width;
     let inside: Vec<usize> = (0..n)
-        .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
-        .filter(|&i| {
-            let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
-            z > near && z < 0.8 * e
-        })
+        .filter(|&i| sys.kind[i] == ParticleKind::Fluid && p.in_operator_region(y[2 * i + 1], true))
         .collect();
     let err = |i: usize| (acc[i] + p.body_force) / p.body_force;
     let rms = (inside.iter().map(|&i| err(i).powi(2)).sum::<f64>() / inside.len() as f64).sqrt();
@@ -90,18 +72,8 @@ fn pressure_error(nx: usize, a: f64, seed: u64, with_background: bool) -> (f64, 
     .expect("a shipped spec");
     let p = loaded.resolved.channel().clone();
     let (mut sys, mut y) = p.build::<2>();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    p.jitter(&sys.kind, &mut y, a, seed);
     let n = sys.n();
-    let margin = 0.5 * p.dx;
-    for i in 0..n {
-        if sys.kind[i] != ParticleKind::Fluid {
-            continue;
-        }
-        let dx: f64 = rng.random_range(-1.0..1.0);
-        let dy: f64 = rng.random_range(-1.0..1.0);
-        y[2 * i] = (y[2 * i] + a * p.dx * dx).rem_euclid(p.length);
-        y[2 * i + 1] = (y[2 * i + 1] + a * p.dx * dy).clamp(margin, p.width - margin);
-    }
     y[2 * n..4 * n].fill(0.0);
     y[4 * n..5 * n].fill(p.density);
     sys.field_passes(&y);
@@ -117,12 +89,9 @@ fn pressure_error(nx: usize, a: f64, seed: u64, with_background: bool) -> (f64, 
     }
     let mut rates = vec![0.0; y.len()];
     sys.pair_rates(&y, &mut rates);
-    let near = 2.0 * langevin_sph::sph::Kernel::new(p.kernel, p.h, 2).support();
     let errs: Vec<f64> = (0..n)
-        .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
         .filter(|&i| {
-            let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
-            z > near
+            sys.kind[i] == ParticleKind::Fluid && p.in_operator_region(y[2 * i + 1], false)
         })
         .map(|i| (rates[2 * n + 2 * i + 1] - f) / f)
         .collect();

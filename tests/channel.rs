@@ -345,7 +345,6 @@ fn the_viscous_operator_error_is_small_on_the_lattice_where_nu_t_is_smooth() {
 #[test]
 fn the_corrected_viscous_term_keeps_its_lattice_accuracy_on_disordered_particles() {
     use langevin_sph::sph::ParticleKind;
-    use rand::{RngExt, SeedableRng};
     let rms_error = |form: &str, jitter: f64| {
         let loaded = common::load(
             "channel-mixing-length.toml",
@@ -353,23 +352,13 @@ fn the_corrected_viscous_term_keeps_its_lattice_accuracy_on_disordered_particles
         );
         let p = loaded.resolved.channel().clone();
         let (mut sys, mut y) = p.build::<2>();
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        p.jitter(&sys.kind, &mut y, jitter, 7);
         let n = sys.n();
-        for i in (0..n).filter(|&i| sys.kind[i] == ParticleKind::Fluid) {
-            let (dx, dy): (f64, f64) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            y[2 * i] = (y[2 * i] + jitter * p.dx * dx).rem_euclid(p.length);
-            y[2 * i + 1] =
-                (y[2 * i + 1] + jitter * p.dx * dy).clamp(0.5 * p.dx, p.width - 0.5 * p.dx);
-        }
         let acc = sys.viscous_acceleration_of(&y, |z| p.steady(z));
         // Between two kernel supports from either wall and 0.2 e from the centreline.
-        let near = 2.0 * 1.5 * p.dx * 2.0;
-        let e = 0.5 * p.width;
         let errs: Vec<f64> = (0..n)
-            .filter(|&i| sys.kind[i] == ParticleKind::Fluid)
             .filter(|&i| {
-                let z = y[2 * i + 1].min(p.width - y[2 * i + 1]);
-                z > near && z < 0.8 * e
+                sys.kind[i] == ParticleKind::Fluid && p.in_operator_region(y[2 * i + 1], true)
             })
             .map(|i| (acc[i] + p.body_force) / p.body_force)
             .collect();

@@ -396,6 +396,35 @@ impl Poiseuille {
         }
     }
 
+    /// A frozen disordered frame (issue 20): each fluid particle of the 2-D state `y`
+    /// moved off its lattice site by a uniform random displacement of up to `a dx` in x
+    /// (periodic) and in y (kept half a spacing from the walls), from the stream of
+    /// `seed`; the walls stay in place.
+    pub fn jitter(&self, kind: &[ParticleKind], y: &mut [f64], a: f64, seed: u64) {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let margin = 0.5 * self.dx;
+        for (i, _) in kind
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| **k == ParticleKind::Fluid)
+        {
+            let dx: f64 = rng.random_range(-1.0..1.0);
+            let dy: f64 = rng.random_range(-1.0..1.0);
+            y[2 * i] = (y[2 * i] + a * self.dx * dx).rem_euclid(self.length);
+            y[2 * i + 1] = (y[2 * i + 1] + a * self.dx * dy).clamp(margin, self.width - margin);
+        }
+    }
+
+    /// Whether height `y` lies in the region the operators' floor is measured in: beyond
+    /// two kernel supports from either wall and, with `core_cut`, below 0.8 e from the
+    /// nearer wall (the mixing length's cusp at the centreline).
+    pub fn in_operator_region(&self, y: f64, core_cut: bool) -> bool {
+        let near = 2.0 * Kernel::new(self.kernel, self.h, self.dimension).support();
+        let z = y.min(self.width - y);
+        z > near && (!core_cut || z < 0.8 * (0.5 * self.width))
+    }
+
     /// The steady velocity at height `y` (the parabola, or the 1-D mixing-length profile).
     pub fn steady(&self, y: f64) -> f64 {
         match &self.turbulent {
