@@ -36,12 +36,18 @@ impl SlabMean {
         (i, x - i as f64)
     }
 
+    /// `values` at the centres of bins `bin_width` wide from `y = 0`, at height `y`:
+    /// linear between the centres ([`Self::node`]), held beyond the outer ones.
+    pub fn interpolate(values: &[f64], bin_width: f64, y: f64) -> f64 {
+        let nb = values.len();
+        let (i, f) = Self::node(y, bin_width, nb);
+        let j = (i + 1).min(nb - 1);
+        values[i] + f * (values[j] - values[i])
+    }
+
     /// The mean pressure's acceleration `-(1/rho) dP/dy` at height `y`.
     pub fn accel_at(&self, y: f64) -> f64 {
-        let nb = self.accel_y.len();
-        let (i, f) = Self::node(y, self.bin_width, nb);
-        let j = (i + 1).min(nb - 1);
-        self.accel_y[i] + f * (self.accel_y[j] - self.accel_y[i])
+        Self::interpolate(&self.accel_y, self.bin_width, y)
     }
 
     /// `<omega>` at height `y`: linear between the centres, held beyond the outer ones;
@@ -58,9 +64,7 @@ impl SlabMean {
             let (o, z) = if y < z0 { (0, y) } else { (nb - 1, top - y) };
             return self.omega[o] * z0 / z.max(1e-3 * z0);
         }
-        let (i, f) = Self::node(y, self.bin_width, nb);
-        let j = (i + 1).min(nb - 1);
-        self.omega[i] + f * (self.omega[j] - self.omega[i])
+        Self::interpolate(&self.omega, self.bin_width, y)
     }
 
     /// The ensemble's bin mean of `omega` in the bin holding height `y`.

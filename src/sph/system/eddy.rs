@@ -70,10 +70,7 @@ impl<const D: usize> SphSystem<D> {
                 }
                 if let Some((lo, dy, g)) = slab.as_ref() {
                     // The mean profile's dU/dy, linear between the bin centres.
-                    let s = ((pos[a][1] - lo) / dy - 0.5).clamp(0.0, (g.len() - 1) as f64);
-                    let k = (s.floor() as usize).min(g.len().saturating_sub(2));
-                    let t = s - k as f64;
-                    let dudy = g[k] * (1.0 - t) + g[(k + 1).min(g.len() - 1)] * t;
+                    let dudy = SlabMean::interpolate(g, *dy, pos[a][1] - lo);
                     let nu_t = this.closure.nu_t([[0.0, dudy, 0.0], [0.0; 3], [0.0; 3]], z);
                     return (nu_t, dudy);
                 }
