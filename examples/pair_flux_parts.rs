@@ -15,20 +15,18 @@ use std::path::Path;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [spec, run, sets @ ..] = &args[..] else {
-        anyhow::bail!("usage: pair_flux_parts ENSEMBLE.toml RUN_DIR [--set K=V ...]");
+    let [spec, run, rest @ ..] = &args[..] else {
+        anyhow::bail!("usage: pair_flux_parts ENSEMBLE.toml RUN_DIR [--from T] [--set K=V ...]");
     };
-    let from: Option<f64> = sets
-        .iter()
-        .position(|s| s == "--from")
-        .map(|i| sets[i + 1].parse())
-        .transpose()?;
-    let sets: Vec<String> = sets
-        .iter()
-        .enumerate()
-        .filter(|(i, s)| *s != "--set" && *s != "--from" && (*i == 0 || sets[i - 1] != "--from"))
-        .map(|(_, s)| s.clone())
-        .collect();
+    // `--from T` and `--set K=V` pairs, in any order.
+    let (mut from, mut sets) = (None, Vec::new());
+    for pair in rest.chunks(2) {
+        match pair {
+            [flag, v] if flag == "--from" => from = Some(v.parse::<f64>()?),
+            [flag, v] if flag == "--set" => sets.push(v.clone()),
+            _ => anyhow::bail!("{pair:?}: expected --from T or --set K=V"),
+        }
+    }
     let loaded = langevin_sph::run::load(Path::new(spec), &sets)?;
     let p = loaded.resolved.channel().clone();
     let (mut sys, lattice) = p.build::<2>();

@@ -294,23 +294,22 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     c.within("scene.background_pressure", s.background_pressure, 0.0, 1.0)?;
     c.within("scene.transport_pressure", s.transport_pressure, 0.0, 10.0)?;
     if s.transport_pressure.is_some() {
-        if s.background_pressure.is_some() {
-            return Err(c.key(
-                "scene.transport_pressure",
+        let refused = [
+            (
+                s.background_pressure.is_some(),
                 "not with scene.background_pressure: the transport-velocity formulation takes the background pressure out of the momentum equation (it is zero there)",
-            ));
-        }
-        if m.variant.is_langevin() {
-            return Err(c.key(
-                "scene.transport_pressure",
+            ),
+            (
+                m.variant.is_langevin(),
                 "only for the laminar and eddy-viscosity channels (the GLM's particles are samples of the flow's PDF, not fluid volumes to regularise)",
-            ));
-        }
-        if spec.scheme() != crate::choice::Scheme::KickDriftKick {
-            return Err(c.key(
-                "scene.transport_pressure",
+            ),
+            (
+                spec.scheme() != crate::choice::Scheme::KickDriftKick,
                 "needs integrator.scheme = \"kick-drift-kick\" (the transport velocity moves the positions in its drift)",
-            ));
+            ),
+        ];
+        if let Some((_, why)) = refused.iter().find(|(bad, _)| *bad) {
+            return Err(c.key("scene.transport_pressure", *why));
         }
     }
     c.within("scene.density_diffusion", s.density_diffusion, 0.0, 1.0)?;
