@@ -36,6 +36,7 @@ pub mod fields;
 mod kernel_means;
 mod pairs;
 mod sde;
+mod transport;
 mod walls;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
