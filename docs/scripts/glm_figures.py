@@ -13,9 +13,10 @@
     python3 docs/scripts/glm_figures.py frequency OUT...
         a carried frequency's run (docs/validation.md, "item 4"): per bin of the lower
         half the local log slope (dU/d ln y)/u* to the next bin (and the reference
-        channel's), k/u*^2, <omega> y/u*, -<u'v'>/u*^2, <v'v'>/k, and the frequency's
-        flux <v'omega'> against the quasi-normal closure <v'v'>(-d<omega>/dy)/(D <omega>)
-        (D = C3 + S_w - G_22/<omega>, docs/theory.md)
+        channel's), k/u*^2, <omega> y/u*, -<u'v'>/u*^2, <v'v'>/k, P/eps and the energy
+        transport over eps, and the frequency's flux <v'omega'> against the quasi-normal
+        closure <v'v'>(-d<omega>/dy)/(D <omega>) (D = C3 + S_w - G_22/<omega>,
+        docs/theory.md) and against the log law's S_w C_mu u*^2/(kappa^2 y)
 
 Needs h5py and numpy (pip install h5py numpy). The channel's u* = sqrt(F e) for the
 paper's case (Re = 64,000, e = 0.05 m, nu = 1e-6 m^2/s) is read from summary.json.
@@ -122,11 +123,13 @@ def frequency(d):
     y = f["profiles/y"][:]
     dy = y[1] - y[0]
     u, k, R = a["u"][:], a["k"][:], a["reynolds_stress"][:]
-    eps, prod = a["energy/epsilon"][:], a["energy/production"][:]
+    eps, prod, tr = a["energy/epsilon"][:], a["energy/production"][:], a["energy/transport"][:]
     w, fl, fls = a["omega/mean"][:], a["omega/flux"][:], a["omega/flux_stderr"][:]
     yr, ur = f["reference/profile_y"][:], f["reference/profile_u"][:]
     ref = np.interp(y, yr, ur)
     dwdy = np.gradient(w, dy)
+    # The log law's frequency flux S_w C_mu u*^2 / (kappa^2 y) (closure::frequency::wall_flux).
+    log_flux = lambda z: ll["s_omega"] * ll["c_mu"] * us**2 / (ll["kappa"] ** 2 * z)
     print(f"{d}: C3 {fr['c3']:.4f}, implied kappa {ll['kappa']:.4f} (slope {ll['slope']:.3f})")
     for b in range(len(y) // 2):
         sw = fr["c_omega2"] - fr["c_omega1"] * prod[b] / eps[b]
@@ -138,8 +141,9 @@ def frequency(d):
                      f"(reference {(ref[b + 1] - ref[b]) / ln / us:.2f}) ")
         print(f"  y {y[b] * 1e3:5.2f} mm: {slope}k/u*^2 {k[b] / us**2:.2f} "
               f"<omega> y/u* {w[b] * y[b] / us:.3f} -<u'v'>/u*^2 {-R[b, 0, 1] / us**2:.3f} "
-              f"<v'v'>/k {R[b, 1, 1] / k[b]:.3f} flux {fl[b]:.4f} ± {fls[b]:.4f} "
-              f"quasi-normal {qn:.4f}")
+              f"<v'v'>/k {R[b, 1, 1] / k[b]:.3f} P/eps {prod[b] / eps[b]:.3f} "
+              f"transport/eps {tr[b] / eps[b]:.3f} flux {fl[b]:.4f} ± {fls[b]:.4f} "
+              f"quasi-normal {qn:.4f} log law's {log_flux(y[b]):.4f}")
 
 
 if __name__ == "__main__":
