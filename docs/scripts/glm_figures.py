@@ -55,6 +55,12 @@ def summary(d, times=None, windows=()):
     print(f"  log slope {fmt(ls['glm'])} ± {fmt(ls['glm_stderr'])} (implied closure {fmt(ls['glm_implied_1d'])}, "
           f"1-D mixing length {fmt(ls['reference_1d'])}{none})")
     print(f"  C0 clipped {100 * s.get('c0_clipped_fraction', 0):.1f} %, own weight {s.get('own_weight')}")
+    en = f["profiles/average"].get("energy")
+    if en is not None:
+        # The channel's C0 check: (L + eps)/SE per bin, without the two bins at each wall
+        # (the wall rows' estimates).
+        z = en["langevin_plus_epsilon"][:] / en["langevin_plus_epsilon_stderr"][:]
+        print(f"  C0 check: max |L + eps|/SE over bins 3 to {len(z) - 2} of {len(z)}: {np.abs(z[2:-2]).max():.2f}")
     t, u = bulk(f)
     if times:
         print("  bulk (m/s): " + ", ".join(f"{u[np.argmin(abs(t - x))]:.3f} at {x:g} s" for x in times))
