@@ -439,7 +439,8 @@ fn the_mean_profiles_gradient_gives_the_particles_nu_t() {
 /// `scene.transport_pressure` (issue 20, the transport-velocity formulation): the drift
 /// moves each fluid particle with `u + tau a_t`, the background pressure's push, which is
 /// zero on the lattice and points a displaced particle back towards its site; the
-/// momentum equation then has no background pressure. Refused where it cannot serve.
+/// momentum equation then has no background pressure; every scheme's drift moves the
+/// particles so. Refused where it cannot serve.
 #[test]
 fn the_transport_velocity_restores_a_displaced_particle_and_nothing_else() {
     use langevin_sph::sde::SdeSystem;
@@ -500,28 +501,53 @@ fn the_transport_velocity_restores_a_displaced_particle_and_nothing_else() {
         "pushed along x: {:?}",
         moved[i]
     );
-    // Refused: with a background pressure, with the GLM, with another scheme.
+    // Every other scheme's drift moves the positions and the density the same way.
+    let (mut split, mut whole) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+    sys.position_rates(0.0, &y, &mut split);
+    sys.drift(0.0, &y, &mut whole);
+    assert_eq!(&split[..2 * n], &whole[..2 * n], "positions' rates");
+    assert_eq!(
+        &split[4 * n..5 * n],
+        &whole[4 * n..5 * n],
+        "continuity's rates"
+    );
+    // The file's transport velocity gives way to a --set background pressure, said.
+    let old = common::load(
+        "channel-mixing-length.toml",
+        &["scene.background_pressure=0.002"],
+    );
+    let q = old.resolved.channel();
+    assert_eq!((q.transport_pressure, q.background_pressure), (None, 0.002));
+    assert!(
+        old.notes
+            .iter()
+            .any(|n| n.contains("replaces the file's scene.transport_pressure")),
+        "{:?}",
+        old.notes
+    );
+    // Refused: with a background pressure (in one file), with the GLM.
+    let both = std::env::temp_dir().join(format!("tvf-both-{}.toml", std::process::id()));
+    let text = std::fs::read_to_string(common::repo().join("ensembles/channel-mixing-length.toml"))
+        .unwrap()
+        .replace(
+            "transport_pressure = 0.2",
+            "transport_pressure = 0.2\nbackground_pressure = 0.002",
+        )
+        .replace(
+            "../models/",
+            &format!("{}/models/", common::repo().display()),
+        );
+    std::fs::write(&both, text).unwrap();
     for (file, sets, needle) in [
         (
-            "channel-mixing-length.toml",
-            &[
-                "scene.transport_pressure=0.1",
-                "scene.background_pressure=0.002",
-            ][..],
+            both.to_str().unwrap(),
+            &[][..],
             "not with scene.background_pressure",
         ),
         (
             "channel-glm.toml",
             &["scene.transport_pressure=0.1"][..],
             "only for the laminar and eddy-viscosity",
-        ),
-        (
-            "channel-mixing-length.toml",
-            &[
-                "scene.transport_pressure=0.1",
-                "integrator.scheme=\"weak2\"",
-            ][..],
-            "kick-drift-kick",
         ),
     ] {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();

@@ -158,7 +158,11 @@ fn parse_value(raw: &str) -> Value {
 
 /// Keys of which a file may give one or the other, not both: a `--set` of one replaces
 /// the file's other.
-const ALTERNATIVES: [(&str, &str); 1] = [("scene.reynolds", "scene.body_force")];
+const ALTERNATIVES: [(&str, &str); 2] = [
+    ("scene.reynolds", "scene.body_force"),
+    // The background pressure in the momentum, or the transport velocity's (issue 20).
+    ("scene.background_pressure", "scene.transport_pressure"),
+];
 
 /// The dotted keys the command line set, each with its `KEY=VALUE` argument.
 type SetKeys = Vec<(String, String)>;

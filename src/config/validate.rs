@@ -303,10 +303,6 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
                 m.variant.is_langevin(),
                 "only for the laminar and eddy-viscosity channels (the GLM's particles are samples of the flow's PDF, not fluid volumes to regularise)",
             ),
-            (
-                spec.scheme() != crate::choice::Scheme::KickDriftKick,
-                "needs integrator.scheme = \"kick-drift-kick\" (the transport velocity moves the positions in its drift)",
-            ),
         ];
         if let Some((_, why)) = refused.iter().find(|(bad, _)| *bad) {
             return Err(c.key("scene.transport_pressure", *why));

@@ -125,6 +125,16 @@ pub fn push(f: &mut RunFile, s: &ChannelRecords, bins: usize) {
             .flat_map(|p| p.viscous_error.iter().copied())
             .collect(),
     ));
+    // The model's stress on the mean profile (the same shape).
+    let mp = s.profiles.first().map_or(0, |p| p.mean_profile.len());
+    f.push(Dataset::f64(
+        "/channel/mean_profile_stress",
+        vec![s.profiles.len(), mp],
+        s.profiles
+            .iter()
+            .flat_map(|p| p.mean_profile.iter().copied())
+            .collect(),
+    ));
 }
 
 pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
@@ -155,6 +165,13 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
         });
     let viscous: Option<(usize, Vec<f64>)> =
         file.dataset("channel/viscous_error").ok().and_then(|d| {
+            let w = d.shape().get(1).copied().unwrap_or(0);
+            d.read_raw::<f64>().ok().map(|v| (w, v))
+        });
+    let mean_profile: Option<(usize, Vec<f64>)> = file
+        .dataset("channel/mean_profile_stress")
+        .ok()
+        .and_then(|d| {
             let w = d.shape().get(1).copied().unwrap_or(0);
             d.read_raw::<f64>().ok().map(|v| (w, v))
         });
@@ -191,7 +208,16 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
                 // Absent from a checkpoint written before it was recorded: NaN there.
                 _ => vec![f64::NAN; nb],
             };
+            let mean_profile = match &mean_profile {
+                Some((w, p)) if *w == nb && p.len() >= (t + 1) * w => {
+                    p[t * w..(t + 1) * w].to_vec()
+                }
+                _ if pair.is_empty() => Vec::new(),
+                // Absent from a checkpoint written before it was recorded: NaN there.
+                _ => vec![f64::NAN; nb],
+            };
             ProfileFrame {
+                mean_profile,
                 viscous_error,
                 particle_scale,
                 pair,

@@ -1,6 +1,7 @@
 //! The channel's plots: `profiles.png` (laminar: against the Morris series; turbulent:
 //! the paper's Fig. 2 in wall units), `profile.png` (turbulent, in m and m/s) and
-//! `shear_stress.png` (turbulent: viscous, eddy and total against `u*^2 (1 - y/e)`).
+//! `shear_stress.png` (turbulent: viscous, eddy and total, the mean profile's and the pair
+//! forces' against `u*^2 (1 - y/e)`).
 
 use super::profiles::{mean_and_stderr, Bins, ProfileFrame, Quantity};
 use super::ChannelRun;
@@ -202,11 +203,12 @@ pub fn turbulent(
             .map(|(y, m)| (y * 1e3, m / u2))
             .collect()
     };
-    let (visc, eddy, total, pair) = (
+    let (visc, eddy, total, pair, model) = (
         scaled(|f| &f.viscous),
         scaled(|f| &f.eddy),
         scaled(|f| &f.total),
         scaled(|f| &f.pair),
+        scaled(|f| &f.mean_profile),
     );
     // What the wall pairs pass: the pair forces' flux across each wall's plane, drawn on
     // the walls (the stress wall function makes it the near-wall particles' u*^2).
@@ -244,6 +246,7 @@ pub fn turbulent(
                 total,
                 0,
             ),
+            Series::line("(nu + nu_T) dU/dy of the bins' mean profile", model, 5),
             Series::markers("eddy nu_T du/dy", eddy, 1),
             Series::markers("viscous nu du/dy", visc, 2),
             Series::markers("carried by the pair forces across each bin centre", pair, 4)

@@ -18,6 +18,12 @@ pub struct ProfileFrame {
     pub eddy: Vec<f64>,
     /// `viscous + eddy`.
     pub total: Vec<f64>,
+    /// The model's stress on the mean profile (turbulent channel, else empty): `(nu +
+    /// nu_T(dU/dy, z)) dU/dy` with `dU/dy` the bin means' difference in `ln z`
+    /// ([`mean_profile_stress`]) and the closure's `nu_T` at the bin centre's wall
+    /// distance: what the model asks the flow to carry, free of the particles' own
+    /// gradient estimate (whose one-sided support biases `total` high near a wall).
+    pub mean_profile: Vec<f64>,
     /// The streamwise momentum flux the pair forces carry across the plane at each bin
     /// centre ([`SphSystem::pair_shear_flux`]; turbulent channel, else empty): what the
     /// particles exchange, of which `total` is each particle's own estimate. The mean of
@@ -147,7 +153,13 @@ pub fn sample<const D: usize>(
     } else {
         (Vec::new(), [f64::NAN; 2])
     };
+    let mean_profile = if turb {
+        mean_profile_stress(scene, bins, sys, &col(0))
+    } else {
+        Vec::new()
+    };
     ProfileFrame {
+        mean_profile,
         viscous_error,
         particle_scale,
         pair,
@@ -162,6 +174,37 @@ pub fn sample<const D: usize>(
         u_star: us.map(|(s, n)| if n > 0 { s / n as f64 } else { f64::NAN }),
         bulk: bulk.0 / bulk.1.max(1) as f64,
     }
+}
+
+/// [`ProfileFrame::mean_profile`] of the bins' mean velocity `u`. The gradient is the
+/// difference of `u` across the neighbour bins in `ln z` (`z` the distance to the nearer
+/// wall, when the three bins lie on one side of the centreline): exact for the log law
+/// (a central difference is 20 % high in the second row) and second order elsewhere;
+/// central across the centreline; one-sided at the end bins.
+fn mean_profile_stress<const D: usize>(
+    scene: &Poiseuille,
+    bins: &Bins,
+    sys: &SphSystem<D>,
+    u: &[f64],
+) -> Vec<f64> {
+    let nb = bins.count;
+    let half = 0.5 * scene.width;
+    let y = |b: usize| (b as f64 + 0.5) * bins.width;
+    let z = |b: usize| y(b).min(scene.width - y(b));
+    (0..nb)
+        .map(|b| {
+            let (l, r) = (b.saturating_sub(1), (b + 1).min(nb - 1));
+            let one_side = (y(l) < half) == (y(r) < half);
+            let g = if one_side {
+                let dz_dy = if y(b) < half { 1.0 } else { -1.0 };
+                (u[r] - u[l]) / (z(b) * (z(r) / z(l)).ln()) * dz_dy
+            } else {
+                (u[r] - u[l]) / (y(r) - y(l))
+            };
+            let nu_t = sys.closure.nu_t([[0.0, g, 0.0], [0.0; 3], [0.0; 3]], z(b));
+            (scene.viscosity + nu_t) * g
+        })
+        .collect()
 }
 
 /// [`ProfileFrame::particle_scale`] of state `y` with the bins' mean velocity `u` and mean
@@ -235,6 +278,7 @@ pub fn quantities(turbulent: bool) -> Vec<(&'static str, Quantity)> {
             ("shear_stress/viscous", |f| &f.viscous),
             ("shear_stress/eddy", |f| &f.eddy),
             ("shear_stress/total", |f| &f.total),
+            ("shear_stress/mean_profile", |f| &f.mean_profile),
             ("shear_stress/pair_flux", |f| &f.pair),
             ("particle_scale/u_rms", |f| &f.particle_scale[0]),
             ("particle_scale/v_rms", |f| &f.particle_scale[1]),

@@ -126,6 +126,15 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     /// other than kick–drift–kick.
     fn drift(&mut self, t: f64, y: &[f64], a: &mut [f64]) {
         self.kick_rates(t, y, a);
+        if self.p.transport.is_some() {
+            // The positions and continuity move with the transport velocity, as in
+            // kick-drift-kick's drift (the pair pass gave them the particles' own).
+            let n = self.n();
+            let (pos, vel, rho) = self.unpack(y);
+            let (ax, rest) = a.split_at_mut(n * D);
+            let orho = &mut rest[n * D..n * D + n];
+            self.moving_rates(pos, vel, rho, ax, orho);
+        }
         if self.closure.langevin().is_none() {
             return;
         }
@@ -261,28 +270,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         let (orho, ow) = orho.split_at_mut(n);
         ow.iter_mut().for_each(|v| *v = 0.0);
         ou.iter_mut().for_each(|v| *v = 0.0);
-        // The transport velocity (`SphParams::transport`): the positions and the
-        // continuity equation move with it.
-        let transported = self
-            .p
-            .transport
-            .map(|(pt, tau)| self.transport_velocity(pos, vel, pt, tau));
-        let vel = transported.as_deref().unwrap_or(vel);
-        as_vectors_mut::<D>(ox).copy_from_slice(vel);
-        let this = &*self;
-        // With the slab's mean pressure no force reads the density: it stays rho_0.
-        let frozen = self.mean_pressure();
-        let (cells, kernel) = (&this.cells, &this.p.kernel);
-        if cells.has_pairs() {
-            this.density_pass(orho, vel, rho, frozen, |a| Kept { cells, a });
-        } else {
-            let around = |a| Search {
-                cells,
-                p: &pos[a],
-                kernel,
-            };
-            this.density_pass(orho, vel, rho, frozen, around);
-        }
+        self.moving_rates(pos, vel, rho, ox, orho);
     }
 
     fn after_step(&mut self, _t: f64, y: &mut [f64]) -> Result<(), StepError> {
