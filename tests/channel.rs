@@ -146,15 +146,11 @@ fn a_strong_density_diffusion_gets_a_step_it_is_stable_at() {
 }
 
 #[test]
-#[ignore = "long: Re = 10^6 to t = 5 s, 1.9e5 steps, 5 to 10 minutes"]
-fn high_reynolds_number_runs_to_five_seconds() {
-    // The hard case: no blow-up to t = 5 s (asserted inside).
-    high_reynolds_number_to("5", "0.5");
-}
-
-#[test]
-#[ignore = "long, and known to fail: at t = 5 s the profile is 1.8 % from the 1-D solution (kick-drift-kick; Heun 3.5 %), after the particle layers broke up (docs/validation.md)"]
+#[ignore = "long: Re = 10^6 to t = 5 s, 1.9e5 steps, about 3 minutes on one thread"]
 fn high_reynolds_number_keeps_the_one_percent_target_to_five_seconds() {
+    // The hard case: no blow-up to t = 5 s (asserted inside), and the profile
+    // within 1 % of the 1-D solution over 0.5-5 s: 0.72 % with the transport velocity
+    // (b9c7b51), 1.8 % with the background pressure in the momentum (docs/validation.md).
     let e = high_reynolds_number_to("5", "0.5");
     assert!(e < 0.01, "{e}");
 }
@@ -202,7 +198,9 @@ fn turbulent_channel_same_bits_on_one_and_two_threads_for_both_schemes() {
 /// force balance, and the wall pairs pass the wall stress (the stress wall function's
 /// `u*^2`) across the wall's plane. The default case, averaged over 0.5-1 s (over 0.1-0.2 s
 /// the near-wall flow is still adjusting from the 1-D profile: the flux there is 0.03 u*^2
-/// above the steady balance). Bound 0.02 u*^2: measured 0.007-0.008.
+/// above the steady balance). Bound 0.02 u*^2: measured 0.007-0.008 (0.006 with the
+/// transport velocity). The model's stress on the bins' mean profile is the force balance
+/// too, from the fourth row on (the first three follow the wall function).
 #[test]
 fn the_pair_forces_carry_the_force_balance_where_the_particles_estimate_overshoots() {
     let loaded = load(&[]);
@@ -248,6 +246,21 @@ fn the_pair_forces_carry_the_force_balance_where_the_particles_estimate_overshoo
     assert!(
         worst_estimate > 0.05,
         "the estimate's near-wall excess is gone: {worst_estimate}"
+    );
+    // The model's stress on the bins' mean profile, from the fourth row on: the mean
+    // profile's difference in ln z is exact for the log law, and errs at first order only
+    // across the kink the mixing length's cap (z = 0.2 e) puts in dU/dy: 0.017 there.
+    let mut worst_model = 0.0f64;
+    for (b, y) in bins.centres().iter().enumerate() {
+        if y.min(scene.width - y) < 3.0 * scene.dx {
+            continue;
+        }
+        let model = mean(&|f| f.mean_profile[b]) / u2;
+        worst_model = worst_model.max((model - (1.0 - y / e)).abs());
+    }
+    assert!(
+        worst_model < 0.025,
+        "the mean profile's model stress off the force balance by {worst_model}"
     );
 }
 
