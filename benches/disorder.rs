@@ -67,7 +67,12 @@ fn pressure_error(nx: usize, a: f64, seed: u64, with_background: bool) -> (f64, 
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let loaded = langevin_sph::run::load(
         &repo.join("ensembles").join("channel-mixing-length.toml"),
-        &[format!("scene.nx={nx}")],
+        // The background pressure in the momentum (the ensemble's transport velocity has
+        // none there).
+        &[
+            format!("scene.nx={nx}"),
+            "scene.background_pressure=0.002".into(),
+        ],
     )
     .expect("a shipped spec");
     let p = loaded.resolved.channel().clone();

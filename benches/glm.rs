@@ -48,9 +48,13 @@ fn main() {
     let only = args::word("--only");
     println!("pairs: {pairs} (ratio: median [min, max])");
     // The eddy-viscosity channel on kick-drift-kick, one member: the yardstick, run
-    // before each run of a case.
+    // before each run of a case. With the background pressure in the momentum, as the
+    // GLM's SPH has it (the ensemble's transport velocity, its default since b9c7b51, costs
+    // one more gather a drift, 0.82-0.88 of this speed: a yardstick with it would flatter
+    // every ratio).
     let mut sets: Vec<String> = short.iter().map(|s| s.to_string()).collect();
     sets.push("integrator.scheme=\"kick-drift-kick\"".into());
+    sets.push("scene.background_pressure=0.002".into());
     let ev_spec =
         langevin_sph::run::load(&dir.join("channel-mixing-length.toml"), &sets).expect("spec");
     let ev_speed = || {
