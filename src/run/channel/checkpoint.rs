@@ -114,27 +114,21 @@ pub fn push(f: &mut RunFile, s: &ChannelRecords, bins: usize) {
             })
             .collect(),
     ));
-    // The viscous operator's error (turbulent channel: `nb` bins; empty rows for a
-    // laminar one).
-    let ve = s.profiles.first().map_or(0, |p| p.viscous_error.len());
-    f.push(Dataset::f64(
-        "/channel/viscous_error",
-        vec![s.profiles.len(), ve],
-        s.profiles
-            .iter()
-            .flat_map(|p| p.viscous_error.iter().copied())
-            .collect(),
-    ));
-    // The model's stress on the mean profile (the same shape).
-    let mp = s.profiles.first().map_or(0, |p| p.mean_profile.len());
-    f.push(Dataset::f64(
-        "/channel/mean_profile_stress",
-        vec![s.profiles.len(), mp],
-        s.profiles
-            .iter()
-            .flat_map(|p| p.mean_profile.iter().copied())
-            .collect(),
-    ));
+    // Per bin (turbulent channel: `nb` bins; empty rows for a laminar one): the viscous
+    // operator's error and the model's stress on the mean profile.
+    let per_bin = |name: &str, get: fn(&ProfileFrame) -> &[f64]| {
+        let width = s.profiles.first().map_or(0, |p| get(p).len());
+        Dataset::f64(
+            name,
+            vec![s.profiles.len(), width],
+            s.profiles
+                .iter()
+                .flat_map(|p| get(p).iter().copied())
+                .collect(),
+        )
+    };
+    f.push(per_bin("/channel/viscous_error", |p| &p.viscous_error));
+    f.push(per_bin("/channel/mean_profile_stress", |p| &p.mean_profile));
 }
 
 pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
@@ -153,28 +147,18 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
         .map_err(|e| anyhow!("{shown}: channel/profiles: {e}"))?;
     let width = pd.shape().get(1).copied().unwrap_or(4);
     let nb = width.saturating_sub(4) / 6;
-    // Absent from a checkpoint written before it was recorded: NaN there.
-    let pair: Option<(usize, Vec<f64>)> = file.dataset("channel/pair_flux").ok().and_then(|d| {
-        let w = d.shape().get(1).copied().unwrap_or(0);
-        d.read_raw::<f64>().ok().map(|v| (w, v))
-    });
-    let scale: Option<(usize, Vec<f64>)> =
-        file.dataset("channel/particle_scale").ok().and_then(|d| {
+    // Each optional dataset with its row width; absent from a checkpoint written before
+    // it was recorded (NaN there).
+    let rows = |name: &str| -> Option<(usize, Vec<f64>)> {
+        file.dataset(name).ok().and_then(|d| {
             let w = d.shape().get(1).copied().unwrap_or(0);
             d.read_raw::<f64>().ok().map(|v| (w, v))
-        });
-    let viscous: Option<(usize, Vec<f64>)> =
-        file.dataset("channel/viscous_error").ok().and_then(|d| {
-            let w = d.shape().get(1).copied().unwrap_or(0);
-            d.read_raw::<f64>().ok().map(|v| (w, v))
-        });
-    let mean_profile: Option<(usize, Vec<f64>)> = file
-        .dataset("channel/mean_profile_stress")
-        .ok()
-        .and_then(|d| {
-            let w = d.shape().get(1).copied().unwrap_or(0);
-            d.read_raw::<f64>().ok().map(|v| (w, v))
-        });
+        })
+    };
+    let pair = rows("channel/pair_flux");
+    let scale = rows("channel/particle_scale");
+    let viscous = rows("channel/viscous_error");
+    let mean_profile = rows("channel/mean_profile_stress");
     let profiles = pd
         .read_raw::<f64>()?
         .chunks_exact(width.max(1))
@@ -200,22 +184,16 @@ pub fn read(file: &hdf5::File, shown: &str) -> Result<ChannelState> {
                 _ if pair.is_empty() => [Vec::new(), Vec::new(), Vec::new()],
                 _ => std::array::from_fn(|_| vec![f64::NAN; nb]),
             };
-            let viscous_error = match &viscous {
+            // One value a bin: empty for a laminar frame (no pair flux either), NaN where
+            // a checkpoint written before it was recorded lacks it.
+            let bin_row = |rows: &Option<(usize, Vec<f64>)>| match rows {
                 Some((w, p)) if *w == nb && p.len() >= (t + 1) * w => {
                     p[t * w..(t + 1) * w].to_vec()
                 }
                 _ if pair.is_empty() => Vec::new(),
-                // Absent from a checkpoint written before it was recorded: NaN there.
                 _ => vec![f64::NAN; nb],
             };
-            let mean_profile = match &mean_profile {
-                Some((w, p)) if *w == nb && p.len() >= (t + 1) * w => {
-                    p[t * w..(t + 1) * w].to_vec()
-                }
-                _ if pair.is_empty() => Vec::new(),
-                // Absent from a checkpoint written before it was recorded: NaN there.
-                _ => vec![f64::NAN; nb],
-            };
+            let (viscous_error, mean_profile) = (bin_row(&viscous), bin_row(&mean_profile));
             ProfileFrame {
                 mean_profile,
                 viscous_error,
