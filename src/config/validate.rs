@@ -267,10 +267,69 @@ fn model(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// A channel scene (`poiseuille`): its geometry and fluid, the turbulent channels' and
-/// the GLM's keys.
+/// A channel scene (`poiseuille`): its geometry and fluid, then the GLM's, the
+/// turbulent channels' or the laminar channel's keys, in that order (the first error
+/// found is the one reported).
 fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
     let (s, m, e) = (&spec.scene, &spec.model, &spec.ensemble);
+    channel_scene(c, spec)?;
+    let turbulent = m.variant != Variant::Laminar;
+    let glm = spec.glm_channel();
+    if glm {
+        glm_channel(c, spec)?;
+    } else {
+        for (key, given) in glm_keys(m) {
+            if given {
+                return Err(c.key(
+                    key,
+                    format!(
+                        "only used by the GLM on SPH particles (model.variant = {})",
+                        langevin_names(&[])
+                    ),
+                ));
+            }
+        }
+    }
+    if m.eddy_gradient.is_some() && m.variant != Variant::EddyViscosity {
+        return Err(c.key(
+            "model.eddy_gradient",
+            "only used by the eddy-viscosity channel (model.variant = \"eddy-viscosity\")",
+        ));
+    }
+    if s.viscous_form == Some(crate::choice::ViscousForm::MorrisCorrected)
+        && m.variant != Variant::EddyViscosity
+    {
+        return Err(c.range(
+            "scene.viscous_form",
+            "\"morris-corrected\"",
+            "`morris` or `monaghan` unless model.variant = \"eddy-viscosity\" (the correction is eq. 7's velocity gradient, which only the eddy-viscosity channel computes)",
+        ));
+    }
+    if turbulent {
+        turbulent_channel(c, spec, glm)?;
+    } else {
+        laminar_channel(c, spec)?;
+    }
+    if e.members != 1 && !glm {
+        let which = if turbulent {
+            "the eddy-viscosity model"
+        } else {
+            "a laminar scene"
+        };
+        return Err(c.range(
+            "ensemble.members",
+            e.members,
+            &format!("1 for {which} (no noise: every member would be the same)"),
+        ));
+    }
+    // What only the built scene decides (the wall function's first layer, a
+    // given dt against the scheme's stable step) is checked by `run::resolve`.
+    Ok(())
+}
+
+/// The channel's geometry, fluid and pressure keys.
+fn channel_scene(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
+    let (s, m) = (&spec.scene, &spec.model);
     c.count("scene.dimension", s.dimension, 2, 3)?;
     c.count("scene.nx", s.nx, 4, 4000)?;
     c.positive("scene.width", s.width)?;
@@ -315,232 +374,201 @@ fn channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             "give either scene.reynolds or scene.body_force, not both",
         ));
     }
-    let turbulent = m.variant != Variant::Laminar;
-    let glm = spec.glm_channel();
-    if glm {
-        if m.wall_function == Some(crate::choice::WallFunction::Paper)
-            && m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel
-        {
-            return Err(c.range(
-                "model.wall_function",
-                "\"paper\"",
-                &format!(
-                    "\"stress\" or \"reflection\" with model.mean = \"{}\" (the paper's boundary particles enter the kernel mean of eq. 16 as neighbours: use model.mean = \"kernel\")",
-                    m.mean.unwrap_or_default().name()
-                ),
-            ));
-        }
-        if m.nu_t.is_some() {
-            return Err(c.key(
-                "model.nu_t",
-                "not used by the GLM on SPH particles: nu_T of eq. 17 is always the mixing length's",
-            ));
-        }
-        langevin_constants(c, m)?;
-        if m.c0_clip == Some(true) && !matches!(m.c0, Some(C0Spec::Word(_))) {
-            return Err(c.range(
-                "model.c0_clip",
-                "true",
-                "false unless model.c0 = \"consistent\" (only eq. 14's C0 can fall below zero)",
-            ));
-        }
-        if m.epsilon == Some(crate::config::EpsFrom::LengthScale)
-            && m.k_from != Some(crate::config::KFrom::Particles)
-        {
-            return Err(c.range(
-                "model.epsilon",
-                "\"length-scale\"",
-                "\"mixing-length\" unless model.k_from = \"particles\" (the length-scale eps is built on the particles' k)",
-            ));
-        }
-        frequency(c, spec)?;
-        if m.pressure == Some(crate::config::PressureKind::Slab)
-            && m.mean != Some(crate::config::MeanKind::Slab)
-        {
-            return Err(c.range(
-                "model.pressure",
-                "\"slab\"",
-                &format!(
-                    "\"kernel\" with model.mean = \"{}\" (the slab pressure is built on the slab profile: set model.mean = \"slab\" too)",
-                    m.mean.unwrap_or_default().name()
-                ),
-            ));
-        }
-        if let Some(w) = m.cloud_width {
-            if m.pressure != Some(crate::config::PressureKind::Cloud) {
-                return Err(c.key(
-                    "model.cloud_width",
-                    "only used by the cloud's mean pressure (set model.pressure = \"cloud\")",
-                ));
-            }
-            if !(1.0..=4.0).contains(&w) {
-                return Err(c.range("model.cloud_width", w.to_string(), "1 to 4"));
-            }
-        }
-        if m.pressure == Some(crate::config::PressureKind::Cloud) {
-            let mean = m.mean.unwrap_or_default();
-            if mean == crate::config::MeanKind::Kernel {
-                return Err(c.range(
-                    "model.pressure",
-                    "\"cloud\"",
-                    "\"kernel\" with model.mean = \"kernel\" (the cloud's pressure couples the members: set model.mean = \"slab\" or \"ensemble-kernel\")",
-                ));
-            }
-            if m.wall_function != Some(crate::choice::WallFunction::Reflection) {
-                return Err(c.range(
-                    "model.pressure",
-                    "\"cloud\"",
-                    &format!(
-                        "\"kernel\" with model.wall_function = \"{}\" (the cloud is mirrored at the reflection planes: set model.wall_function = \"reflection\")",
-                        m.wall_function.unwrap_or_default().name()
-                    ),
-                ));
-            }
-        }
-        if m.wall_mean.is_some() && m.mean != Some(crate::config::MeanKind::Slab) {
-            return Err(c.key(
-                "model.wall_mean",
-                "only used by the slab mean (set model.mean = \"slab\")",
-            ));
-        }
-        if m.leave_one_out == Some(true) {
-            if m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel {
-                return Err(c.range(
-                    "model.leave_one_out",
-                    "true",
-                    &format!(
-                        "false with model.mean = \"{}\" (the leave-one-out fit replaces the kernel mean of eq. 16: use model.mean = \"kernel\")",
-                        m.mean.unwrap_or_default().name()
-                    ),
-                ));
-            }
-            if m.wall_function == Some(crate::choice::WallFunction::Paper) {
-                return Err(c.range(
-                    "model.leave_one_out",
-                    "true",
-                    "false with model.wall_function = \"paper\" (the paper's boundary particles enter eq. 16's mean, which the fit replaces): use \"stress\" or \"reflection\"",
-                ));
-            }
-        }
-        if m.conserve_momentum == Some(true) && spec.scheme() == crate::choice::Scheme::Exponential
-        {
-            return Err(c.range(
-                "model.conserve_momentum",
-                "true",
-                "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
-            ));
-        }
-        if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
-            return Err(c.range(
-                "ensemble.members",
-                e.members,
-                ">= 2 for model.mean = \"ensemble-kernel\" (it fits over every member's neighbours; one member's near a wall are too few for the fit, which stopped such a run at t = 0.1 s: use the kernel mean)",
-            ));
-        }
-    } else {
-        for (key, given) in glm_keys(m) {
-            if given {
-                return Err(c.key(
-                    key,
-                    format!(
-                        "only used by the GLM on SPH particles (model.variant = {})",
-                        langevin_names(&[])
-                    ),
-                ));
-            }
-        }
-    }
-    if m.eddy_gradient.is_some() && m.variant != Variant::EddyViscosity {
-        return Err(c.key(
-            "model.eddy_gradient",
-            "only used by the eddy-viscosity channel (model.variant = \"eddy-viscosity\")",
-        ));
-    }
-    if s.viscous_form == Some(crate::choice::ViscousForm::MorrisCorrected)
-        && m.variant != Variant::EddyViscosity
+    Ok(())
+}
+
+/// The GLM channel's model keys and their combinations.
+fn glm_channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
+    let (m, e) = (&spec.model, &spec.ensemble);
+    if m.wall_function == Some(crate::choice::WallFunction::Paper)
+        && m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel
     {
         return Err(c.range(
-            "scene.viscous_form",
-            "\"morris-corrected\"",
-            "`morris` or `monaghan` unless model.variant = \"eddy-viscosity\" (the correction is eq. 7's velocity gradient, which only the eddy-viscosity channel computes)",
+            "model.wall_function",
+            "\"paper\"",
+            &format!(
+                "\"stress\" or \"reflection\" with model.mean = \"{}\" (the paper's boundary particles enter the kernel mean of eq. 16 as neighbours: use model.mean = \"kernel\")",
+                m.mean.unwrap_or_default().name()
+            ),
         ));
     }
-    if turbulent {
-        if !glm && m.nu_t == Some(NuTSource::KEpsilon) {
-            return Err(c.range(
-                "model.nu_t",
-                "\"k-epsilon\"",
-                "\"mixing-length\" for scene kind `poiseuille` (eqs. 5-6)",
-            ));
-        }
-        if m.mixing_length.is_some() {
+    if m.nu_t.is_some() {
+        return Err(c.key(
+            "model.nu_t",
+            "not used by the GLM on SPH particles: nu_T of eq. 17 is always the mixing length's",
+        ));
+    }
+    langevin_constants(c, m)?;
+    if m.c0_clip == Some(true) && !matches!(m.c0, Some(C0Spec::Word(_))) {
+        return Err(c.range(
+            "model.c0_clip",
+            "true",
+            "false unless model.c0 = \"consistent\" (only eq. 14's C0 can fall below zero)",
+        ));
+    }
+    if m.epsilon == Some(crate::config::EpsFrom::LengthScale)
+        && m.k_from != Some(crate::config::KFrom::Particles)
+    {
+        return Err(c.range(
+            "model.epsilon",
+            "\"length-scale\"",
+            "\"mixing-length\" unless model.k_from = \"particles\" (the length-scale eps is built on the particles' k)",
+        ));
+    }
+    frequency(c, spec)?;
+    if m.pressure == Some(crate::config::PressureKind::Slab)
+        && m.mean != Some(crate::config::MeanKind::Slab)
+    {
+        return Err(c.range(
+            "model.pressure",
+            "\"slab\"",
+            &format!(
+                "\"kernel\" with model.mean = \"{}\" (the slab pressure is built on the slab profile: set model.mean = \"slab\" too)",
+                m.mean.unwrap_or_default().name()
+            ),
+        ));
+    }
+    if let Some(w) = m.cloud_width {
+        if m.pressure != Some(crate::config::PressureKind::Cloud) {
             return Err(c.key(
-                "model.mixing_length",
-                "not used by the channel: L_m = kappa min(z, model.mixing_length_cap e)",
+                "model.cloud_width",
+                "only used by the cloud's mean pressure (set model.pressure = \"cloud\")",
             ));
         }
-        c.within("model.kappa", m.kappa, 0.1, 1.0)?;
-        c.within("model.mixing_length_cap", m.mixing_length_cap, 0.01, 1.0)?;
-        if s.body_force.is_some_and(|f| f <= 0.0) {
+        if !(1.0..=4.0).contains(&w) {
+            return Err(c.range("model.cloud_width", w.to_string(), "1 to 4"));
+        }
+    }
+    if m.pressure == Some(crate::config::PressureKind::Cloud) {
+        let mean = m.mean.unwrap_or_default();
+        if mean == crate::config::MeanKind::Kernel {
             return Err(c.range(
-                "scene.body_force",
-                s.body_force.unwrap_or(0.0),
-                "> 0 for the turbulent channel",
+                "model.pressure",
+                "\"cloud\"",
+                "\"kernel\" with model.mean = \"kernel\" (the cloud's pressure couples the members: set model.mean = \"slab\" or \"ensemble-kernel\")",
             ));
         }
-        if s.dimension == Some(3) {
+        if m.wall_function != Some(crate::choice::WallFunction::Reflection) {
             return Err(c.range(
-                "scene.dimension",
-                3,
-                "2 for the turbulent channel (3-D is not validated)",
-            ));
-        }
-        if !glm && m.wall_function == Some(crate::choice::WallFunction::Reflection) {
-            return Err(c.range(
-                "model.wall_function",
-                "\"reflection\"",
-                "\"stress\" or \"paper\" for the eddy-viscosity channel (the reflection acts on the fluctuations the GLM's particles carry)",
-            ));
-        }
-    } else {
-        for (key, given) in [
-            ("model.kappa", m.kappa.is_some()),
-            ("model.mixing_length_cap", m.mixing_length_cap.is_some()),
-            ("model.wall_function", m.wall_function.is_some()),
-            ("scene.pair_viscosity", s.pair_viscosity.is_some()),
-        ] {
-            if given {
-                return Err(c.key(
-                    key,
-                    format!(
-                        "only used by the turbulent channels (model.variant = {})",
-                        langevin_names(&["eddy-viscosity"])
-                    ),
-                ));
-            }
-        }
-        if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
-            return Err(c.range(
-                "scene.initial",
-                "not \"rest\"",
-                "\"rest\" for the laminar channel (its reference, the Morris series, starts from rest)",
+                "model.pressure",
+                "\"cloud\"",
+                &format!(
+                    "\"kernel\" with model.wall_function = \"{}\" (the cloud is mirrored at the reflection planes: set model.wall_function = \"reflection\")",
+                    m.wall_function.unwrap_or_default().name()
+                ),
             ));
         }
     }
-    if e.members != 1 && !glm {
-        let which = if turbulent {
-            "the eddy-viscosity model"
-        } else {
-            "a laminar scene"
-        };
+    if m.wall_mean.is_some() && m.mean != Some(crate::config::MeanKind::Slab) {
+        return Err(c.key(
+            "model.wall_mean",
+            "only used by the slab mean (set model.mean = \"slab\")",
+        ));
+    }
+    if m.leave_one_out == Some(true) {
+        if m.mean.unwrap_or_default() != crate::config::MeanKind::Kernel {
+            return Err(c.range(
+                "model.leave_one_out",
+                "true",
+                &format!(
+                    "false with model.mean = \"{}\" (the leave-one-out fit replaces the kernel mean of eq. 16: use model.mean = \"kernel\")",
+                    m.mean.unwrap_or_default().name()
+                ),
+            ));
+        }
+        if m.wall_function == Some(crate::choice::WallFunction::Paper) {
+            return Err(c.range(
+                "model.leave_one_out",
+                "true",
+                "false with model.wall_function = \"paper\" (the paper's boundary particles enter eq. 16's mean, which the fit replaces): use \"stress\" or \"reflection\"",
+            ));
+        }
+    }
+    if m.conserve_momentum == Some(true) && spec.scheme() == crate::choice::Scheme::Exponential {
+        return Err(c.range(
+            "model.conserve_momentum",
+            "true",
+            "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
+        ));
+    }
+    if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
         return Err(c.range(
             "ensemble.members",
             e.members,
-            &format!("1 for {which} (no noise: every member would be the same)"),
+            ">= 2 for model.mean = \"ensemble-kernel\" (it fits over every member's neighbours; one member's near a wall are too few for the fit, which stopped such a run at t = 0.1 s: use the kernel mean)",
         ));
     }
-    // What only the built scene decides (the wall function's first layer, a
-    // given dt against the scheme's stable step) is checked by `run::resolve`.
+    Ok(())
+}
+
+/// The turbulent channels' keys (the GLM's and the eddy-viscosity one's).
+fn turbulent_channel(c: &Check, spec: &EnsembleSpec, glm: bool) -> Result<(), ConfigError> {
+    let (s, m) = (&spec.scene, &spec.model);
+    if !glm && m.nu_t == Some(NuTSource::KEpsilon) {
+        return Err(c.range(
+            "model.nu_t",
+            "\"k-epsilon\"",
+            "\"mixing-length\" for scene kind `poiseuille` (eqs. 5-6)",
+        ));
+    }
+    if m.mixing_length.is_some() {
+        return Err(c.key(
+            "model.mixing_length",
+            "not used by the channel: L_m = kappa min(z, model.mixing_length_cap e)",
+        ));
+    }
+    c.within("model.kappa", m.kappa, 0.1, 1.0)?;
+    c.within("model.mixing_length_cap", m.mixing_length_cap, 0.01, 1.0)?;
+    if s.body_force.is_some_and(|f| f <= 0.0) {
+        return Err(c.range(
+            "scene.body_force",
+            s.body_force.unwrap_or(0.0),
+            "> 0 for the turbulent channel",
+        ));
+    }
+    if s.dimension == Some(3) {
+        return Err(c.range(
+            "scene.dimension",
+            3,
+            "2 for the turbulent channel (3-D is not validated)",
+        ));
+    }
+    if !glm && m.wall_function == Some(crate::choice::WallFunction::Reflection) {
+        return Err(c.range(
+            "model.wall_function",
+            "\"reflection\"",
+            "\"stress\" or \"paper\" for the eddy-viscosity channel (the reflection acts on the fluctuations the GLM's particles carry)",
+        ));
+    }
+    Ok(())
+}
+
+/// The laminar channel: no turbulence model's keys, and its start from rest.
+fn laminar_channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
+    let (s, m) = (&spec.scene, &spec.model);
+    for (key, given) in [
+        ("model.kappa", m.kappa.is_some()),
+        ("model.mixing_length_cap", m.mixing_length_cap.is_some()),
+        ("model.wall_function", m.wall_function.is_some()),
+        ("scene.pair_viscosity", s.pair_viscosity.is_some()),
+    ] {
+        if given {
+            return Err(c.key(
+                key,
+                format!(
+                    "only used by the turbulent channels (model.variant = {})",
+                    langevin_names(&["eddy-viscosity"])
+                ),
+            ));
+        }
+    }
+    if s.initial.is_some_and(|i| i != InitialProfile::Rest) {
+        return Err(c.range(
+            "scene.initial",
+            "not \"rest\"",
+            "\"rest\" for the laminar channel (its reference, the Morris series, starts from rest)",
+        ));
+    }
     Ok(())
 }
 
