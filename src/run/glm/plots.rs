@@ -13,20 +13,34 @@ use crate::run::channel::plots::{log_law_line, wall_units_line};
 use anyhow::Result;
 use std::path::Path;
 
-/// The three figures of `st`'s time average (none without one).
+/// What the averaged run's figures share: the run, its time average, u* and the lower
+/// half's bins, the variant's name and the SE note of the legends, the DNS.
+struct View<'a> {
+    r: &'a GlmRun,
+    st: &'a Statistics,
+    av: &'a super::statistics::Averaged,
+    s: &'a super::statistics::Summary,
+    us: f64,
+    nu: f64,
+    half: f64,
+    centres: Vec<f64>,
+    lower: Vec<usize>,
+    m: usize,
+    variant: String,
+    se_note: String,
+    dns: Vec<crate::io::dns::DnsPoint>,
+}
+
+/// The figures of `st`'s time average (none without one).
 pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
     let Some(av) = &st.average else {
         return Ok(());
     };
-    let (bins, a, s, implied, glm_1d) = (&st.bins, &av.a, &av.s, &st.implied, &st.glm_1d);
     let t = r.scene.turbulent.as_ref().expect("turbulent scene");
-    let rf = &t.reference;
-    let nu = rf.nu;
-    let us = s.u_star_force_balance;
     let half = 0.5 * r.scene.width;
-    let centres = bins.centres();
-    let lower: Vec<usize> = (0..bins.count).filter(|&b| centres[b] < half).collect();
-    let m = a.members.len();
+    let centres = st.bins.centres();
+    let lower: Vec<usize> = (0..st.bins.count).filter(|&b| centres[b] < half).collect();
+    let m = av.a.members.len();
     let variant = r
         .scene
         .langevin
@@ -50,7 +64,50 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
     } else {
         "1 member, no SE".into()
     };
-    let dns = crate::io::dns::channel_590();
+    let v = View {
+        r,
+        st,
+        av,
+        s: &av.s,
+        us: av.s.u_star_force_balance,
+        nu: t.reference.nu,
+        half,
+        centres,
+        lower,
+        m,
+        variant,
+        se_note,
+        dns: crate::io::dns::channel_590(),
+    };
+    profiles(&v, out)?;
+    reynolds_stress(&v, out)?;
+    energy_budget(r, st, &v.variant, out)?;
+    particles(r, st, &v.variant, out)?;
+    shear_stress(&v, out)
+}
+
+/// `profiles.png`, the paper's Fig. 3: U+ against y+ (lower half) with the log law, the
+/// 1-D mixing-length solution, the GLM closure's implied 1-D channel and the DNS.
+fn profiles(v: &View, out: &Path) -> Result<()> {
+    let View {
+        r,
+        av,
+        s,
+        us,
+        nu,
+        half,
+        m,
+        ..
+    } = *v;
+    let (centres, lower, dns) = (&v.centres, &v.lower, &v.dns);
+    let (variant, se_note) = (&v.variant, &v.se_note);
+    let (a, implied, glm_1d) = (&av.a, &v.st.implied, &v.st.glm_1d);
+    let rf = &r
+        .scene
+        .turbulent
+        .as_ref()
+        .expect("turbulent scene")
+        .reference;
     // Fig. 3.
     let mut glm = Series::markers(
         format!("GLM, t = {:.2}-{:.2} s ({se_note})", a.from, a.to),
@@ -115,7 +172,29 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
         .into_iter()
         .flatten()
         .collect::<Vec<_>>(),
-    )?;
+    )
+}
+
+/// `reynolds_stress.png`: the particles' stresses in wall units with 3-SE bars, the
+/// eddy-viscosity model's `2k/3` and `nu_T dU/dy`, the DNS.
+fn reynolds_stress(v: &View, out: &Path) -> Result<()> {
+    let View {
+        r,
+        av,
+        us,
+        nu,
+        half,
+        m,
+        ..
+    } = *v;
+    let (centres, lower, dns) = (&v.centres, &v.lower, &v.dns);
+    let (variant, se_note) = (&v.variant, &v.se_note);
+    let rf = &r
+        .scene
+        .turbulent
+        .as_ref()
+        .expect("turbulent scene")
+        .reference;
     // Reynolds stresses in wall units against y+ (lower half), as the README's table
     // compares them: the DNS (Re_tau = 587) in its inner layer at equal y+ (up to
     // y+ = 0.2 Re_tau of the DNS, from just below the first bin: its near-wall peak is
@@ -217,7 +296,14 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
             legend: Legend::Right,
         },
         &series,
-    )?;
+    )
+}
+
+/// `shear_stress.png`: the budget against `u*^2 (1 - y/e)`.
+fn shear_stress(v: &View, out: &Path) -> Result<()> {
+    let View { r, s, us, .. } = *v;
+    let centres = &v.centres;
+    let u2 = us * us;
     // The shear-stress budget; the wall's share only where the wall has pair forces.
     let w = r.scene.width;
     // (height in mm, stress in u*^2) at the bin centres.
@@ -261,8 +347,6 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
             .shaped(Shape::Diamond),
         );
     }
-    energy_budget(r, st, &variant, out)?;
-    particles(r, st, &variant, out)?;
     plot(
         &out.join("shear_stress.png"),
         &Figure {
