@@ -6,10 +6,12 @@
 //! `particles.png` (what the paper's Fig. 3 plots: each particle's `u` and `<u>` of the
 //! first stored member against y+ at the last output).
 
-use super::statistics::Statistics;
+use super::statistics::{Averaged, Statistics};
 use super::GlmRun;
+use crate::io::dns::DnsPoint;
 use crate::io::plot::{plot, Figure, Legend, Series, Shape};
 use crate::run::channel::plots::{log_law_line, wall_units_line};
+use crate::scene::mixing_length::MixingLengthChannel;
 use anyhow::Result;
 use std::path::Path;
 
@@ -18,7 +20,9 @@ use std::path::Path;
 struct View<'a> {
     r: &'a GlmRun,
     st: &'a Statistics,
-    av: &'a super::statistics::Averaged,
+    av: &'a Averaged,
+    /// The 1-D mixing-length channel of the run's reference.
+    rf: &'a MixingLengthChannel,
     s: &'a super::statistics::Summary,
     us: f64,
     nu: f64,
@@ -28,7 +32,24 @@ struct View<'a> {
     m: usize,
     variant: String,
     se_note: String,
-    dns: Vec<crate::io::dns::DnsPoint>,
+    dns: Vec<DnsPoint>,
+}
+
+impl<'a> View<'a> {
+    /// The run, its average, u*, nu, the half width and the member count.
+    fn scalars(&self) -> (&'a GlmRun, &'a Averaged, f64, f64, f64, usize) {
+        (self.r, self.av, self.us, self.nu, self.half, self.m)
+    }
+    /// The bin centres, the lower half's bins, the DNS, the variant and the SE note.
+    fn lists(&self) -> (&[f64], &[usize], &[DnsPoint], &str, &str) {
+        (
+            &self.centres,
+            &self.lower,
+            &self.dns,
+            &self.variant,
+            &self.se_note,
+        )
+    }
 }
 
 /// The figures of `st`'s time average (none without one).
@@ -71,6 +92,7 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
         s: &av.s,
         us: av.s.u_star_force_balance,
         nu: t.reference.nu,
+        rf: &t.reference,
         half,
         centres,
         lower,
@@ -89,25 +111,11 @@ pub fn all(r: &GlmRun, st: &Statistics, out: &Path) -> Result<()> {
 /// `profiles.png`, the paper's Fig. 3: U+ against y+ (lower half) with the log law, the
 /// 1-D mixing-length solution, the GLM closure's implied 1-D channel and the DNS.
 fn profiles(v: &View, out: &Path) -> Result<()> {
-    let View {
-        r,
-        av,
-        s,
-        us,
-        nu,
-        half,
-        m,
-        ..
-    } = *v;
-    let (centres, lower, dns) = (&v.centres, &v.lower, &v.dns);
-    let (variant, se_note) = (&v.variant, &v.se_note);
+    let (r, av, us, nu, half, m) = v.scalars();
+    let s = v.s;
+    let (centres, lower, dns, variant, se_note) = v.lists();
     let (a, implied, glm_1d) = (&av.a, &v.st.implied, &v.st.glm_1d);
-    let rf = &r
-        .scene
-        .turbulent
-        .as_ref()
-        .expect("turbulent scene")
-        .reference;
+    let rf = v.rf;
     // Fig. 3.
     let mut glm = Series::markers(
         format!("GLM, t = {:.2}-{:.2} s ({se_note})", a.from, a.to),
@@ -178,23 +186,9 @@ fn profiles(v: &View, out: &Path) -> Result<()> {
 /// `reynolds_stress.png`: the particles' stresses in wall units with 3-SE bars, the
 /// eddy-viscosity model's `2k/3` and `nu_T dU/dy`, the DNS.
 fn reynolds_stress(v: &View, out: &Path) -> Result<()> {
-    let View {
-        r,
-        av,
-        us,
-        nu,
-        half,
-        m,
-        ..
-    } = *v;
-    let (centres, lower, dns) = (&v.centres, &v.lower, &v.dns);
-    let (variant, se_note) = (&v.variant, &v.se_note);
-    let rf = &r
-        .scene
-        .turbulent
-        .as_ref()
-        .expect("turbulent scene")
-        .reference;
+    let (r, av, us, nu, half, m) = v.scalars();
+    let (centres, lower, dns, variant, se_note) = v.lists();
+    let rf = v.rf;
     // Reynolds stresses in wall units against y+ (lower half), as the README's table
     // compares them: the DNS (Re_tau = 587) in its inner layer at equal y+ (up to
     // y+ = 0.2 Re_tau of the DNS, from just below the first bin: its near-wall peak is
