@@ -248,8 +248,9 @@ fn the_pair_forces_carry_the_force_balance_where_the_particles_estimate_overshoo
         "the estimate's near-wall excess is gone: {worst_estimate}"
     );
     // The model's stress on the bins' mean profile, from the fourth row on: the mean
-    // profile's difference in ln z is exact for the log law, and errs at first order only
-    // across the kink the mixing length's cap (z = 0.2 e) puts in dU/dy: 0.017 there.
+    // profile's difference in ln z is exact for the log law and second order elsewhere
+    // (below 0.003 u*^2 from 0.4 e to 0.9 e); the largest, 0.017 at 0.275 e, is the SPH
+    // profile's own slope there, where the viscous operator errs most on the exact profile.
     let mut worst_model = 0.0f64;
     for (b, y) in bins.centres().iter().enumerate() {
         if y.min(scene.width - y) < 3.0 * scene.dx {

@@ -101,7 +101,8 @@ pub struct SceneSpec {
     /// The transport-velocity formulation (Adami, Hu & Adams 2013): the background
     /// pressure, as a fraction of `rho_0 c_0^2`, acts on the particles' transport velocity
     /// only (their positions and the continuity equation), not on their momentum, whose
-    /// background pressure is then zero. Kick-drift-kick; channels without the GLM.
+    /// background pressure is then zero. Laminar and eddy-viscosity channels, every
+    /// scheme (the push lasts half the step).
     pub transport_pressure: Option<f64>,
     /// delta of the delta-SPH density diffusion (Molteni & Colagrossi 2009); default 0
     /// laminar, 0.1 turbulent.

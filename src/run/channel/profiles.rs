@@ -22,7 +22,8 @@ pub struct ProfileFrame {
     /// nu_T(dU/dy, z)) dU/dy` with `dU/dy` the bin means' difference in `ln z`
     /// ([`mean_profile_stress`]) and the closure's `nu_T` at the bin centre's wall
     /// distance: what the model asks the flow to carry, free of the particles' own
-    /// gradient estimate (whose one-sided support biases `total` high near a wall).
+    /// gradient estimate (eq. 7 over its fluid neighbours, which reads the curved profile
+    /// steep near a wall: `total` is 0.06-0.12 u*^2 high in the first five rows at nx = 40).
     pub mean_profile: Vec<f64>,
     /// The streamwise momentum flux the pair forces carry across the plane at each bin
     /// centre ([`SphSystem::pair_shear_flux`]; turbulent channel, else empty): what the

@@ -71,10 +71,12 @@ pub struct SphParams<const D: usize> {
     /// (`model.eddy_gradient = "slab"`; None: each particle's own, eq. 7).
     pub eddy_slab: Option<f64>,
     /// The transport-velocity formulation (Adami, Hu & Adams 2013): `(p_t, tau)`, the
-    /// background pressure that moves the particles and half the step. The drift of
-    /// kick-drift-kick moves each fluid particle, and its continuity equation, with `u +
-    /// tau a_t`, `a_t = -(2 p_t / rho_0^2) m sum_b grad W_ab`; the momentum equation has
-    /// no background pressure (Adami's extra stress `rho u (u_t - u)` is left out).
+    /// background pressure that moves the particles and half the step (set by the runner
+    /// from the resolved step; 0, no push, until then). The positions' drift of every
+    /// scheme moves each fluid particle, and its continuity equation, with `u + tau a_t`,
+    /// `a_t = -(2 p_t / rho_0^2) m sum_b grad W_ab` (`SphSystem::moving_rates`); the
+    /// momentum equation has no background pressure (Adami's extra stress `rho u (u_t -
+    /// u)` is left out).
     pub transport: Option<(f64, f64)>,
     pub body_force: [f64; D],
     /// Particle mass (uniform).
