@@ -37,7 +37,7 @@ pub enum KeepAt {
 
 /// One chunk of particles' kept pairs: `code[start[i]..start[i + 1]]` (and the same range
 /// of `grad`) are the pairs of the chunk's `i`-th particle.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct PairChunk {
     start: Vec<u32>,
     code: Vec<u32>,
@@ -70,6 +70,8 @@ pub struct CellList<const D: usize> {
     weights: bool,
     /// Where each particle stands in `sorted` (kept with the pairs).
     slot_of: Vec<u32>,
+    /// Each particle's cell at the last build (what the counting sort sorted by).
+    cell_of: Vec<u32>,
     chunks: Vec<PairChunk>,
     /// The kept pairs belong to the last build.
     kept: bool,
@@ -99,6 +101,7 @@ impl<const D: usize> CellList<D> {
             keep_at: KeepAt::Build,
             weights: false,
             slot_of: Vec::new(),
+            cell_of: Vec::new(),
             chunks: Vec::new(),
             kept: false,
             images: std::array::from_fn(|d| {
@@ -189,8 +192,14 @@ impl<const D: usize> CellList<D> {
         self.radius
     }
 
-    /// Sort the particles into cells: O(N) counting sort.
+    /// Sort the particles into cells: O(N) counting sort. Where the kept pairs of the last
+    /// build are current but for a few particles that moved within their cells (a wall's
+    /// reflection after a step), only the chunks whose pairs can have changed are
+    /// searched again ([`Self::update_moved`]): the same pairs, bit for bit, as a full build.
     pub fn build(&mut self, pos: &[[f64; D]]) {
+        if self.update_moved(pos) {
+            return;
+        }
         for d in 0..D {
             match self.period[d] {
                 Some(l) => {
@@ -217,7 +226,9 @@ impl<const D: usize> CellList<D> {
         let total: usize = self.ncell.iter().product();
         self.cell_start.clear();
         self.cell_start.resize(total + 1, 0);
-        let cells: Vec<u32> = pos.iter().map(|p| self.cell_index(p) as u32).collect();
+        let mut cells = std::mem::take(&mut self.cell_of);
+        cells.clear();
+        cells.extend(pos.iter().map(|p| self.cell_index(p) as u32));
         for &c in &cells {
             self.cell_start[c as usize + 1] += 1;
         }
@@ -235,11 +246,83 @@ impl<const D: usize> CellList<D> {
             self.spos[*slot as usize] = self.wrap(&pos[i]);
             *slot += 1;
         }
+        self.cell_of = cells;
         self.fast_images = (0..D).all(|d| self.period[d].is_none() || self.ncell[d] >= 3);
         self.kept = false;
         if !self.keep.is_empty() && self.keep_at == KeepAt::Build {
             self.record_pairs();
         }
+    }
+
+    /// The build at `pos` when it can reuse the last one's: pairs kept at the build
+    /// ([`KeepAt::Build`]) and current, the same extent in every bounded direction, every
+    /// particle in its former cell (so the counting sort's order is the former one) and
+    /// at most one in 64 moved. The moved particles' sorted positions are replaced and
+    /// every chunk holding a moved particle, or a particle within the radius of a moved
+    /// one's former or new position, is recorded again: a pair changes only where one of
+    /// its particles moved, and a chunk's record reads nothing else. `false` (nothing
+    /// changed) where a full build is needed.
+    fn update_moved(&mut self, pos: &[[f64; D]]) -> bool {
+        if !(self.kept && self.keep_at == KeepAt::Build && self.spos.len() == pos.len()) {
+            return false;
+        }
+        for d in 0..D {
+            if self.period[d].is_none() {
+                let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
+                for p in pos {
+                    mn = mn.min(p[d]);
+                    mx = mx.max(p[d]);
+                }
+                let ncell = ((mx - mn) / self.radius).floor() as usize + 1;
+                if !(mn.is_finite() && mn == self.lo[d] && ncell == self.ncell[d]) {
+                    return false;
+                }
+            }
+        }
+        let limit = pos.len() / 64;
+        let mut moved: Vec<(usize, [f64; D])> = Vec::new();
+        for (k, &i) in self.sorted.iter().enumerate() {
+            let w = self.wrap(&pos[i as usize]);
+            if w == self.spos[k] {
+                continue;
+            }
+            if self.cell_index(&pos[i as usize]) as u32 != self.cell_of[i as usize]
+                || moved.len() == limit
+            {
+                return false;
+            }
+            moved.push((k, w));
+        }
+        if moved.is_empty() {
+            return true;
+        }
+        let mut stale = vec![false; self.chunks.len()];
+        for &(k, w) in &moved {
+            let old = std::mem::replace(&mut self.spos[k], w);
+            stale[self.sorted[k] as usize / CHUNK] = true;
+            for p in [old, w] {
+                // Every slot near either position, the moved ones' new positions counted.
+                self.visit(&p, |j, _, _, _| {
+                    stale[self.sorted[j] as usize / CHUNK] = true
+                });
+            }
+        }
+        let n = self.sorted.len();
+        let mut chunks = std::mem::take(&mut self.chunks);
+        let kernel = self.kernel.expect("kept pairs have a kernel");
+        let this = &*self;
+        for (c, ch) in chunks.iter_mut().enumerate().filter(|(c, _)| stale[*c]) {
+            ch.clear();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                if this.keep[i] {
+                    ch.record(this, i, &kernel, |_, _, _, _| {});
+                } else {
+                    ch.skip();
+                }
+            }
+        }
+        self.chunks = chunks;
+        true
     }
 
     /// `slot_of` for the kept pairs, and as many chunks as they need.
@@ -716,6 +799,55 @@ mod tests {
             cl.build(&moved);
             assert_eq!(cl.has_pairs(), at == KeepAt::Build);
         }
+    }
+
+    /// A build after a few particles moved within their cells (as a wall's reflection
+    /// moves them) keeps what a full build would: the same sorted positions and the same
+    /// kept pairs, bit for bit; a particle that changes cell makes it a full build.
+    fn a_few_moved_particles_give_the_full_builds_pairs<const D: usize>(
+        period: [Option<f64>; D],
+        radius: f64,
+    ) {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let n = 900;
+        let pos: Vec<[f64; D]> = (0..n)
+            .map(|_| std::array::from_fn(|d| rng.random_range(0.0..1.0) * period[d].unwrap_or(0.7)))
+            .collect();
+        let kernel = crate::sph::Kernel::new(crate::sph::KernelKind::WendlandC2, radius / 2.0, D);
+        let keep: Vec<bool> = (0..n).map(|i| i % 7 != 0).collect();
+        let mut cl = CellList::new(radius, [0.0; D], period);
+        cl.keep_pairs(keep.clone(), kernel, KeepAt::Build);
+        cl.keep_weights();
+        cl.build(&pos);
+        let mut moved = pos.clone();
+        for step in 0..4 {
+            // Small moves of a few particles (one of them, in the last round, across a
+            // periodic boundary or out of its cell).
+            for _ in 0..5 {
+                let i = rng.random_range(0..n);
+                for d in 0..D {
+                    moved[i][d] += rng.random_range(-1e-4..1e-4);
+                }
+            }
+            if step == 3 {
+                moved[3][0] += 0.5 * radius;
+            }
+            cl.build(&moved);
+            let mut full = CellList::new(radius, [0.0; D], period);
+            full.keep_pairs(keep.clone(), kernel, KeepAt::Build);
+            full.keep_weights();
+            full.build(&moved);
+            assert_eq!(cl.sorted, full.sorted, "step {step}");
+            assert_eq!(cl.spos, full.spos, "step {step}");
+            assert_eq!(cl.chunks, full.chunks, "step {step}");
+            assert!(cl.has_pairs() && cl.is_built_at(&moved));
+        }
+    }
+
+    #[test]
+    fn a_few_moved_particles_give_the_full_builds_pairs_in_2d_and_3d() {
+        a_few_moved_particles_give_the_full_builds_pairs::<2>([Some(1.0), None], 0.13);
+        a_few_moved_particles_give_the_full_builds_pairs::<3>([Some(1.0), Some(0.8), None], 0.21);
     }
 
     #[test]
