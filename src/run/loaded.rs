@@ -24,6 +24,10 @@ pub struct Loaded {
     /// What the command line changed beyond its own keys, for `check` and `run` to say.
     pub notes: Vec<String>,
     pub resolved: Resolved,
+    /// What this build makes of the configuration ([`crate::run::effective`]), computed
+    /// once here: the attribute every run file and checkpoint stores, and what `resume`
+    /// holds a checkpoint's against.
+    pub effective: serde_json::Value,
     parsed: Parsed,
 }
 
@@ -155,14 +159,17 @@ pub fn resolve(parsed: Parsed) -> Result<Loaded, ConfigError> {
         checkpoint_every: spec.output.checkpoint_every,
         noise_refine: spec.noise_refine(),
     };
-    Ok(Loaded {
+    let mut loaded = Loaded {
         path: parsed.path.clone(),
         toml: parsed.toml.clone(),
         spec: parsed.spec.clone(),
         notes: parsed.notes.clone(),
         resolved,
+        effective: serde_json::Value::Null,
         parsed,
-    })
+    };
+    loaded.effective = crate::run::effective(&loaded);
+    Ok(loaded)
 }
 
 /// Load, validate and resolve an ensemble spec with `--set` overrides.

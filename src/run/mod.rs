@@ -137,11 +137,11 @@ pub fn effective(loaded: &Loaded) -> serde_json::Value {
 }
 
 /// A result or checkpoint file of `scene` for `loaded`: its resolved configuration and what
-/// this build made of it ([`effective`]) as root attributes.
+/// this build made of it ([`Loaded::effective`], resolved once) as root attributes.
 pub fn run_file(loaded: &Loaded, scene: &str) -> crate::io::RunFile {
     let mut f = crate::io::RunFile::new(&loaded.toml, scene, loaded.resolved.ensemble.seed);
     f.string_attrs
-        .push(("effective".into(), effective(loaded).to_string()));
+        .push(("effective".into(), loaded.effective.to_string()));
     f
 }
 
@@ -293,7 +293,7 @@ pub fn resumable(
     };
     let stored: serde_json::Value = serde_json::from_str(&stored)
         .map_err(|e| anyhow!("{shown}: attribute `effective`: {e}"))?;
-    if let Some(d) = first_difference(&stored, &effective(&loaded), "") {
+    if let Some(d) = first_difference(&stored, &loaded.effective, "") {
         bail!(
             "{shown}: this build resolves the run's configuration differently from the one that wrote the checkpoint ({}): continue it with that build, or re-run",
             d.trim_start_matches('.')
