@@ -300,6 +300,15 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
             ][..],
             "the bin means couple them",
         ),
+        // Each member's drift mean taken out where the mean is the ensemble's: refused.
+        (
+            &["model.conserve_momentum=true", "model.mean=slab"][..],
+            "each member's own mean",
+        ),
+        (
+            &["model.conserve_momentum=true", "model.mean=ensemble-kernel"][..],
+            "each member's own mean",
+        ),
         // The cloud's mean pressure couples the members and mirrors at the reflection.
         (
             &["model.pressure=cloud"][..],

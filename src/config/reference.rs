@@ -117,7 +117,7 @@ pub const KEYS: &[Key] = keys![
     ("model.cloud_width", "GLM channel", "", "1", "1 to 4; needs pressure = `cloud`", "the cloud pressure's smoothing length over the SPH one: the kernel of the mean density and its gradient over every member's particles"),
     ("model.leave_one_out", "GLM channel", "", "false", "true, false; needs mean = `kernel`, not wall_function = `paper`", "<u> and grad <u> from the kernel-weighted linear fit over a particle's neighbours without itself (no own weight, first-order consistent at the wall), the stress over the same neighbours, instead of eq. 16"),
     ("model.wall_mean", "GLM channel", "", "`clamp`", "`clamp`, `log-law`; needs mean = `slab`", "the slab profile below the first bin centre: the first centre's values held, or the log law through the two outer centres"),
-    ("model.conserve_momentum", "GLM channel", "", "false", "true, false; not with scheme `exponential`", "take each bin's mean of the Langevin drift G (u - <u>) out of its particles' (per member): the mean operator leaves no momentum"),
+    ("model.conserve_momentum", "GLM channel", "", "false", "true, false; with mean `kernel` only (its mean is each member's own); not with scheme `exponential`", "take each bin's mean of the Langevin drift G (u - <u>) out of its particles' (per member): the mean operator leaves no momentum"),
     ("model.c0_clip", "GLM channel", "", "false", "true, false; true needs c0 = `consistent`", "clip eq. 14's C0 at zero where P/eps < -(C1 - 1)/C2, counting the clipped particles, instead of stopping the run"),
     // [time]
     ("time.end", "all", "s", "required", "> 0", "simulated end time"),

@@ -491,6 +491,22 @@ fn glm_channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
         ));
     }
+    if m.conserve_momentum == Some(true)
+        && matches!(
+            m.mean,
+            Some(crate::config::MeanKind::Slab | crate::config::MeanKind::EnsembleKernel)
+        )
+    {
+        // Taken out of each member's particles, the drift's bin mean would leave each
+        // member's bin-mean deviation from the ensemble's mean unrelaxed by G: with the slab
+        // mean at Re_tau = 2000 (nx = 20, 8 members) the members' bin-mean w spread 0.044
+        // m/s, against 0.005-0.009 without, and k doubled.
+        return Err(c.range(
+            "model.conserve_momentum",
+            "true",
+            "false with model.mean = \"slab\" or \"ensemble-kernel\" (their mean is the ensemble's, so the momentum to conserve is each bin's over every member; the drift's mean taken out of one member's particles leaves that member's bin-mean departure from the ensemble's mean unrelaxed by G): use model.mean = \"kernel\" (each member's own mean)",
+        ));
+    }
     if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {
         return Err(c.range(
             "ensemble.members",
