@@ -76,9 +76,10 @@ fn main() {
     };
     // Issue 21 part 2's estimator options on the paper's and the PDF case.
     let self_consistent: &[&str] = &["model.conserve_momentum=true", "model.leave_one_out=true"];
-    // The slab's mean is the ensemble's: a member's drift is not made to conserve its
-    // own bins (refused; see `model.conserve_momentum`).
-    let pdf_consistent: &[&str] = &["model.wall_mean=\"log-law\""];
+    let pdf_consistent: &[&str] = &[
+        "model.conserve_momentum=true",
+        "model.wall_mean=\"log-law\"",
+    ];
     for (name, mean, members, extra) in [
         ("GLM, kernel mean", "kernel", 1, &[][..]),
         ("GLM, kernel mean", "kernel", 4, &[]),
@@ -101,7 +102,7 @@ fn main() {
             ],
         ),
         (
-            "GLM, slab + pressure, log-law wall mean",
+            "GLM, slab + pressure, conserving + log-law",
             "slab-pressure",
             4,
             pdf_consistent,

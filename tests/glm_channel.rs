@@ -300,14 +300,14 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
             ][..],
             "the bin means couple them",
         ),
-        // Each member's drift mean taken out where the mean is the ensemble's: refused.
+        // A bin's momentum is the ensemble's where the mean is: only the splitting sums it.
         (
-            &["model.conserve_momentum=true", "model.mean=slab"][..],
-            "each member's own mean",
-        ),
-        (
-            &["model.conserve_momentum=true", "model.mean=ensemble-kernel"][..],
-            "each member's own mean",
+            &[
+                "model.conserve_momentum=true",
+                "model.mean=slab",
+                "integrator.scheme=weak2",
+            ][..],
+            "which only the splitting's O step sums",
         ),
         // The cloud's mean pressure couples the members and mirrors at the reflection.
         (

@@ -256,3 +256,135 @@ fn a_failing_member_is_named_and_every_begun_step_is_dropped() {
         assert!(members.iter().all(|m| m.y[0] == heun), "{stage:?}");
     }
 }
+
+/// Particles whose velocities relax under `du = -gamma u dt` (no noise) about a mean of
+/// zero (the ensemble's, as a coupled mean gives it), all in one conserving group: the O
+/// step of `OuBlocks` with `shared` groups.
+struct Relaxing {
+    particles: usize,
+    blocks: langevin_sph::sde::split::OuBlocks,
+}
+
+const GAMMA: f64 = 2.0;
+
+impl Relaxing {
+    fn new(particles: usize, shared: bool) -> Self {
+        let n = 3 * particles;
+        let blocks = langevin_sph::sde::split::OuBlocks {
+            comps: (0..particles)
+                .map(|i| [n + 3 * i, n + 3 * i + 1, n + 3 * i + 2])
+                .collect(),
+            mean: vec![[0.0; 3]; particles],
+            g: vec![[[-GAMMA, 0.0, 0.0], [0.0, -GAMMA, 0.0], [0.0, 0.0, -GAMMA]]; particles],
+            q: vec![0.0; particles],
+            xi_at: (0..particles).map(|i| 3 * i).collect(),
+            grain: 1,
+            group: vec![0; particles],
+            groups: 1,
+            shared,
+            feller: Default::default(),
+        };
+        Self { particles, blocks }
+    }
+}
+
+impl SdeSystem for Relaxing {
+    fn dim(&self) -> usize {
+        6 * self.particles
+    }
+    fn drift(&mut self, _t: f64, y: &[f64], a: &mut [f64]) {
+        let n = 3 * self.particles;
+        a[..n].copy_from_slice(&y[n..]);
+        a[n..].iter_mut().for_each(|v| *v = 0.0);
+    }
+    fn has_diffusion(&self) -> bool {
+        true
+    }
+    fn noise_dim(&self) -> usize {
+        3 * self.particles
+    }
+    fn kick_rates(&mut self, _t: f64, _y: &[f64], a: &mut [f64]) {
+        a.iter_mut().for_each(|v| *v = 0.0);
+    }
+    fn split(&self) -> Option<Split> {
+        let n = 3 * self.particles;
+        Some(Split {
+            positions: 0..n,
+            velocities: n..2 * n,
+        })
+    }
+    fn ou_blocks(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+    ) -> Result<Option<&langevin_sph::sde::split::OuBlocks>, StepError> {
+        Ok(Some(&self.blocks))
+    }
+}
+
+struct Noisy {
+    integ: Integrator,
+    sys: Relaxing,
+    y: Vec<f64>,
+    noise: langevin_sph::sde::Brownian,
+}
+
+impl Member for Noisy {
+    type System = Relaxing;
+    fn parts(&mut self) -> Parts<'_, Relaxing> {
+        Parts {
+            integ: &mut self.integ,
+            sys: &mut self.sys,
+            y: &mut self.y,
+            noise: Some(&mut self.noise),
+        }
+    }
+}
+
+/// Where the conserving groups are the ensemble's (a coupled mean's bins), each bin's
+/// drift is taken out over every member: a member whose particles all stand `c` off the
+/// ensemble's mean relaxes as `c exp(-gamma dt)`, while the ensemble's momentum is kept.
+/// Taken out of the member's own particles, as a member stepped alone does (and as every
+/// member did before), the member's departure would not relax at all.
+#[test]
+fn shared_groups_conserve_the_ensembles_momentum_and_relax_each_members_departure() {
+    let (p, dt) = (4, 0.1);
+    let offsets = [2.0, -0.5, -1.5];
+    let mut members: Vec<Noisy> = offsets
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| {
+            let mut y = vec![0.0; 6 * p];
+            y[3 * p..].iter_mut().for_each(|v| *v = c);
+            Noisy {
+                integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
+                sys: Relaxing::new(p, true),
+                y,
+                noise: langevin_sph::sde::Brownian::new(k as u64, 0),
+            }
+        })
+        .collect();
+    together::step(&mut members, 0.0, dt, |_, _| {}).unwrap();
+    let decay = (-GAMMA * dt).exp();
+    let mut total = 0.0;
+    for (m, &c) in members.iter().zip(&offsets) {
+        for &u in &m.y[3 * p..] {
+            assert!((u - c * decay).abs() < 1e-12, "{u} against {}", c * decay);
+            total += u;
+        }
+    }
+    assert!(total.abs() < 1e-12, "the ensemble's momentum: {total}");
+    // A member stepped alone takes out its own group's mean: its momentum is kept.
+    let mut alone = Noisy {
+        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
+        sys: Relaxing::new(p, true),
+        y: [vec![0.0; 3 * p], vec![2.0; 3 * p]].concat(),
+        noise: langevin_sph::sde::Brownian::new(9, 0),
+    };
+    let parts = alone.parts();
+    parts
+        .integ
+        .step(parts.sys, 0.0, dt, parts.y, parts.noise)
+        .unwrap();
+    assert!(alone.y[3 * p..].iter().all(|&u| (u - 2.0).abs() < 1e-12));
+}

@@ -496,15 +496,16 @@ fn glm_channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             m.mean,
             Some(crate::config::MeanKind::Slab | crate::config::MeanKind::EnsembleKernel)
         )
+        && spec.scheme() != crate::choice::Scheme::KickDriftKick
     {
-        // Taken out of each member's particles, the drift's bin mean would leave each
-        // member's bin-mean deviation from the ensemble's mean unrelaxed by G: with the slab
-        // mean at Re_tau = 2000 (nx = 20, 8 members) the members' bin-mean w spread 0.044
-        // m/s, against 0.005-0.009 without, and k doubled.
+        // The mean is the ensemble's, so each bin's momentum is every member's: only the
+        // splitting's O step sums the drift over the ensemble (`sde::together`); taken out
+        // of one member's particles it would leave that member's bin-mean departure from
+        // the ensemble's mean unrelaxed by G.
         return Err(c.range(
             "model.conserve_momentum",
             "true",
-            "false with model.mean = \"slab\" or \"ensemble-kernel\" (their mean is the ensemble's, so the momentum to conserve is each bin's over every member; the drift's mean taken out of one member's particles leaves that member's bin-mean departure from the ensemble's mean unrelaxed by G): use model.mean = \"kernel\" (each member's own mean)",
+            "false with model.mean = \"slab\" or \"ensemble-kernel\" and a scheme other than \"kick-drift-kick\" (their mean is the ensemble's, so a bin's momentum is every member's, which only the splitting's O step sums): use integrator.scheme = \"kick-drift-kick\"",
         ));
     }
     if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {

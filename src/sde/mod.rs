@@ -254,6 +254,10 @@ pub trait SdeSystem {
         Ok(None)
     }
 
+    /// The ensemble's group sums a shared O step took out over `dt`
+    /// ([`split::OuBlocks::shared`]), for a system that records its drift as conserved.
+    fn shared_groups_taken(&mut self, _total: &[split::GroupSum], _dt: f64) {}
+
     /// The exact Ornstein–Uhlenbeck step of the velocity fluctuation over `dt` (the "O"
     /// of the BAOAB splitting), from the step's unit normals `xi` ([`Self::noise_dim`] of
     /// them, drawn by the integrator), for a system without [`Self::ou_blocks`]; only a

@@ -197,6 +197,31 @@ impl Integrator {
     /// Drops a begun step (after a member of systems stepped together failed).
     pub fn abandon(&mut self) {
         self.pending = None;
+        self.kdk.abandon();
+    }
+
+    /// Whether kick–drift–kick's O step with groups shared by the ensemble
+    /// ([`super::split::OuBlocks::shared`]) stops in [`Self::begin`] for the ensemble's
+    /// group sums ([`Self::deferred_group_sums`], [`Self::resume_shared`]): what
+    /// `sde::together` asks for. Off, a member takes out its own groups' means.
+    pub fn defer_shared_groups(&mut self, on: bool) {
+        self.kdk.defer_shared = on;
+    }
+
+    /// This member's group sums, where [`Self::begin`] stopped in its O step for the
+    /// ensemble's.
+    pub fn deferred_group_sums(&self) -> Option<&[super::split::GroupSum]> {
+        self.kdk.deferred_sums()
+    }
+
+    /// The rest of [`Self::begin`] after a deferred O step, with the ensemble's group sums.
+    pub fn resume_shared<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        y: &mut [f64],
+        total: &[super::split::GroupSum],
+    ) -> Result<(), StepError> {
+        self.kdk.resume(sys, y, total)
     }
 
     /// The rest of the step [`Self::begin`] began (nothing if it completed there).

@@ -46,6 +46,11 @@ pub struct OuBlocks {
     /// the group (the noise is left alone). `groups = 0` (and `group` empty): no groups.
     pub group: Vec<u32>,
     pub groups: usize,
+    /// The groups are shared by every member stepped together (the bins of a mean over the
+    /// ensemble): the mean taken out is the group's over every member, which
+    /// `sde::together` sums between the O step's two halves ([`KickDriftKick::resume`]).
+    /// Stepped alone, a member takes out its own.
+    pub shared: bool,
     /// Square-root processes stepped with the blocks (a particle's turbulent frequency).
     pub feller: FellerSteps,
 }
@@ -103,24 +108,15 @@ pub fn ou_step(
     xi: &[f64],
     new: &mut Vec<[f64; 3]>,
 ) -> Result<(), StepError> {
-    let nb = b.comps.len();
-    if [b.mean.len(), b.g.len(), b.q.len(), b.xi_at.len()]
-        .iter()
-        .any(|&l| l != nb)
-    {
-        return Err(StepError::new("the O step's blocks disagree in length"));
-    }
-    if let Some(k) =
-        (0..nb).find(|&k| b.xi_at[k] + 3 > xi.len() || b.comps[k].iter().any(|&c| c >= y.len()))
-    {
-        return Err(StepError::new(format!(
-            "the O step's block {k} leaves the state or the step's increments"
-        )));
-    }
+    check_blocks(b, y, xi)?;
     b.feller.step(dt, y, xi)?;
     if b.groups > 0 {
-        return ou_step_conserving(b, dt, y, xi);
+        let (mut parts, mut sums) = (Vec::new(), Vec::new());
+        conserving_parts(b, dt, y, xi, &mut parts, &mut sums)?;
+        apply_parts(&b.comps, &b.group, &parts, &sums, y);
+        return Ok(());
     }
+    let nb = b.comps.len();
     let y0: &[f64] = y;
     new.clear();
     new.par_extend(
@@ -153,43 +149,107 @@ fn block<'a>(b: &OuBlocks, k: usize, y0: &[f64], dt: f64, xi: &'a [f64]) -> Bloc
     (mean, f, e, l, &xi[b.xi_at[k]..b.xi_at[k] + 3])
 }
 
-/// [`ou_step`] with groups ([`OuBlocks::group`]): each block's drift part and its noise
-/// part computed apart, the drift part's group means (summed in block order: the same bits
-/// on any thread count) taken out.
-fn ou_step_conserving(b: &OuBlocks, dt: f64, y: &mut [f64], xi: &[f64]) -> Result<(), StepError> {
+/// The blocks agree in length and stay inside the state and the step's increments.
+fn check_blocks(b: &OuBlocks, y: &[f64], xi: &[f64]) -> Result<(), StepError> {
+    let nb = b.comps.len();
+    if [b.mean.len(), b.g.len(), b.q.len(), b.xi_at.len()]
+        .iter()
+        .any(|&l| l != nb)
+    {
+        return Err(StepError::new("the O step's blocks disagree in length"));
+    }
+    if let Some(k) =
+        (0..nb).find(|&k| b.xi_at[k] + 3 > xi.len() || b.comps[k].iter().any(|&c| c >= y.len()))
+    {
+        return Err(StepError::new(format!(
+            "the O step's block {k} leaves the state or the step's increments"
+        )));
+    }
+    Ok(())
+}
+
+/// A group's sum of the O step's drift parts and its count of blocks.
+pub type GroupSum = ([f64; 3], usize);
+
+/// The O step with groups ([`OuBlocks::group`]), its first half: each block's drift part
+/// `(exp(G dt) - I)(x - m)` and noise part `L xi` computed apart (`parts`), and each
+/// group's sum of drift parts, in block order (`sums`: the same bits on any thread count).
+fn conserving_parts(
+    b: &OuBlocks,
+    dt: f64,
+    y: &[f64],
+    xi: &[f64],
+    parts: &mut Vec<([f64; 3], [f64; 3])>,
+    sums: &mut Vec<GroupSum>,
+) -> Result<(), StepError> {
     let nb = b.comps.len();
     if b.group.len() != nb || b.group.iter().any(|&g| g as usize >= b.groups) {
         return Err(StepError::new(
             "the O step's groups disagree with its blocks",
         ));
     }
-    let y0: &[f64] = y;
-    let parts: Vec<([f64; 3], [f64; 3])> = (0..nb)
-        .into_par_iter()
-        .with_min_len(b.grain.max(1))
-        .map(|k| {
-            let (_, f, e, l, x) = block(b, k, y0, dt, xi);
-            let drift = std::array::from_fn(|i| (0..3).map(|j| e[i][j] * f[j]).sum::<f64>() - f[i]);
-            let noise = std::array::from_fn(|i| (0..3).map(|j| l[i][j] * x[j]).sum::<f64>());
-            (drift, noise)
-        })
-        .collect();
-    let mut sum = vec![([0.0f64; 3], 0usize); b.groups];
+    parts.clear();
+    parts.par_extend(
+        (0..nb)
+            .into_par_iter()
+            .with_min_len(b.grain.max(1))
+            .map(|k| {
+                let (_, f, e, l, x) = block(b, k, y, dt, xi);
+                let drift =
+                    std::array::from_fn(|i| (0..3).map(|j| e[i][j] * f[j]).sum::<f64>() - f[i]);
+                let noise = std::array::from_fn(|i| (0..3).map(|j| l[i][j] * x[j]).sum::<f64>());
+                (drift, noise)
+            }),
+    );
+    sums.clear();
+    sums.resize(b.groups, ([0.0; 3], 0));
     for (k, (d, _)) in parts.iter().enumerate() {
-        let s = &mut sum[b.group[k] as usize];
+        let s = &mut sums[b.group[k] as usize];
         for i in 0..3 {
             s.0[i] += d[i];
         }
         s.1 += 1;
     }
+    Ok(())
+}
+
+/// The O step with groups, its second half: every block moves by its drift part less its
+/// group's mean of them (`sums`: the member's own, or the ensemble's) and its noise part.
+fn apply_parts(
+    comps: &[[usize; 3]],
+    group: &[u32],
+    parts: &[([f64; 3], [f64; 3])],
+    sums: &[GroupSum],
+    y: &mut [f64],
+) {
     for (k, (d, e)) in parts.iter().enumerate() {
-        let (s, n) = sum[b.group[k] as usize];
-        let c = &b.comps[k];
+        let (s, n) = sums[group[k] as usize];
+        let c = &comps[k];
         for i in 0..3 {
             y[c[i]] += d[i] - s[i] / n as f64 + e[i];
         }
     }
-    Ok(())
+}
+
+/// The sums of every member's groups, in member order (the same bits on any thread
+/// count); `None` where two members' groups differ in number.
+pub fn ensemble_sums<'a>(
+    members: impl IntoIterator<Item = &'a [GroupSum]>,
+) -> Option<Vec<GroupSum>> {
+    let mut total: Option<Vec<GroupSum>> = None;
+    for s in members {
+        let t = total.get_or_insert_with(|| vec![([0.0; 3], 0); s.len()]);
+        if t.len() != s.len() {
+            return None;
+        }
+        for (a, b) in t.iter_mut().zip(s) {
+            for i in 0..3 {
+                a.0[i] += b.0[i];
+            }
+            a.1 += b.1;
+        }
+    }
+    total
 }
 
 /// Where a particle system keeps its positions and velocities: component
@@ -214,6 +274,15 @@ pub(super) struct KickDriftKick {
     ou_new: Vec<[f64; 3]>,
     /// The velocity components of the step under way.
     velocities: Range<usize>,
+    /// Whether an O step with shared groups ([`OuBlocks::shared`]) waits for the
+    /// ensemble's group sums ([`Self::resume`]); set by `sde::together`.
+    pub(super) defer_shared: bool,
+    /// A deferred O step: its time and step, blocks, groups, parts and this member's sums.
+    deferred: Option<(f64, f64)>,
+    o_comps: Vec<[usize; 3]>,
+    o_group: Vec<u32>,
+    o_parts: Vec<([f64; 3], [f64; 3])>,
+    o_sums: Vec<GroupSum>,
 }
 
 impl KickDriftKick {
@@ -264,12 +333,75 @@ impl KickDriftKick {
         // velocity of the step.
         self.predicted.clear();
         self.predicted.extend_from_slice(y);
+        self.velocities = vel;
         // `Integrator::begin` has refused a noisy system without a Wiener process.
-        if let Some(xi) = xi.filter(|_| sys.has_diffusion()) {
-            match sys.ou_blocks(t, y)? {
-                Some(blocks) => ou_step(blocks, dt, y, xi, &mut self.ou_new)?,
-                None => sys.ornstein_uhlenbeck(t, dt, y, xi)?,
+        let Some(xi) = xi.filter(|_| sys.has_diffusion()) else {
+            return self.after_o(sys, t, dt, y, false);
+        };
+        match sys.ou_blocks(t, y)? {
+            Some(b) if self.defer_shared && b.shared && b.groups > 0 => {
+                // The first half; `sde::together` sums the groups over the ensemble.
+                check_blocks(b, y, xi)?;
+                b.feller.step(dt, y, xi)?;
+                conserving_parts(b, dt, y, xi, &mut self.o_parts, &mut self.o_sums)?;
+                self.o_comps.clone_from(&b.comps);
+                self.o_group.clone_from(&b.group);
+                self.deferred = Some((t, dt));
+                return Ok(());
             }
+            Some(b) => ou_step(b, dt, y, xi, &mut self.ou_new)?,
+            None => sys.ornstein_uhlenbeck(t, dt, y, xi)?,
+        }
+        self.after_o(sys, t, dt, y, true)
+    }
+
+    /// This member's group sums of a deferred O step ([`Self::defer_shared`]).
+    pub(super) fn deferred_sums(&self) -> Option<&[GroupSum]> {
+        self.deferred.map(|_| &self.o_sums[..])
+    }
+
+    /// The deferred O step's second half with the ensemble's group sums `total`, then the
+    /// rest of [`Self::begin`].
+    pub(super) fn resume<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        y: &mut [f64],
+        total: &[GroupSum],
+    ) -> Result<(), StepError> {
+        let Some((t, dt)) = self.deferred.take() else {
+            return Err(StepError::new("no O step waits for the ensemble's sums"));
+        };
+        if total.len() != self.o_sums.len() {
+            return Err(StepError::new(format!(
+                "the ensemble's O step has {} groups, this member's {}",
+                total.len(),
+                self.o_sums.len()
+            )));
+        }
+        apply_parts(&self.o_comps, &self.o_group, &self.o_parts, total, y);
+        sys.shared_groups_taken(total, dt);
+        self.after_o(sys, t, dt, y, true)
+    }
+
+    /// Drops a deferred O step (a member of the ensemble failed).
+    pub(super) fn abandon(&mut self) {
+        self.deferred = None;
+    }
+
+    /// [`Self::begin`] after its O step (`noisy`: it took one): the drift and the state the
+    /// step's rates are evaluated at.
+    fn after_o<S: SdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dt: f64,
+        y: &mut [f64],
+        noisy: bool,
+    ) -> Result<(), StepError> {
+        let n = y.len();
+        let h = 0.5 * dt;
+        let vel = self.velocities.clone();
+        if noisy {
             for (m, v) in self.predicted[vel.clone()].iter_mut().zip(&y[vel.clone()]) {
                 *m = 0.5 * (*m + v);
             }
@@ -291,7 +423,6 @@ impl KickDriftKick {
         {
             *p += h * a;
         }
-        self.velocities = vel;
         Ok(())
     }
 
@@ -355,6 +486,7 @@ mod tests {
             grain: 1,
             group: vec![0, 1, 0, 1, 1, 0],
             groups: 2,
+            shared: false,
         };
         let y0: Vec<f64> = (0..3 * nb).map(|i| ((i * 7) % 5) as f64 - 2.0).collect();
         let xi: Vec<f64> = (0..3 * nb)

@@ -56,11 +56,39 @@ pub fn step<M: Member>(
     couple(members, Stage::Start);
     let begun = first_error(members.par_iter_mut().with_min_len(grain).map(|m| {
         let p = m.parts();
+        p.integ.defer_shared_groups(true);
         p.integ.begin(p.sys, t, dt, p.y, p.noise)
     }));
     if let Err(e) = begun {
         abandon(members);
         return Err(e);
+    }
+    // An O step whose groups are the ensemble's (the bins of a coupled mean, conserving
+    // their momentum): each bin's drift sums over every member, in member order, then
+    // every member's O step takes out the ensemble's mean.
+    let sums: Vec<Vec<super::split::GroupSum>> = members
+        .iter_mut()
+        .filter_map(|m| m.parts().integ.deferred_group_sums().map(|s| s.to_vec()))
+        .collect();
+    if !sums.is_empty() {
+        let Some(total) = super::split::ensemble_sums(sums.iter().map(|s| &s[..])) else {
+            abandon(members);
+            return Err((
+                0,
+                StepError::new("the members' O steps have different numbers of groups"),
+            ));
+        };
+        let resumed = first_error(members.par_iter_mut().with_min_len(grain).map(|m| {
+            let p = m.parts();
+            if p.integ.deferred_group_sums().is_none() {
+                return Ok(());
+            }
+            p.integ.resume_shared(p.sys, p.y, &total)
+        }));
+        if let Err(e) = resumed {
+            abandon(members);
+            return Err(e);
+        }
     }
     if members
         .iter_mut()

@@ -245,6 +245,10 @@ pub struct SphSystem<const D: usize> {
     fields_fresh: bool,
     /// The O step's blocks, refilled each step ([`SdeSystem::ou_blocks`]).
     ou: crate::sde::split::OuBlocks,
+    /// Where the O step's groups are the ensemble's ([`crate::sde::split::OuBlocks::shared`]):
+    /// each group's mean drift rate over every member at the last step, which
+    /// [`Self::langevin_drifts`] takes out (empty before the first such step).
+    shared_drift: Vec<[f64; 3]>,
     /// A closure failure found in a field pass (C0 < 0), reported by the next
     /// `prepare` or `after_step`.
     pending: Option<String>,
@@ -363,6 +367,7 @@ impl<const D: usize> SphSystem<D> {
             fields_for: Vec::new(),
             fields_fresh: false,
             ou: Default::default(),
+            shared_drift: Vec::new(),
             pending: None,
             grain: 1,
         }
@@ -446,7 +451,9 @@ impl<const D: usize> SphSystem<D> {
     /// acts on leaves its sum over the particles non-zero, a momentum source the
     /// shear-stress budget counts. With `model.conserve_momentum` each bin's mean is taken
     /// out of its particles' ([`Self::conserving_groups`]): the sum is then zero in every
-    /// bin.
+    /// bin. Where the mean is the ensemble's (slab, ensemble kernel) the bin's mean is the
+    /// ensemble's, as the last O step took it out (its drift over the step over `dt`): the
+    /// sum over every member is then zero to within the change over a step.
     pub fn langevin_drifts(&self, y: &[f64]) -> Vec<[f64; 3]> {
         let n = self.n();
         if self.closure.langevin().is_none() {
@@ -461,6 +468,15 @@ impl<const D: usize> SphSystem<D> {
             })
             .collect();
         if let Some((groups, of)) = self.conserving_groups() {
+            if self.shared_groups() && self.shared_drift.len() == groups {
+                for a in (0..n).filter(|&a| self.kind[a] == ParticleKind::Fluid) {
+                    let m = &self.shared_drift[of(pos[a][1])];
+                    for k in 0..3 {
+                        d[a][k] -= m[k];
+                    }
+                }
+                return d;
+            }
             let mut sum = vec![([0.0f64; 3], 0usize); groups];
             for a in (0..n).filter(|&a| self.kind[a] == ParticleKind::Fluid) {
                 let s = &mut sum[of(pos[a][1])];
@@ -477,6 +493,14 @@ impl<const D: usize> SphSystem<D> {
             }
         }
         d
+    }
+
+    /// Whether the conserving groups are the ensemble's: the mean is a coupled one (the
+    /// slab's, the ensemble kernel's), so a bin's momentum is every member's.
+    pub fn shared_groups(&self) -> bool {
+        self.closure
+            .langevin()
+            .is_some_and(|l| matches!(l.mean, MeanKind::Slab | MeanKind::EnsembleKernel))
     }
 
     /// With `model.conserve_momentum`: the number of slabs across the channel and the

@@ -52,6 +52,14 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     /// evaluation (the slab profile refreshed to this step's positions), driven by the
     /// particle's three increments `xi[3i..3i + 3]`; the integrator takes the exact step
     /// ([`crate::sde::split::ou_step`]).
+    fn shared_groups_taken(&mut self, total: &[crate::sde::split::GroupSum], dt: f64) {
+        self.shared_drift.clear();
+        self.shared_drift.extend(total.iter().map(|(s, n)| {
+            let c = (*n).max(1) as f64 * dt;
+            s.map(|v| v / c)
+        }));
+    }
+
     fn ou_blocks(
         &mut self,
         _t: f64,
@@ -78,6 +86,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         b.feller.clear();
         b.group.clear();
         b.groups = 0;
+        b.shared = self.shared_groups();
         if let Some((groups, of)) = self.conserving_groups() {
             let pos = as_vectors::<D>(&y[..n * D]);
             b.groups = groups;
