@@ -307,22 +307,26 @@ impl<const D: usize> CellList<D> {
                 });
             }
         }
-        let n = self.sorted.len();
         let mut chunks = std::mem::take(&mut self.chunks);
-        let kernel = self.kernel.expect("kept pairs have a kernel");
-        let this = &*self;
         for (c, ch) in chunks.iter_mut().enumerate().filter(|(c, _)| stale[*c]) {
-            ch.clear();
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                if this.keep[i] {
-                    ch.record(this, i, &kernel, |_, _, _, _| {});
-                } else {
-                    ch.skip();
-                }
-            }
+            self.record_chunk(c, ch);
         }
         self.chunks = chunks;
         true
+    }
+
+    /// Search at every kept particle of chunk `c` (particles `c * CHUNK ..`) and store its
+    /// pairs in `ch`.
+    fn record_chunk(&self, c: usize, ch: &mut PairChunk) {
+        let kernel = self.kernel.expect("kept pairs have a kernel");
+        ch.clear();
+        for i in c * CHUNK..((c + 1) * CHUNK).min(self.sorted.len()) {
+            if self.keep[i] {
+                ch.record(self, i, &kernel, |_, _, _, _| {});
+            } else {
+                ch.skip();
+            }
+        }
     }
 
     /// `slot_of` for the kept pairs, and as many chunks as they need.
@@ -349,25 +353,14 @@ impl<const D: usize> CellList<D> {
     /// Search once at every kept particle and store its pairs.
     fn record_pairs(&mut self) {
         self.prepare_slots();
-        let n = self.sorted.len();
         let mut chunks = std::mem::take(&mut self.chunks);
         let this = &*self;
-        let kernel = self.kernel.expect("kept pairs have a kernel");
         let grain = self.grain.div_ceil(CHUNK);
         chunks
             .par_iter_mut()
             .with_min_len(grain)
             .enumerate()
-            .for_each(|(c, ch)| {
-                ch.clear();
-                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    if this.keep[i] {
-                        ch.record(this, i, &kernel, |_, _, _, _| {});
-                    } else {
-                        ch.skip();
-                    }
-                }
-            });
+            .for_each(|(c, ch)| this.record_chunk(c, ch));
         self.chunks = chunks;
         self.kept = true;
     }
