@@ -231,25 +231,23 @@ fn apply_parts(
     }
 }
 
-/// The sums of every member's groups, in member order (the same bits on any thread
-/// count); `None` where two members' groups differ in number.
-pub fn ensemble_sums<'a>(
-    members: impl IntoIterator<Item = &'a [GroupSum]>,
-) -> Option<Vec<GroupSum>> {
-    let mut total: Option<Vec<GroupSum>> = None;
-    for s in members {
-        let t = total.get_or_insert_with(|| vec![([0.0; 3], 0); s.len()]);
-        if t.len() != s.len() {
-            return None;
-        }
-        for (a, b) in t.iter_mut().zip(s) {
-            for i in 0..3 {
-                a.0[i] += b.0[i];
-            }
-            a.1 += b.1;
-        }
+/// Adds one member's group sums `s` to the ensemble's `total` (empty: the first member),
+/// in member order when called so (the same bits on any thread count); `false` where the
+/// member has another number of groups.
+pub fn add_group_sums(total: &mut Vec<GroupSum>, s: &[GroupSum]) -> bool {
+    if total.is_empty() {
+        total.resize(s.len(), ([0.0; 3], 0));
     }
-    total
+    if total.len() != s.len() {
+        return false;
+    }
+    for (a, b) in total.iter_mut().zip(s) {
+        for i in 0..3 {
+            a.0[i] += b.0[i];
+        }
+        a.1 += b.1;
+    }
+    true
 }
 
 /// Where a particle system keeps its positions and velocities: component

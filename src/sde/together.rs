@@ -66,18 +66,21 @@ pub fn step<M: Member>(
     // An O step whose groups are the ensemble's (the bins of a coupled mean, conserving
     // their momentum): each bin's drift sums over every member, in member order, then
     // every member's O step takes out the ensemble's mean.
-    let sums: Vec<Vec<super::split::GroupSum>> = members
-        .iter_mut()
-        .filter_map(|m| m.parts().integ.deferred_group_sums().map(|s| s.to_vec()))
-        .collect();
-    if !sums.is_empty() {
-        let Some(total) = super::split::ensemble_sums(sums.iter().map(|s| &s[..])) else {
-            abandon(members);
-            return Err((
-                0,
-                StepError::new("the members' O steps have different numbers of groups"),
-            ));
-        };
+    let mut total = Vec::new();
+    let mut deferred = false;
+    for m in members.iter_mut() {
+        if let Some(s) = m.parts().integ.deferred_group_sums() {
+            deferred = true;
+            if !super::split::add_group_sums(&mut total, s) {
+                abandon(members);
+                return Err((
+                    0,
+                    StepError::new("the members' O steps have different numbers of groups"),
+                ));
+            }
+        }
+    }
+    if deferred {
         let resumed = first_error(members.par_iter_mut().with_min_len(grain).map(|m| {
             let p = m.parts();
             if p.integ.deferred_group_sums().is_none() {
