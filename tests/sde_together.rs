@@ -47,11 +47,13 @@ impl SdeSystem for Oscillator {
     }
 }
 
-/// A member without noise: its integrator, system and state.
+/// A member: its integrator, system, state and (for a system with diffusion) Wiener
+/// process.
 struct Plain<S> {
     integ: Integrator,
     sys: S,
     y: Vec<f64>,
+    noise: Option<langevin_sph::sde::Brownian>,
 }
 
 impl<S: SdeSystem + Send> Member for Plain<S> {
@@ -61,7 +63,7 @@ impl<S: SdeSystem + Send> Member for Plain<S> {
             integ: &mut self.integ,
             sys: &mut self.sys,
             y: &mut self.y,
-            noise: None,
+            noise: self.noise.as_mut(),
         }
     }
 }
@@ -92,6 +94,7 @@ fn run(scheme: Scheme, dt: f64, t_end: f64, every_stage: bool) -> Vec<[f64; 2]> 
             integ: Integrator::new(scheme, 2),
             sys: Oscillator { mean: 0.0 },
             y: start(k).to_vec(),
+            noise: None,
         })
         .collect();
     let steps = (t_end / dt).round() as usize;
@@ -242,6 +245,7 @@ fn a_failing_member_is_named_and_every_begun_step_is_dropped() {
                 integ: Integrator::new(Scheme::Weak2, 1),
                 sys: Failing { at },
                 y: vec![1.0],
+                noise: None,
             })
             .collect();
         let e = together::step(&mut members, 0.0, 0.1, |_, _| {}).unwrap_err();
@@ -322,25 +326,6 @@ impl SdeSystem for Relaxing {
     }
 }
 
-struct Noisy {
-    integ: Integrator,
-    sys: Relaxing,
-    y: Vec<f64>,
-    noise: langevin_sph::sde::Brownian,
-}
-
-impl Member for Noisy {
-    type System = Relaxing;
-    fn parts(&mut self) -> Parts<'_, Relaxing> {
-        Parts {
-            integ: &mut self.integ,
-            sys: &mut self.sys,
-            y: &mut self.y,
-            noise: Some(&mut self.noise),
-        }
-    }
-}
-
 /// Where the conserving groups are the ensemble's (a coupled mean's bins), each bin's
 /// drift is taken out over every member: a member whose particles all stand `c` off the
 /// ensemble's mean relaxes as `c exp(-gamma dt)`, while the ensemble's momentum is kept.
@@ -350,17 +335,17 @@ impl Member for Noisy {
 fn shared_groups_conserve_the_ensembles_momentum_and_relax_each_members_departure() {
     let (p, dt) = (4, 0.1);
     let offsets = [2.0, -0.5, -1.5];
-    let mut members: Vec<Noisy> = offsets
+    let mut members: Vec<Plain<Relaxing>> = offsets
         .iter()
         .enumerate()
         .map(|(k, &c)| {
             let mut y = vec![0.0; 6 * p];
             y[3 * p..].iter_mut().for_each(|v| *v = c);
-            Noisy {
+            Plain {
                 integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
                 sys: Relaxing::new(p, true),
                 y,
-                noise: langevin_sph::sde::Brownian::new(k as u64, 0),
+                noise: Some(langevin_sph::sde::Brownian::new(k as u64, 0)),
             }
         })
         .collect();
@@ -375,11 +360,11 @@ fn shared_groups_conserve_the_ensembles_momentum_and_relax_each_members_departur
     }
     assert!(total.abs() < 1e-12, "the ensemble's momentum: {total}");
     // A member stepped alone takes out its own group's mean: its momentum is kept.
-    let mut alone = Noisy {
+    let mut alone = Plain {
         integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
         sys: Relaxing::new(p, true),
         y: [vec![0.0; 3 * p], vec![2.0; 3 * p]].concat(),
-        noise: langevin_sph::sde::Brownian::new(9, 0),
+        noise: Some(langevin_sph::sde::Brownian::new(9, 0)),
     };
     let parts = alone.parts();
     parts

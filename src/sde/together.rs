@@ -66,11 +66,10 @@ pub fn step<M: Member>(
     // An O step whose groups are the ensemble's (the bins of a coupled mean, conserving
     // their momentum): each bin's drift sums over every member, in member order, then
     // every member's O step takes out the ensemble's mean.
+    // (A deferred O step has at least one group, so an empty total means none.)
     let mut total = Vec::new();
-    let mut deferred = false;
     for m in members.iter_mut() {
         if let Some(s) = m.parts().integ.deferred_group_sums() {
-            deferred = true;
             if !super::split::add_group_sums(&mut total, s) {
                 abandon(members);
                 return Err((
@@ -80,7 +79,7 @@ pub fn step<M: Member>(
             }
         }
     }
-    if deferred {
+    if !total.is_empty() {
         let resumed = first_error(members.par_iter_mut().with_min_len(grain).map(|m| {
             let p = m.parts();
             if p.integ.deferred_group_sums().is_none() {

@@ -208,18 +208,8 @@ impl<const D: usize> CellList<D> {
                     self.side[d] = l / n as f64;
                 }
                 None => {
-                    let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
-                    for p in pos {
-                        mn = mn.min(p[d]);
-                        mx = mx.max(p[d]);
-                    }
-                    if !mn.is_finite() {
-                        mn = 0.0;
-                        mx = 0.0;
-                    }
-                    self.lo[d] = mn;
+                    (self.lo[d], self.ncell[d]) = self.bounded_extent(pos, d);
                     self.side[d] = self.radius;
-                    self.ncell[d] = ((mx - mn) / self.radius).floor() as usize + 1;
                 }
             }
         }
@@ -266,36 +256,32 @@ impl<const D: usize> CellList<D> {
         if !(self.kept && self.keep_at == KeepAt::Build && self.spos.len() == pos.len()) {
             return false;
         }
-        for d in 0..D {
-            if self.period[d].is_none() {
-                let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
-                for p in pos {
-                    mn = mn.min(p[d]);
-                    mx = mx.max(p[d]);
-                }
-                let ncell = ((mx - mn) / self.radius).floor() as usize + 1;
-                if !(mn.is_finite() && mn == self.lo[d] && ncell == self.ncell[d]) {
+        // A step that moved every particle stops at the 65th of 64: no allocation.
+        let (limit, mut count) = (pos.len() / 64, 0);
+        for (k, &i) in self.sorted.iter().enumerate() {
+            if self.wrap(&pos[i as usize]) != self.spos[k] {
+                count += 1;
+                if count > limit
+                    || self.cell_index(&pos[i as usize]) as u32 != self.cell_of[i as usize]
+                {
                     return false;
                 }
             }
         }
-        let limit = pos.len() / 64;
-        let mut moved: Vec<(usize, [f64; D])> = Vec::new();
-        for (k, &i) in self.sorted.iter().enumerate() {
-            let w = self.wrap(&pos[i as usize]);
-            if w == self.spos[k] {
-                continue;
-            }
-            if self.cell_index(&pos[i as usize]) as u32 != self.cell_of[i as usize]
-                || moved.len() == limit
-            {
-                return false;
-            }
-            moved.push((k, w));
-        }
-        if moved.is_empty() {
+        if count == 0 {
             return true;
         }
+        if (0..D).any(|d| {
+            self.period[d].is_none() && self.bounded_extent(pos, d) != (self.lo[d], self.ncell[d])
+        }) {
+            return false;
+        }
+        let moved: Vec<(usize, [f64; D])> = (0..self.sorted.len())
+            .filter_map(|k| {
+                let w = self.wrap(&pos[self.sorted[k] as usize]);
+                (w != self.spos[k]).then_some((k, w))
+            })
+            .collect();
         let mut stale = vec![false; self.chunks.len()];
         for &(k, w) in &moved {
             let old = std::mem::replace(&mut self.spos[k], w);
@@ -313,6 +299,21 @@ impl<const D: usize> CellList<D> {
         }
         self.chunks = chunks;
         true
+    }
+
+    /// Where a bounded direction `d` starts (the lowest particle) and its number of cells
+    /// of side `radius`.
+    fn bounded_extent(&self, pos: &[[f64; D]], d: usize) -> (f64, usize) {
+        let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in pos {
+            mn = mn.min(p[d]);
+            mx = mx.max(p[d]);
+        }
+        if !mn.is_finite() {
+            mn = 0.0;
+            mx = 0.0;
+        }
+        (mn, ((mx - mn) / self.radius).floor() as usize + 1)
     }
 
     /// Search at every kept particle of chunk `c` (particles `c * CHUNK ..`) and store its

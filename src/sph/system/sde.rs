@@ -47,11 +47,8 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         }
     }
 
-    /// The O step's blocks: each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
-    /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
-    /// evaluation (the slab profile refreshed to this step's positions), driven by the
-    /// particle's three increments `xi[3i..3i + 3]`; the integrator takes the exact step
-    /// ([`crate::sde::split::ou_step`]).
+    /// Each group's mean drift rate over the ensemble, which [`Self::langevin_drifts`]
+    /// takes out where the groups are the ensemble's.
     fn shared_groups_taken(&mut self, total: &[crate::sde::split::GroupSum], dt: f64) {
         self.shared_drift.clear();
         self.shared_drift.extend(total.iter().map(|(s, n)| {
@@ -60,6 +57,11 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         }));
     }
 
+    /// The O step's blocks: each fluid particle's `u' = u - <u>` (with `w'` in 2-D) under
+    /// its own `du' = G u' dt + sqrt(C0 eps) dW`, `<u>`, G, C0 and eps frozen at the last
+    /// evaluation (the slab profile refreshed to this step's positions), driven by the
+    /// particle's three increments `xi[3i..3i + 3]`; the integrator takes the exact step
+    /// ([`crate::sde::split::ou_step`]).
     fn ou_blocks(
         &mut self,
         _t: f64,
