@@ -17,6 +17,13 @@
         transport over eps, and the frequency's flux <v'omega'> against the quasi-normal
         closure <v'v'>(-d<omega>/dy)/(D <omega>) (D = C3 + S_w - G_22/<omega>,
         docs/theory.md) and against the log law's S_w C_mu u*^2/(kappa^2 y)
+    python3 docs/scripts/glm_figures.py stress OUT...
+        per bin of the lower half, time-averaged over the run's averaging window: the
+        shear-stress terms (total, turbulent, mean operator, viscous) in u*^2 against the
+        force balance 1 - y/e; the spread across members of the bin's mean w and u (m/s,
+        time-averaged standard deviation); the bin's mean velocity minus the mean of its
+        particles' interpolated ensemble mean, in u* (docs/validation.md, "The conserving
+        drift with a mean over the ensemble")
 
 Needs h5py and numpy (pip install h5py numpy). The channel's u* = sqrt(F e) for the
 paper's case (Re = 64,000, e = 0.05 m, nu = 1e-6 m^2/s) is read from summary.json.
@@ -152,8 +159,36 @@ def frequency(d):
               f"quasi-normal {qn:.4f} log law's {log_flux(y[b]):.4f}")
 
 
+def stress(d):
+    s, f = load(d)
+    us, e = s["u_star"]["force_balance"], 0.05
+    t, y = f["profiles/time"][:], f["profiles/y"][:]
+    lo, hi = s.get("average_time_range") or (t[0], t[-1])
+    w = (t >= lo) & (t <= hi)
+    g = f["profiles/shear_stress"]
+    raw = f["per_member/sums"][:]
+    nb = len(y)
+    sums = raw[:, :, :BIN_SUMS * nb].reshape(raw.shape[0], raw.shape[1], nb, BIN_SUMS)[:, w]
+    n = sums[..., 0]
+    spread = lambda j: (sums[..., j] / n).std(0).mean(0)
+    tot = sums.sum(0)  # the ensemble's sums: [T, nb, BIN_SUMS]
+    U = tot[..., 1] / tot[..., 0]
+    print(f"{d}: averaged over {lo}-{hi} s, u* = {us}")
+    print("     y+   total  turb  meanop  visc  1-y/e   spread w, u (m/s)   mismatch (u*)")
+    for b in range(nb // 2):
+        terms = [g[k][w, b].mean() / us**2 for k in ("total", "turbulent", "mean_operator", "viscous")]
+        interp = 0.0
+        for side, (l, h) in enumerate(((b - 1, b), (b, b + 1))):
+            o = 13 + 9 * side
+            if 0 <= l and h < nb:
+                interp = interp + (tot[:, b, o] + tot[:, b, o + 1]) * U[:, l] + (tot[:, b, o + 1] + tot[:, b, o + 2]) * U[:, h]
+        mismatch = ((tot[:, b, 1] - interp) / tot[:, b, 0]).mean() / us if 0 < b < nb - 1 else float("nan")
+        print(f"  {y[b] * us / 1e-6:6.0f} " + " ".join(f"{x:6.3f}" for x in terms)
+              + f" {1 - y[b] / e:6.3f}   {spread(3)[b]:.4f}, {spread(1)[b]:.4f}   {mismatch:+.3f}")
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 3 or sys.argv[1] not in ("summary", "momentum", "lyapunov", "frequency"):
+    if len(sys.argv) < 3 or sys.argv[1] not in ("summary", "momentum", "lyapunov", "frequency", "stress"):
         sys.exit(__doc__)
     cmd, args = sys.argv[1], sys.argv[2:]
     if cmd == "summary":
@@ -162,4 +197,4 @@ if __name__ == "__main__":
         summary(args[0], times, windows)
     else:
         for d in args:
-            {"momentum": momentum, "lyapunov": lyapunov, "frequency": frequency}[cmd](d)
+            {"momentum": momentum, "lyapunov": lyapunov, "frequency": frequency, "stress": stress}[cmd](d)
