@@ -319,10 +319,22 @@ fn the_frequencys_profile_sums_give_its_mean_variance_and_flux() {
 /// 70-100 s at most 1.2 SE), and the same check with a fixed C0 (0.9333, eq. 14 at P = eps)
 /// must fail it somewhere (the test can fail: `tests/glm_channel.rs` shows where LRR-IP
 /// predicts it must).
+///
+/// With `model.conserve_momentum` the same check holds over 2-4 s: the conserving O step
+/// takes the bins' means out of the streamwise component only, the one the slab mean
+/// estimates. Before, it took them out of `v` and `w'` too, whose means are the model's
+/// zero: nothing then damped a bin's mean `v` (the mean pressure's wave across the
+/// channel) or `w'`, which held energy no term removed, and `L + eps` was +0.06 to +0.16
+/// eps from the second bin to the centre (6.2 SE at 4 s, 8-10 SE at Re_tau = 2000).
 #[test]
 fn with_the_carried_frequency_eq_14_removes_eps_at_every_height() {
     let worst = |sets: &[&str]| -> f64 {
-        let mut all = vec!["time.end=2", "output.average_from=1"];
+        let window: &[&str] = if sets.contains(&"model.conserve_momentum=true") {
+            &["time.end=4", "output.average_from=2"]
+        } else {
+            &["time.end=2", "output.average_from=1"]
+        };
+        let mut all = window.to_vec();
         all.extend_from_slice(sets);
         let loaded = load("channel-pdf-frequency.toml", &all);
         let r = langevin_sph::run::glm::integrate(&loaded, false);
@@ -344,6 +356,11 @@ fn with_the_carried_frequency_eq_14_removes_eps_at_every_height() {
     );
     let fixed = worst(&["model.c0=0.9333333333", "model.c0_clip=false"]);
     assert!(fixed > 4.0, "a fixed C0 should break it: {fixed:.2} SE");
+    let conserving = worst(&["model.conserve_momentum=true"]);
+    assert!(
+        conserving < 4.0,
+        "conserving: |L + eps| reaches {conserving:.2} SE"
+    );
 }
 
 /// Validation (docs/validation.md, "item 4"): the PDF channel with the carried frequency,

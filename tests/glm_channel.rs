@@ -298,16 +298,24 @@ fn what_cannot_serve_the_glm_is_refused_before_the_run() {
                 "model.conserve_momentum=true",
                 "integrator.scheme=exponential",
             ][..],
-            "the bin means couple them",
+            "only its O step takes each bin's mean out",
         ),
-        // A bin's momentum is the ensemble's where the mean is: only the splitting sums it.
+        // Only the splitting's O step conserves the noise, and sums a bin's momentum over
+        // the ensemble where the mean is the ensemble's.
         (
             &[
                 "model.conserve_momentum=true",
                 "model.mean=slab",
                 "integrator.scheme=weak2",
             ][..],
-            "which only the splitting's O step sums",
+            "use \"kick-drift-kick\"",
+        ),
+        (
+            &[
+                "model.conserve_momentum=true",
+                "integrator.scheme=euler-maruyama",
+            ][..],
+            "the Langevin drift and noise",
         ),
         // The cloud's mean pressure couples the members and mirrors at the reflection.
         (

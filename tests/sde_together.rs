@@ -272,6 +272,13 @@ struct Relaxing {
 const GAMMA: f64 = 2.0;
 
 impl Relaxing {
+    /// With noise `sqrt(q) dW` on each velocity component.
+    fn noisy(particles: usize, shared: bool, q: f64) -> Self {
+        let mut r = Self::new(particles, shared);
+        r.blocks.q = vec![q; particles];
+        r
+    }
+
     fn new(particles: usize, shared: bool) -> Self {
         let n = 3 * particles;
         let blocks = langevin_sph::sde::split::OuBlocks {
@@ -285,6 +292,7 @@ impl Relaxing {
             grain: 1,
             group: vec![0; particles],
             groups: 1,
+            conserved: [true; 3],
             shared,
             feller: Default::default(),
         };
@@ -372,4 +380,121 @@ fn shared_groups_conserve_the_ensembles_momentum_and_relax_each_members_departur
         .step(parts.sys, 0.0, dt, parts.y, parts.noise)
         .unwrap();
     assert!(alone.y[3 * p..].iter().all(|&u| (u - 2.0).abs() < 1e-12));
+}
+
+/// Each component's sum over the velocities `y[3p..]` of the members.
+fn momentum(members: &[&[f64]], p: usize) -> [f64; 3] {
+    std::array::from_fn(|c| {
+        members
+            .iter()
+            .map(|y| (0..p).map(|i| y[3 * p + 3 * i + c]).sum::<f64>())
+            .sum()
+    })
+}
+
+/// A conserving O step takes each group's mean out of its noise as well as its drift: the
+/// group's momentum is then unchanged by the Langevin step (over the ensemble where the
+/// groups are shared, the member's own where it steps alone), and moves only by the mean
+/// forces. Before, the noise was left alone and each group's mean random-walked with
+/// nothing in the Langevin step to damp it (the drift's mean is taken out): in a 2-D
+/// channel whose `w'` was grouped the ensemble's `w'` drifted to 0.5 u* in every bin.
+#[test]
+fn conserving_groups_keep_their_momentum_under_the_noise() {
+    let (p, dt, steps) = (4, 0.1, 50);
+    let offsets = [2.0, -0.5, -1.0];
+    let mut members: Vec<Plain<Relaxing>> = offsets
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| {
+            let mut y = vec![0.0; 6 * p];
+            y[3 * p..].iter_mut().for_each(|v| *v = c);
+            Plain {
+                integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
+                sys: Relaxing::noisy(p, true, 1.0),
+                y,
+                noise: Some(langevin_sph::sde::Brownian::new(k as u64, 0)),
+            }
+        })
+        .collect();
+    let before = momentum(&members.iter().map(|m| &m.y[..]).collect::<Vec<_>>(), p);
+    let mut moved = 0.0f64;
+    for s in 0..steps {
+        together::step(&mut members, s as f64 * dt, dt, |_, _| {}).unwrap();
+        let now = momentum(&members.iter().map(|m| &m.y[..]).collect::<Vec<_>>(), p);
+        for c in 0..3 {
+            assert!(
+                (now[c] - before[c]).abs() < 1e-11,
+                "step {s}, component {c}: the ensemble's momentum {} against {}",
+                now[c],
+                before[c]
+            );
+        }
+        // Each member's own momentum does move: its departure relaxes and is driven.
+        moved = moved.max((momentum(&[&members[0].y[..]], p)[0] - 4.0 * 2.0).abs());
+    }
+    assert!(moved > 0.1, "member 0's momentum moved by {moved} only");
+    // A member stepped alone keeps its own.
+    let mut alone = Plain {
+        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
+        sys: Relaxing::noisy(p, true, 1.0),
+        y: [vec![0.0; 3 * p], vec![2.0; 3 * p]].concat(),
+        noise: Some(langevin_sph::sde::Brownian::new(9, 0)),
+    };
+    for s in 0..steps {
+        let parts = alone.parts();
+        parts
+            .integ
+            .step(parts.sys, s as f64 * dt, dt, parts.y, parts.noise)
+            .unwrap();
+        let now = momentum(&[&alone.y[..]], p);
+        assert!(
+            now.iter().all(|&m| (m - 4.0 * 2.0).abs() < 1e-11),
+            "step {s}: {now:?}"
+        );
+    }
+}
+
+/// The conserving O step keeps the deviations from the group's mean distributed as an
+/// unconstrained step's: with `du = -gamma u dt + sqrt(q) dW` the stationary variance of
+/// each component is `q / (2 gamma)`, so that of a particle's deviation from the mean of
+/// `N` is `(N - 1)/N q / (2 gamma)` (the exact step: no discretisation error). Measured
+/// over 40,000 steps of 8 particles, its SE from 40 batch means; within 4 SE.
+#[test]
+fn conserving_groups_keep_the_stationary_variance_of_the_deviations() {
+    let (p, dt, q) = (8, 0.1, 0.5);
+    let mut m = Plain {
+        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
+        sys: Relaxing::noisy(p, false, q),
+        y: vec![0.0; 6 * p],
+        noise: Some(langevin_sph::sde::Brownian::new(2026, 0)),
+    };
+    let (batches, per) = (40, 1000);
+    let burn = 200;
+    let mut means = Vec::with_capacity(batches);
+    for s in 0..burn + batches * per {
+        let parts = m.parts();
+        parts
+            .integ
+            .step(parts.sys, s as f64 * dt, dt, parts.y, parts.noise)
+            .unwrap();
+        if s < burn {
+            continue;
+        }
+        if (s - burn) % per == 0 {
+            means.push(0.0);
+        }
+        // Every component's mean square over the particles (their means are zero).
+        let v = &m.y[3 * p..];
+        *means.last_mut().unwrap() += v.iter().map(|x| x * x).sum::<f64>() / (3 * p * per) as f64;
+    }
+    let mean = means.iter().sum::<f64>() / batches as f64;
+    let var = means.iter().map(|b| (b - mean).powi(2)).sum::<f64>() / (batches - 1) as f64;
+    let se = (var / batches as f64).sqrt();
+    let expected = (p as f64 - 1.0) / p as f64 * q / (2.0 * GAMMA);
+    assert!(
+        (mean - expected).abs() < 4.0 * se,
+        "{mean} +- {se} against {expected} (unconstrained: {})",
+        q / (2.0 * GAMMA)
+    );
+    assert!(se < 0.02 * expected, "SE {se} too large to tell (N - 1)/N");
 }

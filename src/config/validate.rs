@@ -484,28 +484,17 @@ fn glm_channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
             ));
         }
     }
-    if m.conserve_momentum == Some(true) && spec.scheme() == crate::choice::Scheme::Exponential {
+    if m.conserve_momentum == Some(true) && spec.scheme() != crate::choice::Scheme::KickDriftKick {
+        // Only the splitting's O step takes each bin's mean out of both parts of the
+        // Langevin step, the drift and the noise (`sde::split::OuBlocks::group`), and sums
+        // it over the ensemble where the mean is the ensemble's (`sde::together`). The other
+        // schemes take each particle's step alone: their noise would leave each bin's mean
+        // to random-walk (a 2-D channel's `w'`), and the exponential scheme's exact step
+        // cannot take a bin's mean out at all.
         return Err(c.range(
             "model.conserve_momentum",
             "true",
-            "false with integrator.scheme = \"exponential\" (its exact step takes each particle's G alone; the bin means couple them): use \"kick-drift-kick\" or \"weak2\"",
-        ));
-    }
-    if m.conserve_momentum == Some(true)
-        && matches!(
-            m.mean,
-            Some(crate::config::MeanKind::Slab | crate::config::MeanKind::EnsembleKernel)
-        )
-        && spec.scheme() != crate::choice::Scheme::KickDriftKick
-    {
-        // The mean is the ensemble's, so each bin's momentum is every member's: only the
-        // splitting's O step sums the drift over the ensemble (`sde::together`); taken out
-        // of one member's particles it would leave that member's bin-mean departure from
-        // the ensemble's mean unrelaxed by G.
-        return Err(c.range(
-            "model.conserve_momentum",
-            "true",
-            "false with model.mean = \"slab\" or \"ensemble-kernel\" and a scheme other than \"kick-drift-kick\" (their mean is the ensemble's, so a bin's momentum is every member's, which only the splitting's O step sums): use integrator.scheme = \"kick-drift-kick\"",
+            "false with a scheme other than integrator.scheme = \"kick-drift-kick\" (only its O step takes each bin's mean out of the Langevin drift and noise, and sums it over every member where the mean is the ensemble's): use \"kick-drift-kick\"",
         ));
     }
     if m.mean == Some(crate::config::MeanKind::EnsembleKernel) && e.members < 2 {

@@ -40,12 +40,21 @@ pub struct OuBlocks {
     /// The fewest blocks one parallel task takes (1: rayon's choice; every block: the
     /// caller's thread, when members run in parallel).
     pub grain: usize,
-    /// Groups of blocks whose drift conserves their momentum: with `groups > 0`, block `k`
-    /// belongs to group `group[k]`, and the step's drift part `(exp(G dt) - I)(x - m)` of
-    /// every block of a group loses the group's mean of it, so that it sums to zero over
-    /// the group (the noise is left alone). `groups = 0` (and `group` empty): no groups.
+    /// Groups of blocks whose O step conserves their momentum: with `groups > 0`, block `k`
+    /// belongs to group `group[k]`, and both parts of its step, the drift part
+    /// `(exp(G dt) - I)(x - m)` and the noise part `L xi`, lose the group's mean of each, so
+    /// that the step leaves each group's sum of `x` unchanged and only the mean forces
+    /// move it. The noise's too: otherwise each group's mean random-walks with nothing in
+    /// the step to damp it. The deviations from the group's mean keep the distribution of
+    /// an unconstrained step's. Only the components of `conserved` are grouped; the
+    /// others take the plain step. `groups = 0` (and `group` empty): no groups.
     pub group: Vec<u32>,
     pub groups: usize,
+    /// The components whose group means the step takes out (with `groups > 0`): those
+    /// whose mean `m` is estimated from the blocks themselves. A component whose mean is
+    /// known (a channel's wall-normal and spanwise means, zero) keeps its drift towards
+    /// it, which damps a group's departure from it.
+    pub conserved: [bool; 3],
     /// The groups are shared by every member stepped together (the bins of a mean over the
     /// ensemble): the mean taken out is the group's over every member, which
     /// `sde::together` sums between the O step's two halves ([`KickDriftKick::resume`]).
@@ -113,7 +122,7 @@ pub fn ou_step(
     if b.groups > 0 {
         let (mut parts, mut sums) = (Vec::new(), Vec::new());
         conserving_parts(b, dt, y, xi, &mut parts, &mut sums)?;
-        apply_parts(&b.comps, &b.group, &parts, &sums, y);
+        apply_parts(b.conserved, &b.comps, &b.group, &parts, &sums, y);
         return Ok(());
     }
     let nb = b.comps.len();
@@ -168,12 +177,13 @@ fn check_blocks(b: &OuBlocks, y: &[f64], xi: &[f64]) -> Result<(), StepError> {
     Ok(())
 }
 
-/// A group's sum of the O step's drift parts and its count of blocks.
-pub type GroupSum = ([f64; 3], usize);
+/// A group's sums of the O step's drift parts and of its noise parts, and its count of
+/// blocks.
+pub type GroupSum = ([f64; 3], [f64; 3], usize);
 
 /// The O step with groups ([`OuBlocks::group`]), its first half: each block's drift part
 /// `(exp(G dt) - I)(x - m)` and noise part `L xi` computed apart (`parts`), and each
-/// group's sum of drift parts, in block order (`sums`: the same bits on any thread count).
+/// group's sums of them, in block order (`sums`: the same bits on any thread count).
 fn conserving_parts(
     b: &OuBlocks,
     dt: f64,
@@ -202,20 +212,22 @@ fn conserving_parts(
             }),
     );
     sums.clear();
-    sums.resize(b.groups, ([0.0; 3], 0));
-    for (k, (d, _)) in parts.iter().enumerate() {
+    sums.resize(b.groups, ([0.0; 3], [0.0; 3], 0));
+    for (k, (d, e)) in parts.iter().enumerate() {
         let s = &mut sums[b.group[k] as usize];
         for i in 0..3 {
             s.0[i] += d[i];
+            s.1[i] += e[i];
         }
-        s.1 += 1;
+        s.2 += 1;
     }
     Ok(())
 }
 
-/// The O step with groups, its second half: every block moves by its drift part less its
-/// group's mean of them (`sums`: the member's own, or the ensemble's) and its noise part.
+/// The O step with groups, its second half: every block moves by its drift part and its
+/// noise part, each less its group's mean (`sums`: the member's own, or the ensemble's).
 fn apply_parts(
+    conserved: [bool; 3],
     comps: &[[usize; 3]],
     group: &[u32],
     parts: &[([f64; 3], [f64; 3])],
@@ -223,10 +235,14 @@ fn apply_parts(
     y: &mut [f64],
 ) {
     for (k, (d, e)) in parts.iter().enumerate() {
-        let (s, n) = sums[group[k] as usize];
+        let (sd, se, n) = sums[group[k] as usize];
         let c = &comps[k];
         for i in 0..3 {
-            y[c[i]] += d[i] - s[i] / n as f64 + e[i];
+            y[c[i]] += if conserved[i] {
+                (d[i] - sd[i] / n as f64) + (e[i] - se[i] / n as f64)
+            } else {
+                d[i] + e[i]
+            };
         }
     }
 }
@@ -236,7 +252,7 @@ fn apply_parts(
 /// member has another number of groups.
 pub fn add_group_sums(total: &mut Vec<GroupSum>, s: &[GroupSum]) -> bool {
     if total.is_empty() {
-        total.resize(s.len(), ([0.0; 3], 0));
+        total.resize(s.len(), ([0.0; 3], [0.0; 3], 0));
     }
     if total.len() != s.len() {
         return false;
@@ -244,8 +260,9 @@ pub fn add_group_sums(total: &mut Vec<GroupSum>, s: &[GroupSum]) -> bool {
     for (a, b) in total.iter_mut().zip(s) {
         for i in 0..3 {
             a.0[i] += b.0[i];
+            a.1[i] += b.1[i];
         }
-        a.1 += b.1;
+        a.2 += b.2;
     }
     true
 }
@@ -281,6 +298,7 @@ pub(super) struct KickDriftKick {
     o_group: Vec<u32>,
     o_parts: Vec<([f64; 3], [f64; 3])>,
     o_sums: Vec<GroupSum>,
+    o_conserved: [bool; 3],
 }
 
 impl KickDriftKick {
@@ -344,6 +362,7 @@ impl KickDriftKick {
                 conserving_parts(b, dt, y, xi, &mut self.o_parts, &mut self.o_sums)?;
                 self.o_comps.clone_from(&b.comps);
                 self.o_group.clone_from(&b.group);
+                self.o_conserved = b.conserved;
                 self.deferred = Some((t, dt));
                 return Ok(());
             }
@@ -376,7 +395,14 @@ impl KickDriftKick {
                 self.o_sums.len()
             )));
         }
-        apply_parts(&self.o_comps, &self.o_group, &self.o_parts, total, y);
+        apply_parts(
+            self.o_conserved,
+            &self.o_comps,
+            &self.o_group,
+            &self.o_parts,
+            total,
+            y,
+        );
         sys.shared_groups_taken(total, dt);
         self.after_o(sys, t, dt, y, true)
     }
@@ -467,7 +493,7 @@ mod tests {
     /// mean velocity changes by its noise's mean alone (the drift part sums to zero), and
     /// each block's noise part is the ungrouped step's.
     #[test]
-    fn grouped_blocks_conserve_each_groups_momentum_and_keep_their_noise() {
+    fn grouped_blocks_conserve_each_groups_momentum_with_and_without_noise() {
         let nb = 6;
         let mut b = OuBlocks {
             comps: (0..nb).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect(),
@@ -484,6 +510,7 @@ mod tests {
             grain: 1,
             group: vec![0, 1, 0, 1, 1, 0],
             groups: 2,
+            conserved: [true; 3],
             shared: false,
         };
         let y0: Vec<f64> = (0..3 * nb).map(|i| ((i * 7) % 5) as f64 - 2.0).collect();
@@ -496,17 +523,19 @@ mod tests {
         };
         let dt = 0.3;
         let mut new = Vec::new();
-        // No noise: the groups' means do not move.
-        let mut y = y0.clone();
-        ou_step(&b, dt, &mut y, &vec![0.0; 3 * nb], &mut new).unwrap();
-        for g in 0..2 {
-            let (a, z) = (group_mean(&y0, g), group_mean(&y, g));
-            for c in 0..3 {
-                assert!((a[c] - z[c]).abs() < 1e-14, "group {g}: {a:?} -> {z:?}");
+        // With and without noise the groups' means do not move.
+        for x in [vec![0.0; 3 * nb], xi.clone()] {
+            let mut y = y0.clone();
+            ou_step(&b, dt, &mut y, &x, &mut new).unwrap();
+            for g in 0..2 {
+                let (a, z) = (group_mean(&y0, g), group_mean(&y, g));
+                for c in 0..3 {
+                    assert!((a[c] - z[c]).abs() < 1e-14, "group {g}: {a:?} -> {z:?}");
+                }
             }
         }
-        // With noise: grouped minus ungrouped is the drift part's group mean, the same
-        // for every block of a group (so the noise parts agree).
+        // Grouped minus ungrouped is the group's mean of the step (drift and noise), the
+        // same for every block of a group: the deviations from it are the ungrouped step's.
         let mut grouped = y0.clone();
         ou_step(&b, dt, &mut grouped, &xi, &mut new).unwrap();
         let (group, groups) = (std::mem::take(&mut b.group), b.groups);
@@ -527,5 +556,21 @@ mod tests {
             .iter()
             .zip(&plain)
             .any(|(a, b)| (a - b).abs() > 1e-3));
+        // A component left out of `conserved` takes the plain step (to rounding: the grouped
+        // path adds its parts to `x`); the others are grouped.
+        b.group = group;
+        b.groups = groups;
+        b.conserved = [true, false, true];
+        let mut partly = y0.clone();
+        ou_step(&b, dt, &mut partly, &xi, &mut new).unwrap();
+        for k in 0..nb {
+            assert!(
+                (partly[3 * k + 1] - plain[3 * k + 1]).abs() < 1e-14,
+                "block {k}"
+            );
+            for c in [0, 2] {
+                assert!((partly[3 * k + c] - grouped[3 * k + c]).abs() < 1e-15);
+            }
+        }
     }
 }

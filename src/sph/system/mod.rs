@@ -450,8 +450,8 @@ impl<const D: usize> SphSystem<D> {
     /// and coefficients: a mean operator whose `<u>` is not the mean of the particles it
     /// acts on leaves its sum over the particles non-zero, a momentum source the
     /// shear-stress budget counts. With `model.conserve_momentum` each bin's mean is taken
-    /// out of its particles' ([`Self::conserving_groups`]): the sum is then zero in every
-    /// bin. Where the mean is the ensemble's (slab, ensemble kernel) the bin's mean is the
+    /// out of its particles' ([`Self::conserving_groups`]) in the components the mean
+    /// estimates ([`Self::conserved_components`]): the sum is then zero in every bin. Where the mean is the ensemble's (slab, ensemble kernel) the bin's mean is the
     /// ensemble's, as the last O step took it out (its drift over the step over `dt`): the
     /// sum over every member is then zero to within the change over a step.
     pub fn langevin_drifts(&self, y: &[f64]) -> Vec<[f64; 3]> {
@@ -468,10 +468,11 @@ impl<const D: usize> SphSystem<D> {
             })
             .collect();
         if let Some((groups, of)) = self.conserving_groups() {
+            let conserved = self.conserved_components();
             if self.shared_groups() && self.shared_drift.len() == groups {
                 for a in (0..n).filter(|&a| self.kind[a] == ParticleKind::Fluid) {
                     let m = &self.shared_drift[of(pos[a][1])];
-                    for k in 0..3 {
+                    for k in (0..3).filter(|&k| conserved[k]) {
                         d[a][k] -= m[k];
                     }
                 }
@@ -487,12 +488,26 @@ impl<const D: usize> SphSystem<D> {
             }
             for a in (0..n).filter(|&a| self.kind[a] == ParticleKind::Fluid) {
                 let (s, c) = sum[of(pos[a][1])];
-                for k in 0..3 {
+                for k in (0..3).filter(|&k| conserved[k]) {
                     d[a][k] -= s[k] / c as f64;
                 }
             }
         }
         d
+    }
+
+    /// The velocity components whose bin means a conserving drift takes out: those the
+    /// mean estimates from the particles (the kernel means' `D`; the slab's streamwise
+    /// `<u>` alone). A component whose mean is the model's zero (the slab's `<v>` and
+    /// every 2-D `<w'>`) keeps the drift towards it: otherwise nothing damps a bin's
+    /// mean `v` (the mean pressure's wave across the channel) or `w'`, which then hold
+    /// energy no term removes (the C0 check's `L + eps` +0.1 eps).
+    pub fn conserved_components(&self) -> [bool; 3] {
+        let slab = self
+            .closure
+            .langevin()
+            .is_some_and(|l| l.mean == MeanKind::Slab);
+        std::array::from_fn(|c| if slab { c == 0 } else { c < D })
     }
 
     /// Whether the conserving groups are the ensemble's: the mean is a coupled one (the

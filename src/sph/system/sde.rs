@@ -51,7 +51,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     /// takes out where the groups are the ensemble's.
     fn shared_groups_taken(&mut self, total: &[crate::sde::split::GroupSum], dt: f64) {
         self.shared_drift.clear();
-        self.shared_drift.extend(total.iter().map(|(s, n)| {
+        self.shared_drift.extend(total.iter().map(|(s, _, n)| {
             let c = (*n).max(1) as f64 * dt;
             s.map(|v| v / c)
         }));
@@ -89,6 +89,7 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
         b.group.clear();
         b.groups = 0;
         b.shared = self.shared_groups();
+        b.conserved = self.conserved_components();
         if let Some((groups, of)) = self.conserving_groups() {
             let pos = as_vectors::<D>(&y[..n * D]);
             b.groups = groups;
