@@ -261,8 +261,8 @@ fn a_failing_member_is_named_and_every_begun_step_is_dropped() {
     }
 }
 
-/// Particles whose velocities relax under `du = -gamma u dt` (no noise) about a mean of
-/// zero (the ensemble's, as a coupled mean gives it), all in one conserving group: the O
+/// Particles whose velocities relax under `du = -gamma u dt` (with [`Relaxing::noisy`],
+/// `+ sqrt(q) dW`) about a mean of zero (the ensemble's, as a coupled mean gives it), all in one conserving group: the O
 /// step of `OuBlocks` with `shared` groups.
 struct Relaxing {
     particles: usize,

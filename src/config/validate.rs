@@ -488,9 +488,9 @@ fn glm_channel(c: &Check, spec: &EnsembleSpec) -> Result<(), ConfigError> {
         // Only the splitting's O step takes each bin's mean out of both parts of the
         // Langevin step, the drift and the noise (`sde::split::OuBlocks::group`), and sums
         // it over the ensemble where the mean is the ensemble's (`sde::together`). The other
-        // schemes take each particle's step alone: their noise would leave each bin's mean
-        // to random-walk (a 2-D channel's `w'`), and the exponential scheme's exact step
-        // cannot take a bin's mean out at all.
+        // schemes take each particle's step alone: their noise would leave each bin's
+        // streamwise mean to random-walk, and the exponential scheme's exact step cannot
+        // take a bin's mean out at all.
         return Err(c.range(
             "model.conserve_momentum",
             "true",

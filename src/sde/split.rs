@@ -198,6 +198,11 @@ fn conserving_parts(
             "the O step's groups disagree with its blocks",
         ));
     }
+    if !b.conserved.contains(&true) {
+        return Err(StepError::new(
+            "the O step has groups but conserves no component (OuBlocks::conserved)",
+        ));
+    }
     parts.clear();
     parts.par_extend(
         (0..nb)
@@ -489,9 +494,9 @@ impl KickDriftKick {
 mod tests {
     use super::*;
 
-    /// Six blocks in two groups, each with its own G and noise: grouped, every group's
-    /// mean velocity changes by its noise's mean alone (the drift part sums to zero), and
-    /// each block's noise part is the ungrouped step's.
+    /// Six blocks in two groups, each with its own G and noise: grouped, no group's mean
+    /// velocity changes (drift and noise parts each sum to zero over it), and each block's
+    /// deviation from its group's mean is the ungrouped step's.
     #[test]
     fn grouped_blocks_conserve_each_groups_momentum_with_and_without_noise() {
         let nb = 6;

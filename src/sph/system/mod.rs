@@ -451,7 +451,8 @@ impl<const D: usize> SphSystem<D> {
     /// acts on leaves its sum over the particles non-zero, a momentum source the
     /// shear-stress budget counts. With `model.conserve_momentum` each bin's mean is taken
     /// out of its particles' ([`Self::conserving_groups`]) in the components the mean
-    /// estimates ([`Self::conserved_components`]): the sum is then zero in every bin. Where the mean is the ensemble's (slab, ensemble kernel) the bin's mean is the
+    /// estimates ([`Self::conserved_components`]): the sum is then zero in every bin.
+    /// Where the mean is the ensemble's (slab, ensemble kernel) the bin's mean is the
     /// ensemble's, as the last O step took it out (its drift over the step over `dt`): the
     /// sum over every member is then zero to within the change over a step.
     pub fn langevin_drifts(&self, y: &[f64]) -> Vec<[f64; 3]> {
