@@ -932,7 +932,7 @@ fn every_glm_ensemble_closes_its_closures_energy_budget() {
             c.c0
         );
     }
-    assert_eq!(seen, 6);
+    assert_eq!(seen, 7);
 }
 
 /// `model.leave_one_out`: on the lattice with a linear profile `u = a + b y` and a

@@ -59,8 +59,11 @@ def summary(d, times=None, windows=()):
           f"budget rms {b.get('rms', float('nan')):.2f} SE (closed: {b.get('rms_if_closed', float('nan')):.2f})")
     fmt = lambda x: "none" if x is None else f"{x:.2f}"
     none = "; none: fewer than two bin centres in the fit's range" if ls['glm'] is None else ""
+    fr = s.get("frequency")
+    derived = (f", derived for the carried frequency {fr['implied_log_law']['slope']:.2f}"
+               if isinstance(fr, dict) and "implied_log_law" in fr else "")
     print(f"  log slope {fmt(ls['glm'])} ± {fmt(ls['glm_stderr'])} (implied closure {fmt(ls['glm_implied_1d'])}, "
-          f"1-D mixing length {fmt(ls['reference_1d'])}{none})")
+          f"1-D mixing length {fmt(ls['reference_1d'])}{derived}{none})")
     print(f"  C0 clipped {100 * s.get('c0_clipped_fraction', 0):.1f} %, own weight {s.get('own_weight')}")
     en = f["profiles/average"].get("energy")
     if en is not None:
