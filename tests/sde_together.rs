@@ -261,8 +261,8 @@ fn a_failing_member_is_named_and_every_begun_step_is_dropped() {
     }
 }
 
-/// Particles whose velocities relax under `du = -gamma u dt` (with [`Relaxing::noisy`],
-/// `+ sqrt(q) dW`) about a mean of zero (the ensemble's, as a coupled mean gives it), all in one conserving group: the O
+/// Particles whose velocities relax under `du = -gamma u dt + sqrt(q) dW` about a mean of
+/// zero (the ensemble's, as a coupled mean gives it), all in one conserving group: the O
 /// step of `OuBlocks` with `shared` groups.
 struct Relaxing {
     particles: usize,
@@ -273,13 +273,7 @@ const GAMMA: f64 = 2.0;
 
 impl Relaxing {
     /// With noise `sqrt(q) dW` on each velocity component.
-    fn noisy(particles: usize, shared: bool, q: f64) -> Self {
-        let mut r = Self::new(particles, shared);
-        r.blocks.q = vec![q; particles];
-        r
-    }
-
-    fn new(particles: usize, shared: bool) -> Self {
+    fn new(particles: usize, shared: bool, q: f64) -> Self {
         let n = 3 * particles;
         let blocks = langevin_sph::sde::split::OuBlocks {
             comps: (0..particles)
@@ -287,7 +281,7 @@ impl Relaxing {
                 .collect(),
             mean: vec![[0.0; 3]; particles],
             g: vec![[[-GAMMA, 0.0, 0.0], [0.0, -GAMMA, 0.0], [0.0, 0.0, -GAMMA]]; particles],
-            q: vec![0.0; particles],
+            q: vec![q; particles],
             xi_at: (0..particles).map(|i| 3 * i).collect(),
             grain: 1,
             group: vec![0; particles],
@@ -334,6 +328,24 @@ impl SdeSystem for Relaxing {
     }
 }
 
+/// A member of `p` relaxing particles (noise `q`, groups `shared` or its own) whose
+/// velocities all stand at `c`, stepped by kick–drift–kick with the Wiener process of `seed`.
+fn relaxing(p: usize, q: f64, shared: bool, c: f64, seed: u64) -> Plain<Relaxing> {
+    Plain {
+        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
+        sys: Relaxing::new(p, shared, q),
+        y: [vec![0.0; 3 * p], vec![c; 3 * p]].concat(),
+        noise: Some(langevin_sph::sde::Brownian::new(seed, 0)),
+    }
+}
+
+/// Members of [`relaxing`] standing at `offsets`, member `k` with seed `k`.
+fn ensemble(p: usize, q: f64, offsets: &[f64]) -> Vec<Plain<Relaxing>> {
+    (0..offsets.len())
+        .map(|k| relaxing(p, q, true, offsets[k], k as u64))
+        .collect()
+}
+
 /// Where the conserving groups are the ensemble's (a coupled mean's bins), each bin's
 /// drift is taken out over every member: a member whose particles all stand `c` off the
 /// ensemble's mean relaxes as `c exp(-gamma dt)`, while the ensemble's momentum is kept.
@@ -343,20 +355,7 @@ impl SdeSystem for Relaxing {
 fn shared_groups_conserve_the_ensembles_momentum_and_relax_each_members_departure() {
     let (p, dt) = (4, 0.1);
     let offsets = [2.0, -0.5, -1.5];
-    let mut members: Vec<Plain<Relaxing>> = offsets
-        .iter()
-        .enumerate()
-        .map(|(k, &c)| {
-            let mut y = vec![0.0; 6 * p];
-            y[3 * p..].iter_mut().for_each(|v| *v = c);
-            Plain {
-                integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
-                sys: Relaxing::new(p, true),
-                y,
-                noise: Some(langevin_sph::sde::Brownian::new(k as u64, 0)),
-            }
-        })
-        .collect();
+    let mut members = ensemble(p, 0.0, &offsets);
     together::step(&mut members, 0.0, dt, |_, _| {}).unwrap();
     let decay = (-GAMMA * dt).exp();
     let mut total = 0.0;
@@ -368,12 +367,7 @@ fn shared_groups_conserve_the_ensembles_momentum_and_relax_each_members_departur
     }
     assert!(total.abs() < 1e-12, "the ensemble's momentum: {total}");
     // A member stepped alone takes out its own group's mean: its momentum is kept.
-    let mut alone = Plain {
-        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
-        sys: Relaxing::new(p, true),
-        y: [vec![0.0; 3 * p], vec![2.0; 3 * p]].concat(),
-        noise: Some(langevin_sph::sde::Brownian::new(9, 0)),
-    };
+    let mut alone = relaxing(p, 0.0, true, 2.0, 9);
     let parts = alone.parts();
     parts
         .integ
@@ -402,20 +396,7 @@ fn momentum(members: &[&[f64]], p: usize) -> [f64; 3] {
 fn conserving_groups_keep_their_momentum_under_the_noise() {
     let (p, dt, steps) = (4, 0.1, 50);
     let offsets = [2.0, -0.5, -1.0];
-    let mut members: Vec<Plain<Relaxing>> = offsets
-        .iter()
-        .enumerate()
-        .map(|(k, &c)| {
-            let mut y = vec![0.0; 6 * p];
-            y[3 * p..].iter_mut().for_each(|v| *v = c);
-            Plain {
-                integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
-                sys: Relaxing::noisy(p, true, 1.0),
-                y,
-                noise: Some(langevin_sph::sde::Brownian::new(k as u64, 0)),
-            }
-        })
-        .collect();
+    let mut members = ensemble(p, 1.0, &offsets);
     let before = momentum(&members.iter().map(|m| &m.y[..]).collect::<Vec<_>>(), p);
     let mut moved = 0.0f64;
     for s in 0..steps {
@@ -434,12 +415,7 @@ fn conserving_groups_keep_their_momentum_under_the_noise() {
     }
     assert!(moved > 0.1, "member 0's momentum moved by {moved} only");
     // A member stepped alone keeps its own.
-    let mut alone = Plain {
-        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
-        sys: Relaxing::noisy(p, true, 1.0),
-        y: [vec![0.0; 3 * p], vec![2.0; 3 * p]].concat(),
-        noise: Some(langevin_sph::sde::Brownian::new(9, 0)),
-    };
+    let mut alone = relaxing(p, 1.0, true, 2.0, 9);
     for s in 0..steps {
         let parts = alone.parts();
         parts
@@ -462,12 +438,7 @@ fn conserving_groups_keep_their_momentum_under_the_noise() {
 #[test]
 fn conserving_groups_keep_the_stationary_variance_of_the_deviations() {
     let (p, dt, q) = (8, 0.1, 0.5);
-    let mut m = Plain {
-        integ: Integrator::new(Scheme::KickDriftKick, 6 * p),
-        sys: Relaxing::noisy(p, false, q),
-        y: vec![0.0; 6 * p],
-        noise: Some(langevin_sph::sde::Brownian::new(2026, 0)),
-    };
+    let mut m = relaxing(p, q, false, 0.0, 2026);
     let (batches, per) = (40, 1000);
     let burn = 200;
     let mut means = Vec::with_capacity(batches);

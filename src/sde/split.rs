@@ -108,21 +108,20 @@ impl FellerSteps {
 /// `x = m + exp(G dt) (x - m) + L xi`, `L L^T` the step's covariance
 /// ([`super::linear::ou_step3`]); blocks in parallel (each its own, so the same bits on any
 /// thread count).
-/// `new` is the caller's buffer for the blocks' new values (kept between steps: no
-/// allocation once it has grown).
+/// `scratch`: the caller's buffers.
 pub fn ou_step(
     b: &OuBlocks,
     dt: f64,
     y: &mut [f64],
     xi: &[f64],
-    new: &mut Vec<[f64; 3]>,
+    scratch: &mut OuScratch,
 ) -> Result<(), StepError> {
     check_blocks(b, y, xi)?;
     b.feller.step(dt, y, xi)?;
+    let OuScratch { new, parts, sums } = scratch;
     if b.groups > 0 {
-        let (mut parts, mut sums) = (Vec::new(), Vec::new());
-        conserving_parts(b, dt, y, xi, &mut parts, &mut sums)?;
-        apply_parts(b.conserved, &b.comps, &b.group, &parts, &sums, y);
+        conserving_parts(b, dt, y, xi, parts, sums)?;
+        apply_parts(b.conserved, &b.comps, &b.group, parts, sums, y);
         return Ok(());
     }
     let nb = b.comps.len();
@@ -179,7 +178,31 @@ fn check_blocks(b: &OuBlocks, y: &[f64], xi: &[f64]) -> Result<(), StepError> {
 
 /// A group's sums of the O step's drift parts and of its noise parts, and its count of
 /// blocks.
-pub type GroupSum = ([f64; 3], [f64; 3], usize);
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GroupSum {
+    pub drift: [f64; 3],
+    pub noise: [f64; 3],
+    pub count: usize,
+}
+
+impl GroupSum {
+    fn add(&mut self, drift: &[f64; 3], noise: &[f64; 3], count: usize) {
+        for i in 0..3 {
+            self.drift[i] += drift[i];
+            self.noise[i] += noise[i];
+        }
+        self.count += count;
+    }
+}
+
+/// The O step's buffers, kept between steps (no allocation once they have grown): the
+/// blocks' new values, and with groups each block's parts and each group's sums.
+#[derive(Clone, Debug, Default)]
+pub struct OuScratch {
+    new: Vec<[f64; 3]>,
+    parts: Vec<([f64; 3], [f64; 3])>,
+    sums: Vec<GroupSum>,
+}
 
 /// The O step with groups ([`OuBlocks::group`]), its first half: each block's drift part
 /// `(exp(G dt) - I)(x - m)` and noise part `L xi` computed apart (`parts`), and each
@@ -217,14 +240,9 @@ fn conserving_parts(
             }),
     );
     sums.clear();
-    sums.resize(b.groups, ([0.0; 3], [0.0; 3], 0));
+    sums.resize(b.groups, GroupSum::default());
     for (k, (d, e)) in parts.iter().enumerate() {
-        let s = &mut sums[b.group[k] as usize];
-        for i in 0..3 {
-            s.0[i] += d[i];
-            s.1[i] += e[i];
-        }
-        s.2 += 1;
+        sums[b.group[k] as usize].add(d, e, 1);
     }
     Ok(())
 }
@@ -240,7 +258,11 @@ fn apply_parts(
     y: &mut [f64],
 ) {
     for (k, (d, e)) in parts.iter().enumerate() {
-        let (sd, se, n) = sums[group[k] as usize];
+        let GroupSum {
+            drift: sd,
+            noise: se,
+            count: n,
+        } = sums[group[k] as usize];
         let c = &comps[k];
         for i in 0..3 {
             y[c[i]] += if conserved[i] {
@@ -257,17 +279,13 @@ fn apply_parts(
 /// member has another number of groups.
 pub fn add_group_sums(total: &mut Vec<GroupSum>, s: &[GroupSum]) -> bool {
     if total.is_empty() {
-        total.resize(s.len(), ([0.0; 3], [0.0; 3], 0));
+        total.resize(s.len(), GroupSum::default());
     }
     if total.len() != s.len() {
         return false;
     }
     for (a, b) in total.iter_mut().zip(s) {
-        for i in 0..3 {
-            a.0[i] += b.0[i];
-            a.1[i] += b.1[i];
-        }
-        a.2 += b.2;
+        a.add(&b.drift, &b.noise, b.count);
     }
     true
 }
@@ -290,19 +308,18 @@ pub(super) struct KickDriftKick {
     rates: Vec<f64>,
     predicted: Vec<f64>,
     next: Vec<f64>,
-    /// The O step's new values ([`ou_step`]).
-    ou_new: Vec<[f64; 3]>,
+    /// The O step's buffers ([`ou_step`]; a deferred step's parts and this member's sums).
+    ou: OuScratch,
     /// The velocity components of the step under way.
     velocities: Range<usize>,
     /// Whether an O step with shared groups ([`OuBlocks::shared`]) waits for the
     /// ensemble's group sums ([`Self::resume`]); set by `sde::together`.
     pub(super) defer_shared: bool,
-    /// A deferred O step: its time and step, blocks, groups, parts and this member's sums.
+    /// A deferred O step: its time and step, and its blocks' components, groups and
+    /// conserved components (its parts and sums wait in `ou`).
     deferred: Option<(f64, f64)>,
     o_comps: Vec<[usize; 3]>,
     o_group: Vec<u32>,
-    o_parts: Vec<([f64; 3], [f64; 3])>,
-    o_sums: Vec<GroupSum>,
     o_conserved: [bool; 3],
 }
 
@@ -364,14 +381,14 @@ impl KickDriftKick {
                 // The first half; `sde::together` sums the groups over the ensemble.
                 check_blocks(b, y, xi)?;
                 b.feller.step(dt, y, xi)?;
-                conserving_parts(b, dt, y, xi, &mut self.o_parts, &mut self.o_sums)?;
+                conserving_parts(b, dt, y, xi, &mut self.ou.parts, &mut self.ou.sums)?;
                 self.o_comps.clone_from(&b.comps);
                 self.o_group.clone_from(&b.group);
                 self.o_conserved = b.conserved;
                 self.deferred = Some((t, dt));
                 return Ok(());
             }
-            Some(b) => ou_step(b, dt, y, xi, &mut self.ou_new)?,
+            Some(b) => ou_step(b, dt, y, xi, &mut self.ou)?,
             None => sys.ornstein_uhlenbeck(t, dt, y, xi)?,
         }
         self.after_o(sys, t, dt, y, true)
@@ -379,7 +396,7 @@ impl KickDriftKick {
 
     /// This member's group sums of a deferred O step ([`Self::defer_shared`]).
     pub(super) fn deferred_sums(&self) -> Option<&[GroupSum]> {
-        self.deferred.map(|_| &self.o_sums[..])
+        self.deferred.map(|_| &self.ou.sums[..])
     }
 
     /// The deferred O step's second half with the ensemble's group sums `total`, then the
@@ -393,18 +410,18 @@ impl KickDriftKick {
         let Some((t, dt)) = self.deferred.take() else {
             return Err(StepError::new("no O step waits for the ensemble's sums"));
         };
-        if total.len() != self.o_sums.len() {
+        if total.len() != self.ou.sums.len() {
             return Err(StepError::new(format!(
                 "the ensemble's O step has {} groups, this member's {}",
                 total.len(),
-                self.o_sums.len()
+                self.ou.sums.len()
             )));
         }
         apply_parts(
             self.o_conserved,
             &self.o_comps,
             &self.o_group,
-            &self.o_parts,
+            &self.ou.parts,
             total,
             y,
         );
@@ -527,7 +544,7 @@ mod tests {
             std::array::from_fn(|c| ks.iter().map(|&k| y[3 * k + c]).sum::<f64>() / ks.len() as f64)
         };
         let dt = 0.3;
-        let mut new = Vec::new();
+        let mut new = OuScratch::default();
         // With and without noise the groups' means do not move.
         for x in [vec![0.0; 3 * nb], xi.clone()] {
             let mut y = y0.clone();

@@ -51,9 +51,9 @@ impl<const D: usize> SdeSystem for SphSystem<D> {
     /// takes out where the groups are the ensemble's.
     fn shared_groups_taken(&mut self, total: &[crate::sde::split::GroupSum], dt: f64) {
         self.shared_drift.clear();
-        self.shared_drift.extend(total.iter().map(|(s, _, n)| {
-            let c = (*n).max(1) as f64 * dt;
-            s.map(|v| v / c)
+        self.shared_drift.extend(total.iter().map(|s| {
+            let c = s.count.max(1) as f64 * dt;
+            s.drift.map(|v| v / c)
         }));
     }
 
