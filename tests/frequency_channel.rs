@@ -62,7 +62,7 @@ fn the_particles_frequencies_reach_the_models_stationary_moments() {
             y[sys.omega_index(i)] = w0;
         }
         let mut noise = langevin_sph::sde::Brownian::new(5, 0);
-        let (mut xi, mut new) = (Vec::new(), Vec::new());
+        let (mut xi, mut new) = (Vec::new(), langevin_sph::sde::split::OuScratch::default());
         // omega relaxes at (C3 + S_w) w0 (above 20/s); samples every 2/((C3 + S_w) w0)
         // decorrelate to exp(-2) = 0.14 (the SE below counts them as independent, and the
         // 4 SE bound absorbs that and the scheme's O(dt) bias at (C3 + S_w) w0 dt = 0.03).

@@ -56,7 +56,7 @@ fn particle_ou_steps_reach_the_lyapunov_covariance() {
         let relax = ((10.0 / omega) / dt).ceil() as usize;
         let every = ((3.0 / omega) / dt).ceil() as usize;
         let mut samples: Vec<[f64; 3]> = Vec::new();
-        let mut new = Vec::new();
+        let mut new = langevin_sph::sde::split::OuScratch::default();
         for step in 0..relax + 20 * every {
             noise.next_into(sys.noise_dim(), &mut xi);
             let blocks = sys
